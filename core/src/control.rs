@@ -1,0 +1,286 @@
+//! The fixed-step control loop `observe → decide → act`, shared by the
+//! trainer (while learning), `firmware-sim` and the firmware, so that all of
+//! them run the same code.
+//!
+//! [`ControlLoop`] advances one tick at a time (what a timer interrupt on the
+//! chip would call); [`run_episode`] drives it to the end of an episode.
+//! Each tick yields a [`StepRecord`] with the transition and the decision, and
+//! the time the decision took on the caller's [`Clock`].
+//! [`ActionHash`] fingerprints an action sequence (64-bit FNV-1a) so host and
+//! chip runs can be compared with one number.
+
+use core::fmt;
+
+use rand::Rng;
+
+use crate::kernel::ObservationError;
+use crate::model::Model;
+use crate::policy::{self, Decision, Policy};
+use crate::world::{World, WorldError};
+
+/// A monotonic tick counter the loop uses to time decisions.
+pub trait Clock {
+    /// The current count (any unit; only differences are used).
+    fn now(&mut self) -> u64;
+}
+
+/// A clock that always reads 0 (no timing).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoClock;
+
+impl Clock for NoClock {
+    fn now(&mut self) -> u64 {
+        0
+    }
+}
+
+/// Why the control loop stopped with an error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// The observation could not be fed to the model.
+    Observation(ObservationError),
+    /// The world rejected the action.
+    World(WorldError),
+    /// The model's dimension or action count does not match the world's.
+    ModelMismatch {
+        /// Model observation dimension.
+        model_dim: usize,
+        /// World observation dimension.
+        world_dim: usize,
+        /// Model action count.
+        model_actions: usize,
+        /// World action count.
+        world_actions: usize,
+    },
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Observation(e) => e.fmt(f),
+            Self::World(e) => e.fmt(f),
+            Self::ModelMismatch {
+                model_dim,
+                world_dim,
+                model_actions,
+                world_actions,
+            } => write!(
+                f,
+                "model does not fit the world: model has dimension {model_dim} and {model_actions} actions, the world {world_dim} and {world_actions}"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for ControlError {}
+
+impl From<ObservationError> for ControlError {
+    fn from(e: ObservationError) -> Self {
+        Self::Observation(e)
+    }
+}
+
+impl From<WorldError> for ControlError {
+    fn from(e: WorldError) -> Self {
+        Self::World(e)
+    }
+}
+
+/// Checks that `model` fits world `W`.
+pub fn check_model<W: World>(model: &Model<'_>) -> Result<(), ControlError> {
+    if model.dim() != W::OBS_DIM || model.n_actions() != W::N_ACTIONS {
+        return Err(ControlError::ModelMismatch {
+            model_dim: model.dim(),
+            world_dim: W::OBS_DIM,
+            model_actions: model.n_actions(),
+            world_actions: W::N_ACTIONS,
+        });
+    }
+    Ok(())
+}
+
+/// One tick: the transition `(s, a, s')` and how `a` was chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRecord<O> {
+    /// Step number within the episode, from 1.
+    pub step: u32,
+    /// Observation before the action (s).
+    pub observation: O,
+    /// The decision.
+    pub decision: Decision,
+    /// What happened (s', goal, collision, reset).
+    pub outcome: crate::world::StepOutcome<O>,
+    /// Clock ticks the decision took.
+    pub decision_ticks: u64,
+}
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EpisodeSummary {
+    /// Steps taken (the cap if the goal was not reached).
+    pub steps: u32,
+    /// The goal was reached.
+    pub success: bool,
+    /// Times the robot left the arena and was put back at a start.
+    pub resets: u32,
+    /// Moves blocked by the obstacle.
+    pub collisions: u32,
+}
+
+/// A fixed-step controller over world `W`.
+#[derive(Debug)]
+pub struct ControlLoop<'w, W: World> {
+    world: &'w mut W,
+    obs: W::Obs,
+    cap: u32,
+    summary: EpisodeSummary,
+    done: bool,
+}
+
+impl<'w, W: World> ControlLoop<'w, W> {
+    /// Starts an episode: resets the world (drawing a start state from `rng`).
+    /// The episode ends at the goal or after `cap` steps.
+    pub fn start<R: Rng + ?Sized>(world: &'w mut W, rng: &mut R, cap: u32) -> Self {
+        let obs = world.reset(rng);
+        Self {
+            world,
+            obs,
+            cap,
+            summary: EpisodeSummary {
+                steps: 0,
+                success: false,
+                resets: 0,
+                collisions: 0,
+            },
+            done: cap == 0,
+        }
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> &W::Obs {
+        &self.obs
+    }
+
+    /// The world (e.g. to read the robot's pose for a trace).
+    pub fn world(&self) -> &W {
+        self.world
+    }
+
+    /// The episode so far.
+    pub fn summary(&self) -> EpisodeSummary {
+        self.summary
+    }
+
+    /// Whether the episode has ended.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// One tick: observe, decide, act. `Ok(None)` once the episode is over.
+    pub fn tick<R: Rng + ?Sized, C: Clock + ?Sized>(
+        &mut self,
+        model: Option<&Model<'_>>,
+        policy: Policy,
+        rng: &mut R,
+        clock: &mut C,
+    ) -> Result<Option<StepRecord<W::Obs>>, ControlError> {
+        if self.done {
+            return Ok(None);
+        }
+        if let Some(m) = model {
+            check_model::<W>(m)?;
+        }
+        let s = self.obs;
+        let t0 = clock.now();
+        let decision = policy::select(policy, model, W::N_ACTIONS, s.as_ref(), rng)?;
+        let decision_ticks = clock.now().wrapping_sub(t0);
+        let outcome = self.world.step(decision.action, rng)?;
+        self.obs = outcome.observation;
+        self.summary.steps += 1;
+        self.summary.resets += u32::from(outcome.reset);
+        self.summary.collisions += u32::from(outcome.collided);
+        if outcome.goal {
+            self.summary.success = true;
+            self.done = true;
+        } else if self.summary.steps >= self.cap {
+            self.done = true;
+        }
+        Ok(Some(StepRecord {
+            step: self.summary.steps,
+            observation: s,
+            decision,
+            outcome,
+            decision_ticks,
+        }))
+    }
+}
+
+/// Runs one episode to its end, calling `on_step` after every tick.
+pub fn run_episode<W, R, C, F>(
+    world: &mut W,
+    model: Option<&Model<'_>>,
+    policy: Policy,
+    rng: &mut R,
+    clock: &mut C,
+    cap: u32,
+    mut on_step: F,
+) -> Result<EpisodeSummary, ControlError>
+where
+    W: World,
+    R: Rng + ?Sized,
+    C: Clock + ?Sized,
+    F: FnMut(&StepRecord<W::Obs>, &W),
+{
+    let mut lp = ControlLoop::start(world, rng, cap);
+    while let Some(rec) = lp.tick(model, policy, rng, clock)? {
+        on_step(&rec, lp.world());
+    }
+    Ok(lp.summary())
+}
+
+/// 64-bit FNV-1a over a sequence of action indices (one byte each), the
+/// fingerprint that firmware and `firmware-sim` both report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ActionHash(u64);
+
+impl ActionHash {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+
+    /// The hash of the empty sequence.
+    pub const fn new() -> Self {
+        Self(Self::OFFSET)
+    }
+
+    /// Appends one action.
+    pub fn push(&mut self, action: usize) {
+        self.0 ^= (action as u64) & 0xff;
+        self.0 = self.0.wrapping_mul(Self::PRIME);
+    }
+
+    /// The hash value.
+    pub fn value(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for ActionHash {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a_matches_reference_vectors() {
+        // FNV-1a 64 of "" and "a" (0x61), from the FNV reference.
+        assert_eq!(ActionHash::new().value(), 0xcbf2_9ce4_8422_2325);
+        let mut h = ActionHash::new();
+        h.push(0x61);
+        assert_eq!(h.value(), 0xaf63_dc4c_8601_ec8c);
+    }
+}

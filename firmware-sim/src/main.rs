@@ -1,0 +1,2 @@
+//! `firmware-sim`: replays an svrl model through svrl-core alone.
+fn main() {}

@@ -1,0 +1,1 @@
+//! svrl-tests: end-to-end tests of the svrl binaries and crates (see `tests/`).
