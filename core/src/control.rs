@@ -239,6 +239,64 @@ where
     Ok(lp.summary())
 }
 
+/// Totals of [`replay`]: what firmware and `firmware-sim` both report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReplayReport {
+    /// Episodes run.
+    pub episodes: u32,
+    /// Episodes that reached the goal.
+    pub successes: u32,
+    /// Steps over all episodes.
+    pub total_steps: u64,
+    /// Longest episode in steps.
+    pub max_steps: u32,
+    /// [`ActionHash`] of every action of every episode, in order.
+    pub action_hash: u64,
+}
+
+/// Runs `episodes` consecutive episodes from one generator (the world draws
+/// each start state from it, the policy its random choices), hashing every
+/// action. This is the replay protocol shared by firmware and `firmware-sim`:
+/// the same model, seed and episode count give the same report everywhere.
+#[allow(clippy::too_many_arguments)]
+pub fn replay<W, R, C, F>(
+    world: &mut W,
+    model: Option<&Model<'_>>,
+    policy: Policy,
+    rng: &mut R,
+    clock: &mut C,
+    episodes: u32,
+    cap: u32,
+    mut on_step: F,
+) -> Result<ReplayReport, ControlError>
+where
+    W: World,
+    R: Rng + ?Sized,
+    C: Clock + ?Sized,
+    F: FnMut(u32, &StepRecord<W::Obs>, &W),
+{
+    let mut hash = ActionHash::new();
+    let mut report = ReplayReport {
+        episodes: 0,
+        successes: 0,
+        total_steps: 0,
+        max_steps: 0,
+        action_hash: hash.value(),
+    };
+    for episode in 0..episodes {
+        let summary = run_episode(world, model, policy, rng, clock, cap, |rec, w| {
+            hash.push(rec.decision.action);
+            on_step(episode, rec, w);
+        })?;
+        report.episodes += 1;
+        report.successes += u32::from(summary.success);
+        report.total_steps += u64::from(summary.steps);
+        report.max_steps = report.max_steps.max(summary.steps);
+    }
+    report.action_hash = hash.value();
+    Ok(report)
+}
+
 /// 64-bit FNV-1a over a sequence of action indices (one byte each), the
 /// fingerprint that firmware and `firmware-sim` both report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,3 +6,6 @@
 #![warn(missing_docs)]
 
 pub mod svm;
+pub mod io;
+pub mod params;
+pub mod record;
