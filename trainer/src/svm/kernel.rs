@@ -43,7 +43,7 @@ impl Points {
         if dim == 0 {
             return Err(SvmError::ZeroDimension);
         }
-        if data.len() % dim != 0 {
+        if !data.len().is_multiple_of(dim) {
             return Err(SvmError::RaggedData {
                 len: data.len(),
                 dim,
@@ -400,7 +400,9 @@ impl RowCache {
             slot_of: vec![NONE; n],
             row_of: vec![NONE; n_slots],
             prev: (0..s).map(|k| if k == 0 { NONE } else { k - 1 }).collect(),
-            next: (0..s).map(|k| if k + 1 == s { NONE } else { k + 1 }).collect(),
+            next: (0..s)
+                .map(|k| if k + 1 == s { NONE } else { k + 1 })
+                .collect(),
             head: 0,
             tail: s - 1,
         }
@@ -560,7 +562,8 @@ impl KernelRows for SubsetRows<'_> {
     }
     fn two_rows(&mut self, i: usize, j: usize) -> (&[f64], &[f64]) {
         let (k, idx) = (self.kernel, self.indices);
-        self.cache.get_two(i, j, &mut |r, out| gather(k, idx, r, out))
+        self.cache
+            .get_two(i, j, &mut |r, out| gather(k, idx, r, out))
     }
 }
 
@@ -641,18 +644,29 @@ mod tests {
 
     #[test]
     fn points_constructors_check_their_input() {
-        assert!(matches!(Points::new(0, vec![]), Err(SvmError::ZeroDimension)));
+        assert!(matches!(
+            Points::new(0, vec![]),
+            Err(SvmError::ZeroDimension)
+        ));
         assert!(matches!(
             Points::new(3, vec![1.0; 4]),
             Err(SvmError::RaggedData { len: 4, dim: 3 })
         ));
         assert!(matches!(
             Points::new(2, vec![0.0, 1.0, f64::NAN, 0.0]),
-            Err(SvmError::NonFinitePoint { index: 1, coord: 0, .. })
+            Err(SvmError::NonFinitePoint {
+                index: 1,
+                coord: 0,
+                ..
+            })
         ));
         assert!(matches!(
             Points::from_rows(&[vec![0.0, 1.0], vec![1.0]]),
-            Err(SvmError::DimensionMismatch { index: 1, expected: 2, found: 1 })
+            Err(SvmError::DimensionMismatch {
+                index: 1,
+                expected: 2,
+                found: 1
+            })
         ));
         assert!(matches!(
             Points::from_rows::<Vec<f64>>(&[]),
@@ -663,7 +677,11 @@ mod tests {
         p.push(&[1.0, 2.0]).unwrap();
         assert!(matches!(
             p.push(&[f64::INFINITY, 0.0]),
-            Err(SvmError::NonFinitePoint { index: 1, coord: 0, .. })
+            Err(SvmError::NonFinitePoint {
+                index: 1,
+                coord: 0,
+                ..
+            })
         ));
         assert!(p.push(&[1.0]).is_err());
         assert_eq!(p.len(), 1);

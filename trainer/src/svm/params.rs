@@ -88,7 +88,9 @@ pub enum SvmError {
     },
     /// [`solve`](super::solve) was given parameters whose gamma differs from the
     /// one the kernel matrix was built with.
-    #[error("the kernel matrix was built with gamma = {kernel}, but the parameters say gamma = {params}")]
+    #[error(
+        "the kernel matrix was built with gamma = {kernel}, but the parameters say gamma = {params}"
+    )]
     GammaMismatch {
         /// The kernel matrix's gamma.
         kernel: f64,
@@ -254,11 +256,7 @@ pub(crate) fn check_labels(labels: &[i8], n: usize) -> Result<(), SvmError> {
             found: labels.len(),
         });
     }
-    if let Some((index, &value)) = labels
-        .iter()
-        .enumerate()
-        .find(|&(_, &l)| l != 1 && l != -1)
-    {
+    if let Some((index, &value)) = labels.iter().enumerate().find(|&(_, &l)| l != 1 && l != -1) {
         return Err(SvmError::InvalidLabel { index, value });
     }
     Ok(())

@@ -84,7 +84,11 @@ pub(crate) fn solve<R: KernelRows>(
             }
         }
     }
-    let mut status: Vec<u8> = alpha.iter().zip(y).map(|(&a, &yi)| flags(a, c, yi)).collect();
+    let mut status: Vec<u8> = alpha
+        .iter()
+        .zip(y)
+        .map(|(&a, &yi)| flags(a, c, yi))
+        .collect();
 
     let mut iterations = 0usize;
     let stop = loop {
@@ -107,11 +111,8 @@ pub(crate) fn solve<R: KernelRows>(
         let mut gmax2 = f64::NEG_INFINITY;
         let mut j = usize::MAX;
         let mut best = f64::INFINITY;
-        for (t, ((&ft, &st), (&kit, &dt))) in f
-            .iter()
-            .zip(&status)
-            .zip(ki.iter().zip(&diag))
-            .enumerate()
+        for (t, ((&ft, &st), (&kit, &dt))) in
+            f.iter().zip(&status).zip(ki.iter().zip(&diag)).enumerate()
         {
             if st & LOW != 0 {
                 if ft >= gmax2 {
@@ -247,8 +248,12 @@ pub(crate) fn solve<R: KernelRows>(
 
 /// Turn an arbitrary initial `alpha` into a feasible one for labels `y`
 /// and box `c`, deterministically: non-finite entries become 0, every entry
-/// is clipped to `[0, c]`, then the class with the larger `Σ α` has all its
-/// alphas scaled down by the same factor so that `Σ y_i α_i = 0`.
+/// is clipped to `[0, c]`; then, if the two classes' sums differ by more
+/// than rounding (`1e-12` of the total), the heavier class's alphas are
+/// reduced in index order — each by as much as it has, until the sums are
+/// equal. Alphas that are not touched keep their bound status, which a
+/// proportional rescale would destroy (`C·(1 − 1e-16)` is no longer at the
+/// bound).
 pub(crate) fn repair_warm_start(alpha: &[f64], y: &[f64], c: f64) -> Vec<f64> {
     let mut a: Vec<f64> = alpha
         .iter()
@@ -262,16 +267,20 @@ pub(crate) fn repair_warm_start(alpha: &[f64], y: &[f64], c: f64) -> Vec<f64> {
             neg += ai;
         }
     }
-    if pos != neg {
-        let (heavy_sign, factor) = if pos > neg {
-            (1.0, neg / pos)
-        } else {
-            (-1.0, pos / neg)
-        };
-        for (ai, &yi) in a.iter_mut().zip(y) {
-            if yi == heavy_sign {
-                *ai *= factor;
-            }
+    let excess = pos - neg;
+    if excess.abs() <= 1e-12 * (pos + neg) {
+        return a;
+    }
+    let heavy = excess.signum();
+    let mut left = excess.abs();
+    for (ai, &yi) in a.iter_mut().zip(y) {
+        if left <= 0.0 {
+            break;
+        }
+        if yi == heavy && *ai > 0.0 {
+            let d = ai.min(left);
+            *ai -= d;
+            left -= d;
         }
     }
     a
@@ -285,11 +294,15 @@ mod tests {
     fn repair_makes_any_start_feasible() {
         let y = [1.0, 1.0, -1.0, -1.0, 1.0];
         let a = repair_warm_start(&[3.0, f64::NAN, 20.0, -1.0, 1.0], &y, 10.0);
-        // Clipped: [3, 0, 10, 0, 1]; pos = 4, neg = 10 -> negatives * 0.4.
+        // Clipped: [3, 0, 10, 0, 1]; pos = 4, neg = 10 -> take 6 off index 2.
         assert_eq!(a, vec![3.0, 0.0, 4.0, 0.0, 1.0]);
         let s: f64 = a.iter().zip(&y).map(|(a, y)| a * y).sum();
         assert_eq!(s, 0.0);
-        assert!(a.iter().all(|&v| (0.0..=10.0).contains(&v)));
+        let a = repair_warm_start(&[3.0, 2.0, 1.0, 0.5], &[1.0, 1.0, -1.0, -1.0], 10.0);
+        assert_eq!(a, vec![0.0, 1.5, 1.0, 0.5]);
+        // A rounding-level imbalance is left alone (bounds stay exact).
+        let a = repair_warm_start(&[10.0, 10.0 - 1e-15], &[1.0, -1.0], 10.0);
+        assert_eq!(a, vec![10.0, 10.0 - 1e-15]);
         // One side empty: everything goes to zero.
         assert_eq!(
             repair_warm_start(&[1.0, 2.0, 0.0], &[1.0, 1.0, -1.0], 10.0),

@@ -1,0 +1,382 @@
+//! `trainer bench-smo` (also `cargo bench --bench smo`): this solver against
+//! LIBSVM's `svm-train` on the same files, in one run.
+//!
+//! Data: 4-D points shaped like the task's observations `(d1, θ1, d2, θ2)`
+//! (a robot at a uniform position and heading in the arena; goal and
+//! obstacle centres of spec §1), labelled by nested "near the goal" regions
+//! like the value-estimation stages. Two measurements:
+//!
+//! * **sizes**: one training per size. Ours is timed in memory and from file
+//!   to model (parse, train, write: what `svm-train` does); LIBSVM is the
+//!   wall time of the `svm-train` process, with shrinking (`-h 1`, its
+//!   default) and without (`-h 0`). Median of `reps` runs.
+//! * **reuse**: the same points with `reuse_sets` nested label sets. Ours
+//!   builds one [`KernelMatrix`] and solves every label set on it (cold, and
+//!   warm-started from the previous set's alphas); LIBSVM runs `svm-train`
+//!   once per label set.
+//!
+//! If `svm-train` cannot be run, the LIBSVM columns say so and the bench
+//! still times our side.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg32;
+
+use super::libsvm_format::{format_data, read_training_data, write_model};
+use super::params::DEFAULT_GAMMA;
+use super::{KernelMatrix, Points, SvmError, SvmParams, solve, train};
+
+/// Arguments of the benchmark.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchSmoArgs {
+    /// Training-set sizes to time.
+    #[arg(long, value_delimiter = ',', default_values_t = [500usize, 2000, 5000])]
+    pub sizes: Vec<usize>,
+    /// Repetitions per measurement (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub reps: usize,
+    /// Points in the reuse case (0 skips it).
+    #[arg(long, default_value_t = 2000)]
+    pub reuse_n: usize,
+    /// Label sets in the reuse case.
+    #[arg(long, default_value_t = 30)]
+    pub reuse_sets: usize,
+    /// The LIBSVM `svm-train` binary.
+    #[arg(long, default_value = "svm-train")]
+    pub libsvm: PathBuf,
+    /// Seed of the data generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl Default for BenchSmoArgs {
+    fn default() -> Self {
+        BenchSmoArgs {
+            sizes: vec![500, 2000, 5000],
+            reps: 3,
+            reuse_n: 2000,
+            reuse_sets: 30,
+            libsvm: PathBuf::from("svm-train"),
+            seed: 1,
+        }
+    }
+}
+
+/// Task-like 4-D observations `(d1, θ1, d2, θ2)` of `n` random robot poses.
+pub fn task_like_points(n: usize, seed: u64) -> Points {
+    let mut rng = Pcg32::seed_from_u64(seed);
+    let (goal, obstacle) = ((0.0, 0.8), (0.0, 0.0));
+    let mut data = Vec::with_capacity(4 * n);
+    let wrap = |a: f64| {
+        let mut a = a % std::f64::consts::TAU;
+        if a <= -std::f64::consts::PI {
+            a += std::f64::consts::TAU;
+        } else if a > std::f64::consts::PI {
+            a -= std::f64::consts::TAU;
+        }
+        a
+    };
+    for _ in 0..n {
+        let (x, y): (f64, f64) = (rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+        let h: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        for (cx, cy) in [goal, obstacle] {
+            let (dx, dy): (f64, f64) = (cx - x, cy - y);
+            data.push(dx.hypot(dy));
+            data.push(wrap(dy.atan2(dx) - h));
+        }
+    }
+    Points::new(4, data).expect("generated points are finite")
+}
+
+/// Nested labels: stage `k` is positive iff `d1 · (1 + 0.3 |θ1| / π) <
+/// 0.3 + 0.1 k`, so each stage's positives contain the previous stage's.
+pub fn stage_labels(points: &Points, k: usize) -> Vec<i8> {
+    let r = 0.3 + 0.1 * k as f64;
+    points
+        .rows()
+        .map(|p| {
+            if p[0] * (1.0 + 0.3 * p[1].abs() / std::f64::consts::PI) < r {
+                1
+            } else {
+                -1
+            }
+        })
+        .collect()
+}
+
+/// One row of the report.
+#[derive(Debug, Clone)]
+pub struct BenchRow {
+    /// What was timed.
+    pub case: String,
+    /// Training-set size.
+    pub n: usize,
+    /// Ours, in memory (seconds).
+    pub ours_mem: f64,
+    /// Ours, file to model file (seconds).
+    pub ours_file: f64,
+    /// `svm-train -h 1` (seconds), if it ran.
+    pub libsvm_h1: Option<f64>,
+    /// `svm-train -h 0` (seconds), if it ran.
+    pub libsvm_h0: Option<f64>,
+    /// Our objective (sum over label sets in the reuse case).
+    pub obj_ours: f64,
+    /// LIBSVM's objective, same sum.
+    pub obj_libsvm: Option<f64>,
+    /// Our SV count (sum in the reuse case).
+    pub nsv_ours: usize,
+    /// LIBSVM's SV count.
+    pub nsv_libsvm: Option<usize>,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SvmError + '_ {
+    move |source| SvmError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// One `svm-train` run: wall seconds, objective, nSV.
+fn run_libsvm(
+    bin: &Path,
+    data: &Path,
+    model: &Path,
+    shrinking: bool,
+) -> Result<(f64, f64, usize), String> {
+    let gamma = format!("{DEFAULT_GAMMA:.17}");
+    let t = Instant::now();
+    let out = Command::new(bin)
+        .args([
+            "-s", "0", "-t", "2", "-c", "10", "-g", &gamma, "-e", "0.001",
+        ])
+        .args(["-h", if shrinking { "1" } else { "0" }])
+        .arg(data)
+        .arg(model)
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", bin.display()))?;
+    let secs = t.elapsed().as_secs_f64();
+    if !out.status.success() {
+        return Err(format!(
+            "{} failed: {}",
+            bin.display(),
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let obj = text
+        .split("obj = ")
+        .nth(1)
+        .and_then(|s| s.split(',').next())
+        .and_then(|s| s.trim().parse().ok())
+        .ok_or("no `obj =` in svm-train's output")?;
+    let nsv = text
+        .split("nSV = ")
+        .nth(1)
+        .and_then(|s| s.split(',').next())
+        .and_then(|s| s.trim().parse().ok())
+        .ok_or("no `nSV =` in svm-train's output")?;
+    Ok((secs, obj, nsv))
+}
+
+/// Run LIBSVM over `files` `reps` times; median total seconds, summed obj
+/// and nSV. `None` (with a message printed once) if it cannot run.
+fn time_libsvm(
+    args: &BenchSmoArgs,
+    files: &[PathBuf],
+    model: &Path,
+    shrinking: bool,
+) -> Option<(f64, f64, usize)> {
+    let mut times = Vec::new();
+    let (mut obj, mut nsv) = (0.0, 0);
+    for rep in 0..args.reps.max(1) {
+        let (mut total, mut o, mut s) = (0.0, 0.0, 0);
+        for f in files {
+            match run_libsvm(&args.libsvm, f, model, shrinking) {
+                Ok((t, ob, n)) => {
+                    total += t;
+                    o += ob;
+                    s += n;
+                }
+                Err(e) => {
+                    if rep == 0 && shrinking {
+                        println!("skipping LIBSVM: {e}");
+                    }
+                    return None;
+                }
+            }
+        }
+        times.push(total);
+        (obj, nsv) = (o, s);
+    }
+    Some((median(times), obj, nsv))
+}
+
+/// Run the benchmark, print the table, return its rows.
+pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
+    let dir = tempfile::tempdir().map_err(io_err(Path::new("tempdir")))?;
+    let params = SvmParams::default();
+    let loadavg = || std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load average at start: {}", loadavg().trim());
+    println!(
+        "threads: {} (rayon); C = {}, gamma = {}, eps = {}",
+        rayon::current_num_threads(),
+        params.c,
+        params.gamma,
+        params.eps
+    );
+    let reps = args.reps.max(1);
+    let mut rows = Vec::new();
+    let model_path = dir.path().join("model");
+
+    for (s, &n) in args.sizes.iter().enumerate() {
+        let pts = task_like_points(n, args.seed + s as u64);
+        let labels = stage_labels(&pts, 8);
+        let file = dir.path().join(format!("size{n}.libsvm"));
+        let lab: Vec<f64> = labels.iter().map(|&l| f64::from(l)).collect();
+        std::fs::write(&file, format_data(&pts, &lab)).map_err(io_err(&file))?;
+        let (mut mem, mut fil) = (Vec::new(), Vec::new());
+        let mut model = None;
+        for _ in 0..reps {
+            let t = Instant::now();
+            let m = train(&pts, &labels, &params)?;
+            mem.push(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            let (p, l) = read_training_data(&file)?;
+            let m2 = train(&p, &l, &params)?;
+            write_model(&model_path, &m2)?;
+            fil.push(t.elapsed().as_secs_f64());
+            model = Some(m);
+        }
+        let model = model.expect("reps >= 1");
+        let h1 = time_libsvm(args, std::slice::from_ref(&file), &model_path, true);
+        let h0 = h1
+            .as_ref()
+            .and_then(|_| time_libsvm(args, std::slice::from_ref(&file), &model_path, false));
+        rows.push(BenchRow {
+            case: "single".into(),
+            n,
+            ours_mem: median(mem),
+            ours_file: median(fil),
+            libsvm_h1: h1.map(|r| r.0),
+            libsvm_h0: h0.map(|r| r.0),
+            obj_ours: model.objective,
+            obj_libsvm: h1.map(|r| r.1),
+            nsv_ours: model.n_sv(),
+            nsv_libsvm: h1.map(|r| r.2),
+        });
+    }
+
+    if args.reuse_n > 0 && args.reuse_sets > 0 {
+        let n = args.reuse_n;
+        let pts = task_like_points(n, args.seed + 1000);
+        let sets: Vec<Vec<i8>> = (0..args.reuse_sets)
+            .map(|k| stage_labels(&pts, k))
+            .collect();
+        let mut files = Vec::new();
+        for (k, l) in sets.iter().enumerate() {
+            let f = dir.path().join(format!("reuse{k}.libsvm"));
+            let lab: Vec<f64> = l.iter().map(|&v| f64::from(v)).collect();
+            std::fs::write(&f, format_data(&pts, &lab)).map_err(io_err(&f))?;
+            files.push(f);
+        }
+        for warm in [false, true] {
+            let mut times = Vec::new();
+            let (mut obj, mut nsv) = (0.0, 0);
+            for _ in 0..reps {
+                let t = Instant::now();
+                let k = KernelMatrix::rbf(&pts, params.gamma)?;
+                let (mut o, mut s) = (0.0, 0);
+                let mut prev: Option<Vec<f64>> = None;
+                for l in &sets {
+                    let sol = solve(&k, l, &params, if warm { prev.as_deref() } else { None })?;
+                    o += sol.objective;
+                    s += sol.n_sv;
+                    prev = Some(sol.alpha);
+                }
+                times.push(t.elapsed().as_secs_f64());
+                (obj, nsv) = (o, s);
+            }
+            let t = median(times);
+            rows.push(BenchRow {
+                case: format!(
+                    "reuse x{}{}",
+                    args.reuse_sets,
+                    if warm { " warm" } else { "" }
+                ),
+                n,
+                ours_mem: t,
+                ours_file: f64::NAN,
+                libsvm_h1: None,
+                libsvm_h0: None,
+                obj_ours: obj,
+                obj_libsvm: None,
+                nsv_ours: nsv,
+                nsv_libsvm: None,
+            });
+        }
+        let h1 = time_libsvm(args, &files, &model_path, true);
+        let h0 = h1
+            .as_ref()
+            .and_then(|_| time_libsvm(args, &files, &model_path, false));
+        let len = rows.len();
+        for r in &mut rows[len - 2..] {
+            r.libsvm_h1 = h1.map(|v| v.0);
+            r.libsvm_h0 = h0.map(|v| v.0);
+            r.obj_libsvm = h1.map(|v| v.1);
+            r.nsv_libsvm = h1.map(|v| v.2);
+        }
+    }
+    print_table(&rows);
+    println!("load average at end: {}", loadavg().trim());
+    Ok(rows)
+}
+
+fn print_table(rows: &[BenchRow]) {
+    let ms = |v: f64| {
+        if v.is_nan() {
+            "-".to_owned()
+        } else {
+            format!("{:.1}", v * 1e3)
+        }
+    };
+    let opt = |v: Option<f64>| v.map_or("n/a".to_owned(), ms);
+    let ratio = |l: Option<f64>, ours: f64| match l {
+        Some(l) => format!("{:.2}x", l / ours),
+        None => "n/a".to_owned(),
+    };
+    println!(
+        "| case | n | ours mem (ms) | ours file (ms) | svm-train -h1 (ms) | speed-up vs -h1 | svm-train -h0 (ms) | speed-up vs -h0 | obj ours | obj LIBSVM | nSV ours | nSV LIBSVM |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        // File-to-file when we have it, else in memory (the reuse case).
+        let ours = if r.ours_file.is_nan() {
+            r.ours_mem
+        } else {
+            r.ours_file
+        };
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} |",
+            r.case,
+            r.n,
+            ms(r.ours_mem),
+            ms(r.ours_file),
+            opt(r.libsvm_h1),
+            ratio(r.libsvm_h1, ours),
+            opt(r.libsvm_h0),
+            ratio(r.libsvm_h0, ours),
+            r.obj_ours,
+            r.obj_libsvm.map_or("n/a".to_owned(), |v| format!("{v:.4}")),
+            r.nsv_ours,
+            r.nsv_libsvm.map_or("n/a".to_owned(), |v| v.to_string()),
+        );
+    }
+}
