@@ -112,7 +112,8 @@ pub fn exp_neg(x: f32) -> f32 {
     p = p * r + 8.333_452e-3;
     p = p * r + 4.166_579_6e-2;
     p = p * r + 1.666_666_5e-1;
-    p = p * r + 5.000_000_1e-1;
+    // Cephes writes 5.0000001e-1, which rounds to exactly 0.5 in f32.
+    p = p * r + 0.5;
     let y = p * (r * r) + r + 1.0;
     // k ∈ [−126, 0]: 2^k is a normal float built from its exponent bits.
     let scale = f32::from_bits((((k as i32) + 127) as u32) << 23);

@@ -296,13 +296,7 @@ pub fn wrap_angle(a: f32) -> f32 {
         a
     };
     // Rounding can leave −π (or a hair past π) after the correction.
-    if a <= -PI {
-        PI
-    } else if a > PI {
-        PI
-    } else {
-        a
-    }
+    if a <= -PI || a > PI { PI } else { a }
 }
 
 /// The point robot in the SPEC §1 arena.
