@@ -1,0 +1,301 @@
+//! svrl-firmware: the svrl policy running from flash on a Cortex-M4F.
+//!
+//! Built for `thumbv7em-none-eabihf` and run under QEMU's `mps2-an386`
+//! (see `firmware/README.md`). The program:
+//!
+//! 1. loads the model embedded in flash (`include_bytes!` of the file chosen
+//!    by `build.rs`, `SVRL_MODEL`, default `models/default.bin`) zero-copy
+//!    with [`Model::from_bytes`] and checks it fits [`NavWorld`];
+//! 2. for each policy (greedy, then the paper's rule with ε = 0.3) replays
+//!    `EPISODES` episodes with [`control::replay`] from a fresh
+//!    `NavWorld::new(NavConfig::default())` and a fresh
+//!    `SvrlRng::seed_from_u64(SEED)`, the trial cap of `NavConfig::default()`,
+//!    timing every decision on the FPGAIO counter ([`FpgaCounter`]);
+//! 3. prints over semihosting, integers only, one line per policy that the
+//!    host's replay must reproduce exactly
+//!    (`policy=… episodes=… successes=… total_steps=… max_steps=… action_hash=…`),
+//!    a `cost …` line per policy, and the RAM figures including the stack
+//!    high-water mark (the stack is painted by cortex-m-rt's `paint-stack`
+//!    before `main`);
+//! 4. exits QEMU with success, or with failure after printing why.
+//!
+//! No heap and no allocator. With the feature `panic-never` the panic
+//! handler calls a function that does not exist, so the release build only
+//! links if no panic is reachable anywhere in the firmware.
+#![no_std]
+#![no_main]
+
+use core::ptr;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use rand::SeedableRng;
+use svrl_core::control::{self, Clock};
+use svrl_core::{Model, NavConfig, NavWorld, Policy, SvrlRng};
+
+/// Build-time replay parameters (`SEED`, `EPISODES`), written by `build.rs`.
+mod config {
+    include!(concat!(env!("OUT_DIR"), "/config.rs"));
+}
+
+/// Size of the embedded model file in bytes.
+const MODEL_LEN: usize = include_bytes!(env!("SVRL_MODEL_PATH")).len();
+
+/// The model file, in flash, in its own output section `.svrl_model` (see
+/// `memory.x`) so that `llvm-size` shows code and model separately.
+#[unsafe(link_section = ".svrl_model")]
+static MODEL: [u8; MODEL_LEN] = *include_bytes!(env!("SVRL_MODEL_PATH"));
+
+/// The policies replayed, in order, with the names printed for them.
+const POLICIES: [(&str, Policy); 2] = [
+    ("greedy", Policy::Greedy),
+    ("paper", Policy::Paper { epsilon: 0.3 }),
+];
+
+/// Instructions per FPGAIO counter tick under `qemu -icount shift=0`
+/// (1 instruction = 1 ns of virtual time, counter at 25 MHz).
+const INSTR_PER_TICK: u64 = 40;
+
+/// The MPS2 FPGAIO free-running 32-bit counter (25 MHz), extended to 64 bits.
+///
+/// Under `-icount shift=0` one tick is exactly 40 instructions; without
+/// `-icount` the counter follows host time and the cost figures mean nothing.
+struct FpgaCounter {
+    last: u32,
+    wraps: u32,
+}
+
+impl FpgaCounter {
+    /// Address of the FPGAIO `COUNTER` register on MPS2 AN385/AN386.
+    const COUNTER: usize = 0x4002_8018;
+
+    fn read() -> u32 {
+        // SAFETY: an aligned, always-readable device register of this board;
+        // reading it has no side effect.
+        unsafe { ptr::read_volatile(Self::COUNTER as *const u32) }
+    }
+
+    fn new() -> Self {
+        Self {
+            last: Self::read(),
+            wraps: 0,
+        }
+    }
+}
+
+impl Clock for FpgaCounter {
+    #[inline]
+    fn now(&mut self) -> u64 {
+        let v = Self::read();
+        if v < self.last {
+            self.wraps = self.wraps.wrapping_add(1);
+        }
+        self.last = v;
+        (u64::from(self.wraps) << 32) | u64::from(v)
+    }
+}
+
+/// Decision-time statistics over one replay.
+#[derive(Default)]
+struct Stats {
+    decisions: u64,
+    ticks: u64,
+    max_ticks: u64,
+}
+
+impl Stats {
+    fn add(&mut self, ticks: u64) {
+        self.decisions += 1;
+        self.ticks = self.ticks.saturating_add(ticks);
+        self.max_ticks = self.max_ticks.max(ticks);
+    }
+}
+
+/// Mean ticks, in thousandths, between two back-to-back [`Clock::now`]
+/// calls: the timing overhead included in every `decision_ticks`.
+fn clock_overhead_milliticks(clock: &mut FpgaCounter) -> u64 {
+    const N: u64 = 4096;
+    let mut sum = 0u64;
+    for _ in 0..N {
+        let t0 = clock.now();
+        let t1 = clock.now();
+        sum = sum.wrapping_add(t1.wrapping_sub(t0));
+    }
+    sum * 1000 / N
+}
+
+/// Linker-script symbols (cortex-m-rt's `link.x`).
+mod layout {
+    unsafe extern "C" {
+        /// Top of the stack (end of RAM).
+        pub static _stack_start: u32;
+        /// Lowest address the stack may use (end of `.bss`/`.uninit`).
+        pub static _stack_end: u32;
+        /// Start of `.data` (start of RAM).
+        pub static __sdata: u32;
+    }
+}
+
+/// Static RAM (`.data` + `.bss` + `.uninit`) in bytes.
+fn static_ram_bytes() -> usize {
+    let start = &raw const layout::__sdata as usize;
+    let end = &raw const layout::_stack_end as usize;
+    end.saturating_sub(start)
+}
+
+/// The deepest stack use so far and the stack region's size, in bytes.
+///
+/// cortex-m-rt (`paint-stack`) fills `_stack_end.._stack_start` with
+/// [`cortex_m_rt::STACK_PAINT_VALUE`] before `main`. The scan goes up from
+/// the bottom to the first word that is no longer paint, never above the
+/// current stack pointer (everything from there up is in use).
+fn stack_high_water() -> (usize, usize) {
+    let top = &raw const layout::_stack_start as usize;
+    let bottom = &raw const layout::_stack_end as usize;
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut addr = bottom;
+    while addr < sp {
+        // SAFETY: `addr` is a word-aligned address inside the stack region,
+        // below the current stack pointer: RAM that no live object occupies.
+        let word = unsafe { ptr::read_volatile(addr as *const u32) };
+        if word != cortex_m_rt::STACK_PAINT_VALUE {
+            break;
+        }
+        addr += 4;
+    }
+    (top - addr, top - bottom)
+}
+
+#[entry]
+fn main() -> ! {
+    let status = if run() {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    };
+    debug::exit(status);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// The whole program; `false` after printing an error.
+fn run() -> bool {
+    // Read the model through an opaque reference, as if it had been flashed
+    // separately, so the compiler cannot specialise code for its contents.
+    let bytes: &[u8] = core::hint::black_box(&MODEL);
+    let model = match Model::from_bytes(bytes) {
+        Ok(m) => m,
+        Err(e) => {
+            hprintln!("error: model: {}", e);
+            return false;
+        }
+    };
+    if let Err(e) = control::check_model::<NavWorld>(&model) {
+        hprintln!("error: model: {}", e);
+        return false;
+    }
+    let nav = NavConfig::default();
+    hprintln!(
+        "svrl-firmware model_bytes={} support_vectors={} actions={} seed={} episodes={} cap={}",
+        bytes.len(),
+        model.total_support_vectors(),
+        model.n_actions(),
+        config::SEED,
+        config::EPISODES,
+        nav.trial_cap
+    );
+    let mut clock = FpgaCounter::new();
+    hprintln!(
+        "clock overhead_milliticks={} instr_per_tick={}",
+        clock_overhead_milliticks(&mut clock),
+        INSTR_PER_TICK
+    );
+    for (name, policy) in POLICIES {
+        let mut world = match NavWorld::new(nav) {
+            Ok(w) => w,
+            Err(e) => {
+                hprintln!("error: world: {}", e);
+                return false;
+            }
+        };
+        let mut rng = SvrlRng::seed_from_u64(config::SEED);
+        let mut stats = Stats::default();
+        let report = control::replay(
+            &mut world,
+            Some(&model),
+            policy,
+            &mut rng,
+            &mut clock,
+            config::EPISODES,
+            nav.trial_cap,
+            |_, rec, _| stats.add(rec.decision_ticks),
+        );
+        let r = match report {
+            Ok(r) => r,
+            Err(e) => {
+                hprintln!("error: replay {}: {}", name, e);
+                return false;
+            }
+        };
+        hprintln!(
+            "policy={} episodes={} successes={} total_steps={} max_steps={} action_hash={:016x}",
+            name,
+            r.episodes,
+            r.successes,
+            r.total_steps,
+            r.max_steps,
+            r.action_hash
+        );
+        let mean_instr = if stats.decisions == 0 {
+            0
+        } else {
+            stats.ticks.saturating_mul(INSTR_PER_TICK) / stats.decisions
+        };
+        hprintln!(
+            "cost policy={} decisions={} ticks_sum={} ticks_max={} instr_mean={} instr_max={}",
+            name,
+            stats.decisions,
+            stats.ticks,
+            stats.max_ticks,
+            mean_instr,
+            stats.max_ticks.saturating_mul(INSTR_PER_TICK)
+        );
+    }
+    let (hwm, region) = stack_high_water();
+    hprintln!(
+        "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
+        static_ram_bytes(),
+        hwm,
+        region
+    );
+    hprintln!("done");
+    true
+}
+
+/// Prints the panic over semihosting (without the `hprintln!` stream, which
+/// may be the thing that panicked) and exits QEMU with failure.
+#[cfg(not(feature = "panic-never"))]
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    use core::fmt::Write;
+    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+        let _ = writeln!(out, "panic: {info}");
+    }
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// Link-time panic freedom: this symbol is defined nowhere, so the release
+/// build fails to link if any call to the panic handler survives.
+#[cfg(feature = "panic-never")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+    unsafe extern "C" {
+        fn svrl_firmware_panic_is_reachable() -> !;
+    }
+    // SAFETY: never executed; the link fails if this is reachable.
+    unsafe { svrl_firmware_panic_is_reachable() }
+}
