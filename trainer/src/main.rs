@@ -1,6 +1,85 @@
-//! `trainer`: the command-line front end of svrl-trainer.
+//! `trainer`: the command-line front end of svrl-trainer (learn a policy,
+//! fit one from a log, inspect a model, LIBSVM-compatible SVM tools).
+
 use std::process::ExitCode;
 
+use clap::{Parser, Subcommand};
+use svrl_trainer::commands::{self, FitArgs, InspectArgs, LearnArgs};
+use svrl_trainer::svm::cli::{SvmPredictArgs, SvmTrainArgs, svm_predict, svm_train};
+
+/// svrl trainer: learn a robot policy with SVM state generalization.
+#[derive(Debug, Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Learn a policy on the navigation task and write the model.
+    Learn(LearnArgs),
+    /// Fit a model from a transition log (SPEC §5 CSV).
+    Fit(FitArgs),
+    /// Check a model file and show what is in it.
+    Inspect(InspectArgs),
+    /// Train a C-SVC (RBF) on a LIBSVM data file, like LIBSVM's svm-train.
+    SvmTrain(SvmTrainArgs),
+    /// Predict with a model from svm-train, like LIBSVM's svm-predict.
+    SvmPredict(SvmPredictArgs),
+}
+
+fn print_json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string(v)?);
+    Ok(())
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Learn(args) => {
+            let s = commands::learn(&args)?;
+            if args.json {
+                print_json(&s)?;
+            } else {
+                println!("{}", s.render());
+            }
+        }
+        Command::Fit(args) => {
+            let s = commands::fit(&args)?;
+            if args.json {
+                print_json(&s)?;
+            } else {
+                println!(
+                    "{} rows, {} transitions kept, support vectors {:?}, model {} ({} bytes)",
+                    s.rows,
+                    s.transitions,
+                    s.support_vectors_per_action,
+                    s.model.display(),
+                    s.model_bytes
+                );
+            }
+        }
+        Command::Inspect(args) => {
+            let r = commands::inspect(&args)?;
+            if args.json {
+                print_json(&r)?;
+            } else {
+                println!("{}", r.render());
+            }
+        }
+        Command::SvmTrain(args) => svm_train(&args)?,
+        Command::SvmPredict(args) => svm_predict(&args)?,
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
-    ExitCode::SUCCESS
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

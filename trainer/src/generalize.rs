@@ -1,0 +1,127 @@
+//! State generalization (SPEC §2, paper §4.3): one SVM `g_k` per action on
+//! "does the value rise after this action", from the value indices of
+//! [`crate::value`]. The four `g_k` are the deployed policy model.
+//!
+//! For a transition of action `k` with `v = v(s)` and `v' = v(s')`
+//! (`v' = −1` for a goal):
+//! positive if both exist and `v > v'`, or `v` is none and `v'` exists;
+//! negative if both exist and `v ≤ v'`, or `v` exists and `v'` is none;
+//! left out if both are none. An action with no data, or with one class only,
+//! gets the constant decision ±1 (SPEC §3).
+
+use rayon::prelude::*;
+use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
+
+use crate::data::{DIM, Dataset};
+use crate::kernels::KernelCache;
+use crate::svm::{SvmError, SvmParams, solve_subset};
+use crate::value::Values;
+
+/// The generalization label of one transition (`None`: left out).
+pub fn label(v: Option<u32>, v2: Option<i32>) -> Option<i8> {
+    match (v, v2) {
+        (Some(v), Some(v2)) => Some(if i64::from(v) > i64::from(v2) { 1 } else { -1 }),
+        (None, Some(_)) => Some(1),
+        (Some(_), None) => Some(-1),
+        (None, None) => None,
+    }
+}
+
+/// One trained `g_k` in f64, before conversion to the model file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenSvm {
+    /// Support vectors, row-major.
+    pub support_vectors: Vec<f64>,
+    /// `α_i y_i`.
+    pub coefs: Vec<f64>,
+    /// Bias b.
+    pub bias: f64,
+    /// Training points used (labelled transitions).
+    pub n_train: usize,
+    /// Positive labels among them.
+    pub n_pos: usize,
+}
+
+/// Trains every `g_k`.
+pub fn generalize(
+    data: &Dataset,
+    cache: &KernelCache,
+    values: &Values,
+    svm: &SvmParams,
+) -> Result<Vec<GenSvm>, SvmError> {
+    let all = data.transitions();
+    (0..data.n_actions())
+        .into_par_iter()
+        .map(|k| {
+            let ids = data.of_action(k);
+            let mut local = Vec::new();
+            let mut labels = Vec::new();
+            for (c, &i) in ids.iter().enumerate() {
+                if let Some(y) = label(values.v_s[i], values.v_s2[i]) {
+                    local.push(c);
+                    labels.push(y);
+                }
+            }
+            let n_pos = labels.iter().filter(|&&y| y > 0).count();
+            if labels.is_empty() {
+                return Ok(GenSvm {
+                    support_vectors: Vec::new(),
+                    coefs: Vec::new(),
+                    bias: -1.0,
+                    n_train: 0,
+                    n_pos: 0,
+                });
+            }
+            let sol = solve_subset(cache.gen_kernel(k), &local, &labels, svm, None)?;
+            let mut support_vectors = Vec::with_capacity(sol.n_sv * DIM);
+            let mut coefs = Vec::with_capacity(sol.n_sv);
+            for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(&labels) {
+                if a > 0.0 {
+                    support_vectors.extend(all[ids[c]].s.iter().map(|&x| f64::from(x)));
+                    coefs.push(a * f64::from(y));
+                }
+            }
+            Ok(GenSvm {
+                support_vectors,
+                coefs,
+                bias: sol.bias,
+                n_train: labels.len(),
+                n_pos,
+            })
+        })
+        .collect()
+}
+
+/// The deployable model file spec for trained `g_k`.
+pub fn model_spec(gens: &[GenSvm], gamma: f64, params: TrainParams) -> ModelSpec {
+    ModelSpec {
+        dim: DIM,
+        params,
+        actions: gens
+            .iter()
+            .map(|g| ActionSpec {
+                gamma: gamma as f32,
+                bias: g.bias as f32,
+                support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
+                coefs: g.coefs.iter().map(|&x| x as f32).collect(),
+            })
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::label;
+
+    #[test]
+    fn labels_follow_the_spec_table() {
+        assert_eq!(label(Some(3), Some(2)), Some(1));
+        assert_eq!(label(Some(0), Some(-1)), Some(1));
+        assert_eq!(label(Some(2), Some(2)), Some(-1));
+        assert_eq!(label(Some(1), Some(4)), Some(-1));
+        assert_eq!(label(None, Some(5)), Some(1));
+        assert_eq!(label(None, Some(-1)), Some(1));
+        assert_eq!(label(Some(0), None), Some(-1));
+        assert_eq!(label(None, None), None);
+    }
+}

@@ -1,0 +1,155 @@
+//! Staged value estimation (SPEC §2, paper §4.2).
+//!
+//! Stage 0 labels `s_i` positive iff `s'_i` is a goal and trains `f_{0,k}`
+//! per action; `S_0 = ∪_k {f_{0,k} > 0}`. Stage `j` labels `s_i` positive if
+//! it was positive before (labels are sticky) or `s'_i ∈ S_{j−1}`, trains
+//! `f_{j,k}` and forms `S_j`. The value index of a state is the first stage
+//! whose set holds it.
+//!
+//! Exact shortcuts, none of which changes the result:
+//! * a label is positive at stage `j` iff `s'_i` is a goal or `v(s'_i) < j`,
+//!   so only points whose value is still unknown are ever evaluated;
+//! * an action whose labels did not change keeps its SVM (same labels, same
+//!   solution), and when no label changes at all every later stage would be
+//!   identical, so the stages stop;
+//! * an action whose labels changed is warm-started from its previous
+//!   stage's alphas (positives only grow), and still solved to the same
+//!   KKT tolerance.
+
+use rayon::prelude::*;
+
+use crate::data::Dataset;
+use crate::kernels::KernelCache;
+use crate::svm::{Solution, SvmError, SvmParams, solve};
+
+/// The value indices of all evaluation points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Values {
+    /// `v(s_i)` per transition (`None`: in no set).
+    pub v_s: Vec<Option<u32>>,
+    /// `v(s'_i)` per transition; `Some(-1)` for a goal `s'`.
+    pub v_s2: Vec<Option<i32>>,
+    /// Stages actually trained (≤ m).
+    pub stages: usize,
+    /// SVM trainings performed (actions × stages, minus the ones reused).
+    pub fits: usize,
+}
+
+struct ActionState {
+    labels: Vec<i8>,
+    solution: Option<Solution>,
+    /// `(local index, α_i y_i)` of the support vectors.
+    sv: Vec<(usize, f64)>,
+    bias: f64,
+}
+
+/// Runs up to `m` stages on `data` (whose kernels are in `cache`, updated).
+pub fn estimate(
+    data: &Dataset,
+    cache: &KernelCache,
+    m: usize,
+    svm: &SvmParams,
+) -> Result<Values, SvmError> {
+    let all = data.transitions();
+    let n = all.len();
+    let n_actions = data.n_actions();
+    // v of every evaluation point X (2i: s_i, 2i+1: s'_i).
+    let mut v: Vec<Option<u32>> = vec![None; 2 * n];
+    let mut states: Vec<ActionState> = (0..n_actions)
+        .map(|_| ActionState {
+            labels: Vec::new(),
+            solution: None,
+            sv: Vec::new(),
+            bias: -1.0,
+        })
+        .collect();
+    let mut stages = 0;
+    let mut fits = 0;
+    for j in 0..m {
+        let mut changed = false;
+        let new_labels: Vec<Vec<i8>> = (0..n_actions)
+            .map(|k| {
+                data.of_action(k)
+                    .iter()
+                    .map(|&i| {
+                        let pos = all[i].goal || v[2 * i + 1].is_some();
+                        if pos { 1 } else { -1 }
+                    })
+                    .collect()
+            })
+            .collect();
+        let todo: Vec<usize> = (0..n_actions)
+            .filter(|&k| j == 0 || new_labels[k] != states[k].labels)
+            .collect();
+        changed |= !todo.is_empty();
+        if j > 0 && !changed {
+            break;
+        }
+        let solved: Vec<(usize, Result<Option<Solution>, SvmError>)> = todo
+            .par_iter()
+            .map(|&k| {
+                let labels = &new_labels[k];
+                if labels.is_empty() {
+                    return (k, Ok(None));
+                }
+                let warm = states[k].solution.as_ref().map(|s| s.alpha.as_slice());
+                (k, solve(cache.value_kernel(k), labels, svm, warm).map(Some))
+            })
+            .collect();
+        fits += solved.len();
+        for (k, sol) in solved {
+            let st = &mut states[k];
+            st.labels = new_labels[k].clone();
+            match sol? {
+                Some(sol) => {
+                    st.sv = sol
+                        .coefficients(&st.labels)
+                        .into_iter()
+                        .enumerate()
+                        .filter(|(_, c)| *c != 0.0)
+                        .collect();
+                    st.bias = sol.bias;
+                    st.solution = Some(sol);
+                }
+                None => {
+                    st.sv.clear();
+                    st.bias = -1.0;
+                    st.solution = None;
+                }
+            }
+        }
+        stages = j + 1;
+        // Membership in S_j of every point whose value is still unknown.
+        let states_ref = &states;
+        let hits: Vec<usize> = (0..2 * n)
+            .into_par_iter()
+            .filter(|&x| v[x].is_none())
+            .filter(|&x| {
+                states_ref.iter().enumerate().any(|(k, st)| {
+                    let row = cache.eval_row(k, x);
+                    let f: f64 = st.sv.iter().map(|&(c, a)| a * row[c]).sum::<f64>() + st.bias;
+                    f > 0.0
+                })
+            })
+            .collect();
+        for x in hits {
+            v[x] = Some(j as u32);
+        }
+    }
+    let v_s = (0..n).map(|i| v[2 * i]).collect();
+    let v_s2 = (0..n)
+        .map(|i| {
+            if all[i].goal {
+                Some(-1)
+            } else {
+                v[2 * i + 1].map(|j| j as i32)
+            }
+        })
+        .collect();
+    Ok(Values {
+        v_s,
+        v_s2,
+        stages,
+        fits,
+    })
+}
