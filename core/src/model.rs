@@ -24,7 +24,7 @@
 //! Every check happens once, at load: magic, version, flags, length, CRC,
 //! postcard structure, no trailing bytes, dimension and action count in
 //! range, byte lengths consistent with `n_sv` and `dim`, every float finite,
-//! `gamma > 0`. After a successful load, evaluating decisions cannot fail
+//! `gamma > 0`, coefficients small enough that no decision value overflows. After a successful load, evaluating decisions cannot fail
 //! except on an invalid observation.
 
 use core::fmt;
@@ -130,6 +130,12 @@ pub enum ModelError {
         /// Action index.
         action: usize,
     },
+    /// An action's coefficients and bias are so large (Σ|coef| + |b| near
+    /// `f32::MAX`) that a decision value could overflow to ±∞ or NaN.
+    DecisionOverflow {
+        /// Action index.
+        action: usize,
+    },
     /// The model does not fit in the output (writer only).
     TooLarge,
 }
@@ -194,6 +200,10 @@ impl fmt::Display for ModelError {
                 f.write_str("training parameters: a value is NaN or infinite")
             }
             Self::BadGamma { action } => write!(f, "action {action}: kernel gamma must be > 0"),
+            Self::DecisionOverflow { action } => write!(
+                f,
+                "action {action}: coefficients and bias are so large that a decision value could overflow"
+            ),
             Self::TooLarge => f.write_str("model too large for the format"),
         }
     }
@@ -431,7 +441,7 @@ impl<'a> Model<'a> {
             return Err(ModelError::CrcMismatch { stored, computed });
         }
         let (body, rest) = postcard::take_from_bytes::<ModelBody<'a>>(payload)
-            .map_err(|_| ModelError::Malformed)?;
+            .map_err(|_| too_many_actions(payload).unwrap_or(ModelError::Malformed))?;
         if !rest.is_empty() {
             return Err(ModelError::TrailingBytes { count: rest.len() });
         }
@@ -511,6 +521,16 @@ impl<'a> Model<'a> {
     }
 }
 
+/// When the body does not decode, tells whether that is because it declares
+/// more actions than [`MAX_ACTIONS`] (the fixed-capacity vector refuses them).
+fn too_many_actions(payload: &[u8]) -> Option<ModelError> {
+    let (_, rest) = postcard::take_from_bytes::<(u8, TrainParams)>(payload).ok()?;
+    // The sequence length is a varint, the same encoding as a u64's.
+    let (count, _) = postcard::take_from_bytes::<u64>(rest).ok()?;
+    let count = usize::try_from(count).unwrap_or(usize::MAX);
+    (count > MAX_ACTIONS).then_some(ModelError::BadActionCount { count })
+}
+
 fn check_action<'a>(
     k: usize,
     dim: usize,
@@ -546,6 +566,19 @@ fn check_action<'a>(
     }
     if gamma <= 0.0 {
         return Err(ModelError::BadGamma { action: k });
+    }
+    // Each kernel value is in [0, 1], so |f(x)| ≤ Σ|coef| + |b| exactly; each
+    // of the at most n + 8 rounded additions of the evaluation can grow a
+    // partial sum by a factor (1 + 2^-24). Bound that in f64 with margin
+    // (2^-23 per addition) so no decision value can overflow f32.
+    let magnitude = coef
+        .chunks_exact(4)
+        .map(|c| f64::from(libm::fabsf(le_f32(c))))
+        .sum::<f64>()
+        + f64::from(libm::fabsf(bias));
+    let growth = libm::exp((n as f64 + 8.0) * f64::from(f32::EPSILON));
+    if !(magnitude * growth <= f64::from(f32::MAX)) {
+        return Err(ModelError::DecisionOverflow { action: k });
     }
     Ok(ActionSvm {
         gamma,
