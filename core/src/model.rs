@@ -577,7 +577,8 @@ fn check_action<'a>(
         .sum::<f64>()
         + f64::from(libm::fabsf(bias));
     let growth = libm::exp((n as f64 + 8.0) * f64::from(f32::EPSILON));
-    if !(magnitude * growth <= f64::from(f32::MAX)) {
+    let bound = magnitude * growth;
+    if bound.is_nan() || bound > f64::from(f32::MAX) {
         return Err(ModelError::DecisionOverflow { action: k });
     }
     Ok(ActionSvm {
