@@ -343,12 +343,20 @@ fn non_finite_values_are_rejected() {
             );
         }
         // A training parameter.
-        let mut p = TrainParams::default();
-        p.d_th = bad;
-        assert_eq!(
-            load_body(4, &p, &[raw_action(1)]),
-            Err(ModelError::NonFinite { action: None })
-        );
+        for field in 0..5 {
+            let mut p = TrainParams::default();
+            *[
+                &mut p.sigma_value,
+                &mut p.sigma_gen,
+                &mut p.c,
+                &mut p.epsilon,
+                &mut p.d_th,
+            ][field] = bad;
+            assert_eq!(
+                load_body(4, &p, &[raw_action(1)]),
+                Err(ModelError::NonFinite { action: None })
+            );
+        }
     }
 }
 
