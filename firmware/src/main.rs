@@ -28,10 +28,34 @@
 use core::ptr;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::debug;
 use rand::SeedableRng;
-use svrl_core::control::{self, Clock};
-use svrl_core::{Model, NavConfig, NavWorld, Policy, SvrlRng};
+use svrl_core::control::{self, Clock, ControlError};
+use svrl_core::{Model, NavConfig, NavWorld, ObservationError, Policy, SvrlRng};
+
+/// Prints one line to the host's stdout over semihosting: `hprintln!`,
+/// except in the `panic-never` build, where it writes to the semihosting
+/// stream directly ([`raw_println`]): `hprintln!` keeps its stream in a
+/// `RefCell` whose borrow check is the one panic left in the firmware.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        #[cfg(not(feature = "panic-never"))]
+        cortex_m_semihosting::hprintln!($($arg)*);
+        #[cfg(feature = "panic-never")]
+        raw_println(format_args!($($arg)*));
+    }};
+}
+
+/// `println!` over a freshly opened semihosting stdout, without the
+/// `RefCell` of `hprintln!` (used by the `panic-never` build).
+#[cfg(feature = "panic-never")]
+fn raw_println(args: core::fmt::Arguments<'_>) {
+    use core::fmt::Write;
+    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+        let _ = out.write_fmt(args);
+        let _ = out.write_str("\n");
+    }
+}
 
 /// Build-time replay parameters (`SEED`, `EPISODES`), written by `build.rs`.
 mod config {
@@ -187,26 +211,30 @@ fn run() -> bool {
     let model = match Model::from_bytes(bytes) {
         Ok(m) => m,
         Err(e) => {
-            hprintln!("error: model: {}", e);
+            say!("error: model: {}", e);
             return false;
         }
     };
     if let Err(e) = control::check_model::<NavWorld>(&model) {
-        hprintln!("error: model: {}", e);
+        report_control_error("check", &e);
         return false;
     }
+    // Opaque, like settings read at run time: a constant episode count would
+    // let the compiler unroll the episode loop and distort the code size.
+    let seed = core::hint::black_box(config::SEED);
+    let episodes = core::hint::black_box(config::EPISODES);
     let nav = NavConfig::default();
-    hprintln!(
+    say!(
         "svrl-firmware model_bytes={} support_vectors={} actions={} seed={} episodes={} cap={}",
         bytes.len(),
         model.total_support_vectors(),
         model.n_actions(),
-        config::SEED,
-        config::EPISODES,
+        seed,
+        episodes,
         nav.trial_cap
     );
     let mut clock = FpgaCounter::new();
-    hprintln!(
+    say!(
         "clock overhead_milliticks={} instr_per_tick={}",
         clock_overhead_milliticks(&mut clock),
         INSTR_PER_TICK
@@ -215,11 +243,11 @@ fn run() -> bool {
         let mut world = match NavWorld::new(nav) {
             Ok(w) => w,
             Err(e) => {
-                hprintln!("error: world: {}", e);
+                say!("error: world: {}", e);
                 return false;
             }
         };
-        let mut rng = SvrlRng::seed_from_u64(config::SEED);
+        let mut rng = SvrlRng::seed_from_u64(seed);
         let mut stats = Stats::default();
         let report = control::replay(
             &mut world,
@@ -227,18 +255,18 @@ fn run() -> bool {
             policy,
             &mut rng,
             &mut clock,
-            config::EPISODES,
+            episodes,
             nav.trial_cap,
             |_, rec, _| stats.add(rec.decision_ticks),
         );
         let r = match report {
             Ok(r) => r,
             Err(e) => {
-                hprintln!("error: replay {}: {}", name, e);
+                report_control_error(name, &e);
                 return false;
             }
         };
-        hprintln!(
+        say!(
             "policy={} episodes={} successes={} total_steps={} max_steps={} action_hash={:016x}",
             name,
             r.episodes,
@@ -247,12 +275,12 @@ fn run() -> bool {
             r.max_steps,
             r.action_hash
         );
-        let mean_instr = if stats.decisions == 0 {
-            0
-        } else {
-            stats.ticks.saturating_mul(INSTR_PER_TICK) / stats.decisions
-        };
-        hprintln!(
+        let mean_instr = stats
+            .ticks
+            .saturating_mul(INSTR_PER_TICK)
+            .checked_div(stats.decisions)
+            .unwrap_or(0);
+        say!(
             "cost policy={} decisions={} ticks_sum={} ticks_max={} instr_mean={} instr_max={}",
             name,
             stats.decisions,
@@ -263,14 +291,54 @@ fn run() -> bool {
         );
     }
     let (hwm, region) = stack_high_water();
-    hprintln!(
+    say!(
         "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
         static_ram_bytes(),
         hwm,
         region
     );
-    hprintln!("done");
+    say!("done");
     true
+}
+
+/// Prints why the model check (`what` = "check") or a replay (`what` = the
+/// policy's name) failed. Integers only: the errors' `Display` would
+/// print an f32 (the offending observation component), which alone pulls
+/// ~12 KiB of float formatting into flash.
+fn report_control_error(what: &str, e: &ControlError) {
+    match e {
+        ControlError::Observation(ObservationError::WrongLength { found, expected }) => say!(
+            "error: {}: invalid observation: {} components, the model expects {}",
+            what,
+            found,
+            expected
+        ),
+        ControlError::Observation(ObservationError::NotFinite { index }) => say!(
+            "error: {}: invalid observation: component {} is NaN or infinite",
+            what,
+            index
+        ),
+        ControlError::Observation(ObservationError::OutOfRange { index, .. }) => say!(
+            "error: {}: invalid observation: component {} is out of range",
+            what,
+            index
+        ),
+        ControlError::World(w) => say!("error: {}: {}", what, w),
+        ControlError::ModelMismatch {
+            model_dim,
+            world_dim,
+            model_actions,
+            world_actions,
+        } => say!(
+            "error: {}: model does not fit the world: model has dimension {} and {} actions, the world {} and {}",
+            what,
+            model_dim,
+            model_actions,
+            world_dim,
+            world_actions
+        ),
+        _ => say!("error: {}: control loop error", what),
+    }
 }
 
 /// Prints the panic over semihosting (without the `hprintln!` stream, which

@@ -63,9 +63,7 @@ pub fn teacher(obs: &[f32; 4]) -> usize {
     let near = d2 < 0.7;
     if near && t2.abs() < 0.4 * PI {
         if t2 > 0.0 { 3 } else { 2 }
-    } else if near && t2.abs() <= 0.6 * PI && (t1 > 0.0) == (t2 > 0.0) {
-        0
-    } else if t1.abs() < 0.1 * PI {
+    } else if (near && t2.abs() <= 0.6 * PI && (t1 > 0.0) == (t2 > 0.0)) || t1.abs() < 0.1 * PI {
         0
     } else if t1 > 0.0 {
         2
@@ -147,7 +145,10 @@ pub fn parse_flags(
             return Err(format!("unexpected argument {a:?}"));
         };
         if !known.contains(&name) {
-            return Err(format!("unknown flag --{name} (known: {})", known.join(", ")));
+            return Err(format!(
+                "unknown flag --{name} (known: {})",
+                known.join(", ")
+            ));
         }
         let v = args
             .next()
@@ -168,8 +169,6 @@ where
 {
     match flags.iter().rev().find(|(n, _)| n == name) {
         None => Ok(default),
-        Some((_, v)) => v
-            .parse()
-            .map_err(|e| format!("--{name} {v:?}: {e}")),
+        Some((_, v)) => v.parse().map_err(|e| format!("--{name} {v:?}: {e}")),
     }
 }
