@@ -1,2 +1,349 @@
-//! `firmware-sim`: replays an svrl model through svrl-core alone.
-fn main() {}
+//! `firmware-sim`: runs an svrl model through svrl-core alone, exactly as the
+//! firmware does, on the host.
+//!
+//! ```text
+//! firmware-sim replay --model model.bin [--episodes 100] [--seed 1]
+//!     [--policy greedy|paper] [--epsilon 0.3] [--hz 50] [--trace trace.csv]
+//!     [--trial-cap 3000] [--step 0.1] [--heading random|north] [--json]
+//! firmware-sim replay --model model.bin --observations obs.csv
+//!     [--policy greedy|paper] [--epsilon 0.3] [--seed 1] [--json]
+//! ```
+//!
+//! The model file is read into one byte buffer and loaded zero-copy with
+//! [`svrl_core::Model::from_bytes`], then checked against the navigation world
+//! with [`svrl_core::control::check_model`], as on the chip.
+//!
+//! * Closed loop (no `--observations`, [`replay`]): the episodes run through
+//!   [`svrl_core::control::replay`] with one `SvrlRng::seed_from_u64(seed)`,
+//!   `NavWorld::new(NavConfig::default())` and the default trial cap, so the
+//!   reported `action_hash` equals the firmware's bit for bit.
+//! * Open loop (`--observations`, [`open_loop`]): the decision values and the
+//!   action for each recorded observation.
+//!
+//! Every failure (unreadable or corrupt model, bad CSV row, invalid
+//! observation, bad flag) ends the program with a non-zero exit status and
+//! one `error: …` line on stderr: 2 for command-line errors, 1 otherwise.
+
+mod clock;
+mod model_file;
+mod observations;
+mod open_loop;
+mod replay;
+mod trace;
+
+use std::f32::consts::FRAC_PI_2;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use svrl_core::world::StartHeading;
+use svrl_core::{NavConfig, Policy};
+
+/// ε of the paper's rule when `--policy paper` is given without `--epsilon`
+/// (SPEC §2: 0.3, the value the firmware replays).
+pub const DEFAULT_EPSILON: f32 = 0.3;
+
+/// Command line of `firmware-sim`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "firmware-sim",
+    version,
+    about = "Runs an svrl model through svrl-core alone, in the fixed-step loop, as the firmware would."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Replay a model: closed loop in the navigation world (default), or open
+    /// loop over recorded observations (`--observations`).
+    ///
+    /// Closed loop prints episodes, successes, steps, decision time per step,
+    /// deadline misses at `--hz`, support vectors and the action hash; the last
+    /// line is the firmware's own report line (`policy=… action_hash=…`), so it
+    /// can be compared verbatim with the chip's output.
+    ///
+    /// Open loop prints a CSV header `row,g0,…,g{n-1},action` and one line per
+    /// observation row (row 1 = the first line after the header).
+    Replay(ReplayArgs),
+}
+
+/// Flags of `firmware-sim replay`.
+#[derive(Debug, Args)]
+struct ReplayArgs {
+    /// Model file (svrl model format, as written by the trainer).
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+
+    /// Open loop: CSV of observations with a header naming the columns
+    /// `d1,th1,d2,th2` (any order; other columns are ignored, so a
+    /// `--trace` file can be fed back).
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = ["episodes", "hz", "trace", "trial_cap", "step", "heading"]
+    )]
+    observations: Option<PathBuf>,
+
+    /// Episodes to run (closed loop), at least 1.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+    episodes: u32,
+
+    /// Seed of the one generator (`SvrlRng::seed_from_u64`) that draws start
+    /// states and the policy's random choices.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+
+    /// Action selection: `greedy` (largest decision value) or `paper`
+    /// (ε-random among the actions with a positive decision value).
+    #[arg(long, value_enum, default_value_t = PolicyKind::Greedy)]
+    policy: PolicyKind,
+
+    /// ε of `--policy paper`, in [0, 1] (default 0.3). Rejected with
+    /// `--policy greedy`, which has no randomness.
+    #[arg(long)]
+    epsilon: Option<f32>,
+
+    /// Control rate in Hz: a decision longer than 1/hz seconds counts as a
+    /// deadline miss. Finite and > 0.
+    #[arg(long, default_value_t = 50.0, value_parser = parse_hz)]
+    hz: f64,
+
+    /// Write every step to this CSV file (atomically: temp file + rename).
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+
+    /// Steps after which an episode fails (default: the SPEC's trial cap).
+    #[arg(
+        long,
+        default_value_t = NavConfig::default().trial_cap,
+        value_parser = clap::value_parser!(u32).range(1..)
+    )]
+    trial_cap: u32,
+
+    /// Length of an advance/retreat (default: the SPEC's step).
+    #[arg(long, default_value_t = NavConfig::default().step, value_parser = parse_step)]
+    step: f32,
+
+    /// Start heading: uniformly random (the SPEC's choice) or always north.
+    #[arg(long, value_enum, default_value_t = HeadingKind::Random)]
+    heading: HeadingKind,
+
+    /// Print the report as one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `--policy`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PolicyKind {
+    /// The largest decision value, ties to the lowest index; deterministic.
+    Greedy,
+    /// The paper's rule (SPEC §2, §4.4) with ε = `--epsilon`.
+    Paper,
+}
+
+/// `--heading`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum HeadingKind {
+    /// Uniform in (−π, π].
+    Random,
+    /// Fixed π/2.
+    North,
+}
+
+fn parse_hz(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be finite and greater than 0, got {v}"))
+    }
+}
+
+fn parse_step(s: &str) -> Result<f32, String> {
+    let v: f32 = s.trim().parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be finite and greater than 0, got {v}"))
+    }
+}
+
+impl ReplayArgs {
+    /// The checked policy (`Policy::paper` validates ε).
+    fn policy(&self) -> anyhow::Result<Policy> {
+        match (self.policy, self.epsilon) {
+            (PolicyKind::Greedy, None) => Ok(Policy::Greedy),
+            (PolicyKind::Greedy, Some(_)) => {
+                bail!("--epsilon only applies to --policy paper (greedy has no randomness)")
+            }
+            (PolicyKind::Paper, eps) => {
+                Policy::paper(eps.unwrap_or(DEFAULT_EPSILON)).context("--epsilon")
+            }
+        }
+    }
+
+    /// The world's constants: the SPEC's defaults with the flags applied.
+    fn nav_config(&self) -> NavConfig {
+        NavConfig {
+            trial_cap: self.trial_cap,
+            step: self.step,
+            start_heading: match self.heading {
+                HeadingKind::Random => StartHeading::Random,
+                HeadingKind::North => StartHeading::Fixed(FRAC_PI_2),
+            },
+            ..NavConfig::default()
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Replay(args) => {
+            let policy = args.policy()?;
+            let bytes = model_file::read(&args.model)?;
+            let model = model_file::load(&args.model, &bytes)?;
+            let stdout = &mut std::io::stdout().lock();
+            if let Some(obs_path) = &args.observations {
+                let opts = open_loop::Options {
+                    policy,
+                    seed: args.seed,
+                };
+                let out = open_loop::run(&model, obs_path, &opts)?;
+                if args.json {
+                    open_loop::write_json(stdout, &args.model, &opts, &out)?;
+                } else {
+                    open_loop::write_csv(stdout, &out)?;
+                }
+            } else {
+                let opts = replay::Options {
+                    episodes: args.episodes,
+                    seed: args.seed,
+                    policy,
+                    hz: args.hz,
+                    nav: args.nav_config(),
+                    trace: args.trace.clone(),
+                };
+                let report = replay::run(&model, &args.model, bytes.len(), &opts)?;
+                if args.json {
+                    replay::write_json(stdout, &report)?;
+                } else {
+                    replay::write_text(stdout, &report)?;
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The first line of a clap error, without its `error: ` prefix.
+fn clap_error_line(e: &clap::Error) -> String {
+    let rendered = e.render().to_string();
+    let line = rendered
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("invalid command line");
+    line.strip_prefix("error: ").unwrap_or(line).to_string()
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            return match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    let _ = e.print();
+                    ExitCode::SUCCESS
+                }
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    ExitCode::from(2)
+                }
+                _ => {
+                    eprintln!(
+                        "error: {} (see `firmware-sim replay --help`)",
+                        clap_error_line(&e)
+                    );
+                    ExitCode::from(2)
+                }
+            };
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // `{:#}` joins the context chain on one line; no message contains
+            // a newline, so this is exactly one line.
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn epsilon_rules() {
+        let parse = |args: &[&str]| {
+            let mut v = vec!["firmware-sim", "replay", "--model", "m.bin"];
+            v.extend_from_slice(args);
+            match Cli::try_parse_from(v) {
+                Ok(Cli {
+                    command: Command::Replay(a),
+                }) => a,
+                Err(e) => panic!("{e}"),
+            }
+        };
+        assert_eq!(parse(&[]).policy().ok(), Some(Policy::Greedy));
+        assert_eq!(
+            parse(&["--policy", "paper"]).policy().ok(),
+            Some(Policy::Paper { epsilon: 0.3 })
+        );
+        assert!(
+            parse(&["--policy", "paper", "--epsilon", "1.5"])
+                .policy()
+                .is_err()
+        );
+        assert!(parse(&["--epsilon", "0.1"]).policy().is_err());
+        let nav = parse(&["--heading", "north", "--step", "0.2", "--trial-cap", "7"]).nav_config();
+        assert_eq!(nav.start_heading, StartHeading::Fixed(FRAC_PI_2));
+        assert_eq!(nav.step, 0.2);
+        assert_eq!(nav.trial_cap, 7);
+        assert_eq!(parse(&[]).nav_config(), NavConfig::default());
+    }
+
+    #[test]
+    fn bad_flags_are_rejected_by_the_parser() {
+        for args in [
+            &["--episodes", "0"][..],
+            &["--hz", "0"],
+            &["--hz", "-5"],
+            &["--hz", "inf"],
+            &["--hz", "NaN"],
+            &["--step", "0"],
+            &["--trial-cap", "0"],
+            &["--policy", "random"],
+            &["--observations", "o.csv", "--episodes", "3"],
+        ] {
+            let mut v = vec!["firmware-sim", "replay", "--model", "m.bin"];
+            v.extend_from_slice(args);
+            let e = Cli::try_parse_from(v).expect_err("must be rejected");
+            assert!(!clap_error_line(&e).is_empty());
+        }
+    }
+}

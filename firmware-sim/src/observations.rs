@@ -1,0 +1,232 @@
+//! The observation CSV of the open loop.
+//!
+//! Format:
+//!
+//! * The first non-blank line is a header of comma-separated column names.
+//!   It must name each of [`COLUMNS`] (`d1,th1,d2,th2`) exactly once, in any
+//!   order; **other columns are ignored**, so a `--trace` file (which has
+//!   `episode,step,d1,th1,d2,th2,…`) is a valid observation file.
+//! * Every other non-blank line is a row with exactly as many fields as the
+//!   header. The four observation fields are parsed as f32 (Rust syntax:
+//!   plain decimal or exponent notation; `NaN`/`inf` parse, and are then
+//!   rejected by the model's observation check, not here). The ignored
+//!   fields are not parsed.
+//! * Fields are trimmed of spaces; `\r\n` line ends are accepted; blank
+//!   lines are skipped; quoting is not supported (no field of this format
+//!   needs it).
+//!
+//! Errors name the 1-based line number and the field.
+
+use thiserror::Error;
+
+/// The observation columns, in observation order `(d1, θ1, d2, θ2)`.
+pub const COLUMNS: [&str; 4] = ["d1", "th1", "d2", "th2"];
+
+/// One parsed observation row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObservationRow {
+    /// 1-based line number in the file.
+    pub line: usize,
+    /// `(d1, θ1, d2, θ2)`.
+    pub values: [f32; 4],
+}
+
+/// Why an observation file was rejected.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CsvError {
+    /// The file has no header line.
+    #[error("the file is empty (expected a header with the columns d1,th1,d2,th2)")]
+    Empty,
+    /// The header does not name a required column.
+    #[error("line {line}: the header has no column `{column}` (it needs d1,th1,d2,th2)")]
+    MissingColumn {
+        /// Line of the header.
+        line: usize,
+        /// The missing column.
+        column: &'static str,
+    },
+    /// The header names a required column twice.
+    #[error("line {line}: the header names column `{column}` twice")]
+    DuplicateColumn {
+        /// Line of the header.
+        line: usize,
+        /// The repeated column.
+        column: &'static str,
+    },
+    /// A row has the wrong number of fields.
+    #[error("line {line}: {found} fields, the header has {expected}")]
+    FieldCount {
+        /// Line of the row.
+        line: usize,
+        /// Fields in the row.
+        found: usize,
+        /// Fields in the header.
+        expected: usize,
+    },
+    /// A field is not a number.
+    #[error("line {line}, field `{column}` (column {index}): {text:?} is not a number")]
+    BadNumber {
+        /// Line of the row.
+        line: usize,
+        /// Column name.
+        column: &'static str,
+        /// 1-based column position.
+        index: usize,
+        /// The field's text.
+        text: String,
+    },
+    /// The header is followed by no row.
+    #[error("no observation rows after the header")]
+    NoRows,
+}
+
+/// Parses an observation file's text.
+pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (header_line, header) = lines.next().ok_or(CsvError::Empty)?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut positions = [0usize; 4];
+    for (slot, column) in positions.iter_mut().zip(COLUMNS) {
+        let mut found = names.iter().enumerate().filter(|(_, n)| **n == column);
+        let (pos, _) = found.next().ok_or(CsvError::MissingColumn {
+            line: header_line,
+            column,
+        })?;
+        if found.next().is_some() {
+            return Err(CsvError::DuplicateColumn {
+                line: header_line,
+                column,
+            });
+        }
+        *slot = pos;
+    }
+    let mut rows = Vec::new();
+    for (line, text) in lines {
+        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+        if fields.len() != names.len() {
+            return Err(CsvError::FieldCount {
+                line,
+                found: fields.len(),
+                expected: names.len(),
+            });
+        }
+        let mut values = [0.0f32; 4];
+        for ((value, &pos), column) in values.iter_mut().zip(&positions).zip(COLUMNS) {
+            // `pos < names.len() == fields.len()`.
+            let field = fields.get(pos).copied().unwrap_or_default();
+            *value = field.parse().map_err(|_| CsvError::BadNumber {
+                line,
+                column,
+                index: pos + 1,
+                text: field.to_string(),
+            })?;
+        }
+        rows.push(ObservationRow { line, values });
+    }
+    if rows.is_empty() {
+        return Err(CsvError::NoRows);
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_file() {
+        let rows = parse("d1,th1,d2,th2\n1.5,0.25,0.7,-3.0\n2,1e-1,3,0\n").unwrap();
+        assert_eq!(
+            rows,
+            vec![
+                ObservationRow {
+                    line: 2,
+                    values: [1.5, 0.25, 0.7, -3.0]
+                },
+                ObservationRow {
+                    line: 3,
+                    values: [2.0, 0.1, 3.0, 0.0]
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn columns_by_name_extra_ignored_crlf_blank_lines_spaces() {
+        let text =
+            "\r\nepisode, th2 ,d2,note,th1,d1\r\n0, 4, 3, hello, 2, 1\r\n\r\n  \n1,8,7,x,6,5";
+        let rows = parse(text).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].line, 3);
+        assert_eq!(rows[0].values, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(rows[1].line, 6);
+        assert_eq!(rows[1].values, [5.0, 6.0, 7.0, 8.0]);
+    }
+
+    #[test]
+    fn non_finite_text_parses_for_the_model_to_reject() {
+        let rows = parse("d1,th1,d2,th2\nNaN,inf,-inf,1e39\n").unwrap();
+        let v = rows[0].values;
+        assert!(v[0].is_nan());
+        assert_eq!(v[1], f32::INFINITY);
+        assert_eq!(v[2], f32::NEG_INFINITY);
+        assert_eq!(v[3], f32::INFINITY);
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        assert_eq!(parse(""), Err(CsvError::Empty));
+        assert_eq!(parse("\n \n"), Err(CsvError::Empty));
+        assert_eq!(parse("d1,th1,d2,th2\n"), Err(CsvError::NoRows));
+        assert_eq!(
+            parse("d1,th1,d2\n1,2,3\n"),
+            Err(CsvError::MissingColumn {
+                line: 1,
+                column: "th2"
+            })
+        );
+        assert_eq!(
+            parse("d1,th1,d2,th2,d1\n1,2,3,4,5\n"),
+            Err(CsvError::DuplicateColumn {
+                line: 1,
+                column: "d1"
+            })
+        );
+        assert_eq!(
+            parse("d1,th1,d2,th2\n1,2,3,4\n1,2,3\n"),
+            Err(CsvError::FieldCount {
+                line: 3,
+                found: 3,
+                expected: 4
+            })
+        );
+        let e = parse("d1,th1,d2,th2\n1,2,3,4\n\n1,abc,3,4\n").unwrap_err();
+        assert_eq!(
+            e,
+            CsvError::BadNumber {
+                line: 4,
+                column: "th1",
+                index: 2,
+                text: "abc".into()
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "line 4, field `th1` (column 2): \"abc\" is not a number"
+        );
+        assert!(matches!(
+            parse("d1,th1,d2,th2\n1,,3,4\n"),
+            Err(CsvError::BadNumber { line: 2, .. })
+        ));
+    }
+
+    #[test]
+    fn ignored_columns_are_not_parsed() {
+        let rows = parse("x,d1,th1,d2,th2\nnot a number,1,2,3,4\n").unwrap();
+        assert_eq!(rows[0].values, [1.0, 2.0, 3.0, 4.0]);
+    }
+}
