@@ -74,6 +74,9 @@ enum Command {
 
 /// Flags of `firmware-sim replay`.
 #[derive(Debug, Args)]
+// So that `--episodes -1` is reported as a bad `--episodes` value rather
+// than as an unknown flag `-1`.
+#[command(allow_negative_numbers = true)]
 struct ReplayArgs {
     /// Model file (svrl model format, as written by the trainer).
     #[arg(long, value_name = "FILE")]
@@ -241,15 +244,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// The first line of a clap error, without its `error: ` prefix.
+/// The first paragraph of a clap error on one line, without `error: `
+/// (e.g. "the following required arguments were not provided: --model <FILE>").
 fn clap_error_line(e: &clap::Error) -> String {
     let rendered = e.render().to_string();
-    let line = rendered
+    let paragraph: Vec<&str> = rendered
         .lines()
         .map(str::trim)
-        .find(|l| !l.is_empty())
-        .unwrap_or("invalid command line");
-    line.strip_prefix("error: ").unwrap_or(line).to_string()
+        .skip_while(|l| l.is_empty())
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let line = paragraph.join(" ");
+    match line.strip_prefix("error: ") {
+        Some(rest) => rest.to_string(),
+        None if line.is_empty() => "invalid command line".to_string(),
+        None => line,
+    }
 }
 
 fn main() -> ExitCode {
