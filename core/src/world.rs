@@ -281,13 +281,20 @@ impl NavAction {
     }
 }
 
-/// Wraps an angle that is within one turn of (−π, π] into (−π, π].
+/// Wraps an angle into (−π, π].
 ///
-/// Every angle here (a heading plus a turn, a bearing minus a heading) is
-/// within (−3π, 3π), so one conditional correction suffices and no loop can
-/// run away on a bad value.
+/// Every angle of the task (a heading plus a turn, a bearing minus a heading)
+/// is within (−3π, 3π), so one conditional correction suffices and no loop can
+/// run away on a bad value. A finite angle beyond that (a fixed start heading
+/// or a pose given as, say, 10 rad) is first reduced exactly by `remainderf`,
+/// so it is not clamped to π.
 #[inline]
 pub fn wrap_angle(a: f32) -> f32 {
+    let a = if libm::fabsf(a) > 3.0 * PI && a.is_finite() {
+        libm::remainderf(a, TAU)
+    } else {
+        a
+    };
     let a = if a > PI {
         a - TAU
     } else if a <= -PI {
