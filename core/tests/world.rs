@@ -407,8 +407,10 @@ fn config_validation_rejects_each_bad_field() {
             check(c, ConfigError::NotPositive { field });
         }
     }
-    let mut c = NavConfig::default();
-    c.trial_cap = 0;
+    let c = NavConfig {
+        trial_cap: 0,
+        ..NavConfig::default()
+    };
     check(c, ConfigError::NotPositive { field: "trial_cap" });
     let geometry: [fn(&mut NavConfig); 6] = [
         |c| c.arena_min = c.arena_max,
