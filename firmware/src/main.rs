@@ -219,6 +219,17 @@ fn run() -> bool {
         report_control_error("check", &e);
         return false;
     }
+    #[cfg(feature = "policy-only")]
+    let ok = run_policy_only(&model);
+    #[cfg(not(feature = "policy-only"))]
+    let ok = replay_all(&model);
+    ok
+}
+
+/// Replays every policy in [`POLICIES`] and prints the report, cost and RAM
+/// lines; `false` after printing an error.
+#[cfg(not(feature = "policy-only"))]
+fn replay_all(model: &Model<'_>) -> bool {
     // Opaque, like settings read at run time: a constant episode count would
     // let the compiler unroll the episode loop and distort the code size.
     let seed = core::hint::black_box(config::SEED);
@@ -226,7 +237,7 @@ fn run() -> bool {
     let nav = NavConfig::default();
     say!(
         "svrl-firmware model_bytes={} support_vectors={} actions={} seed={} episodes={} cap={}",
-        bytes.len(),
+        MODEL_LEN,
         model.total_support_vectors(),
         model.n_actions(),
         seed,
@@ -251,7 +262,7 @@ fn run() -> bool {
         let mut stats = Stats::default();
         let report = control::replay(
             &mut world,
-            Some(&model),
+            Some(model),
             policy,
             &mut rng,
             &mut clock,
@@ -290,6 +301,68 @@ fn run() -> bool {
             stats.max_ticks.saturating_mul(INSTR_PER_TICK)
         );
     }
+    let (hwm, region) = stack_high_water();
+    say!(
+        "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
+        static_ram_bytes(),
+        hwm,
+        region
+    );
+    say!("done");
+    true
+}
+
+/// The `policy-only` build: no world simulation (no trigonometry), only
+/// model loading, decisions and reporting, to measure the footprint of what
+/// a robot's firmware would contain. Decides on `EPISODES × 100`
+/// observations drawn uniformly from the task's ranges (d ∈ [0, 4), angles in
+/// [−π, π)), alternating the two policies, and prints the action hash, the
+/// decision cost and the stack high-water mark.
+#[cfg(feature = "policy-only")]
+fn run_policy_only(model: &Model<'_>) -> bool {
+    use core::f32::consts::PI;
+    use svrl_core::control::ActionHash;
+    use svrl_core::rng::uniform_f32;
+    let seed = core::hint::black_box(config::SEED);
+    let n = core::hint::black_box(config::EPISODES).saturating_mul(100);
+    let mut rng = SvrlRng::seed_from_u64(seed);
+    let mut clock = FpgaCounter::new();
+    let mut hash = ActionHash::new();
+    let mut stats = Stats::default();
+    for i in 0..n {
+        let obs = [
+            uniform_f32(&mut rng, 0.0, 4.0),
+            uniform_f32(&mut rng, -PI, PI),
+            uniform_f32(&mut rng, 0.0, 4.0),
+            uniform_f32(&mut rng, -PI, PI),
+        ];
+        let policy = if i % 2 == 0 {
+            Policy::Greedy
+        } else {
+            Policy::Paper { epsilon: 0.3 }
+        };
+        let t0 = clock.now();
+        let d = svrl_core::policy::select(policy, Some(model), model.n_actions(), &obs, &mut rng);
+        stats.add(clock.now().wrapping_sub(t0));
+        match d {
+            Ok(d) => hash.push(d.action),
+            Err(_) => {
+                say!("error: invalid observation");
+                return false;
+            }
+        }
+    }
+    say!(
+        "policy-only decisions={} action_hash={:016x} instr_mean={} instr_max={}",
+        stats.decisions,
+        hash.value(),
+        stats
+            .ticks
+            .saturating_mul(INSTR_PER_TICK)
+            .checked_div(stats.decisions)
+            .unwrap_or(0),
+        stats.max_ticks.saturating_mul(INSTR_PER_TICK)
+    );
     let (hwm, region) = stack_high_water();
     say!(
         "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
