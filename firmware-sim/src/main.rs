@@ -35,7 +35,6 @@ use std::f32::consts::FRAC_PI_2;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use svrl_core::world::StartHeading;
 use svrl_core::{NavConfig, Policy};
@@ -112,7 +111,8 @@ struct ReplayArgs {
     epsilon: Option<f32>,
 
     /// Control rate in Hz: a decision longer than 1/hz seconds counts as a
-    /// deadline miss. Finite and > 0.
+    /// deadline miss. Finite and > 0. Times are measured on this host (with
+    /// its scheduling noise), not on the chip.
     #[arg(long, default_value_t = 50.0, value_parser = parse_hz)]
     hz: f64,
 
@@ -177,17 +177,21 @@ fn parse_step(s: &str) -> Result<f32, String> {
     }
 }
 
+/// A command-line error found after parsing (exit status 2, like clap's).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct UsageError(String);
+
 impl ReplayArgs {
     /// The checked policy (`Policy::paper` validates ε).
-    fn policy(&self) -> anyhow::Result<Policy> {
+    fn policy(&self) -> Result<Policy, UsageError> {
         match (self.policy, self.epsilon) {
             (PolicyKind::Greedy, None) => Ok(Policy::Greedy),
-            (PolicyKind::Greedy, Some(_)) => {
-                bail!("--epsilon only applies to --policy paper (greedy has no randomness)")
-            }
-            (PolicyKind::Paper, eps) => {
-                Policy::paper(eps.unwrap_or(DEFAULT_EPSILON)).context("--epsilon")
-            }
+            (PolicyKind::Greedy, Some(_)) => Err(UsageError(
+                "--epsilon only applies to --policy paper (greedy has no randomness)".into(),
+            )),
+            (PolicyKind::Paper, eps) => Policy::paper(eps.unwrap_or(DEFAULT_EPSILON))
+                .map_err(|e| UsageError(format!("--epsilon: {e}"))),
         }
     }
 
@@ -245,7 +249,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 /// The first paragraph of a clap error on one line, without `error: `
-/// (e.g. "the following required arguments were not provided: --model <FILE>").
+/// (e.g. "the following required arguments were not provided: --model &lt;FILE&gt;").
 fn clap_error_line(e: &clap::Error) -> String {
     let rendered = e.render().to_string();
     let paragraph: Vec<&str> = rendered
@@ -288,6 +292,10 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<UsageError>() => {
+            eprintln!("error: {e} (see `firmware-sim replay --help`)");
+            ExitCode::from(2)
+        }
         Err(e) => {
             // `{:#}` joins the context chain on one line; no message contains
             // a newline, so this is exactly one line.

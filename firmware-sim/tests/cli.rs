@@ -610,7 +610,9 @@ fn teacher_model_reaches_the_goal() {
 fn model_error(bytes: &[u8]) -> String {
     let f = Fixture::new();
     let m = f.file("bad.bin", bytes);
-    let e = fails_with_one_line(&run(&["replay", "--model", s(&m)]));
+    let o = run(&["replay", "--model", s(&m)]);
+    let e = fails_with_one_line(&o);
+    assert_eq!(o.status.code(), Some(1));
     assert!(e.contains("bad.bin"), "{e}");
     e
 }
@@ -763,8 +765,10 @@ fn bad_flags() {
     for (extra, needle) in cases {
         let mut args = vec!["replay", "--model", s(&m)];
         args.extend_from_slice(extra);
-        let e = fails_with_one_line(&run(&args));
+        let o = run(&args);
+        let e = fails_with_one_line(&o);
         assert!(e.contains(needle), "{extra:?}: {e}");
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: usage errors exit 2");
     }
     let e = fails_with_one_line(&run(&["replay"]));
     assert!(e.contains("--model"), "{e}");
