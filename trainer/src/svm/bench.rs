@@ -9,7 +9,8 @@
 //! * **sizes**: one training per size. Ours is timed in memory and from file
 //!   to model (parse, train, write: what `svm-train` does); LIBSVM is the
 //!   wall time of the `svm-train` process, with shrinking (`-h 1`, its
-//!   default) and without (`-h 0`). Median of `reps` runs.
+//!   default) and without (`-h 0`). Best of `reps` runs (the least disturbed by other load on a shared
+//!   machine), for both sides.
 //! * **reuse**: the same points with `reuse_sets` nested label sets. Ours
 //!   builds one [`KernelMatrix`] and solves every label set on it (cold, and
 //!   warm-started from the previous set's alphas); LIBSVM runs `svm-train`
@@ -35,7 +36,7 @@ pub struct BenchSmoArgs {
     /// Training-set sizes to time.
     #[arg(long, value_delimiter = ',', default_values_t = [500usize, 2000, 5000])]
     pub sizes: Vec<usize>,
-    /// Repetitions per measurement (the median is reported).
+    /// Repetitions per measurement (the best is reported).
     #[arg(long, default_value_t = 3)]
     pub reps: usize,
     /// Points in the reuse case (0 skips it).
@@ -139,9 +140,10 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SvmError + '_ {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// Best of the repetitions: on a shared machine the minimum is the least
+/// disturbed by other load (used for both sides alike).
+fn best(v: Vec<f64>) -> f64 {
+    v.into_iter().fold(f64::INFINITY, f64::min)
 }
 
 /// One `svm-train` run: wall seconds, objective, nSV.
@@ -186,7 +188,7 @@ fn run_libsvm(
     Ok((secs, obj, nsv))
 }
 
-/// Run LIBSVM over `files` `reps` times; median total seconds, summed obj
+/// Run LIBSVM over `files` `reps` times; best total seconds, summed obj
 /// and nSV. `None` (with a message printed once) if it cannot run.
 fn time_libsvm(
     args: &BenchSmoArgs,
@@ -216,7 +218,7 @@ fn time_libsvm(
         times.push(total);
         (obj, nsv) = (o, s);
     }
-    Some((median(times), obj, nsv))
+    Some((best(times), obj, nsv))
 }
 
 /// Run the benchmark, print the table, return its rows.
@@ -256,6 +258,22 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
             model = Some(m);
         }
         let model = model.expect("reps >= 1");
+        // Breakdown of the in-memory time (dense path only).
+        if n * n * 8 <= 1 << 31 {
+            let t = Instant::now();
+            let k = KernelMatrix::rbf(&pts, params.gamma)?;
+            let build = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let sol = solve(&k, &labels, &params, None)?;
+            let sv = t.elapsed().as_secs_f64();
+            println!(
+                "n = {n}: kernel matrix {:.1} ms, solve {:.1} ms ({} iterations, {:.2} us/iteration)",
+                build * 1e3,
+                sv * 1e3,
+                sol.iterations,
+                sv * 1e6 / sol.iterations.max(1) as f64
+            );
+        }
         let h1 = time_libsvm(args, std::slice::from_ref(&file), &model_path, true);
         let h0 = h1
             .as_ref()
@@ -263,8 +281,8 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
         rows.push(BenchRow {
             case: "single".into(),
             n,
-            ours_mem: median(mem),
-            ours_file: median(fil),
+            ours_mem: best(mem),
+            ours_file: best(fil),
             libsvm_h1: h1.map(|r| r.0),
             libsvm_h0: h0.map(|r| r.0),
             obj_ours: model.objective,
@@ -304,7 +322,7 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
                 times.push(t.elapsed().as_secs_f64());
                 (obj, nsv) = (o, s);
             }
-            let t = median(times);
+            let t = best(times);
             rows.push(BenchRow {
                 case: format!(
                     "reuse x{}{}",

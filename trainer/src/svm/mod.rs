@@ -312,15 +312,27 @@ impl SvmModel {
     /// → +1, else −1, as LIBSVM). A point with fewer or more coordinates than
     /// `dim` is treated as padded with zeros (LIBSVM's sparse semantics).
     pub fn decision(&self, x: &[f64]) -> f64 {
-        let dim = self.dim.max(1);
-        let svs = self.support_vectors.chunks_exact(dim);
-        if x.len() == self.dim {
-            let s: f64 = svs
-                .zip(&self.coef)
-                .map(|(sv, &c)| c * rbf(sv, x, self.gamma))
-                .sum();
+        if x.len() == self.dim && self.dim > 0 {
+            // Kernel values for a block of SVs at a time (one vectorised
+            // pass), then the sum in SV order.
+            const BLOCK: usize = 256;
+            let mut buf = [0.0f64; BLOCK];
+            let isa = kernel::best_isa();
+            let mut s = 0.0;
+            for (svs, coef) in self
+                .support_vectors
+                .chunks(BLOCK * self.dim)
+                .zip(self.coef.chunks(BLOCK))
+            {
+                let k = &mut buf[..coef.len()];
+                kernel::rbf_row_with(isa, x, svs, self.dim, self.gamma, k);
+                for (&c, &kv) in coef.iter().zip(k.iter()) {
+                    s += c * kv;
+                }
+            }
             return s + self.bias;
         }
+        let svs = self.support_vectors.chunks_exact(self.dim.max(1));
         let m = x.len().min(self.dim);
         let x_extra: f64 = x[m..].iter().map(|v| v * v).sum();
         let s: f64 = svs

@@ -58,10 +58,202 @@ fn flags(alpha: f64, c: f64, y: f64) -> u8 {
     }
 }
 
+/// `0` for a member of a set, `−∞` otherwise: adding it to a candidate
+/// value excludes non-members from a maximum without a branch.
+#[inline]
+fn penalty(member: bool) -> f64 {
+    if member { 0.0 } else { f64::NEG_INFINITY }
+}
+
+/// Independent accumulator lanes in the selection loops: no loop-carried
+/// dependency from one element to the next, so the CPU (and the
+/// vectoriser) can overlap them. Results do not depend on it: lanes are
+/// merged with the same "largest value, then largest index" rule as a
+/// sequential scan with `>=`.
+const LANES: usize = 4;
+
+/// `F += si·a + sj·b`, and return `argmax_t (−F_t + up_pen_t)` (ties: the
+/// last index) with its value; `usize::MAX` if every value is `−∞`.
+#[inline(always)]
+fn update_and_select_i(
+    f: &mut [f64],
+    up_pen: &[f64],
+    a: &[f64],
+    b: &[f64],
+    si: f64,
+    sj: f64,
+) -> (f64, usize) {
+    let mut best = [f64::NEG_INFINITY; LANES];
+    let mut idx = [usize::MAX; LANES];
+    let n = f.len();
+    let whole = n - n % LANES;
+    let (f_body, f_tail) = f.split_at_mut(whole);
+    for (c, (((fc, uc), ac), bc)) in f_body
+        .chunks_exact_mut(LANES)
+        .zip(up_pen.chunks_exact(LANES))
+        .zip(a.chunks_exact(LANES))
+        .zip(b.chunks_exact(LANES))
+        .enumerate()
+    {
+        for l in 0..LANES {
+            let v = fc[l] + si * ac[l] + sj * bc[l];
+            fc[l] = v;
+            let m = uc[l] - v;
+            if m >= best[l] {
+                best[l] = m;
+                idx[l] = c * LANES + l;
+            }
+        }
+    }
+    let (mut gmax, mut i) = merge_max(&best, &idx);
+    for (t, fk) in f_tail.iter_mut().enumerate() {
+        let t = whole + t;
+        *fk += si * a[t] + sj * b[t];
+        let m = up_pen[t] - *fk;
+        if m >= gmax {
+            gmax = m;
+            i = t;
+        }
+    }
+    if gmax == f64::NEG_INFINITY {
+        (gmax, usize::MAX)
+    } else {
+        (gmax, i)
+    }
+}
+
+/// The lane maximum with the largest index among ties.
+#[inline]
+fn merge_max(best: &[f64; LANES], idx: &[usize; LANES]) -> (f64, usize) {
+    let (mut v, mut i) = (f64::NEG_INFINITY, usize::MAX);
+    for l in 0..LANES {
+        if best[l] > v || (best[l] == v && idx[l] != usize::MAX && (i == usize::MAX || idx[l] > i))
+        {
+            v = best[l];
+            i = idx[l];
+        }
+    }
+    (v, i)
+}
+
+/// WSS 2's choice of `j` given `i`: over `t ∈ I_low` with
+/// `grad_diff = G_max + F_t > 0`, maximise `grad_diff² / quad_t` (LIBSVM
+/// minimises `−grad_diff² / quad_t`; ties: the last index), with `quad_t =
+/// K_ii + K_tt − 2K_it`, or `TAU` if that is not positive. Ratios are
+/// compared by cross-multiplication (no division in the loop). Also returns
+/// `G_max2 = max_{t ∈ I_low} F_t`.
+#[inline(always)]
+fn select_j(
+    f: &[f64],
+    low_pen: &[f64],
+    ki: &[f64],
+    diag: &[f64],
+    di: f64,
+    gmax: f64,
+) -> (f64, usize) {
+    // Best ratio per lane as (numerator, denominator); start at 0/1 so that
+    // any candidate (numerator ≥ 0) wins and a non-candidate (−1) never does.
+    let mut num = [0.0f64; LANES];
+    let mut den = [1.0f64; LANES];
+    let mut idx = [usize::MAX; LANES];
+    let mut g2 = [f64::NEG_INFINITY; LANES];
+    let n = f.len();
+    let whole = n - n % LANES;
+    let one = |t: usize, num: &mut f64, den: &mut f64, idx: &mut usize, g2: &mut f64| {
+        let ft = f[t] + low_pen[t];
+        if ft > *g2 {
+            *g2 = ft;
+        }
+        let gd = gmax + ft;
+        let q = di + diag[t] - 2.0 * ki[t];
+        let q = if q > 0.0 { q } else { TAU };
+        let nm = if gd > 0.0 { gd * gd } else { -1.0 };
+        if nm * *den >= *num * q {
+            *num = nm;
+            *den = q;
+            *idx = t;
+        }
+    };
+    for c in 0..whole / LANES {
+        for l in 0..LANES {
+            let t = c * LANES + l;
+            one(t, &mut num[l], &mut den[l], &mut idx[l], &mut g2[l]);
+        }
+    }
+    let (mut bn, mut bd, mut bj, mut gmax2) = (0.0, 1.0, usize::MAX, f64::NEG_INFINITY);
+    for t in whole..n {
+        one(t, &mut bn, &mut bd, &mut bj, &mut gmax2);
+    }
+    for l in 0..LANES {
+        gmax2 = gmax2.max(g2[l]);
+        if idx[l] == usize::MAX {
+            continue;
+        }
+        let (lhs, rhs) = (num[l] * bd, bn * den[l]);
+        if bj == usize::MAX || lhs > rhs || (lhs == rhs && idx[l] > bj) {
+            (bn, bd, bj) = (num[l], den[l], idx[l]);
+        }
+    }
+    (gmax2, bj)
+}
+
 /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
 /// most `max_iter` iterations, from the feasible start `alpha` (all zeros
 /// for a cold start; `0 ≤ α ≤ c`, `Σ y α = 0`).
+///
+/// The loops are compiled for the widest vector unit the CPU has; there is
+/// no FMA and every reduction has a fixed order, so each copy computes the
+/// same bits.
 pub(crate) fn solve<R: KernelRows>(
+    rows: &mut R,
+    y: &[f64],
+    c: f64,
+    eps: f64,
+    max_iter: usize,
+    alpha: Vec<f64>,
+) -> RawSolution {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // Safety: the CPU supports AVX-512F, checked just above.
+            return unsafe { solve_avx512(rows, y, c, eps, max_iter, alpha) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // Safety: the CPU supports AVX2, checked just above.
+            return unsafe { solve_avx2(rows, y, c, eps, max_iter, alpha) };
+        }
+    }
+    solve_body(rows, y, c, eps, max_iter, alpha)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn solve_avx512<R: KernelRows>(
+    rows: &mut R,
+    y: &[f64],
+    c: f64,
+    eps: f64,
+    max_iter: usize,
+    alpha: Vec<f64>,
+) -> RawSolution {
+    solve_body(rows, y, c, eps, max_iter, alpha)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn solve_avx2<R: KernelRows>(
+    rows: &mut R,
+    y: &[f64],
+    c: f64,
+    eps: f64,
+    max_iter: usize,
+    alpha: Vec<f64>,
+) -> RawSolution {
+    solve_body(rows, y, c, eps, max_iter, alpha)
+}
+
+#[inline(always)]
+fn solve_body<R: KernelRows>(
     rows: &mut R,
     y: &[f64],
     c: f64,
@@ -84,52 +276,28 @@ pub(crate) fn solve<R: KernelRows>(
             }
         }
     }
-    let mut status: Vec<u8> = alpha
+    let status = |a: f64, yi: f64| flags(a, c, yi);
+    let mut up_pen: Vec<f64> = alpha
         .iter()
         .zip(y)
-        .map(|(&a, &yi)| flags(a, c, yi))
+        .map(|(&a, &yi)| penalty(status(a, yi) & UP != 0))
+        .collect();
+    let mut low_pen: Vec<f64> = alpha
+        .iter()
+        .zip(y)
+        .map(|(&a, &yi)| penalty(status(a, yi) & LOW != 0))
         .collect();
 
+    // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
+    // After the first iteration it is found inside the gradient update.
+    let zeros = vec![0.0; n];
+    let (mut gmax, mut i) = update_and_select_i(&mut f, &up_pen, &zeros, &zeros, 0.0, 0.0);
     let mut iterations = 0usize;
     let stop = loop {
-        // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
-        let mut gmax = f64::NEG_INFINITY;
-        let mut i = usize::MAX;
-        for (t, (&ft, &st)) in f.iter().zip(&status).enumerate() {
-            if st & UP != 0 && -ft >= gmax {
-                gmax = -ft;
-                i = t;
-            }
-        }
         if i == usize::MAX {
             break StopReason::Converged;
         }
-        // j: the I_low index with −F_j < −F_i that decreases the objective
-        // most under a second-order model.
-        let ki = rows.row(i);
-        let di = diag[i];
-        let mut gmax2 = f64::NEG_INFINITY;
-        let mut j = usize::MAX;
-        let mut best = f64::INFINITY;
-        for (t, ((&ft, &st), (&kit, &dt))) in
-            f.iter().zip(&status).zip(ki.iter().zip(&diag)).enumerate()
-        {
-            if st & LOW != 0 {
-                if ft >= gmax2 {
-                    gmax2 = ft;
-                }
-                let grad_diff = gmax + ft;
-                if grad_diff > 0.0 {
-                    let quad = di + dt - 2.0 * kit;
-                    let quad = if quad > 0.0 { quad } else { TAU };
-                    let obj_diff = -(grad_diff * grad_diff) / quad;
-                    if obj_diff <= best {
-                        best = obj_diff;
-                        j = t;
-                    }
-                }
-            }
-        }
+        let (gmax2, j) = select_j(&f, &low_pen, rows.row(i), &diag, diag[i], gmax);
         if gmax + gmax2 < eps || j == usize::MAX {
             break StopReason::Converged;
         }
@@ -144,63 +312,23 @@ pub(crate) fn solve<R: KernelRows>(
         let quad = diag[i] + diag[j] - 2.0 * ki[j];
         let quad = if quad > 0.0 { quad } else { TAU };
         let (old_ai, old_aj) = (alpha[i], alpha[j]);
-        let (mut ai, mut aj) = (old_ai, old_aj);
-        if yi != yj {
-            let delta = (-gi - gj) / quad;
-            let diff = ai - aj;
-            ai += delta;
-            aj += delta;
-            if diff > 0.0 {
-                if aj < 0.0 {
-                    aj = 0.0;
-                    ai = diff;
-                }
-            } else if ai < 0.0 {
-                ai = 0.0;
-                aj = -diff;
-            }
-            if diff > 0.0 {
-                if ai > c {
-                    ai = c;
-                    aj = c - diff;
-                }
-            } else if aj > c {
-                aj = c;
-                ai = c + diff;
-            }
-        } else {
-            let delta = (gi - gj) / quad;
-            let sum = ai + aj;
-            ai -= delta;
-            aj += delta;
-            if sum > c {
-                if ai > c {
-                    ai = c;
-                    aj = sum - c;
-                }
-            } else if aj < 0.0 {
-                aj = 0.0;
-                ai = sum;
-            }
-            if sum > c {
-                if aj > c {
-                    aj = c;
-                    ai = sum - c;
-                }
-            } else if ai < 0.0 {
-                ai = 0.0;
-                aj = sum;
-            }
-        }
+        let (ai, aj) = update_pair(old_ai, old_aj, yi != yj, gi, gj, quad, c);
         alpha[i] = ai;
         alpha[j] = aj;
-        let si = yi * (ai - old_ai);
-        let sj = yj * (aj - old_aj);
-        for ((fk, &a), &b) in f.iter_mut().zip(ki).zip(kj) {
-            *fk += si * a + sj * b;
+        for (t, a, yt) in [(i, ai, yi), (j, aj, yj)] {
+            let st = status(a, yt);
+            up_pen[t] = penalty(st & UP != 0);
+            low_pen[t] = penalty(st & LOW != 0);
         }
-        status[i] = flags(ai, c, yi);
-        status[j] = flags(aj, c, yj);
+        // F += (y_i Δα_i) K_i + (y_j Δα_j) K_j, and the next i on the way.
+        (gmax, i) = update_and_select_i(
+            &mut f,
+            &up_pen,
+            ki,
+            kj,
+            yi * (ai - old_ai),
+            yj * (aj - old_aj),
+        );
     };
 
     // rho, as LIBSVM's calculate_rho, in terms of F = y∘G.
@@ -244,6 +372,71 @@ pub(crate) fn solve<R: KernelRows>(
         iterations,
         stop,
     }
+}
+
+/// LIBSVM's two-variable update with equal bounds `C_i = C_j = c`:
+/// the unconstrained step along the feasible direction, then clipping to the
+/// box. `opposite` is `y_i != y_j`; `gi`, `gj` are the gradients `G_i`,
+/// `G_j`; `quad` the (positive) curvature.
+#[inline]
+fn update_pair(
+    ai: f64,
+    aj: f64,
+    opposite: bool,
+    gi: f64,
+    gj: f64,
+    quad: f64,
+    c: f64,
+) -> (f64, f64) {
+    let (mut ai, mut aj) = (ai, aj);
+    if opposite {
+        let delta = (-gi - gj) / quad;
+        let diff = ai - aj;
+        ai += delta;
+        aj += delta;
+        if diff > 0.0 {
+            if aj < 0.0 {
+                aj = 0.0;
+                ai = diff;
+            }
+        } else if ai < 0.0 {
+            ai = 0.0;
+            aj = -diff;
+        }
+        if diff > 0.0 {
+            if ai > c {
+                ai = c;
+                aj = c - diff;
+            }
+        } else if aj > c {
+            aj = c;
+            ai = c + diff;
+        }
+    } else {
+        let delta = (gi - gj) / quad;
+        let sum = ai + aj;
+        ai -= delta;
+        aj += delta;
+        if sum > c {
+            if ai > c {
+                ai = c;
+                aj = sum - c;
+            }
+        } else if aj < 0.0 {
+            aj = 0.0;
+            ai = sum;
+        }
+        if sum > c {
+            if aj > c {
+                aj = c;
+                ai = sum - c;
+            }
+        } else if ai < 0.0 {
+            ai = 0.0;
+            aj = sum;
+        }
+    }
+    (ai, aj)
 }
 
 /// Turn an arbitrary initial `alpha` into a feasible one for labels `y`
