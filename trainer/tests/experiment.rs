@@ -1,0 +1,180 @@
+//! `trainer experiment` end to end through the library: a tiny experiment of
+//! every method writes every file with the documented columns and keys, and
+//! its results do not depend on the number of worker threads.
+
+use std::path::Path;
+
+use svrl_trainer::experiment::{
+    CURVE_CSV_HEADER, ExperimentArgs, ExperimentOutput, Method, run_experiment,
+};
+
+const ALL: [Method; 4] = [
+    Method::Svm,
+    Method::QlearnGrid,
+    Method::TileSarsa,
+    Method::Random,
+];
+
+/// A small experiment in `dir`: `runs` runs of `trials` trials from seed 1,
+/// a 1500-step cap (set through a config file, as a user would), 10 greedy
+/// episodes.
+fn tiny(
+    dir: &Path,
+    methods: &[Method],
+    runs: u32,
+    trials: u32,
+    threads: usize,
+) -> ExperimentOutput {
+    let config = dir.join("learn.toml");
+    std::fs::write(&config, "trial_cap = 1500\n").unwrap();
+    let args = ExperimentArgs {
+        runs,
+        trials: Some(trials),
+        seed: Some(1),
+        methods: methods.to_vec(),
+        config: Some(config),
+        greedy_episodes: 10,
+        threads: Some(threads),
+        quiet: true,
+        ..ExperimentArgs::new(dir.join("out"))
+    };
+    run_experiment(&args).unwrap()
+}
+
+fn non_empty(path: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        bytes.len() > 1000,
+        "{} has {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    bytes
+}
+
+#[test]
+fn every_method_writes_curve_summary_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    // With seed 1 (at the time of writing) one SVM run reaches the goal and
+    // trains a model and the other does not, so both paths are exercised.
+    let (runs, trials) = (2, 5);
+    let out = tiny(dir.path(), &ALL, runs, trials, 2);
+    let out_dir = dir.path().join("out");
+
+    // curve.csv: the header, then one row per method and trial, in order.
+    let csv = std::fs::read_to_string(out_dir.join("curve.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("method,trial,mean,median,p25,p75,success_rate")
+    );
+    assert_eq!(CURVE_CSV_HEADER.split(',').count(), 7);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), ALL.len() * trials as usize);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), 7, "{row:?}");
+        assert_eq!(row[0], ALL[i / trials as usize].name());
+        assert_eq!(row[1], (i % trials as usize + 1).to_string());
+        let v: Vec<f64> = row[2..].iter().map(|x| x.parse().unwrap()).collect();
+        let (mean, median, p25, p75, rate) = (v[0], v[1], v[2], v[3], v[4]);
+        assert!(p25 <= median && median <= p75, "{row:?}");
+        assert!((1.0..=1500.0).contains(&mean), "{row:?}");
+        assert!((0.0..=1.0).contains(&rate), "{row:?}");
+    }
+
+    // summary.json: one object per method with the documented keys.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    let arr = summary.as_array().unwrap();
+    assert_eq!(arr.len(), ALL.len());
+    for (obj, method) in arr.iter().zip(ALL) {
+        for key in [
+            "method",
+            "runs",
+            "trials",
+            "plateau_steps",
+            "convergence_trial",
+            "support_vectors_mean",
+            "support_vectors_std",
+            "greedy_success_rate",
+            "greedy_mean_steps",
+            "wall_time_s",
+            "paper_reference",
+        ] {
+            assert!(obj.get(key).is_some(), "{method}: no key {key}");
+        }
+        assert_eq!(obj["method"], method.name());
+        assert_eq!(obj["runs"], runs);
+        assert_eq!(obj["trials"], trials);
+        assert_eq!(obj["trial_cap"], 1500);
+        assert_eq!(obj["paper_reference"]["plateau_steps"], 50.0);
+        assert_eq!(obj["paper_reference"]["convergence_trial"], 80);
+        let rate = obj["greedy_success_rate"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rate));
+        if method == Method::Svm {
+            assert!(obj["support_vectors_mean"].as_f64().unwrap() >= 0.0);
+        } else {
+            assert!(obj["support_vectors_mean"].is_null(), "{method}");
+            assert_eq!(obj["runs_without_model"], 0);
+        }
+    }
+
+    // The figures exist, are non-empty and have text.
+    let svg = String::from_utf8(non_empty(&out_dir.join("curve.svg"))).unwrap();
+    assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
+    for text in [
+        "svm",
+        "qlearn-grid",
+        "tile-sarsa",
+        "random",
+        "trial",
+        "paper",
+    ] {
+        assert!(svg.contains(text), "curve.svg lacks {text:?}");
+    }
+    let png = non_empty(&out_dir.join("curve.png"));
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    // runs.csv holds every trial of every run; SVM models are saved.
+    let runs_csv = std::fs::read_to_string(out_dir.join("runs.csv")).unwrap();
+    assert_eq!(
+        runs_csv.lines().count(),
+        1 + ALL.len() * (runs * trials) as usize
+    );
+    let svm = &out.methods[0];
+    assert_eq!(svm.runs.len(), runs as usize);
+    for r in &svm.runs {
+        let saved = out_dir
+            .join("models")
+            .join(format!("svm-seed{}.bin", r.seed));
+        assert_eq!(r.model.is_some(), saved.exists(), "{}", saved.display());
+        // A run has a model exactly when one of its trials reached the goal.
+        assert_eq!(r.model.is_some(), r.records.iter().any(|t| t.success));
+    }
+    assert_eq!(
+        out.files.len(),
+        5 + svm.runs.iter().filter(|r| r.model.is_some()).count()
+    );
+    assert!(out.summary_table().contains("tile-sarsa"));
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let methods = [Method::QlearnGrid, Method::TileSarsa, Method::Random];
+    let one = tempfile::tempdir().unwrap();
+    let two = tempfile::tempdir().unwrap();
+    let a = tiny(one.path(), &methods, 3, 5, 1);
+    let b = tiny(two.path(), &methods, 3, 5, 2);
+    let read = |d: &Path, f: &str| std::fs::read(d.join("out").join(f)).unwrap();
+    assert_eq!(read(one.path(), "curve.csv"), read(two.path(), "curve.csv"));
+    assert_eq!(read(one.path(), "runs.csv"), read(two.path(), "runs.csv"));
+    for (x, y) in a.methods.iter().zip(&b.methods) {
+        assert_eq!(x.curve, y.curve);
+        assert_eq!(x.summary.greedy_per_run, y.summary.greedy_per_run);
+        assert_eq!(x.summary.plateau_steps, y.summary.plateau_steps);
+        assert_eq!(x.summary.threads + 1, y.summary.threads);
+    }
+    // Run r used seed 1 + r.
+    let seeds: Vec<u64> = a.methods[0].runs.iter().map(|r| r.seed).collect();
+    assert_eq!(seeds, [1, 2, 3]);
+}
