@@ -249,7 +249,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 /// The first paragraph of a clap error on one line, without `error: `
-/// (e.g. "the following required arguments were not provided: --model &lt;FILE&gt;").
+/// (e.g. "the following required arguments were not provided: `--model <FILE>`").
 fn clap_error_line(e: &clap::Error) -> String {
     let rendered = e.render().to_string();
     let paragraph: Vec<&str> = rendered
