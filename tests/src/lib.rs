@@ -1,1 +1,101 @@
-//! svrl-tests: end-to-end tests of the svrl binaries and crates (see `tests/`).
+//! svrl-tests: helpers for the end-to-end tests in `tests/`, which drive the
+//! real `trainer` and `firmware-sim` binaries and the crates together.
+//!
+//! [`bin`] makes sure the binaries are built from the current sources (one
+//! `cargo build` per test process, a no-op when up to date) and returns
+//! their path; [`run`] runs one and captures its output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The workspace root.
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn target_profile_dir() -> PathBuf {
+    // .../target/<profile>/deps/<test-exe>
+    let exe = std::env::current_exe().unwrap_or_default();
+    exe.parent()
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| workspace_root().join("target").join("debug"))
+}
+
+fn build_bins() -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(workspace_root()).args([
+        "build",
+        "--quiet",
+        "--bins",
+        "-p",
+        "svrl-trainer",
+        "-p",
+        "firmware-sim",
+    ]);
+    if target_profile_dir().file_name().and_then(|s| s.to_str()) == Some("release") {
+        cmd.arg("--release");
+    }
+    let out = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+/// Path of a workspace binary (`trainer` or `firmware-sim`), built if needed.
+pub fn bin(name: &str) -> PathBuf {
+    static BUILT: OnceLock<Result<(), String>> = OnceLock::new();
+    if let Err(e) = BUILT.get_or_init(build_bins) {
+        panic!("building the binaries failed:\n{e}");
+    }
+    target_profile_dir().join(name)
+}
+
+/// Runs `name` with `args` and returns its output.
+pub fn run(name: &str, args: &[&str]) -> Output {
+    Command::new(bin(name))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {name}: {e}"))
+}
+
+/// Asserts that a run failed cleanly: non-zero exit, no panic, and a
+/// one-line error on stderr that contains `needle`. Returns the message.
+pub fn assert_clean_failure(out: &Output, needle: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "expected failure, got success; stderr: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    assert_eq!(
+        out.status.code().map(|c| c > 0 && c < 100),
+        Some(true),
+        "bad exit status {:?}: {stderr}",
+        out.status
+    );
+    let line = stderr.trim();
+    assert_eq!(line.lines().count(), 1, "expected one line, got: {stderr}");
+    assert!(
+        line.contains(needle),
+        "error does not mention `{needle}`: {line}"
+    );
+    line.to_string()
+}
+
+/// Stdout of a successful run (panics with stderr otherwise).
+pub fn stdout_ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "command failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}

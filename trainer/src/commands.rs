@@ -63,40 +63,40 @@ pub struct ParamArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Trials of learning [default: 200].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub trials: Option<u32>,
     /// Seed of the run [default: 1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Transitions collected back from the goal, L [default: 300].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub l: Option<usize>,
     /// Value-estimation stages m [default: 30].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub m: Option<usize>,
     /// Duplicate threshold d_th [default: 0.2].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub d_th: Option<f64>,
     /// Exploration probability ε [default: 0.3].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub epsilon: Option<f32>,
     /// Kernel width of value estimation σ_v [default: 0.3].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub sigma_value: Option<f64>,
     /// Kernel width of generalization σ_g [default: 0.5].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub sigma_gen: Option<f64>,
     /// SVM cost C [default: 10].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub c: Option<f64>,
     /// SMO stopping tolerance [default: 0.001].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub svm_eps: Option<f64>,
     /// Advance/retreat length [default: 0.1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f32>,
     /// Trial cap in steps [default: 3000].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub trial_cap: Option<u32>,
     /// Start heading [default: random].
     #[arg(long, value_enum)]

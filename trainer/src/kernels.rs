@@ -7,7 +7,9 @@
 //! * the σ_v cross kernel from every evaluation point to the points of `D_k`,
 //!   row per evaluation point, where the evaluation points are all `s` and all
 //!   `s'` of the data set (`X[2i] = s_i`, `X[2i+1] = s'_i`). The stages need
-//!   `f_{j,k}` at exactly these points.
+//!   `f_{j,k}` at exactly these points. It is the largest structure
+//!   (`2N × N` entries for `N` transitions) and is read once per stage, so it
+//!   is stored in f32 (half the memory traffic; sums are taken in f64).
 //!
 //! Every entry is computed by the same expression whether it was added now or
 //! many trials ago, so a cache grown trial by trial equals one built at once
@@ -32,7 +34,7 @@ pub struct KernelCache {
     value: Vec<KernelMatrix>,
     gen_: Vec<KernelMatrix>,
     /// `eval[k][x][c] = K_v(X_x, s_{D_k[c]})`.
-    eval: Vec<Vec<Vec<f64>>>,
+    eval: Vec<Vec<Vec<f32>>>,
 }
 
 impl KernelCache {
@@ -78,14 +80,14 @@ impl KernelCache {
             let new_cols = &cols[old_cols..];
             eval.par_iter_mut().enumerate().for_each(|(x, row)| {
                 let p = eval_point(all, x);
-                row.extend(new_cols.iter().map(|c| rbf(&p, c, gamma)));
+                row.extend(new_cols.iter().map(|c| rbf(&p, c, gamma) as f32));
             });
             // New rows (full width).
-            let new_rows: Vec<Vec<f64>> = (2 * old..2 * all.len())
+            let new_rows: Vec<Vec<f32>> = (2 * old..2 * all.len())
                 .into_par_iter()
                 .map(|x| {
                     let p = eval_point(all, x);
-                    cols.iter().map(|c| rbf(&p, c, gamma)).collect()
+                    cols.iter().map(|c| rbf(&p, c, gamma) as f32).collect()
                 })
                 .collect();
             eval.extend(new_rows);
@@ -105,7 +107,7 @@ impl KernelCache {
     }
 
     /// Row `x` of action `k`'s evaluation cross kernel.
-    pub fn eval_row(&self, k: usize, x: usize) -> &[f64] {
+    pub fn eval_row(&self, k: usize, x: usize) -> &[f32] {
         &self.eval[k][x]
     }
 

@@ -51,10 +51,18 @@ pub struct Retrain {
     pub stages: usize,
     /// SVM fits in value estimation.
     pub value_fits: usize,
+    /// SMO iterations in value estimation.
+    pub value_iterations: usize,
     /// Support vectors per action of the deployed `g_k`.
     pub support_vectors: Vec<usize>,
     /// Wall time in milliseconds.
     pub ms: f64,
+    /// Of which: growing the kernel caches.
+    pub kernel_ms: f64,
+    /// Of which: value estimation.
+    pub value_ms: f64,
+    /// Of which: generalization.
+    pub gen_ms: f64,
 }
 
 /// Data, kernel caches and the current model of one learning run.
@@ -129,18 +137,21 @@ impl Learner {
     pub fn retrain(&mut self, seed: u64, trials: u32) -> Result<Retrain, LearnError> {
         let t0 = Instant::now();
         self.cache.update(&self.data)?;
+        let t1 = Instant::now();
         let values = value::estimate(
             &self.data,
             &self.cache,
             self.params.m,
             &self.svm(self.params.sigma_value),
         )?;
+        let t2 = Instant::now();
         let gens = generalize::generalize(
             &self.data,
             &self.cache,
             &values,
             &self.svm(self.params.sigma_gen),
         )?;
+        let t3 = Instant::now();
         let p = &self.params;
         let tp = TrainParams {
             sigma_value: p.sigma_value as f32,
@@ -162,8 +173,12 @@ impl Learner {
         Ok(Retrain {
             stages: values.stages,
             value_fits: values.fits,
+            value_iterations: values.iterations,
             support_vectors,
             ms: t0.elapsed().as_secs_f64() * 1e3,
+            kernel_ms: (t1 - t0).as_secs_f64() * 1e3,
+            value_ms: (t2 - t1).as_secs_f64() * 1e3,
+            gen_ms: (t3 - t2).as_secs_f64() * 1e3,
         })
     }
 }

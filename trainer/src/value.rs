@@ -33,13 +33,15 @@ pub struct Values {
     pub stages: usize,
     /// SVM trainings performed (actions × stages, minus the ones reused).
     pub fits: usize,
+    /// SMO iterations over all fits.
+    pub iterations: usize,
 }
 
 struct ActionState {
     labels: Vec<i8>,
     solution: Option<Solution>,
-    /// `(local index, α_i y_i)` of the support vectors.
-    sv: Vec<(usize, f64)>,
+    /// `α_i y_i` per point of `D_k` (0 for non-support vectors).
+    coef: Vec<f64>,
     bias: f64,
 }
 
@@ -59,12 +61,13 @@ pub fn estimate(
         .map(|_| ActionState {
             labels: Vec::new(),
             solution: None,
-            sv: Vec::new(),
+            coef: Vec::new(),
             bias: -1.0,
         })
         .collect();
     let mut stages = 0;
     let mut fits = 0;
+    let mut iterations = 0;
     for j in 0..m {
         let mut changed = false;
         let new_labels: Vec<Vec<i8>> = (0..n_actions)
@@ -102,17 +105,13 @@ pub fn estimate(
             st.labels = new_labels[k].clone();
             match sol? {
                 Some(sol) => {
-                    st.sv = sol
-                        .coefficients(&st.labels)
-                        .into_iter()
-                        .enumerate()
-                        .filter(|(_, c)| *c != 0.0)
-                        .collect();
+                    iterations += sol.iterations;
+                    st.coef = sol.coefficients(&st.labels);
                     st.bias = sol.bias;
                     st.solution = Some(sol);
                 }
                 None => {
-                    st.sv.clear();
+                    st.coef.clear();
                     st.bias = -1.0;
                     st.solution = None;
                 }
@@ -126,8 +125,7 @@ pub fn estimate(
             .filter(|&x| v[x].is_none())
             .filter(|&x| {
                 states_ref.iter().enumerate().any(|(k, st)| {
-                    let row = cache.eval_row(k, x);
-                    let f: f64 = st.sv.iter().map(|&(c, a)| a * row[c]).sum::<f64>() + st.bias;
+                    let f = dot(&st.coef, cache.eval_row(k, x)) + st.bias;
                     f > 0.0
                 })
             })
@@ -151,5 +149,26 @@ pub fn estimate(
         v_s2,
         stages,
         fits,
+        iterations,
     })
+}
+
+/// `Σ a_i b_i` with four partial sums in a fixed order (vectorisable,
+/// deterministic).
+fn dot(a: &[f64], b: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for i in 0..4 {
+            acc[i] += x[i] * f64::from(y[i]);
+        }
+    }
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * f64::from(*y))
+        .sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
