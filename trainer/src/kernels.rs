@@ -130,7 +130,7 @@ impl KernelCache {
 /// Evaluation point `x`: `s` of transition `x/2` if `x` is even, else `s'`.
 fn eval_point(all: &[crate::data::Transition], x: usize) -> [f64; DIM] {
     let t = &all[x / 2];
-    if x % 2 == 0 {
+    if x.is_multiple_of(2) {
         to_f64(&t.s)
     } else {
         to_f64(&t.s2)

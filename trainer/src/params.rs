@@ -248,9 +248,13 @@ mod tests {
         assert_eq!(p.m, 5);
         assert_eq!(p.epsilon, 0.1);
         assert_eq!(p.l, 300);
-        let e = LearnParams::from_toml_str("sigma = 1.0\n").unwrap_err().to_string();
+        let e = LearnParams::from_toml_str("sigma = 1.0\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("sigma"), "{e}");
-        let e = LearnParams::from_toml_str("m = \"x\"\n").unwrap_err().to_string();
+        let e = LearnParams::from_toml_str("m = \"x\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 1"), "{e}");
     }
 }

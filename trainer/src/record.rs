@@ -26,8 +26,7 @@ pub struct TrialRecord {
 }
 
 /// The header of the per-trial curve CSV (`trainer learn --curve`).
-pub const CURVE_HEADER: &str =
-    "trial,steps,success,transitions,support_vectors,stages,retrain_ms";
+pub const CURVE_HEADER: &str = "trial,steps,success,transitions,support_vectors,stages,retrain_ms";
 
 /// Writes `records` as the per-trial curve CSV.
 pub fn write_curve(w: &mut dyn Write, records: &[TrialRecord]) -> std::io::Result<()> {
