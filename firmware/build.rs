@@ -55,14 +55,12 @@ fn main() {
     };
     let model = absolute(&model);
     println!("cargo:rerun-if-changed={}", model.display());
-    let len = fs::metadata(&model)
-        .unwrap_or_else(|e| panic!("SVRL_MODEL: cannot read {}: {e}", model.display()))
-        .len();
+    fs::metadata(&model)
+        .unwrap_or_else(|e| panic!("SVRL_MODEL: cannot read {}: {e}", model.display()));
     let path = model
         .to_str()
         .unwrap_or_else(|| panic!("SVRL_MODEL: path {} is not UTF-8", model.display()));
     println!("cargo:rustc-env=SVRL_MODEL_PATH={path}");
-    println!("cargo:rustc-env=SVRL_MODEL_LEN={len}");
 
     // Replay parameters.
     println!("cargo:rerun-if-env-changed=SVRL_SEED");

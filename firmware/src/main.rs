@@ -21,7 +21,10 @@
 //!
 //! No heap and no allocator. With the feature `panic-never` the panic
 //! handler calls a function that does not exist, so the release build only
-//! links if no panic is reachable anywhere in the firmware.
+//! links if no panic is reachable anywhere in the firmware. The feature
+//! `policy-only` leaves out the simulated world (decisions on generated
+//! observations instead of replays), to measure what a robot's firmware
+//! would contain.
 #![no_std]
 #![no_main]
 
@@ -76,13 +79,13 @@ const POLICIES: [(&str, Policy); 2] = [
     ("paper", Policy::Paper { epsilon: 0.3 }),
 ];
 
-/// Instructions per FPGAIO counter tick under `qemu -icount shift=0`
+/// Instructions per FPGAIO counter tick under `qemu -icount shift=0,sleep=off`
 /// (1 instruction = 1 ns of virtual time, counter at 25 MHz).
 const INSTR_PER_TICK: u64 = 40;
 
 /// The MPS2 FPGAIO free-running 32-bit counter (25 MHz), extended to 64 bits.
 ///
-/// Under `-icount shift=0` one tick is exactly 40 instructions; without
+/// Under `-icount shift=0,sleep=off` one tick is exactly 40 instructions; without
 /// `-icount` the counter follows host time and the cost figures mean nothing.
 struct FpgaCounter {
     last: u32,
@@ -219,16 +222,15 @@ fn run() -> bool {
         report_control_error("check", &e);
         return false;
     }
-    #[cfg(feature = "policy-only")]
-    let ok = run_policy_only(&model);
-    #[cfg(not(feature = "policy-only"))]
-    let ok = replay_all(&model);
-    ok
+    if cfg!(feature = "policy-only") {
+        run_policy_only(&model)
+    } else {
+        replay_all(&model)
+    }
 }
 
 /// Replays every policy in [`POLICIES`] and prints the report, cost and RAM
 /// lines; `false` after printing an error.
-#[cfg(not(feature = "policy-only"))]
 fn replay_all(model: &Model<'_>) -> bool {
     // Opaque, like settings read at run time: a constant episode count would
     // let the compiler unroll the episode loop and distort the code size.
@@ -318,7 +320,6 @@ fn replay_all(model: &Model<'_>) -> bool {
 /// observations drawn uniformly from the task's ranges (d ∈ [0, 4), angles in
 /// [−π, π)), alternating the two policies, and prints the action hash, the
 /// decision cost and the stack high-water mark.
-#[cfg(feature = "policy-only")]
 fn run_policy_only(model: &Model<'_>) -> bool {
     use core::f32::consts::PI;
     use svrl_core::control::ActionHash;
