@@ -567,18 +567,20 @@ fn check_action<'a>(
     if gamma <= 0.0 {
         return Err(ModelError::BadGamma { action: k });
     }
-    // Each kernel value is in [0, 1], so |f(x)| ≤ Σ|coef| + |b| exactly; each
-    // of the at most n + 8 rounded additions of the evaluation can grow a
-    // partial sum by a factor (1 + 2^-24). Bound that in f64 with margin
-    // (2^-23 per addition) so no decision value can overflow f32.
+    // Each kernel value is in [0, 1], so |f(x)| ≤ Σ|coef| + |b| exactly. Each
+    // of the at most n + 8 rounded additions of an evaluation (and of the
+    // magnitude sum here) can grow a partial sum by a factor (1 + 2^-24), in
+    // all at most e^x with x = (n + 8)·2^-24, and e^x ≤ 1 + 2x for x ≤ 1.
+    // Computed in f32 only: the M4F has no double-precision FPU.
     let magnitude = coef
         .chunks_exact(4)
-        .map(|c| f64::from(libm::fabsf(le_f32(c))))
-        .sum::<f64>()
-        + f64::from(libm::fabsf(bias));
-    let growth = libm::exp((n as f64 + 8.0) * f64::from(f32::EPSILON));
-    let bound = magnitude * growth;
-    if bound.is_nan() || bound > f64::from(f32::MAX) {
+        .map(|c| libm::fabsf(le_f32(c)))
+        .fold(0.0f32, |a, b| a + b)
+        + libm::fabsf(bias);
+    let x = (n as f32 + 8.0) * (f32::EPSILON / 2.0);
+    let growth = 1.0 + 2.0 * x;
+    let bound = magnitude * growth * growth;
+    if x > 1.0 || !(bound <= f32::MAX) {
         return Err(ModelError::DecisionOverflow { action: k });
     }
     Ok(ActionSvm {
