@@ -1,5 +1,5 @@
 //! `trainer experiment`: the paper's Fig. 5 protocol (SPEC §4) for the SVM
-//! method and the [`baselines`](crate::baselines), side by side.
+//! method and the [`baselines`], side by side.
 //!
 //! For every method, R runs of T trials learn from scratch; run `r` uses
 //! seed `seed + r` for the same world ([`ValidParams::nav_config`]) and
@@ -56,18 +56,21 @@ pub const PLATEAU_TRIALS: usize = 50;
 /// Offset of the greedy evaluation's seed from the run's seed (1 000 000).
 pub const GREEDY_SEED_OFFSET: u64 = 1_000_000;
 
-/// A learning method the experiment can run.
+/// A learning method the experiment can run: the paper's ([`crate::learn`])
+/// or a baseline ([`baselines::qlearn_grid`], [`baselines::tile_sarsa`],
+/// [`baselines::random`]). (Variant docs are the CLI's help text.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// The paper's method (SPEC §2): value estimation and per-action
-    /// generalization SVMs ([`crate::learn`]).
+    /// The paper's method (SPEC §2): staged value estimation and per-action
+    /// generalization SVMs
     Svm,
-    /// Tabular Q-learning on a uniform grid ([`baselines::qlearn_grid`]).
+    /// Tabular Q-learning on a uniform grid of the observation (6 bins per
+    /// dimension)
     QlearnGrid,
-    /// Linear Sarsa(λ) with tile coding ([`baselines::tile_sarsa`]).
+    /// Linear Sarsa(λ) with tile coding (8 tilings of 6 tiles per dimension)
     TileSarsa,
-    /// The uniformly random policy ([`baselines::random`]).
+    /// The uniformly random policy
     Random,
 }
 

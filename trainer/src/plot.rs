@@ -535,6 +535,7 @@ where
         let mut chart = ChartBuilder::on(panel)
             .caption(caption, (FAMILY, 18))
             .margin(10)
+            .margin_right(22)
             .x_label_area_size(30)
             .y_label_area_size(40)
             .build_cartesian_2d(lo..hi, lo..hi)?;
