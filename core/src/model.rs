@@ -580,7 +580,7 @@ fn check_action<'a>(
     let x = (n as f32 + 8.0) * (f32::EPSILON / 2.0);
     let growth = 1.0 + 2.0 * x;
     let bound = magnitude * growth * growth;
-    if x > 1.0 || !(bound <= f32::MAX) {
+    if x > 1.0 || bound.is_nan() || bound > f32::MAX {
         return Err(ModelError::DecisionOverflow { action: k });
     }
     Ok(ActionSvm {
