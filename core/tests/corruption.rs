@@ -501,6 +501,17 @@ fn huge_coefficients_cannot_overflow_a_decision_value() {
         Model::from_bytes(&f),
         Err(ModelError::DecisionOverflow { action: 1 })
     );
+    // Close to the limit but safe: loads, and the sum 3e38 stays finite.
+    let a = RawAction {
+        gamma: 1.0,
+        bias: 0.0,
+        n_sv: 2,
+        sv: le_bytes(&[0.5; 8]),
+        coef: le_bytes(&[1.5e38, 1.5e38]),
+    };
+    let f = wrap(&encode_body(4, &TrainParams::default(), &[a]));
+    let m = check_any(&f).expect("loads");
+    assert_eq!(m.decisions(&[0.5; 4]).unwrap().as_slice(), [3.0e38]);
     // Large but safe values load and evaluate to finite values.
     let a = RawAction {
         gamma: 1.0,

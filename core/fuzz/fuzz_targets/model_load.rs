@@ -1,0 +1,25 @@
+//! Arbitrary input as (model bytes, observations).
+//!
+//! Byte 0–1: little-endian u16; its low 15 bits give the length of the model
+//! part, its top bit asks for the header (length and CRC) to be rebuilt
+//! around that part, so that random payloads reach the postcard decoder.
+//! The rest is observations (see `check_file`).
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use svrl_core_fuzz::{check_file, wrap};
+
+fuzz_target!(|data: &[u8]| {
+    let Some((head, rest)) = data.split_first_chunk::<2>() else {
+        return;
+    };
+    let word = u16::from_le_bytes(*head);
+    let len = usize::from(word & 0x7fff).min(rest.len());
+    let (model, obs) = rest.split_at(len);
+    if word & 0x8000 != 0 {
+        // Treat the model part as a payload behind a valid header.
+        check_file(&wrap(model), obs);
+    } else {
+        check_file(model, obs);
+    }
+});

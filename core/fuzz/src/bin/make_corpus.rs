@@ -1,0 +1,28 @@
+//! Writes the seed corpus of `model_load` (valid models, as raw files and as
+//! payloads behind the header-rebuild flag) to `corpus/model_load/`, and of
+//! `model_mutate` (one no-op input per seed) to `corpus/model_mutate/`.
+
+use std::fs;
+
+fn main() -> std::io::Result<()> {
+    let seeds = svrl_core_fuzz::seed_models();
+    fs::create_dir_all("corpus/model_load")?;
+    fs::create_dir_all("corpus/model_mutate")?;
+    let obs: Vec<u8> = [0.5f32, -1.0, 2.0, 0.25]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    for (i, file) in seeds.iter().enumerate() {
+        for (flag, part) in [(0u16, &file[..]), (0x8000, &file[16..])] {
+            let mut input = (part.len() as u16 | flag).to_le_bytes().to_vec();
+            input.extend_from_slice(part);
+            input.push(4);
+            input.extend_from_slice(&obs);
+            fs::write(format!("corpus/model_load/seed{i}_{flag:x}"), input)?;
+        }
+        let mut input = vec![i as u8, 0xff, 0, 0, 0, 4];
+        input.extend_from_slice(&obs);
+        fs::write(format!("corpus/model_mutate/seed{i}"), input)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,165 @@
+//! Shared checks of the fuzz targets.
+//!
+//! [`check_file`] loads a model file and, if it loads, asserts everything a
+//! loaded model guarantees: decisions on valid observations are finite, on
+//! invalid ones an `ObservationError`; both policies pick a valid action; the
+//! control loop runs; the writer re-encodes the model losslessly.
+
+use svrl_core::control::{ControlLoop, NoClock};
+use svrl_core::kernel::OBSERVATION_LIMIT;
+use svrl_core::model::{ActionSpec, ModelSpec, crc32};
+use svrl_core::policy::{self, Policy};
+use svrl_core::{Model, NavConfig, NavWorld, ObservationError, SvrlRng, TrainParams};
+
+/// Header + `payload` with correct length and CRC.
+pub fn wrap(payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(16 + payload.len());
+    out.extend_from_slice(b"SVRL");
+    out.extend_from_slice(&1u16.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    out.extend_from_slice(&crc32(payload).to_le_bytes());
+    out.extend_from_slice(payload);
+    out
+}
+
+/// Small valid models of different shapes (the mutation seeds and the
+/// `model_load` seed corpus).
+pub fn seed_models() -> Vec<Vec<u8>> {
+    let mut rng = SvrlRng::new(0x5eed, 0x1234);
+    let mut next = move |lo: f32, hi: f32| {
+        use svrl_core::rng::uniform_f32;
+        uniform_f32(&mut rng, lo, hi)
+    };
+    let mut specs = Vec::new();
+    for (dim, n_actions, n_sv) in [(4usize, 4usize, 3usize), (2, 2, 2), (4, 4, 9), (3, 8, 1)] {
+        let actions = (0..n_actions)
+            .map(|k| {
+                let n = if k == 1 { 0 } else { n_sv };
+                ActionSpec {
+                    gamma: next(0.5, 4.0),
+                    bias: next(-1.0, 1.0),
+                    support_vectors: (0..n * dim).map(|_| next(-2.0, 2.0)).collect(),
+                    coefs: (0..n).map(|_| next(-10.0, 10.0)).collect(),
+                }
+            })
+            .collect();
+        specs.push(ModelSpec {
+            dim,
+            params: TrainParams::default(),
+            actions,
+        });
+    }
+    specs
+        .iter()
+        .map(|s| s.to_bytes().expect("seed model encodes"))
+        .collect()
+}
+
+fn f32s(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+}
+
+fn expected_error(x: &[f32], dim: usize) -> Option<ObservationError> {
+    if x.len() != dim {
+        return Some(ObservationError::WrongLength {
+            found: x.len(),
+            expected: dim,
+        });
+    }
+    x.iter().enumerate().find_map(|(index, &value)| {
+        if !value.is_finite() {
+            Some(ObservationError::NotFinite { index })
+        } else if value.abs() > OBSERVATION_LIMIT {
+            Some(ObservationError::OutOfRange { index, value })
+        } else {
+            None
+        }
+    })
+}
+
+fn bits(s: &ModelSpec) -> Vec<u32> {
+    s.actions
+        .iter()
+        .flat_map(|a| {
+            [a.gamma, a.bias]
+                .into_iter()
+                .chain(a.support_vectors.iter().copied())
+                .chain(a.coefs.iter().copied())
+        })
+        .map(f32::to_bits)
+        .collect()
+}
+
+/// Loads `file`; if it loads, checks it on the observations encoded in
+/// `obs` (a length byte, then that many little-endian f32, repeated).
+pub fn check_file(file: &[u8], obs: &[u8]) {
+    let model = match Model::from_bytes(file) {
+        Ok(m) => m,
+        Err(e) => {
+            assert!(!e.to_string().is_empty());
+            return;
+        }
+    };
+    let dim = model.dim();
+    let n = model.n_actions();
+    assert!((1..=svrl_core::MAX_DIM).contains(&dim));
+    assert!((1..=svrl_core::MAX_ACTIONS).contains(&n));
+
+    // The writer accepts every model the reader accepts, losslessly.
+    let spec = model.to_spec();
+    let again = spec.to_bytes().expect("a loaded model re-encodes");
+    let reloaded = Model::from_bytes(&again).expect("a re-encoded model loads");
+    let spec2 = reloaded.to_spec();
+    assert_eq!(bits(&spec), bits(&spec2));
+    assert_eq!(spec.dim, spec2.dim);
+
+    let mut rng = SvrlRng::new(u64::from(crc32(obs)), 7);
+    let mut rest = obs;
+    let mut observations: Vec<Vec<f32>> = vec![vec![0.0; dim], vec![1.0e6; dim]];
+    while let Some((&len, tail)) = rest.split_first() {
+        let len = usize::from(len) % (dim + 2);
+        let take = (len * 4).min(tail.len());
+        observations.push(f32s(&tail[..take]).collect());
+        rest = &tail[take..];
+    }
+    for x in observations.iter().take(64) {
+        let want = expected_error(x, dim);
+        match model.decisions(x) {
+            Ok(d) => {
+                assert!(want.is_none(), "{x:?} accepted");
+                assert_eq!(d.as_slice().len(), n);
+                for (k, v) in d.as_slice().iter().enumerate() {
+                    assert!(v.is_finite(), "action {k}: {v} at {x:?}");
+                    let r = reloaded.decision(k, x).expect("valid");
+                    assert_eq!(r.map(f32::to_bits), Some(v.to_bits()));
+                }
+            }
+            Err(e) => assert_eq!(Some(e), want),
+        }
+        for p in [Policy::Greedy, Policy::Paper { epsilon: 0.25 }] {
+            match policy::select(p, Some(&model), n, x, &mut rng) {
+                Ok(d) => {
+                    assert!(want.is_none());
+                    assert!(d.action < n);
+                }
+                Err(e) => assert_eq!(Some(e), want),
+            }
+        }
+    }
+
+    // A navigation-shaped model drives the control loop.
+    if dim == 4 && n == 4 {
+        let mut world = NavWorld::new(NavConfig::default()).expect("default config");
+        let mut lp = ControlLoop::start(&mut world, &mut rng, 30);
+        while let Some(rec) = lp
+            .tick(Some(&model), Policy::Greedy, &mut rng, &mut NoClock)
+            .expect("a valid model runs in the loop")
+        {
+            assert!(rec.decision.action < 4);
+        }
+        assert!(lp.is_done());
+    }
+}
