@@ -10,7 +10,8 @@
 //!   to model (parse, train, write: what `svm-train` does); LIBSVM is the
 //!   wall time of the `svm-train` process, with shrinking (`-h 1`, its
 //!   default) and without (`-h 0`). Best of `reps` runs (the least disturbed by other load on a shared
-//!   machine), for both sides.
+//!   machine), for both sides. "From file" writes the model with a plain
+//!   write as `svm-train` does (the CLI's atomic write adds an fsync).
 //! * **reuse**: the same points with `reuse_sets` nested label sets. Ours
 //!   builds one [`KernelMatrix`] and solves every label set on it (cold, and
 //!   warm-started from the previous set's alphas); LIBSVM runs `svm-train`
@@ -26,7 +27,7 @@ use std::time::Instant;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
-use super::libsvm_format::{format_data, read_training_data, write_model};
+use super::libsvm_format::{format_data, format_model, read_training_data};
 use super::params::DEFAULT_GAMMA;
 use super::{KernelMatrix, Points, SvmError, SvmParams, solve, train};
 
@@ -250,10 +251,12 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
             let t = Instant::now();
             let m = train(&pts, &labels, &params)?;
             mem.push(t.elapsed().as_secs_f64());
+            // What svm-train does: parse, train, write the model (a plain
+            // write, no fsync, as LIBSVM; the CLI's atomic write also syncs).
             let t = Instant::now();
             let (p, l) = read_training_data(&file)?;
             let m2 = train(&p, &l, &params)?;
-            write_model(&model_path, &m2)?;
+            std::fs::write(&model_path, format_model(&m2)).map_err(io_err(&model_path))?;
             fil.push(t.elapsed().as_secs_f64());
             model = Some(m);
         }

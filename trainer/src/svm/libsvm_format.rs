@@ -26,7 +26,6 @@
 //! Every error names the file, the 1-based line and the field.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 use super::params::SvmError;
@@ -250,22 +249,14 @@ pub fn format_data(points: &Points, labels: &[f64]) -> String {
     s
 }
 
-/// Write `contents` to `path` atomically: a temporary file in the same
-/// directory, then a rename.
+/// Write `contents` to `path` atomically with the trainer's
+/// [`crate::io::write_atomic`] (temporary file in the same directory, synced,
+/// then renamed).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), SvmError> {
-    let io = |source| SvmError::Io {
-        path: path.to_owned(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-    tmp.write_all(contents).map_err(io)?;
-    tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    crate::io::write_atomic(path, contents).map_err(|e| SvmError::Io {
+        path: e.path,
+        source: e.source,
+    })
 }
 
 /// The model in LIBSVM's model-file format. Support vectors of class +1
