@@ -5,15 +5,21 @@
 //! * a σ_v [`KernelMatrix`] for the value-estimation SVMs `f_{j,k}`,
 //! * a σ_g [`KernelMatrix`] for the generalization SVM `g_k`,
 //! * the σ_v cross kernel from every evaluation point to the points of `D_k`,
-//!   row per evaluation point, where the evaluation points are all `s` and all
-//!   `s'` of the data set (`X[2i] = s_i`, `X[2i+1] = s'_i`). The stages need
-//!   `f_{j,k}` at exactly these points. It is the largest structure
-//!   (`2N × N` entries for `N` transitions) and is read once per stage, so it
-//!   is stored in f32 (half the memory traffic; sums are taken in f64).
+//!   where the evaluation points are the distinct states among all `s` and
+//!   all `s'` of the data set. The stages need `f_{j,k}` at exactly these
+//!   points. Along a trajectory `s'_i` is the next transition's `s`, so
+//!   interning them (by exact bits) roughly halves this structure. It is the largest structure
+//!   (`2N × N` entries for `N` transitions) and is streamed once per stage,
+//!   so it is stored in f32 (half the memory traffic; sums are taken in f64)
+//!   and by column (one column per point of `D_k`), so that a decision
+//!   function over all evaluation points is a sum of contiguous columns of
+//!   its support vectors only.
 //!
 //! Every entry is computed by the same expression whether it was added now or
 //! many trials ago, so a cache grown trial by trial equals one built at once
 //! from the same data (tested), and `trainer fit` reproduces `trainer learn`.
+
+use std::collections::HashMap;
 
 use rayon::prelude::*;
 
@@ -33,7 +39,13 @@ pub struct KernelCache {
     seen: usize,
     value: Vec<KernelMatrix>,
     gen_: Vec<KernelMatrix>,
-    /// `eval[k][x][c] = K_v(X_x, s_{D_k[c]})`.
+    /// Distinct evaluation points, in first-seen order.
+    points: Vec<[f64; DIM]>,
+    /// Point id by the exact bits of the f32 observation.
+    ids: HashMap<[u32; DIM], usize>,
+    /// Per transition: ids of its `s` and `s'`.
+    point_of: Vec<(usize, usize)>,
+    /// `eval[k][c][x] = K_v(point_x, s_{D_k[c]})`: column `c` of action `k`.
     eval: Vec<Vec<Vec<f32>>>,
 }
 
@@ -51,6 +63,9 @@ impl KernelCache {
             gen_: (0..n_actions)
                 .map(|_| KernelMatrix::rbf(&empty, gamma_gen))
                 .collect::<Result<_, _>>()?,
+            points: Vec::new(),
+            ids: HashMap::new(),
+            point_of: Vec::new(),
             eval: vec![Vec::new(); n_actions],
         })
     }
@@ -64,6 +79,14 @@ impl KernelCache {
             return Ok(());
         }
         let gamma = self.gamma_value;
+        let old_points = self.points.len();
+        for t in &all[old..] {
+            let a = self.intern(&t.s);
+            let b = self.intern(&t.s2);
+            self.point_of.push((a, b));
+        }
+        let new_x = &self.points[old_points..];
+        let points = &self.points;
         for k in 0..data.n_actions() {
             let ids = data.of_action(k);
             let old_cols = ids.partition_point(|&i| i < old);
@@ -74,23 +97,21 @@ impl KernelCache {
             }
             self.value[k].grow(&new_pts)?;
             self.gen_[k].grow(&new_pts)?;
-            let cols: Vec<[f64; DIM]> = ids.iter().map(|&i| to_f64(&all[i].s)).collect();
             let eval = &mut self.eval[k];
-            // New columns on the old rows.
-            let new_cols = &cols[old_cols..];
-            eval.par_iter_mut().enumerate().for_each(|(x, row)| {
-                let p = eval_point(all, x);
-                row.extend(new_cols.iter().map(|c| rbf(&p, c, gamma) as f32));
+            // The old columns get the new evaluation points.
+            eval.par_iter_mut().enumerate().for_each(|(c, col)| {
+                let p = to_f64(&all[ids[c]].s);
+                col.extend(new_x.iter().map(|x| rbf(x, &p, gamma) as f32));
             });
-            // New rows (full width).
-            let new_rows: Vec<Vec<f32>> = (2 * old..2 * all.len())
-                .into_par_iter()
-                .map(|x| {
-                    let p = eval_point(all, x);
-                    cols.iter().map(|c| rbf(&p, c, gamma) as f32).collect()
+            // The new columns get every evaluation point.
+            let new_cols: Vec<Vec<f32>> = new_ids
+                .par_iter()
+                .map(|&i| {
+                    let p = to_f64(&all[i].s);
+                    points.iter().map(|x| rbf(x, &p, gamma) as f32).collect()
                 })
                 .collect();
-            eval.extend(new_rows);
+            eval.extend(new_cols);
         }
         self.seen = all.len();
         Ok(())
@@ -106,14 +127,30 @@ impl KernelCache {
         &self.gen_[k]
     }
 
-    /// Row `x` of action `k`'s evaluation cross kernel.
-    pub fn eval_row(&self, k: usize, x: usize) -> &[f32] {
-        &self.eval[k][x]
+    /// Column `c` of action `k`'s evaluation cross kernel: `K_v(X_x, s_c)`
+    /// for every evaluation point `x`.
+    pub fn eval_column(&self, k: usize, c: usize) -> &[f32] {
+        &self.eval[k][c]
     }
 
-    /// Number of evaluation points (twice the transitions).
-    pub fn n_eval(&self) -> usize {
-        2 * self.seen
+    /// Number of distinct evaluation points.
+    pub fn n_points(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Ids of the evaluation points of transition `i`'s `s` and `s'`.
+    pub fn point_ids(&self, i: usize) -> (usize, usize) {
+        self.point_of[i]
+    }
+
+    fn intern(&mut self, x: &[f32; DIM]) -> usize {
+        let key = x.map(f32::to_bits);
+        let next = self.points.len();
+        let id = *self.ids.entry(key).or_insert(next);
+        if id == next {
+            self.points.push(to_f64(x));
+        }
+        id
     }
 
     /// The σ_g kernel's gamma.
@@ -124,15 +161,5 @@ impl KernelCache {
     /// The σ_v kernel's gamma.
     pub fn gamma_value(&self) -> f64 {
         self.gamma_value
-    }
-}
-
-/// Evaluation point `x`: `s` of transition `x/2` if `x` is even, else `s'`.
-fn eval_point(all: &[crate::data::Transition], x: usize) -> [f64; DIM] {
-    let t = &all[x / 2];
-    if x.is_multiple_of(2) {
-        to_f64(&t.s)
-    } else {
-        to_f64(&t.s2)
     }
 }

@@ -142,9 +142,19 @@ impl LearnParams {
 
     /// Parses parameters from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self, ParamError> {
-        toml::from_str(text).map_err(|e| ParamError::Parse {
-            path: "<string>".into(),
-            message: e.to_string().trim_end().to_string(),
+        toml::from_str(text).map_err(|e| {
+            // One line: "line L, column C: message" (TOML's own Display
+            // draws a multi-line excerpt).
+            let at = e.span().map(|span| {
+                let before = text.get(..span.start).unwrap_or(text);
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!("line {line}, column {col}: ")
+            });
+            ParamError::Parse {
+                path: "<string>".into(),
+                message: format!("{}{}", at.unwrap_or_default(), e.message().trim_end()),
+            }
         })
     }
 

@@ -55,8 +55,9 @@ pub fn estimate(
     let all = data.transitions();
     let n = all.len();
     let n_actions = data.n_actions();
-    // v of every evaluation point X (2i: s_i, 2i+1: s'_i).
-    let mut v: Vec<Option<u32>> = vec![None; 2 * n];
+    // v of every distinct evaluation point.
+    let n_points = cache.n_points();
+    let mut v: Vec<Option<u32>> = vec![None; n_points];
     let mut states: Vec<ActionState> = (0..n_actions)
         .map(|_| ActionState {
             labels: Vec::new(),
@@ -75,7 +76,7 @@ pub fn estimate(
                 data.of_action(k)
                     .iter()
                     .map(|&i| {
-                        let pos = all[i].goal || v[2 * i + 1].is_some();
+                        let pos = all[i].goal || v[cache.point_ids(i).1].is_some();
                         if pos { 1 } else { -1 }
                     })
                     .collect()
@@ -118,29 +119,46 @@ pub fn estimate(
             }
         }
         stages = j + 1;
-        // Membership in S_j of every point whose value is still unknown.
+        // Membership in S_j of every point whose value is still unknown:
+        // f_{j,k} over all evaluation points as a sum of the columns of its
+        // support vectors, in cache-sized chunks of points.
         let states_ref = &states;
-        let hits: Vec<usize> = (0..2 * n)
+        let v_ref = &v;
+        let hits: Vec<usize> = (0..n_points)
             .into_par_iter()
-            .filter(|&x| v[x].is_none())
-            .filter(|&x| {
-                states_ref.iter().enumerate().any(|(k, st)| {
-                    let f = dot(&st.coef, cache.eval_row(k, x)) + st.bias;
-                    f > 0.0
-                })
+            .step_by(CHUNK)
+            .flat_map_iter(|start| {
+                let end = (start + CHUNK).min(n_points);
+                let mut inside = vec![false; end - start];
+                let mut f = vec![0.0f64; end - start];
+                for (k, st) in states_ref.iter().enumerate() {
+                    f.fill(st.bias);
+                    for (c, &a) in st.coef.iter().enumerate() {
+                        if a != 0.0 {
+                            let col = &cache.eval_column(k, c)[start..end];
+                            for (fx, &kx) in f.iter_mut().zip(col) {
+                                *fx += a * f64::from(kx);
+                            }
+                        }
+                    }
+                    for (i, fx) in inside.iter_mut().zip(&f) {
+                        *i |= *fx > 0.0;
+                    }
+                }
+                (start..end).filter(move |&x| inside[x - start] && v_ref[x].is_none())
             })
             .collect();
         for x in hits {
             v[x] = Some(j as u32);
         }
     }
-    let v_s = (0..n).map(|i| v[2 * i]).collect();
+    let v_s = (0..n).map(|i| v[cache.point_ids(i).0]).collect();
     let v_s2 = (0..n)
         .map(|i| {
             if all[i].goal {
                 Some(-1)
             } else {
-                v[2 * i + 1].map(|j| j as i32)
+                v[cache.point_ids(i).1].map(|j| j as i32)
             }
         })
         .collect();
@@ -153,22 +171,5 @@ pub fn estimate(
     })
 }
 
-/// `Σ a_i b_i` with four partial sums in a fixed order (vectorisable,
-/// deterministic).
-fn dot(a: &[f64], b: &[f32]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut ca = a.chunks_exact(4);
-    let mut cb = b.chunks_exact(4);
-    for (x, y) in (&mut ca).zip(&mut cb) {
-        for i in 0..4 {
-            acc[i] += x[i] * f64::from(y[i]);
-        }
-    }
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * f64::from(*y))
-        .sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
+/// Evaluation points per work item of the membership test (fits in L1/L2).
+const CHUNK: usize = 1024;
