@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use svrl_trainer::commands::{self, FitArgs, InspectArgs, LearnArgs};
+use svrl_trainer::experiment::{ExperimentArgs, run_experiment};
+use svrl_trainer::plot::{PlotPolicyArgs, run_plot_policy};
 use svrl_trainer::svm::cli::{SvmPredictArgs, SvmTrainArgs, svm_predict, svm_train};
 
 /// svrl trainer: learn a robot policy with SVM state generalization.
@@ -23,6 +25,10 @@ enum Command {
     Fit(FitArgs),
     /// Check a model file and show what is in it.
     Inspect(InspectArgs),
+    /// Reproduce the paper's learning-curve experiment (Fig. 5), with baselines.
+    Experiment(ExperimentArgs),
+    /// Draw where each action's g_k > 0 over the arena (the paper's Fig. 7).
+    PlotPolicy(PlotPolicyArgs),
     /// Train a C-SVC (RBF) on a LIBSVM data file, like LIBSVM's svm-train.
     SvmTrain(SvmTrainArgs),
     /// Predict with a model from svm-train, like LIBSVM's svm-predict.
@@ -66,6 +72,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 println!("{}", r.render());
             }
+        }
+        Command::Experiment(args) => {
+            let out = run_experiment(&args)?;
+            println!("{}", out.summary_table());
+            for f in &out.files {
+                println!("wrote {}", f.display());
+            }
+        }
+        Command::PlotPolicy(args) => {
+            run_plot_policy(&args)?;
+            println!("wrote {}", args.out.display());
         }
         Command::SvmTrain(args) => svm_train(&args)?,
         Command::SvmPredict(args) => svm_predict(&args)?,
