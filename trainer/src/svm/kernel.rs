@@ -186,8 +186,8 @@ pub(crate) fn dist2(a: &[f64], b: &[f64]) -> f64 {
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const LN2_HI: f64 = 0.693_147_180_369_123_8; // 0x3fe62e42fee00000, low 32 bits zero
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // 0x3dea39ef35793c76
     const C: [f64; 14] = {
         let mut c = [1.0; 14];
         let mut k = 1;

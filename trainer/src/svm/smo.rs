@@ -65,83 +65,67 @@ fn penalty(member: bool) -> f64 {
     if member { 0.0 } else { f64::NEG_INFINITY }
 }
 
-/// Independent accumulator lanes in the selection loops: no loop-carried
-/// dependency from one element to the next, so the CPU (and the
-/// vectoriser) can overlap them. Results do not depend on it: lanes are
-/// merged with the same "largest value, then largest index" rule as a
-/// sequential scan with `>=`.
-const LANES: usize = 4;
+/// Width of the lane arrays in the max reductions: independent
+/// accumulators that the compiler turns into vector max instructions (a
+/// `if m > acc { m } else { acc }` select is exactly `maxpd`). The maximum
+/// does not depend on it, and the index is then found by a scan for the
+/// last position holding that maximum, so the choice is exactly a
+/// sequential scan with LIBSVM's `>=`.
+const LANES: usize = 8;
 
-/// `F += si·a + sj·b`, and return `argmax_t (−F_t + up_pen_t)` (ties: the
-/// last index) with its value; `usize::MAX` if every value is `−∞`.
+/// `max_t (a_t + b_t)` over equal-length slices, vectorised.
+#[inline(always)]
+fn max_sum(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [f64::NEG_INFINITY; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ta, tb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            let m = x[l] + y[l];
+            acc[l] = if m > acc[l] { m } else { acc[l] };
+        }
+    }
+    let mut best = f64::NEG_INFINITY;
+    for m in acc.into_iter().chain(ta.iter().zip(tb).map(|(x, y)| x + y)) {
+        best = if m > best { m } else { best };
+    }
+    best
+}
+
+/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`), then
+/// `i = argmax_t (up_pen_t − F_t)`, ties to the last index, with its value;
+/// `usize::MAX` if every value is `−∞` (`I_up` empty). `neg_f` is scratch.
 #[inline(always)]
 fn update_and_select_i(
     f: &mut [f64],
+    neg_f: &mut [f64],
     up_pen: &[f64],
     a: &[f64],
     b: &[f64],
     si: f64,
     sj: f64,
 ) -> (f64, usize) {
-    let mut best = [f64::NEG_INFINITY; LANES];
-    let mut idx = [usize::MAX; LANES];
-    let n = f.len();
-    let whole = n - n % LANES;
-    let (f_body, f_tail) = f.split_at_mut(whole);
-    for (c, (((fc, uc), ac), bc)) in f_body
-        .chunks_exact_mut(LANES)
-        .zip(up_pen.chunks_exact(LANES))
-        .zip(a.chunks_exact(LANES))
-        .zip(b.chunks_exact(LANES))
-        .enumerate()
-    {
-        for l in 0..LANES {
-            let v = fc[l] + si * ac[l] + sj * bc[l];
-            fc[l] = v;
-            let m = uc[l] - v;
-            if m >= best[l] {
-                best[l] = m;
-                idx[l] = c * LANES + l;
-            }
-        }
+    for (((fk, nk), &x), &z) in f.iter_mut().zip(neg_f.iter_mut()).zip(a).zip(b) {
+        *fk += si * x + sj * z;
+        *nk = -*fk;
     }
-    let (mut gmax, mut i) = merge_max(&best, &idx);
-    for (t, fk) in f_tail.iter_mut().enumerate() {
-        let t = whole + t;
-        *fk += si * a[t] + sj * b[t];
-        let m = up_pen[t] - *fk;
-        if m >= gmax {
-            gmax = m;
-            i = t;
-        }
-    }
+    let gmax = max_sum(up_pen, neg_f);
     if gmax == f64::NEG_INFINITY {
-        (gmax, usize::MAX)
-    } else {
-        (gmax, i)
+        return (gmax, usize::MAX);
     }
+    let i = (0..f.len())
+        .rev()
+        .find(|&t| up_pen[t] + neg_f[t] == gmax)
+        .unwrap_or(usize::MAX);
+    (gmax, i)
 }
 
-/// The lane maximum with the largest index among ties.
-#[inline]
-fn merge_max(best: &[f64; LANES], idx: &[usize; LANES]) -> (f64, usize) {
-    let (mut v, mut i) = (f64::NEG_INFINITY, usize::MAX);
-    for l in 0..LANES {
-        if best[l] > v || (best[l] == v && idx[l] != usize::MAX && (i == usize::MAX || idx[l] > i))
-        {
-            v = best[l];
-            i = idx[l];
-        }
-    }
-    (v, i)
-}
-
-/// WSS 2's choice of `j` given `i`: over `t ∈ I_low` with
-/// `grad_diff = G_max + F_t > 0`, maximise `grad_diff² / quad_t` (LIBSVM
-/// minimises `−grad_diff² / quad_t`; ties: the last index), with `quad_t =
-/// K_ii + K_tt − 2K_it`, or `TAU` if that is not positive. Ratios are
-/// compared by cross-multiplication (no division in the loop). Also returns
-/// `G_max2 = max_{t ∈ I_low} F_t`.
+/// WSS 2's choice of `j` given `i`, exactly as LIBSVM: over `t ∈ I_low`
+/// with `grad_diff = G_max + F_t > 0`, minimise `−grad_diff² / quad_t`
+/// (ties: the last index), `quad_t = K_ii + K_tt − 2K_it`, or `TAU` if that
+/// is not positive. Returns `(G_max2, j)` with `G_max2 = max_{t ∈ I_low}
+/// F_t`; `j = usize::MAX` if there is no candidate. `gain` is scratch; it
+/// receives `grad_diff² / quad_t` for candidates and `−1` otherwise.
 #[inline(always)]
 fn select_j(
     f: &[f64],
@@ -150,51 +134,42 @@ fn select_j(
     diag: &[f64],
     di: f64,
     gmax: f64,
+    gain: &mut [f64],
 ) -> (f64, usize) {
-    // Best ratio per lane as (numerator, denominator); start at 0/1 so that
-    // any candidate (numerator ≥ 0) wins and a non-candidate (−1) never does.
-    let mut num = [0.0f64; LANES];
-    let mut den = [1.0f64; LANES];
-    let mut idx = [usize::MAX; LANES];
-    let mut g2 = [f64::NEG_INFINITY; LANES];
-    let n = f.len();
-    let whole = n - n % LANES;
-    let one = |t: usize, num: &mut f64, den: &mut f64, idx: &mut usize, g2: &mut f64| {
-        let ft = f[t] + low_pen[t];
-        if ft > *g2 {
-            *g2 = ft;
-        }
-        let gd = gmax + ft;
-        let q = di + diag[t] - 2.0 * ki[t];
+    let gmax2 = max_sum(f, low_pen);
+    for ((((g, &ft), &lp), &k), &dt) in gain.iter_mut().zip(f).zip(low_pen).zip(ki).zip(diag) {
+        let gd = gmax + (ft + lp);
+        let q = di + dt - 2.0 * k;
         let q = if q > 0.0 { q } else { TAU };
-        let nm = if gd > 0.0 { gd * gd } else { -1.0 };
-        if nm * *den >= *num * q {
-            *num = nm;
-            *den = q;
-            *idx = t;
-        }
-    };
-    for c in 0..whole / LANES {
+        *g = if gd > 0.0 { (gd * gd) / q } else { -1.0 };
+    }
+    let best = max_sum_one(gain);
+    if best < 0.0 {
+        return (gmax2, usize::MAX);
+    }
+    let j = (0..gain.len())
+        .rev()
+        .find(|&t| gain[t] == best)
+        .unwrap_or(usize::MAX);
+    (gmax2, j)
+}
+
+/// `max_t a_t`, vectorised.
+#[inline(always)]
+fn max_sum_one(a: &[f64]) -> f64 {
+    let mut acc = [f64::NEG_INFINITY; LANES];
+    let ca = a.chunks_exact(LANES);
+    let ta = ca.remainder();
+    for x in ca {
         for l in 0..LANES {
-            let t = c * LANES + l;
-            one(t, &mut num[l], &mut den[l], &mut idx[l], &mut g2[l]);
+            acc[l] = if x[l] > acc[l] { x[l] } else { acc[l] };
         }
     }
-    let (mut bn, mut bd, mut bj, mut gmax2) = (0.0, 1.0, usize::MAX, f64::NEG_INFINITY);
-    for t in whole..n {
-        one(t, &mut bn, &mut bd, &mut bj, &mut gmax2);
+    let mut best = f64::NEG_INFINITY;
+    for &m in acc.iter().chain(ta) {
+        best = if m > best { m } else { best };
     }
-    for l in 0..LANES {
-        gmax2 = gmax2.max(g2[l]);
-        if idx[l] == usize::MAX {
-            continue;
-        }
-        let (lhs, rhs) = (num[l] * bd, bn * den[l]);
-        if bj == usize::MAX || lhs > rhs || (lhs == rhs && idx[l] > bj) {
-            (bn, bd, bj) = (num[l], den[l], idx[l]);
-        }
-    }
-    (gmax2, bj)
+    best
 }
 
 /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
@@ -291,13 +266,23 @@ fn solve_body<R: KernelRows>(
     // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
     // After the first iteration it is found inside the gradient update.
     let zeros = vec![0.0; n];
-    let (mut gmax, mut i) = update_and_select_i(&mut f, &up_pen, &zeros, &zeros, 0.0, 0.0);
+    let mut scratch = vec![0.0; n];
+    let (mut gmax, mut i) =
+        update_and_select_i(&mut f, &mut scratch, &up_pen, &zeros, &zeros, 0.0, 0.0);
     let mut iterations = 0usize;
     let stop = loop {
         if i == usize::MAX {
             break StopReason::Converged;
         }
-        let (gmax2, j) = select_j(&f, &low_pen, rows.row(i), &diag, diag[i], gmax);
+        let (gmax2, j) = select_j(
+            &f,
+            &low_pen,
+            rows.row(i),
+            &diag,
+            diag[i],
+            gmax,
+            &mut scratch,
+        );
         if gmax + gmax2 < eps || j == usize::MAX {
             break StopReason::Converged;
         }
@@ -323,6 +308,7 @@ fn solve_body<R: KernelRows>(
         // F += (y_i Δα_i) K_i + (y_j Δα_j) K_j, and the next i on the way.
         (gmax, i) = update_and_select_i(
             &mut f,
+            &mut scratch,
             &up_pen,
             ki,
             kj,
