@@ -52,11 +52,19 @@ fuzz_target!(|data: &[u8]| {
                 p[at..at + 4].copy_from_slice(&v.to_le_bytes());
             }
             6 if n >= 4 => {
-                // Scale a float by a power of two (reaches huge/tiny values).
-                let at = pos % (n - 3);
-                let v = f32::from_le_bytes([p[at], p[at + 1], p[at + 2], p[at + 3]]);
-                let v = v * 2f32.powi(i32::from(arg as i8));
-                p[at..at + 4].copy_from_slice(&v.to_le_bytes());
+                // Scale 1..=8 consecutive floats by a power of two (reaches
+                // huge or tiny values, e.g. all coefficients of an action).
+                let count = 1 + usize::from(hi >> 5);
+                let mut at = (pos & 0x1fff) % (n - 3);
+                let scale = 2f32.powi(i32::from(arg as i8));
+                for _ in 0..count {
+                    if at + 4 > n {
+                        break;
+                    }
+                    let v = f32::from_le_bytes([p[at], p[at + 1], p[at + 2], p[at + 3]]);
+                    p[at..at + 4].copy_from_slice(&(v * scale).to_le_bytes());
+                    at += 4;
+                }
             }
             7 if n > 0 => {
                 // Duplicate a span (grows sequences).

@@ -1,9 +1,10 @@
 //! Shared checks of the fuzz targets.
 //!
 //! [`check_file`] loads a model file and, if it loads, asserts everything a
-//! loaded model guarantees: decisions on valid observations are finite, on
-//! invalid ones an `ObservationError`; both policies pick a valid action; the
-//! control loop runs; the writer re-encodes the model losslessly.
+//! loaded model guarantees: decisions on valid observations (the input's and
+//! each action's first support vectors) are finite and within Σ|coef| + |b|,
+//! on invalid ones an `ObservationError`; both policies pick a valid action;
+//! the control loop runs; the writer re-encodes the model losslessly.
 
 use svrl_core::control::{ControlLoop, NoClock};
 use svrl_core::kernel::OBSERVATION_LIMIT;
@@ -125,7 +126,13 @@ pub fn check_file(file: &[u8], obs: &[u8]) {
         observations.push(f32s(&tail[..take]).collect());
         rest = &tail[take..];
     }
-    for x in observations.iter().take(64) {
+    // Each action's first support vectors as observations: there its kernel
+    // is 1, the worst case for an overflowing sum.
+    for a in model.actions() {
+        let svs: Vec<f32> = a.sv_values().take(8 * dim).collect();
+        observations.extend(svs.chunks_exact(dim).map(<[f32]>::to_vec));
+    }
+    for x in observations.iter().take(128) {
         let want = expected_error(x, dim);
         match model.decisions(x) {
             Ok(d) => {
@@ -133,6 +140,14 @@ pub fn check_file(file: &[u8], obs: &[u8]) {
                 assert_eq!(d.as_slice().len(), n);
                 for (k, v) in d.as_slice().iter().enumerate() {
                     assert!(v.is_finite(), "action {k}: {v} at {x:?}");
+                    // Every kernel value is in [0, 1]: |f| ≤ Σ|coef| + |b|.
+                    let a = &model.actions()[k];
+                    let bound = a.coefs().map(|c| f64::from(c.abs())).sum::<f64>()
+                        + f64::from(a.bias().abs());
+                    assert!(
+                        f64::from(v.abs()) <= bound * (1.0 + 1e-5),
+                        "action {k}: {v} beyond {bound} at {x:?}"
+                    );
                     let r = reloaded.decision(k, x).expect("valid");
                     assert_eq!(r.map(f32::to_bits), Some(v.to_bits()));
                 }
