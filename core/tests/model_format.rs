@@ -281,21 +281,24 @@ fn model_with_svs(dim: usize, n: usize, seed: u64) -> ModelSpec {
 
 #[test]
 fn a_support_vector_costs_four_times_dim_plus_one_bytes() {
-    // Sizes n and n+1 where no length prefix changes width.
+    let mut compared = 0;
     for n in [0usize, 1, 2, 3, 10, 100, 1000, 2000] {
         for (dim, per_sv) in [(4usize, 20usize), (2, 12), (16, 68), (1, 8)] {
+            // Only the widths of the length prefixes (varints of n_sv and of
+            // the two byte lengths) may differ between n and n + 1; compare
+            // where they do not.
+            let widths = |n: usize| [n, 4 * dim * n, 4 * n].map(|v| varint_len(v as u64));
+            if widths(n) != widths(n + 1) {
+                continue;
+            }
             let a = model_with_svs(dim, n, 1).to_bytes().unwrap().len();
             let b = model_with_svs(dim, n + 1, 2).to_bytes().unwrap().len();
-            // Only varint widths could spoil this; check they did not change.
-            let same_prefix_widths = [(n, n + 1), (4 * dim * n, 4 * dim * (n + 1))]
-                .iter()
-                .chain(&[(4 * n, 4 * (n + 1))])
-                .all(|&(u, v)| varint_len(u as u64) == varint_len(v as u64));
-            if same_prefix_widths {
-                assert_eq!(b - a, per_sv, "dim {dim}, n {n}");
-            }
+            assert_eq!(b - a, per_sv, "dim {dim}, n {n}");
+            compared += 1;
         }
     }
+    assert!(compared >= 28, "{compared}");
+    // The navigation task: 20 bytes per support vector.
     let a = model_with_svs(4, 2, 1).to_bytes().unwrap().len();
     let b = model_with_svs(4, 3, 1).to_bytes().unwrap().len();
     assert_eq!(b - a, 20);
