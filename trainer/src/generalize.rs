@@ -15,7 +15,7 @@ use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
 use crate::data::{DIM, Dataset};
 use crate::kernels::KernelCache;
 use crate::svm::{SvmError, SvmParams, solve_subset};
-use crate::value::Values;
+use crate::value::{FitProblem, Values};
 
 /// The generalization label of one transition (`None`: left out).
 pub fn label(v: Option<u32>, v2: Option<i32>) -> Option<i8> {
@@ -48,20 +48,33 @@ pub fn generalize(
     cache: &KernelCache,
     values: &Values,
     svm: &SvmParams,
+    log: Option<&mut Vec<FitProblem>>,
 ) -> Result<Vec<GenSvm>, SvmError> {
     let all = data.transitions();
-    (0..data.n_actions())
-        .into_par_iter()
+    let problems: Vec<FitProblem> = (0..data.n_actions())
         .map(|k| {
-            let ids = data.of_action(k);
-            let mut local = Vec::new();
+            let mut points = Vec::new();
             let mut labels = Vec::new();
-            for (c, &i) in ids.iter().enumerate() {
+            for (c, &i) in data.of_action(k).iter().enumerate() {
                 if let Some(y) = label(values.v_s[i], values.v_s2[i]) {
-                    local.push(c);
+                    points.push(c);
                     labels.push(y);
                 }
             }
+            FitProblem {
+                action: k,
+                stage: None,
+                points,
+                labels,
+            }
+        })
+        .collect();
+    let gens = problems
+        .par_iter()
+        .map(|p| {
+            let k = p.action;
+            let ids = data.of_action(k);
+            let (local, labels) = (&p.points, &p.labels);
             let n_pos = labels.iter().filter(|&&y| y > 0).count();
             if labels.is_empty() {
                 return Ok(GenSvm {
@@ -72,10 +85,10 @@ pub fn generalize(
                     n_pos: 0,
                 });
             }
-            let sol = solve_subset(cache.gen_kernel(k), &local, &labels, svm, None)?;
+            let sol = solve_subset(cache.gen_kernel(k), local, labels, svm, None)?;
             let mut support_vectors = Vec::with_capacity(sol.n_sv * DIM);
             let mut coefs = Vec::with_capacity(sol.n_sv);
-            for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(&labels) {
+            for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(labels) {
                 if a > 0.0 {
                     support_vectors.extend(all[ids[c]].s.iter().map(|&x| f64::from(x)));
                     coefs.push(a * f64::from(y));
@@ -89,7 +102,11 @@ pub fn generalize(
                 n_pos,
             })
         })
-        .collect()
+        .collect();
+    if let Some(log) = log {
+        log.extend(problems.into_iter().filter(|p| !p.labels.is_empty()));
+    }
+    gens
 }
 
 /// The deployable model file spec for trained `g_k`.

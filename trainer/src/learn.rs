@@ -135,6 +135,17 @@ impl Learner {
     /// Recomputes value estimation and generalization from all data, and
     /// the model file (recording `seed` and `trials` in it).
     pub fn retrain(&mut self, seed: u64, trials: u32) -> Result<Retrain, LearnError> {
+        self.retrain_logged(seed, trials, None)
+    }
+
+    /// [`Learner::retrain`], appending every SVM training it performs to
+    /// `log` (in order: value stages, then generalization).
+    pub fn retrain_logged(
+        &mut self,
+        seed: u64,
+        trials: u32,
+        mut log: Option<&mut Vec<crate::value::FitProblem>>,
+    ) -> Result<Retrain, LearnError> {
         let t0 = Instant::now();
         self.cache.update(&self.data)?;
         let t1 = Instant::now();
@@ -143,6 +154,7 @@ impl Learner {
             &self.cache,
             self.params.m,
             &self.svm(self.params.sigma_value),
+            log.as_deref_mut(),
         )?;
         let t2 = Instant::now();
         let gens = generalize::generalize(
@@ -150,6 +162,7 @@ impl Learner {
             &self.cache,
             &values,
             &self.svm(self.params.sigma_gen),
+            log,
         )?;
         let t3 = Instant::now();
         let p = &self.params;

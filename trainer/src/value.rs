@@ -22,6 +22,22 @@ use crate::data::Dataset;
 use crate::kernels::KernelCache;
 use crate::svm::{Solution, SvmError, SvmParams, solve};
 
+/// One SVM training of a retraining, as data: which action, which stage
+/// (`None` for generalization), which points of `D_k` and their labels. A
+/// retraining can log these so that a benchmark can hand the very same fits
+/// to another solver (LIBSVM).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitProblem {
+    /// Action k.
+    pub action: usize,
+    /// Value stage j, or `None` for the generalization SVM `g_k`.
+    pub stage: Option<usize>,
+    /// Indices into `D_k` (`Dataset::of_action(k)`) of the training points.
+    pub points: Vec<usize>,
+    /// Their labels (±1).
+    pub labels: Vec<i8>,
+}
+
 /// The value indices of all evaluation points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Values {
@@ -51,6 +67,7 @@ pub fn estimate(
     cache: &KernelCache,
     m: usize,
     svm: &SvmParams,
+    mut log: Option<&mut Vec<FitProblem>>,
 ) -> Result<Values, SvmError> {
     let all = data.transitions();
     let n = all.len();
@@ -88,6 +105,16 @@ pub fn estimate(
         changed |= !todo.is_empty();
         if j > 0 && !changed {
             break;
+        }
+        if let Some(log) = log.as_deref_mut() {
+            for &k in &todo {
+                log.push(FitProblem {
+                    action: k,
+                    stage: Some(j),
+                    points: (0..new_labels[k].len()).collect(),
+                    labels: new_labels[k].clone(),
+                });
+            }
         }
         let solved: Vec<(usize, Result<Option<Solution>, SvmError>)> = todo
             .par_iter()
