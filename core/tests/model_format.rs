@@ -479,3 +479,23 @@ fn writer_refuses_what_the_reader_refuses() {
         Err(ModelError::NonFinite { action: None })
     );
 }
+
+#[test]
+fn loads_zero_copy_at_any_alignment() {
+    let bytes = nav_spec(18, 30).to_bytes().unwrap();
+    let reference = Model::from_bytes(&bytes).unwrap();
+    let x = [0.3f32, -0.4, 0.9, 1.1];
+    let want = reference.decisions(&x).unwrap();
+    for offset in 0..8 {
+        let mut buf = vec![0xaau8; offset];
+        buf.extend_from_slice(&bytes);
+        let file = &buf[offset..];
+        let m = Model::from_bytes(file).unwrap();
+        assert_eq!(m.decisions(&x).unwrap(), want, "offset {offset}");
+        // The support vectors are borrowed from the input, not copied.
+        let a = m.actions().iter().find(|a| a.n_sv() > 0).unwrap();
+        let sv = a.sv_bytes().as_ptr_range();
+        let input = file.as_ptr_range();
+        assert!(input.start <= sv.start && sv.end <= input.end);
+    }
+}
