@@ -154,7 +154,20 @@ fn run_libsvm(
     model: &Path,
     shrinking: bool,
 ) -> Result<(f64, f64, usize), String> {
-    let gamma = format!("{DEFAULT_GAMMA:.17}");
+    run_libsvm_gamma(bin, data, model, shrinking, DEFAULT_GAMMA)
+}
+
+/// One `svm-train -s 0 -t 2 -c 10 -g gamma -e 0.001 -h 1|0 data model`
+/// run: the wall seconds of the process, its objective and nSV (also used
+/// by the learning-update bench, `trainer/benches/update.rs`).
+pub fn run_libsvm_gamma(
+    bin: &Path,
+    data: &Path,
+    model: &Path,
+    shrinking: bool,
+    gamma: f64,
+) -> Result<(f64, f64, usize), String> {
+    let gamma = format!("{gamma:.17}");
     let t = Instant::now();
     let out = Command::new(bin)
         .args([
