@@ -9,7 +9,7 @@
 //! * **sizes**: one training per size. Ours is timed in memory and from file
 //!   to model (parse, train, write: what `svm-train` does); LIBSVM is the
 //!   wall time of the `svm-train` process, with shrinking (`-h 1`, its
-//!   default) and without (`-h 0`). Best of `reps` runs (the least disturbed by other load on a shared
+//!   default) and without (`-h 0`). Best of `reps` interleaved runs (the least disturbed by other load on a shared
 //!   machine), for both sides. "From file" writes the model with a plain
 //!   write as `svm-train` does (the CLI's atomic write adds an fsync).
 //! * **reuse**: the same points with `reuse_sets` nested label sets. Ours
@@ -202,53 +202,84 @@ pub fn run_libsvm_gamma(
     Ok((secs, obj, nsv))
 }
 
-/// Run LIBSVM over `files` `reps` times; best total seconds, summed obj
-/// and nSV. `None` (with a message printed once) if it cannot run.
-fn time_libsvm(
-    args: &BenchSmoArgs,
-    files: &[PathBuf],
-    model: &Path,
-    shrinking: bool,
-) -> Option<(f64, f64, usize)> {
-    let mut times = Vec::new();
-    let (mut obj, mut nsv) = (0.0, 0);
-    for rep in 0..args.reps.max(1) {
-        let (mut total, mut o, mut s) = (0.0, 0.0, 0);
+/// The LIBSVM side: runs `svm-train` until it fails once, then reports it
+/// unavailable (with a message) and is skipped from then on.
+struct Libsvm<'a> {
+    bin: &'a Path,
+    available: bool,
+}
+
+impl Libsvm<'_> {
+    /// One `svm-train` run per file: total seconds, summed obj and nSV.
+    fn run(
+        &mut self,
+        files: &[PathBuf],
+        model: &Path,
+        shrinking: bool,
+    ) -> Option<(f64, f64, usize)> {
+        if !self.available {
+            return None;
+        }
+        let (mut total, mut obj, mut nsv) = (0.0, 0.0, 0);
         for f in files {
-            match run_libsvm(&args.libsvm, f, model, shrinking) {
-                Ok((t, ob, n)) => {
+            match run_libsvm(self.bin, f, model, shrinking) {
+                Ok((t, o, n)) => {
                     total += t;
-                    o += ob;
-                    s += n;
+                    obj += o;
+                    nsv += n;
                 }
                 Err(e) => {
-                    if rep == 0 && shrinking {
-                        println!("skipping LIBSVM: {e}");
-                    }
+                    println!("skipping the LIBSVM side: {e}");
+                    self.available = false;
                     return None;
                 }
             }
         }
-        times.push(total);
-        (obj, nsv) = (o, s);
+        Some((total, obj, nsv))
     }
-    Some((best(times), obj, nsv))
 }
 
-/// Run the benchmark, print the table, return its rows.
+/// Best-of-repetitions times of one row, plus the last run's obj and nSV.
+#[derive(Default)]
+struct Times {
+    t: Vec<f64>,
+    obj: f64,
+    nsv: usize,
+}
+
+impl Times {
+    fn push(&mut self, r: Option<(f64, f64, usize)>) {
+        if let Some((t, o, n)) = r {
+            self.t.push(t);
+            (self.obj, self.nsv) = (o, n);
+        }
+    }
+    fn best(&self) -> Option<f64> {
+        (!self.t.is_empty()).then(|| best(self.t.clone()))
+    }
+}
+
+/// Run the benchmark, print the table, return its rows. Repetitions are
+/// interleaved (ours, `svm-train -h 1`, `svm-train -h 0`, ours, ...) so
+/// that both sides see the same background load.
 pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
     let dir = tempfile::tempdir().map_err(io_err(Path::new("tempdir")))?;
     let params = SvmParams::default();
     let loadavg = || std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average at start: {}", loadavg().trim());
     println!(
-        "threads: {} (rayon); C = {}, gamma = {}, eps = {}",
+        "threads: {} (rayon); C = {}, gamma = {}, eps = {}; best of {} interleaved repetitions",
         rayon::current_num_threads(),
         params.c,
         params.gamma,
-        params.eps
+        params.eps,
+        args.reps.max(1)
     );
     let reps = args.reps.max(1);
+    let mut libsvm = Libsvm {
+        bin: &args.libsvm,
+        available: true,
+    };
     let mut rows = Vec::new();
     let model_path = dir.path().join("model");
 
@@ -258,8 +289,12 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
         let file = dir.path().join(format!("size{n}.libsvm"));
         let lab: Vec<f64> = labels.iter().map(|&l| f64::from(l)).collect();
         std::fs::write(&file, format_data(&pts, &lab)).map_err(io_err(&file))?;
+        let files = std::slice::from_ref(&file);
         let (mut mem, mut fil) = (Vec::new(), Vec::new());
+        let (mut build, mut solve_t) = (Vec::new(), Vec::new());
+        let (mut h1, mut h0) = (Times::default(), Times::default());
         let mut model = None;
+        let mut iterations = 0;
         for _ in 0..reps {
             let t = Instant::now();
             let m = train(&pts, &labels, &params)?;
@@ -272,39 +307,41 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
             std::fs::write(&model_path, format_model(&m2)).map_err(io_err(&model_path))?;
             fil.push(t.elapsed().as_secs_f64());
             model = Some(m);
-        }
-        let model = model.expect("reps >= 1");
-        // Breakdown of the in-memory time (dense path only).
-        if n * n * 8 <= 1 << 31 {
+            // Breakdown on the precomputed path.
             let t = Instant::now();
             let k = KernelMatrix::rbf(&pts, params.gamma)?;
-            let build = t.elapsed().as_secs_f64();
+            build.push(t.elapsed().as_secs_f64());
             let t = Instant::now();
-            let sol = solve(&k, &labels, &params, None)?;
-            let sv = t.elapsed().as_secs_f64();
-            println!(
-                "n = {n}: kernel matrix {:.1} ms, solve {:.1} ms ({} iterations, {:.2} us/iteration)",
-                build * 1e3,
-                sv * 1e3,
-                sol.iterations,
-                sv * 1e6 / sol.iterations.max(1) as f64
-            );
+            iterations = solve(&k, &labels, &params, None)?.iterations;
+            solve_t.push(t.elapsed().as_secs_f64());
+            drop(k);
+            h1.push(libsvm.run(files, &model_path, true));
+            h0.push(libsvm.run(files, &model_path, false));
         }
-        let h1 = time_libsvm(args, std::slice::from_ref(&file), &model_path, true);
-        let h0 = h1
-            .as_ref()
-            .and_then(|_| time_libsvm(args, std::slice::from_ref(&file), &model_path, false));
+        let model = model.expect("reps >= 1");
+        let sv = best(solve_t);
+        println!(
+            "n = {n}: precomputed path: kernel matrix {:.1} ms + solve {:.1} ms ({iterations} iterations, {:.2} us/iteration); train() uses the {} path",
+            best(build) * 1e3,
+            sv * 1e3,
+            sv * 1e6 / iterations.max(1) as f64,
+            if n <= 2048 || n * n * 8 <= (params.cache_mb * 1048576.0) as usize {
+                "precomputed"
+            } else {
+                "cached on-the-fly"
+            }
+        );
         rows.push(BenchRow {
             case: "single".into(),
             n,
             ours_mem: best(mem),
             ours_file: best(fil),
-            libsvm_h1: h1.map(|r| r.0),
-            libsvm_h0: h0.map(|r| r.0),
+            libsvm_h1: h1.best(),
+            libsvm_h0: h0.best(),
             obj_ours: model.objective,
-            obj_libsvm: h1.map(|r| r.1),
+            obj_libsvm: h1.best().map(|_| h1.obj),
             nsv_ours: model.n_sv(),
-            nsv_libsvm: h1.map(|r| r.2),
+            nsv_libsvm: h1.best().map(|_| h1.nsv),
         });
     }
 
@@ -321,51 +358,43 @@ pub fn bench_smo(args: &BenchSmoArgs) -> Result<Vec<BenchRow>, SvmError> {
             std::fs::write(&f, format_data(&pts, &lab)).map_err(io_err(&f))?;
             files.push(f);
         }
-        for warm in [false, true] {
-            let mut times = Vec::new();
-            let (mut obj, mut nsv) = (0.0, 0);
-            for _ in 0..reps {
+        let mut ours = [Times::default(), Times::default()];
+        let (mut h1, mut h0) = (Times::default(), Times::default());
+        for _ in 0..reps {
+            for (warm, acc) in ours.iter_mut().enumerate() {
                 let t = Instant::now();
                 let k = KernelMatrix::rbf(&pts, params.gamma)?;
                 let (mut o, mut s) = (0.0, 0);
                 let mut prev: Option<Vec<f64>> = None;
                 for l in &sets {
-                    let sol = solve(&k, l, &params, if warm { prev.as_deref() } else { None })?;
+                    let seed = if warm == 1 { prev.as_deref() } else { None };
+                    let sol = solve(&k, l, &params, seed)?;
                     o += sol.objective;
                     s += sol.n_sv;
                     prev = Some(sol.alpha);
                 }
-                times.push(t.elapsed().as_secs_f64());
-                (obj, nsv) = (o, s);
+                acc.push(Some((t.elapsed().as_secs_f64(), o, s)));
             }
-            let t = best(times);
+            h1.push(libsvm.run(&files, &model_path, true));
+            h0.push(libsvm.run(&files, &model_path, false));
+        }
+        for (warm, acc) in ours.iter().enumerate() {
             rows.push(BenchRow {
                 case: format!(
                     "reuse x{}{}",
                     args.reuse_sets,
-                    if warm { " warm" } else { "" }
+                    if warm == 1 { " warm" } else { "" }
                 ),
                 n,
-                ours_mem: t,
+                ours_mem: acc.best().unwrap_or(f64::NAN),
                 ours_file: f64::NAN,
-                libsvm_h1: None,
-                libsvm_h0: None,
-                obj_ours: obj,
-                obj_libsvm: None,
-                nsv_ours: nsv,
-                nsv_libsvm: None,
+                libsvm_h1: h1.best(),
+                libsvm_h0: h0.best(),
+                obj_ours: acc.obj,
+                obj_libsvm: h1.best().map(|_| h1.obj),
+                nsv_ours: acc.nsv,
+                nsv_libsvm: h1.best().map(|_| h1.nsv),
             });
-        }
-        let h1 = time_libsvm(args, &files, &model_path, true);
-        let h0 = h1
-            .as_ref()
-            .and_then(|_| time_libsvm(args, &files, &model_path, false));
-        let len = rows.len();
-        for r in &mut rows[len - 2..] {
-            r.libsvm_h1 = h1.map(|v| v.0);
-            r.libsvm_h0 = h0.map(|v| v.0);
-            r.obj_libsvm = h1.map(|v| v.1);
-            r.nsv_libsvm = h1.map(|v| v.2);
         }
     }
     print_table(&rows);

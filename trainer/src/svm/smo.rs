@@ -92,9 +92,24 @@ fn max_sum(a: &[f64], b: &[f64]) -> f64 {
     best
 }
 
-/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`), then
-/// `i = argmax_t (up_pen_t − F_t)`, ties to the last index, with its value;
-/// `usize::MAX` if every value is `−∞` (`I_up` empty). `neg_f` is scratch.
+/// `i = argmax_t (up_pen_t + neg_f_t)` (`neg_f = −F`), ties to the last
+/// index, with its value; `usize::MAX` if every value is `−∞` (`I_up`
+/// empty).
+#[inline(always)]
+fn select_i(up_pen: &[f64], neg_f: &[f64]) -> (f64, usize) {
+    let gmax = max_sum(up_pen, neg_f);
+    if gmax == f64::NEG_INFINITY {
+        return (gmax, usize::MAX);
+    }
+    let i = (0..neg_f.len())
+        .rev()
+        .find(|&t| up_pen[t] + neg_f[t] == gmax)
+        .unwrap_or(usize::MAX);
+    (gmax, i)
+}
+
+/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`), keeping
+/// `neg_f = −F` alongside, then [`select_i`].
 #[inline(always)]
 fn update_and_select_i(
     f: &mut [f64],
@@ -109,15 +124,7 @@ fn update_and_select_i(
         *fk += si * x + sj * z;
         *nk = -*fk;
     }
-    let gmax = max_sum(up_pen, neg_f);
-    if gmax == f64::NEG_INFINITY {
-        return (gmax, usize::MAX);
-    }
-    let i = (0..f.len())
-        .rev()
-        .find(|&t| up_pen[t] + neg_f[t] == gmax)
-        .unwrap_or(usize::MAX);
-    (gmax, i)
+    select_i(up_pen, neg_f)
 }
 
 /// WSS 2's choice of `j` given `i`, exactly as LIBSVM: over `t ∈ I_low`
@@ -265,10 +272,10 @@ fn solve_body<R: KernelRows>(
 
     // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
     // After the first iteration it is found inside the gradient update.
-    let zeros = vec![0.0; n];
-    let mut scratch = vec![0.0; n];
-    let (mut gmax, mut i) =
-        update_and_select_i(&mut f, &mut scratch, &up_pen, &zeros, &zeros, 0.0, 0.0);
+    // Scratch holds −F for `select_i`, then the WSS 2 gains in `select_j`;
+    // each pass rewrites it whole before reading it.
+    let mut scratch: Vec<f64> = f.iter().map(|&v| -v).collect();
+    let (mut gmax, mut i) = select_i(&up_pen, &scratch);
     let mut iterations = 0usize;
     let stop = loop {
         if i == usize::MAX {
