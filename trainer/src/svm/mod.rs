@@ -376,10 +376,11 @@ impl SvmModel {
         self.coef.is_empty()
     }
 
-    /// The support vectors as [`Points`] (empty for a constant model).
-    pub fn support_vector_points(&self) -> Points {
-        Points::new(self.dim.max(1), self.support_vectors.clone())
-            .unwrap_or_else(|_| Points::empty(1).expect("dimension 1 is valid"))
+    /// The support vectors as [`Points`] (none for a constant model). Fails
+    /// only for a hand-built model whose fields disagree (`dim` 0, or a
+    /// buffer that is not `n_sv · dim` long).
+    pub fn support_vector_points(&self) -> Result<Points, SvmError> {
+        Points::new(self.dim, self.support_vectors.clone())
     }
 }
 

@@ -288,6 +288,16 @@ fn model_decisions_agree_with_training_decisions() {
     let model = SvmModel::from_solution(&pts, &labels, &sol, p.gamma);
     assert_eq!(model.n_sv(), sol.n_sv);
     assert!(!model.is_constant());
+    let svs = model.support_vector_points().unwrap();
+    assert_eq!((svs.len(), svs.dim()), (sol.n_sv, 4));
+    assert!(
+        SvmModel {
+            dim: 0,
+            ..model.clone()
+        }
+        .support_vector_points()
+        .is_err()
+    );
     let f = decision_on_training(&k, &labels, &sol);
     let batch = model.decision_batch(&pts);
     for (i, x) in pts.rows().enumerate() {
