@@ -106,9 +106,15 @@ fi
 # To compare with firmware-sim instead, replace this function's body with a
 # call printing `policy=NAME ... action_hash=HEX` lines (or the hashes) from
 # `firmware-sim replay --json`.
+# The host side is firmware-sim itself (svrl-core only, the same `replay`):
+# its text report ends with the firmware's own `policy=...` line.
 host_reference() {
-    (cd "$FW/tools" && cargo run --release --locked -q --bin host-replay -- \
-        --model "$SVRL_MODEL" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES")
+    local policy
+    for policy in greedy paper; do
+        cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
+            replay --model "$SVRL_MODEL" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
+            --policy "$policy" | grep "^policy=$policy "
+    done
 }
 if host_reference >"$WORK/host.out" 2>"$WORK/host.err"; then
     echo "host reference:"
