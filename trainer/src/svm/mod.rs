@@ -17,10 +17,17 @@
 //!
 //! The solver (the private `smo` module) reproduces LIBSVM's algorithm:
 //! WSS 2 working-set selection, LIBSVM's update, stopping rule, `rho` and
-//! objective. It does **not** shrink (measured not to pay here; see the
-//! `smo` module docs) and keeps everything in f64 (LIBSVM stores `Q` in
+//! objective. It does **not** shrink (measured not to pay here: it is
+//! 1.3–3.2× faster than `svm-train` with shrinking at n = 500–5000, see the
+//! `smo` module source) and keeps everything in f64 (LIBSVM stores `Q` in
 //! f32), so results agree with LIBSVM to the stopping tolerance, not
-//! bitwise.
+//! bitwise: on the committed fixtures the objective to 1e-7 relative, the
+//! SV count exactly, held-out decision values to 1.4e-4 of their scale.
+//!
+//! A warm start ([`solve`] with `warm_start`) saves iterations in
+//! proportion to how close the seed is: 15–21 % over 30 nested stage label
+//! sets (measured, n = 500 and 2000); seeding with the exact solution takes
+//! at most one iteration.
 //!
 //! ```
 //! use svrl_trainer::svm::{train, Points, SvmParams};

@@ -20,10 +20,17 @@
 //!
 //! Shrinking is not implemented. LIBSVM's shrinking permutes the kernel's
 //! rows in place, which a shared precomputed matrix cannot allow; doing it
-//! through an index list turns every inner loop into a gather. At the sizes
-//! this project trains (n ≈ 200–2000, 4-D) the solver is already faster than
-//! LIBSVM with shrinking on (see the `smo` bench), so the complexity did not
-//! pay.
+//! through an index list turns every inner loop into a gather. Without it,
+//! the two O(n) passes per iteration are plain vectorised loops (the
+//! gradient update, and the two selections as vector max-reductions
+//! followed by a scan for the last index holding the maximum — exactly a
+//! sequential scan with LIBSVM's `>=`). Measured with the `smo` bench on the
+//! 2-core development machine under a load average of 5.7–7.3 from other
+//! builds (best of 7 interleaved runs, task-like 4-D data, C = 10,
+//! gamma = 5.56), file to model against `svm-train` *with* shrinking:
+//! 3.2× faster at n = 500, 2.3× at n = 2000, 1.3× at n = 5000; 30 label sets
+//! on one n = 2000 point set, 3.3× (cold) and 4.0× (warm-started). So
+//! shrinking did not pay at these sizes; it might for much larger n.
 
 use super::kernel::KernelRows;
 use super::params::StopReason;
