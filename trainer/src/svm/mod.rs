@@ -22,7 +22,7 @@
 //! `smo` module source) and keeps everything in f64 (LIBSVM stores `Q` in
 //! f32), so results agree with LIBSVM to the stopping tolerance, not
 //! bitwise: on the committed fixtures the objective to 1e-7 relative, the
-//! SV count exactly, held-out decision values to 1.4e-4 of their scale.
+//! SV count exactly, held-out decision values to 7.3e-5 of their scale.
 //!
 //! A warm start ([`solve`] with `warm_start`) saves iterations in
 //! proportion to how close the seed is: 15–21 % over 30 nested stage label
