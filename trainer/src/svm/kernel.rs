@@ -393,17 +393,28 @@ impl KernelMatrix {
     /// computes the new rows and columns, keeps the old entries. The result
     /// equals, bitwise, a matrix built from scratch on old + new points.
     pub fn grow(&mut self, new_points: &Points) -> Result<(), SvmError> {
+        if new_points.dim() != self.points.dim() {
+            return Err(SvmError::DimensionMismatch {
+                index: self.len(),
+                expected: self.points.dim(),
+                found: new_points.dim(),
+            });
+        }
         let old_n = self.len();
-        self.points.extend(new_points)?;
-        let n = self.points.len();
+        let n = old_n + new_points.len();
         if n == old_n {
             return Ok(());
         }
         if n > self.cap {
             // Grow the capacity by half again (amortised O(n²) copying in
-            // total) and move the old rows to the new stride.
+            // total) and move the old rows to the new stride. Nothing is
+            // changed if the allocation fails.
             let new_cap = n.max(self.cap + self.cap / 2);
-            let mut data = vec![0.0; new_cap * new_cap];
+            let too_large = || SvmError::KernelTooLarge { n };
+            let len = new_cap.checked_mul(new_cap).ok_or_else(too_large)?;
+            let mut data = Vec::new();
+            data.try_reserve_exact(len).map_err(|_| too_large())?;
+            data.resize(len, 0.0);
             if old_n > 0 {
                 data.par_chunks_mut(new_cap)
                     .zip(self.data.par_chunks(self.cap))
@@ -413,6 +424,7 @@ impl KernelMatrix {
             self.data = data;
             self.cap = new_cap;
         }
+        self.points.extend(new_points)?;
         let (dim, gamma, cap) = (self.points.dim(), self.gamma, self.cap);
         let pts = self.points.as_flat();
         // New rows, full width (old and new columns).

@@ -242,10 +242,11 @@ const ALWAYS_PRECOMPUTE: usize = 2048;
 pub fn train(points: &Points, labels: &[i8], params: &SvmParams) -> Result<SvmModel, SvmError> {
     let p = params.validate()?;
     let n = points.len();
-    check_problem(n, labels, None)?;
-    let sol = if labels.iter().all(|&l| l == labels[0]) {
-        Solution::constant(n, labels[0])
-    } else if n <= ALWAYS_PRECOMPUTE || (n * n * 8) as f64 <= p.cache_mb() * 1024.0 * 1024.0 {
+    let sol = if let Some(label) = check_problem(n, labels, None)? {
+        Solution::constant(n, label)
+    } else if n <= ALWAYS_PRECOMPUTE
+        || n.saturating_mul(n).saturating_mul(8) as f64 <= p.cache_mb() * 1024.0 * 1024.0
+    {
         let k = KernelMatrix::rbf(points, p.gamma())?;
         run(&mut &k, labels, &p, None)
     } else {

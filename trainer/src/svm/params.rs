@@ -105,6 +105,12 @@ pub enum SvmError {
         /// Number of points in the kernel matrix.
         len: usize,
     },
+    /// The `n × n` kernel matrix cannot be allocated.
+    #[error("a kernel matrix for {n} points does not fit in memory")]
+    KernelTooLarge {
+        /// Number of points.
+        n: usize,
+    },
     /// A malformed line in a LIBSVM data or model file.
     #[error("{file}:{line}: {field}: {message}")]
     Parse {
