@@ -232,6 +232,16 @@ impl NavConfig {
                 what: "the start range must lie inside the arena",
             });
         }
+        // The start segment must stay clear of the obstacle disk, or a robot
+        // started there could never move.
+        let [cx, cy] = self.obstacle;
+        let nearest_x = cx.clamp(self.start_x_min, self.start_x_max);
+        let (dx, dy) = (nearest_x - cx, self.start_y - cy);
+        if dx * dx + dy * dy <= self.obstacle_radius * self.obstacle_radius {
+            return Err(ConfigError::Geometry {
+                what: "the start range must lie outside the obstacle",
+            });
+        }
         Ok(())
     }
 }
@@ -467,5 +477,25 @@ impl World for NavWorld {
 
     fn is_goal(&self, obs: &[f32; 4]) -> bool {
         obs[0] <= self.config.goal_radius
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_start_range_inside_the_obstacle_is_rejected() {
+        assert!(NavConfig::default().validate().is_ok());
+        let c = NavConfig {
+            start_y: -0.3,
+            ..NavConfig::default()
+        };
+        assert_eq!(
+            c.validate(),
+            Err(ConfigError::Geometry {
+                what: "the start range must lie outside the obstacle"
+            })
+        );
     }
 }
