@@ -102,6 +102,14 @@ impl TraceWriter {
             .into_inner()
             .map_err(|e| anyhow::Error::from(e.into_error()))
             .with_context(|| format!("{name}: cannot write trace"))?;
+        #[cfg(unix)]
+        {
+            // Temp files are created 0600; a trace should be an ordinary file.
+            use std::os::unix::fs::PermissionsExt;
+            tmp.as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))
+                .with_context(|| format!("{name}: cannot write trace"))?;
+        }
         tmp.as_file()
             .sync_all()
             .with_context(|| format!("{name}: cannot write trace"))?;
