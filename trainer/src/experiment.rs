@@ -124,6 +124,10 @@ pub struct ExperimentArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run nothing: redraw curve.svg and curve.png from the curve.csv (and
+    /// summary.json) already in --out-dir.
+    #[arg(long)]
+    pub replot: bool,
 }
 
 impl ExperimentArgs {
@@ -139,6 +143,7 @@ impl ExperimentArgs {
             greedy_episodes: 100,
             threads: None,
             quiet: false,
+            replot: false,
         }
     }
 }
@@ -200,6 +205,25 @@ pub enum ExperimentError {
     /// An output file could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// An earlier output file could not be read (`--replot`).
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An earlier curve.csv is malformed (`--replot`).
+    #[error("{path}:{line}: {message}")]
+    BadCurve {
+        /// The file.
+        path: PathBuf,
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
@@ -358,9 +382,12 @@ pub struct ExperimentOutput {
 }
 
 impl ExperimentOutput {
-    /// A plain-text table of the headline numbers.
+    /// A plain-text table of the headline numbers (empty for `--replot`).
     pub fn summary_table(&self) -> String {
         let mut s = String::new();
+        if self.methods.is_empty() {
+            return s;
+        }
         let _ = writeln!(
             s,
             "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>10}",
@@ -749,8 +776,120 @@ fn write_runs_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErro
     })
 }
 
-/// Runs the experiment described by `args` and writes its files.
+/// The subtitle of the curve figure.
+fn subtitle(runs: u32, trials: u32, seed: u64, cap: u32) -> String {
+    format!("{runs} runs × {trials} trials, seed {seed}, cap {cap} steps")
+}
+
+/// Draws curve.svg and curve.png into `out`.
+fn write_figures(
+    out: &Path,
+    curves: &[(&str, &[CurvePoint])],
+    subtitle: &str,
+) -> Result<Vec<PathBuf>, ExperimentError> {
+    let series: Vec<plot::CurveSeries<'_>> = curves
+        .iter()
+        .map(|&(label, points)| plot::CurveSeries { label, points })
+        .collect();
+    let mut files = Vec::new();
+    for name in ["curve.svg", "curve.png"] {
+        let path = out.join(name);
+        plot::plot_curves(&series, subtitle, &path)?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+/// Reads a `curve.csv` written by [`run_experiment`]: the curves per
+/// method, in file order.
+pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, ExperimentError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |line: usize, message: String| ExperimentError::BadCurve {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim() == CURVE_CSV_HEADER => {}
+        _ => return Err(bad(1, format!("the header must be `{CURVE_CSV_HEADER}`"))),
+    }
+    let mut curves: Vec<(String, Vec<CurvePoint>)> = Vec::new();
+    for (i, line) in lines {
+        let n = i + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 7 {
+            return Err(bad(n, format!("expected 7 fields, found {}", f.len())));
+        }
+        let num = |k: usize| {
+            f[k].trim()
+                .parse::<f64>()
+                .map_err(|e| bad(n, format!("field {}: {e}", k + 1)))
+        };
+        let trial = f[1]
+            .trim()
+            .parse::<u32>()
+            .map_err(|e| bad(n, format!("trial: {e}")))?;
+        let point = CurvePoint {
+            trial,
+            mean: num(2)?,
+            median: num(3)?,
+            p25: num(4)?,
+            p75: num(5)?,
+            success_rate: num(6)?,
+        };
+        match curves.last_mut() {
+            Some((m, points)) if m == f[0] => points.push(point),
+            _ => curves.push((f[0].to_string(), vec![point])),
+        }
+    }
+    Ok(curves)
+}
+
+/// `--replot`: redraws the figures from `out/curve.csv` (the subtitle from
+/// `out/summary.json` when it is there).
+pub fn replot(out: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let curves = read_curve_csv(&out.join("curve.csv"))?;
+    let summary: Option<serde_json::Value> = std::fs::read(out.join("summary.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok());
+    let first = summary.as_ref().and_then(|v| v.get(0));
+    let field = |k: &str| {
+        first
+            .and_then(|o| o.get(k))
+            .and_then(serde_json::Value::as_u64)
+    };
+    let sub = match (
+        field("runs"),
+        field("trials"),
+        field("seed"),
+        field("trial_cap"),
+    ) {
+        (Some(r), Some(t), Some(s), Some(c)) => subtitle(r as u32, t as u32, s, c as u32),
+        _ => "redrawn from curve.csv".to_string(),
+    };
+    let refs: Vec<(&str, &[CurvePoint])> = curves
+        .iter()
+        .map(|(m, p)| (m.as_str(), p.as_slice()))
+        .collect();
+    write_figures(out, &refs, &sub)
+}
+
+/// Runs the experiment described by `args` and writes its files (with
+/// `args.replot`, only redraws the figures: see [`replot`]).
 pub fn run_experiment(args: &ExperimentArgs) -> Result<ExperimentOutput, ExperimentError> {
+    if args.replot {
+        return Ok(ExperimentOutput {
+            methods: Vec::new(),
+            files: replot(&args.out_dir)?,
+        });
+    }
     let plan = Plan::from_args(args)?;
     create_dir(&args.out_dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -798,22 +937,17 @@ pub fn run_experiment(args: &ExperimentArgs) -> Result<ExperimentOutput, Experim
     json.push(b'\n');
     write_atomic(&summary_path, &json)?;
     files.push(summary_path);
-    let series: Vec<plot::CurveSeries<'_>> = methods
+    let curves: Vec<(&str, &[CurvePoint])> = methods
         .iter()
-        .map(|m| plot::CurveSeries {
-            label: m.summary.method.name(),
-            points: &m.curve,
-        })
+        .map(|m| (m.summary.method.name(), m.curve.as_slice()))
         .collect();
-    let subtitle = format!(
-        "{} runs × {} trials, seed {}, cap {} steps",
-        plan.runs, plan.params.trials, plan.params.seed, plan.params.trial_cap
+    let sub = subtitle(
+        plan.runs,
+        plan.params.trials,
+        plan.params.seed,
+        plan.params.trial_cap,
     );
-    for name in ["curve.svg", "curve.png"] {
-        let path = out.join(name);
-        plot::plot_curves(&series, &subtitle, &path)?;
-        files.push(path);
-    }
+    files.extend(write_figures(out, &curves, &sub)?);
     let models: Vec<&RunResult> = methods
         .iter()
         .flat_map(|m| &m.runs)

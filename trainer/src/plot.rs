@@ -269,10 +269,13 @@ where
         .legend(move |(x, y)| {
             PathElement::new(vec![(x, y), (x + 24, y)], reference.stroke_width(1))
         });
+    // Labels go where learning curves seldom are: just under the 50-step
+    // line at the first trials (every method starts far above it), and at
+    // the foot of the trial-80 line.
     let label_font = (FAMILY, 15).into_font().color(&reference);
     chart.draw_series(std::iter::once(Text::new(
         "paper: ≈ 50 steps",
-        (x_max - 0.16 * (x_max - 0.5), PAPER_STEPS * 1.25),
+        (0.5 + 0.01 * x_max, PAPER_STEPS / 1.06),
         label_font.clone(),
     )))?;
     if (trials as f64) >= PAPER_TRIAL {
@@ -284,7 +287,7 @@ where
         ))?;
         chart.draw_series(std::iter::once(Text::new(
             "paper: converged by trial 80",
-            (PAPER_TRIAL + 0.01 * x_max, hi / 1.25),
+            (PAPER_TRIAL + 0.006 * x_max, lo * 1.9),
             label_font,
         )))?;
     }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use svrl_trainer::experiment::{
-    CURVE_CSV_HEADER, ExperimentArgs, ExperimentOutput, Method, run_experiment,
+    CURVE_CSV_HEADER, ExperimentArgs, ExperimentOutput, Method, read_curve_csv, run_experiment,
 };
 
 const ALL: [Method; 4] = [
@@ -156,6 +156,31 @@ fn every_method_writes_curve_summary_and_figures() {
         5 + svm.runs.iter().filter(|r| r.model.is_some()).count()
     );
     assert!(out.summary_table().contains("tile-sarsa"));
+
+    // --replot redraws the figures from curve.csv alone, which holds the curves.
+    let curves = read_curve_csv(&out_dir.join("curve.csv")).unwrap();
+    assert_eq!(curves.len(), ALL.len());
+    for ((name, points), m) in curves.iter().zip(&out.methods) {
+        assert_eq!(name, m.summary.method.name());
+        assert_eq!(points.len(), m.curve.len());
+        for (p, q) in points.iter().zip(&m.curve) {
+            assert_eq!(p.trial, q.trial);
+            assert!((p.mean - q.mean).abs() <= 5e-4 && (p.p75 - q.p75).abs() <= 5e-4);
+        }
+    }
+    std::fs::remove_file(out_dir.join("curve.png")).unwrap();
+    let args = ExperimentArgs {
+        replot: true,
+        quiet: true,
+        ..ExperimentArgs::new(&out_dir)
+    };
+    let again = run_experiment(&args).unwrap();
+    assert!(again.methods.is_empty() && again.summary_table().is_empty());
+    assert_eq!(again.files.len(), 2);
+    assert_eq!(&non_empty(&out_dir.join("curve.png"))[1..4], b"PNG");
+    std::fs::write(out_dir.join("curve.csv"), "trial,steps\n1,2\n").unwrap();
+    let e = run_experiment(&args).unwrap_err().to_string();
+    assert!(e.contains("curve.csv:1"), "{e}");
 }
 
 #[test]
