@@ -13,13 +13,17 @@
 //! * [`record`], [`io`] — per-trial records and atomic file output.
 #![warn(missing_docs)]
 
+pub mod baselines;
 pub mod commands;
 pub mod data;
+pub mod evaluate;
+pub mod experiment;
 pub mod generalize;
 pub mod io;
 pub mod kernels;
 pub mod learn;
 pub mod params;
+pub mod plot;
 pub mod record;
 pub mod svm;
 pub mod value;
