@@ -136,6 +136,21 @@ pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Any text: a result or an error, never a panic; errors are one line.
+        #[test]
+        fn parser_never_panics(body in "[-0-9.,eNaIif d1th2\\n]{0,120}") {
+            let text = format!("d1,th1,d2,th2\n{body}");
+            if let Err(e) = parse(&text) {
+                prop_assert_eq!(e.to_string().lines().count(), 1);
+            }
+            let _ = parse(&body);
+        }
+    }
 
     #[test]
     fn plain_file() {

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use svrl_trainer::commands::{self, FitArgs, InspectArgs, LearnArgs};
 use svrl_trainer::experiment::{ExperimentArgs, run_experiment};
 use svrl_trainer::plot::{PlotPolicyArgs, run_plot_policy};
+use svrl_trainer::svm::bench::{BenchSmoArgs, bench_smo};
 use svrl_trainer::svm::cli::{SvmPredictArgs, SvmTrainArgs, svm_predict, svm_train};
 
 /// svrl trainer: learn a robot policy with SVM state generalization.
@@ -33,6 +34,8 @@ enum Command {
     SvmTrain(SvmTrainArgs),
     /// Predict with a model from svm-train, like LIBSVM's svm-predict.
     SvmPredict(SvmPredictArgs),
+    /// Time the SMO solver against LIBSVM's svm-train on the same files.
+    BenchSmo(BenchSmoArgs),
 }
 
 fn print_json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
@@ -86,6 +89,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::SvmTrain(args) => svm_train(&args)?,
         Command::SvmPredict(args) => svm_predict(&args)?,
+        Command::BenchSmo(args) => {
+            bench_smo(&args)?;
+        }
     }
     Ok(())
 }
