@@ -59,6 +59,9 @@ struct Cli {
     /// Rayon thread counts to time our update with.
     #[arg(long, value_delimiter = ',', default_values_t = [1usize, 2])]
     threads: Vec<usize>,
+    /// Also write the LIBSVM data files of the fits here (kept).
+    #[arg(long)]
+    keep: Option<PathBuf>,
     /// Ignored: cargo passes `--bench` to bench binaries.
     #[arg(long, hide = true)]
     bench: bool,
@@ -76,6 +79,37 @@ fn update(params: &ValidParams, ts: &[Transition]) -> Result<(Learner, Retrain),
 
 fn best(v: &[f64]) -> f64 {
     v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// CPU seconds of this process: the sum over its threads of
+/// `/proc/self/task/*/schedstat` (nanoseconds on the CPU; Linux).
+fn cpu_self() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    let ns: u64 = dir
+        .filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum();
+    ns as f64 * 1e-9
+}
+
+/// CPU seconds of this process's waited-for children (`cutime + cstime` of
+/// `/proc/self/stat`, in clock ticks of 1/100 s).
+fn cpu_children() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the `(comm)`: state is field 3, cutime 16, cstime 17.
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    match (f.get(12), f.get(13)) {
+        (Some(u), Some(c)) => (u + c) / 100.0,
+        _ => f64::NAN,
+    }
 }
 
 fn loadavg() -> String {
@@ -181,7 +215,12 @@ fn main() -> Result<(), BoxError> {
             p.action,
             p.stage.map_or("gen".to_owned(), |j| format!("s{j}"))
         ));
-        std::fs::write(&file, format_data(&pts, &labels))?;
+        let text = format_data(&pts, &labels);
+        if let Some(keep) = &cli.keep {
+            std::fs::create_dir_all(keep)?;
+            std::fs::write(keep.join(file.file_name().ok_or("file name")?), &text)?;
+        }
+        std::fs::write(&file, text)?;
         jobs.push(Job {
             file,
             gamma: if p.stage.is_some() { gv } else { gg },
@@ -190,6 +229,10 @@ fn main() -> Result<(), BoxError> {
         });
     }
     let n_value = jobs.iter().filter(|j| j.gen_action.is_none()).count();
+    println!(
+        "ours: {} SMO iterations in value estimation (warm-started stage to stage), support vectors of g_k {:?}",
+        retrain.value_iterations, retrain.support_vectors
+    );
     println!(
         "one update = {} value stages, {} fits: {} value + {} generalization SVM trainings ({} training points in all), {single_class} single-class fits (no SVM; not run by LIBSVM)",
         retrain.stages,
@@ -206,15 +249,18 @@ fn main() -> Result<(), BoxError> {
         .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build())
         .collect::<Result<Vec<_>, _>>()?;
     let mut ours: Vec<Vec<f64>> = vec![Vec::new(); pools.len()];
+    let mut ours_cpu: Vec<Vec<f64>> = vec![Vec::new(); pools.len()];
+    let (mut h1_cpu, mut h0_cpu) = (Vec::new(), Vec::new());
     let mut breakdown: Vec<Option<Retrain>> = vec![None; pools.len()];
     let (mut h1, mut h0) = (Vec::new(), Vec::new());
     let (mut lib_nsv, mut lib_obj) = (0, 0.0);
     let mut libsvm_ok = true;
     for rep in 0..reps {
         for (i, pool) in pools.iter().enumerate() {
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_self());
             let (l, r) = pool.install(|| update(&params, &ts))?;
             let s = t.elapsed().as_secs_f64();
+            ours_cpu[i].push(cpu_self() - c);
             assert_eq!(l.gens(), learner.gens(), "the update is deterministic");
             if ours[i].iter().all(|&b| s < b) {
                 breakdown[i] = Some(r);
@@ -222,10 +268,14 @@ fn main() -> Result<(), BoxError> {
             ours[i].push(s);
         }
         if libsvm_ok {
-            for (shrinking, acc) in [(true, &mut h1), (false, &mut h0)] {
+            for (shrinking, acc, acc_cpu) in
+                [(true, &mut h1, &mut h1_cpu), (false, &mut h0, &mut h0_cpu)]
+            {
+                let c = cpu_children();
                 match run_all(&cli.libsvm, &jobs, dir.path(), shrinking) {
                     Ok((t, n, o)) => {
                         acc.push(t);
+                        acc_cpu.push(cpu_children() - c);
                         if shrinking {
                             (lib_nsv, lib_obj) = (n, o);
                         }
@@ -242,25 +292,40 @@ fn main() -> Result<(), BoxError> {
     }
 
     println!();
-    println!("## One learning update: ours vs LIBSVM (seconds, best of {reps})");
+    println!("## One learning update: ours vs LIBSVM (wall seconds, best of {reps})");
     println!();
     println!(
         "| ours threads | ours (s) | of which kernels / value / gen (ms) | svm-train -h 1 (s) | speed-up vs -h 1 | svm-train -h 0 (s) | speed-up vs -h 0 |"
     );
     println!("|---|---|---|---|---|---|---|");
     let lib = |v: &[f64]| (!v.is_empty()).then(|| best(v));
+    let cell = |l: Option<f64>, o: f64| match l {
+        Some(l) => (format!("{l:.3}"), format!("{:.1}x", l / o)),
+        None => ("n/a".to_owned(), "n/a".to_owned()),
+    };
     for ((t, o), r) in cli.threads.iter().zip(&ours).zip(&breakdown) {
         let o = best(o);
         let bd = r.as_ref().map_or("-".to_owned(), |r| {
             format!("{:.0} / {:.0} / {:.0}", r.kernel_ms, r.value_ms, r.gen_ms)
         });
-        let cell = |l: Option<f64>| match l {
-            Some(l) => (format!("{l:.3}"), format!("{:.1}x", l / o)),
-            None => ("n/a".to_owned(), "n/a".to_owned()),
-        };
-        let (a, ar) = cell(lib(&h1));
-        let (b, br) = cell(lib(&h0));
+        let (a, ar) = cell(lib(&h1), o);
+        let (b, br) = cell(lib(&h0), o);
         println!("| {t} | {o:.3} | {bd} | {a} | {ar} | {b} | {br} |");
+    }
+    println!();
+    println!(
+        "CPU seconds (best of {reps}; ours: all threads of this process, LIBSVM: the svm-train children), less sensitive to other load than wall time:"
+    );
+    println!();
+    println!(
+        "| ours threads | ours CPU (s) | svm-train -h 1 CPU (s) | ratio | svm-train -h 0 CPU (s) | ratio |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for (t, o) in cli.threads.iter().zip(&ours_cpu) {
+        let o = best(o);
+        let (a, ar) = cell(lib(&h1_cpu), o);
+        let (b, br) = cell(lib(&h0_cpu), o);
+        println!("| {t} | {o:.3} | {a} | {ar} | {b} | {br} |");
     }
     if libsvm_ok {
         println!();
