@@ -105,7 +105,8 @@ pub fn exp_neg(x: f32) -> f32 {
     const ROUND: f32 = 12_582_912.0;
     let xc = if x > 0.0 { 0.0 } else { x };
     let xc = if xc < -87.0 { -87.0 } else { xc };
-    let k = (xc * LOG2E + ROUND) - ROUND;
+    let t = xc * LOG2E + ROUND;
+    let k = t - ROUND;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
     let mut p = 1.987_569_1e-4_f32;
     p = p * r + 1.398_199_9e-3;
@@ -116,7 +117,14 @@ pub fn exp_neg(x: f32) -> f32 {
     p = p * r + 0.5;
     let y = p * (r * r) + r + 1.0;
     // k ∈ [−126, 0]: 2^k is a normal float built from its exponent bits.
-    let scale = f32::from_bits((((k as i32) + 127) as u32) << 23);
+    // `t = ROUND + k` lies in [2^23, 2^24), where consecutive floats are 1
+    // apart, so `t`'s bits are `ROUND`'s plus k: the biased exponent k + 127
+    // comes from an integer subtraction. Same value as `(k as i32) + 127`,
+    // but a float-to-int `as` (saturating, NaN → 0) is not vectorised on x86
+    // (one scalar convert-and-fix-up per lane, ~40 % of the loop) and is a
+    // library call on soft-float targets. For a NaN `x` the result is NaN
+    // either way.
+    let scale = f32::from_bits(t.to_bits().wrapping_sub(ROUND.to_bits() - 127) << 23);
     let out = y * scale;
     if x < -87.0 { 0.0 } else { out }
 }
@@ -255,6 +263,43 @@ mod tests {
         assert_eq!(exp_neg(-100.0), 0.0);
         assert_eq!(exp_neg(f32::NEG_INFINITY), 0.0);
         assert_eq!(exp_neg(5.0), 1.0);
+    }
+
+    /// `exp_neg` as first written, with the exponent from a float-to-int
+    /// cast; the shipped version takes it from `t`'s bits (faster, same bits).
+    fn exp_neg_with_cast(x: f32) -> f32 {
+        const LOG2E: f32 = core::f32::consts::LOG2_E;
+        const ROUND: f32 = 12_582_912.0;
+        let xc = if x > 0.0 { 0.0 } else { x };
+        let xc = if xc < -87.0 { -87.0 } else { xc };
+        let k = (xc * LOG2E + ROUND) - ROUND;
+        let r = (xc - k * 0.693_359_4) - k * -2.121_944_4e-4;
+        let mut p = 1.987_569_1e-4_f32;
+        p = p * r + 1.398_199_9e-3;
+        p = p * r + 8.333_452e-3;
+        p = p * r + 4.166_579_6e-2;
+        p = p * r + 1.666_666_5e-1;
+        p = p * r + 0.5;
+        let y = p * (r * r) + r + 1.0;
+        let scale = f32::from_bits((((k as i32) + 127) as u32) << 23);
+        let out = y * scale;
+        if x < -87.0 { 0.0 } else { out }
+    }
+
+    #[test]
+    fn exp_neg_equals_the_cast_version_bit_for_bit() {
+        // Every 61st bit pattern (all signs, NaNs and infinities included;
+        // 18 million of them in the decision function's range [−87, 0]); a
+        // one-off run over all 2^32 inputs found no difference either
+        // (docs/benchmarks.md).
+        for bits in (0..=u32::MAX).step_by(61) {
+            let x = f32::from_bits(bits);
+            assert_eq!(
+                exp_neg(x).to_bits(),
+                exp_neg_with_cast(x).to_bits(),
+                "x = {x:e} ({bits:#x})"
+            );
+        }
     }
 
     #[test]
