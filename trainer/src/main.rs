@@ -78,7 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Experiment(args) => {
             let out = run_experiment(&args)?;
-            println!("{}", out.summary_table());
+            print!("{}", out.summary_table());
             for f in &out.files {
                 println!("wrote {}", f.display());
             }
