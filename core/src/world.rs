@@ -235,7 +235,8 @@ impl NavConfig {
         // The start segment must stay clear of the obstacle disk, or a robot
         // started there could never move.
         let [cx, cy] = self.obstacle;
-        let nearest_x = cx.clamp(self.start_x_min, self.start_x_max);
+        // (`f32::clamp` would carry a panic path for min > max.)
+        let nearest_x = cx.max(self.start_x_min).min(self.start_x_max);
         let (dx, dy) = (nearest_x - cx, self.start_y - cy);
         if dx * dx + dy * dy <= self.obstacle_radius * self.obstacle_radius {
             return Err(ConfigError::Geometry {
