@@ -24,7 +24,8 @@
 //! machine the minimum is the least disturbed by other load.
 //!
 //! Arguments after `--`: `--reps N`, `--transitions FILE`, `--libsvm BIN`,
-//! `--grid N` (grid points per axis), `--threads 1,2`.
+//! `--grid N` (grid points per axis), `--threads 1,2`, `--keep DIR` (also
+//! write the LIBSVM data files there).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
