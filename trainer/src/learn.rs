@@ -278,7 +278,8 @@ pub fn run(
 }
 
 /// `trainer fit`: applies the collection rule to a transition log in order,
-/// then one retraining. `None` if the log holds no transition.
+/// then one retraining. If the log holds no transition there is nothing to
+/// train and [`Learner::model_bytes`] stays `None`.
 pub fn fit(params: &ValidParams, transitions: &[Transition]) -> Result<Learner, LearnError> {
     let mut learner = Learner::new(params.clone())?;
     learner.collect(transitions.iter().copied());

@@ -87,7 +87,6 @@ pub fn estimate(
     let mut fits = 0;
     let mut iterations = 0;
     for j in 0..m {
-        let mut changed = false;
         let new_labels: Vec<Vec<i8>> = (0..n_actions)
             .map(|k| {
                 data.of_action(k)
@@ -102,8 +101,7 @@ pub fn estimate(
         let todo: Vec<usize> = (0..n_actions)
             .filter(|&k| j == 0 || new_labels[k] != states[k].labels)
             .collect();
-        changed |= !todo.is_empty();
-        if j > 0 && !changed {
+        if j > 0 && todo.is_empty() {
             break;
         }
         if let Some(log) = log.as_deref_mut() {
