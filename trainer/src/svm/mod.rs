@@ -139,6 +139,18 @@ fn run<R: KernelRows>(
     }
 }
 
+/// Validates `params` for training on `kernel` (same gamma).
+fn validate_for(kernel: &KernelMatrix, params: &SvmParams) -> Result<ValidatedParams, SvmError> {
+    let p = params.validate()?;
+    if p.gamma() != kernel.gamma() {
+        return Err(SvmError::GammaMismatch {
+            kernel: kernel.gamma(),
+            params: p.gamma(),
+        });
+    }
+    Ok(p)
+}
+
 /// Train on a precomputed kernel matrix with the given labels (±1, one per
 /// point of the matrix). `params.gamma` must equal `kernel.gamma()`;
 /// `params.cache_mb` is not used.
@@ -158,13 +170,7 @@ pub fn solve(
     params: &SvmParams,
     warm_start: Option<&[f64]>,
 ) -> Result<Solution, SvmError> {
-    let p = params.validate()?;
-    if p.gamma() != kernel.gamma() {
-        return Err(SvmError::GammaMismatch {
-            kernel: kernel.gamma(),
-            params: p.gamma(),
-        });
-    }
+    let p = validate_for(kernel, params)?;
     let n = kernel.len();
     if let Some(label) = check_problem(n, labels, warm_start)? {
         return Ok(Solution::constant(n, label));
@@ -183,13 +189,7 @@ pub fn solve_subset(
     params: &SvmParams,
     warm_start: Option<&[f64]>,
 ) -> Result<Solution, SvmError> {
-    let p = params.validate()?;
-    if p.gamma() != kernel.gamma() {
-        return Err(SvmError::GammaMismatch {
-            kernel: kernel.gamma(),
-            params: p.gamma(),
-        });
-    }
+    let p = validate_for(kernel, params)?;
     let mut seen = vec![false; kernel.len()];
     for &i in indices {
         if i >= kernel.len() || seen[i] {
