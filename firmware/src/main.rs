@@ -303,15 +303,7 @@ fn replay_all(model: &Model<'_>) -> bool {
             stats.max_ticks.saturating_mul(INSTR_PER_TICK)
         );
     }
-    let (hwm, region) = stack_high_water();
-    say!(
-        "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
-        static_ram_bytes(),
-        hwm,
-        region
-    );
-    say!("done");
-    true
+    report_ram_and_finish()
 }
 
 /// The `policy-only` build: no world simulation (no trigonometry), only
@@ -364,6 +356,12 @@ fn run_policy_only(model: &Model<'_>) -> bool {
             .unwrap_or(0),
         stats.max_ticks.saturating_mul(INSTR_PER_TICK)
     );
+    report_ram_and_finish()
+}
+
+/// Prints the RAM figures (static data and the stack high-water mark) and
+/// the closing `done` line; returns success.
+fn report_ram_and_finish() -> bool {
     let (hwm, region) = stack_high_water();
     say!(
         "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",

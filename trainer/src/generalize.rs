@@ -36,10 +36,6 @@ pub struct GenSvm {
     pub coefs: Vec<f64>,
     /// Bias b.
     pub bias: f64,
-    /// Training points used (labelled transitions).
-    pub n_train: usize,
-    /// Positive labels among them.
-    pub n_pos: usize,
 }
 
 /// Trains every `g_k`.
@@ -75,14 +71,11 @@ pub fn generalize(
             let k = p.action;
             let ids = data.of_action(k);
             let (local, labels) = (&p.points, &p.labels);
-            let n_pos = labels.iter().filter(|&&y| y > 0).count();
             if labels.is_empty() {
                 return Ok(GenSvm {
                     support_vectors: Vec::new(),
                     coefs: Vec::new(),
                     bias: -1.0,
-                    n_train: 0,
-                    n_pos: 0,
                 });
             }
             let sol = solve_subset(cache.gen_kernel(k), local, labels, svm, None)?;
@@ -98,8 +91,6 @@ pub fn generalize(
                 support_vectors,
                 coefs,
                 bias: sol.bias,
-                n_train: labels.len(),
-                n_pos,
             })
         })
         .collect();

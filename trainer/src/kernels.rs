@@ -35,8 +35,6 @@ fn to_f64(x: &[f32; DIM]) -> [f64; DIM] {
 pub struct KernelCache {
     gamma_value: f64,
     gamma_gen: f64,
-    /// Transitions already incorporated.
-    seen: usize,
     value: Vec<KernelMatrix>,
     gen_: Vec<KernelMatrix>,
     /// Distinct evaluation points, in first-seen order.
@@ -56,7 +54,6 @@ impl KernelCache {
         Ok(Self {
             gamma_value,
             gamma_gen,
-            seen: 0,
             value: (0..n_actions)
                 .map(|_| KernelMatrix::rbf(&empty, gamma_value))
                 .collect::<Result<_, _>>()?,
@@ -74,7 +71,7 @@ impl KernelCache {
     /// `data` must be the same data set, only grown.
     pub fn update(&mut self, data: &Dataset) -> Result<(), SvmError> {
         let all = data.transitions();
-        let old = self.seen;
+        let old = self.point_of.len();
         if all.len() == old {
             return Ok(());
         }
@@ -113,7 +110,6 @@ impl KernelCache {
                 .collect();
             eval.extend(new_cols);
         }
-        self.seen = all.len();
         Ok(())
     }
 

@@ -223,31 +223,36 @@ pub fn run(
     let mut rng = SvrlRng::seed_from_u64(params.seed);
     let policy = Policy::paper(params.epsilon)?;
     let mut records = Vec::with_capacity(params.trials as usize);
-    let mut support_vectors = 0;
     let mut trial_steps: Vec<(Transition, bool)> = Vec::new();
     for trial in 1..=params.trials {
         trial_steps.clear();
-        let model_bytes = learner.model.clone();
-        let model = model_bytes.as_deref().map(Model::from_bytes).transpose()?;
-        let summary = run_episode(
-            &mut world,
-            model.as_ref(),
-            policy,
-            &mut rng,
-            &mut NoClock,
-            params.trial_cap,
-            |rec, _| {
-                trial_steps.push((
-                    Transition {
-                        s: rec.observation,
-                        action: rec.decision.action,
-                        s2: rec.outcome.observation,
-                        goal: rec.outcome.goal,
-                    },
-                    rec.outcome.reset,
-                ));
-            },
-        )?;
+        // The model borrows the learner's bytes only for this trial.
+        let summary = {
+            let model = learner
+                .model
+                .as_deref()
+                .map(Model::from_bytes)
+                .transpose()?;
+            run_episode(
+                &mut world,
+                model.as_ref(),
+                policy,
+                &mut rng,
+                &mut NoClock,
+                params.trial_cap,
+                |rec, _| {
+                    trial_steps.push((
+                        Transition {
+                            s: rec.observation,
+                            action: rec.decision.action,
+                            s2: rec.outcome.observation,
+                            goal: rec.outcome.goal,
+                        },
+                        rec.outcome.reset,
+                    ));
+                },
+            )?
+        };
         let mut stages = 0;
         let mut retrain_ms = 0.0;
         if summary.success {
@@ -260,14 +265,13 @@ pub fn run(
             let r = learner.retrain(params.seed, trial)?;
             stages = r.stages;
             retrain_ms = r.ms;
-            support_vectors = r.support_vectors.iter().sum();
         }
         let rec = TrialRecord {
             trial,
             steps: summary.steps,
             success: summary.success,
             transitions: learner.data.len(),
-            support_vectors,
+            support_vectors: learner.gens.iter().map(|g| g.coefs.len()).sum(),
             stages,
             retrain_ms,
         };
