@@ -3,9 +3,18 @@
 //! same sequence of SVM trainings done one at a time from scratch by
 //! LIBSVM's `svm-train`, measured side by side in one run.
 //!
-//! * **Ours**: `Learner::new` + `collect` + `retrain` on the fixture
-//!   `trainer/fixtures/update/transitions.csv`, in a rayon pool of 1 and of
-//!   2 threads (what `RAYON_NUM_THREADS=1`/`2` would give the global pool).
+//! * **Ours, in learning**: the update as `trainer learn` performs it after
+//!   the fixture's last trial. The learner holds the data of the trials
+//!   before (the first `--previous` transitions, retrained once, not timed);
+//!   the timed part is collecting the last trial's transitions and the
+//!   retraining: growing the kernel caches by the new points, every value
+//!   stage and the four `g_k`. The result is checked equal to the one from
+//!   scratch (a retraining is a function of the data).
+//! * **Ours, from scratch**: `Learner::new` + `collect` + `retrain` on the
+//!   whole fixture `trainer/fixtures/update/transitions.csv` (what `trainer
+//!   fit` does): also builds every kernel cache.
+//! * Both in a rayon pool of 1 and of 2 threads (what
+//!   `RAYON_NUM_THREADS=1`/`2` would give the global pool).
 //! * **LIBSVM**: `retrain_logged` lists every fit our retraining performs
 //!   (action, stage, points of `D_k`, labels). Each becomes a LIBSVM data
 //!   file (written before timing starts); the baseline is the sum of the wall
@@ -23,7 +32,7 @@
 //! `-h 0`, then again) and the best of each is reported: on a shared
 //! machine the minimum is the least disturbed by other load.
 //!
-//! Arguments after `--`: `--reps N`, `--transitions FILE`, `--libsvm BIN`,
+//! Arguments after `--`: `--reps N`, `--transitions FILE`, `--previous N`, `--libsvm BIN`,
 //! `--grid N` (grid points per axis), `--threads 1,2`, `--keep DIR` (also
 //! write the LIBSVM data files there).
 
@@ -51,6 +60,10 @@ struct Cli {
     /// The transition set (SPEC §5 CSV).
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/update/transitions.csv"))]
     transitions: PathBuf,
+    /// Transitions collected before the update's trial (the fixture: 3039
+    /// after trial 74, 3052 after trial 75; see its README).
+    #[arg(long, default_value_t = 3039)]
+    previous: usize,
     /// The LIBSVM `svm-train` binary.
     #[arg(long, default_value = "svm-train")]
     libsvm: PathBuf,
@@ -70,12 +83,49 @@ struct Cli {
 
 type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
-/// The full update: a fresh learner, collection, retraining.
+/// The update from scratch: a fresh learner, collection, retraining.
 fn update(params: &ValidParams, ts: &[Transition]) -> Result<(Learner, Retrain), BoxError> {
     let mut learner = Learner::new(params.clone())?;
     learner.collect(ts.iter().copied());
     let r = learner.retrain(params.seed, 75)?;
     Ok((learner, r))
+}
+
+/// The learner as it stands before the update's trial: `before` collected
+/// and retrained (not timed).
+fn prepared(params: &ValidParams, before: &[Transition]) -> Result<Learner, BoxError> {
+    let mut learner = Learner::new(params.clone())?;
+    learner.collect(before.iter().copied());
+    learner.retrain(params.seed, 74)?;
+    Ok(learner)
+}
+
+/// The update in learning: the last trial's transitions into a copy of the
+/// prepared learner, then the retraining.
+fn update_in_learning(
+    params: &ValidParams,
+    mut learner: Learner,
+    last: &[Transition],
+) -> Result<(Learner, Retrain), BoxError> {
+    learner.collect(last.iter().copied());
+    let r = learner.retrain(params.seed, 75)?;
+    Ok((learner, r))
+}
+
+/// How our side of the update is timed.
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    InLearning,
+    FromScratch,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::InLearning => "in learning",
+            Mode::FromScratch => "from scratch",
+        }
+    }
 }
 
 fn best(v: &[f64]) -> f64 {
@@ -244,29 +294,54 @@ fn main() -> Result<(), BoxError> {
     );
 
     // Timing, interleaved.
+    let previous = cli.previous.min(ts.len());
+    let (before, last) = ts.split_at(previous);
+    println!(
+        "in learning: {previous} transitions held before the update, {} added by its trial",
+        last.len()
+    );
     let pools = cli
         .threads
         .iter()
         .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build())
         .collect::<Result<Vec<_>, _>>()?;
-    let mut ours: Vec<Vec<f64>> = vec![Vec::new(); pools.len()];
-    let mut ours_cpu: Vec<Vec<f64>> = vec![Vec::new(); pools.len()];
+    let modes = [Mode::InLearning, Mode::FromScratch];
+    let cases: Vec<(Mode, usize)> = modes
+        .iter()
+        .flat_map(|&m| (0..pools.len()).map(move |i| (m, i)))
+        .collect();
+    let mut ours: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    let mut ours_cpu: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
     let (mut h1_cpu, mut h0_cpu) = (Vec::new(), Vec::new());
-    let mut breakdown: Vec<Option<Retrain>> = vec![None; pools.len()];
+    let mut breakdown: Vec<Option<Retrain>> = vec![None; cases.len()];
     let (mut h1, mut h0) = (Vec::new(), Vec::new());
     let (mut lib_nsv, mut lib_obj) = (0, 0.0);
     let mut libsvm_ok = true;
     for rep in 0..reps {
-        for (i, pool) in pools.iter().enumerate() {
-            let (t, c) = (Instant::now(), cpu_self());
-            let (l, r) = pool.install(|| update(&params, &ts))?;
+        for (c, &(mode, i)) in cases.iter().enumerate() {
+            let pool = &pools[i];
+            // A fresh learner each time (not a clone, which would lose the
+            // spare capacity that growth in learning relies on).
+            let start = match mode {
+                Mode::InLearning => Some(pool.install(|| prepared(&params, before))?),
+                Mode::FromScratch => None,
+            };
+            let (t, cpu) = (Instant::now(), cpu_self());
+            let (l, r) = pool.install(|| match start {
+                Some(start) => update_in_learning(&params, start, last),
+                None => update(&params, &ts),
+            })?;
             let s = t.elapsed().as_secs_f64();
-            ours_cpu[i].push(cpu_self() - c);
-            assert_eq!(l.gens(), learner.gens(), "the update is deterministic");
-            if ours[i].iter().all(|&b| s < b) {
-                breakdown[i] = Some(r);
+            ours_cpu[c].push(cpu_self() - cpu);
+            assert_eq!(
+                l.gens(),
+                learner.gens(),
+                "the update is a function of the data"
+            );
+            if ours[c].iter().all(|&b| s < b) {
+                breakdown[c] = Some(r);
             }
-            ours[i].push(s);
+            ours[c].push(s);
         }
         if libsvm_ok {
             for (shrinking, acc, acc_cpu) in
@@ -296,22 +371,23 @@ fn main() -> Result<(), BoxError> {
     println!("## One learning update: ours vs LIBSVM (wall seconds, best of {reps})");
     println!();
     println!(
-        "| ours threads | ours (s) | of which kernels / value / gen (ms) | svm-train -h 1 (s) | speed-up vs -h 1 | svm-train -h 0 (s) | speed-up vs -h 0 |"
+        "| ours | threads | ours (s) | of which kernels / value / gen (ms) | svm-train -h 1 (s) | speed-up vs -h 1 | svm-train -h 0 (s) | speed-up vs -h 0 |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     let lib = |v: &[f64]| (!v.is_empty()).then(|| best(v));
     let cell = |l: Option<f64>, o: f64| match l {
         Some(l) => (format!("{l:.3}"), format!("{:.1}x", l / o)),
         None => ("n/a".to_owned(), "n/a".to_owned()),
     };
-    for ((t, o), r) in cli.threads.iter().zip(&ours).zip(&breakdown) {
+    for ((&(mode, i), o), r) in cases.iter().zip(&ours).zip(&breakdown) {
+        let (m, t) = (mode.name(), cli.threads[i]);
         let o = best(o);
         let bd = r.as_ref().map_or("-".to_owned(), |r| {
             format!("{:.0} / {:.0} / {:.0}", r.kernel_ms, r.value_ms, r.gen_ms)
         });
         let (a, ar) = cell(lib(&h1), o);
         let (b, br) = cell(lib(&h0), o);
-        println!("| {t} | {o:.3} | {bd} | {a} | {ar} | {b} | {br} |");
+        println!("| {m} | {t} | {o:.3} | {bd} | {a} | {ar} | {b} | {br} |");
     }
     println!();
     println!(
@@ -319,14 +395,15 @@ fn main() -> Result<(), BoxError> {
     );
     println!();
     println!(
-        "| ours threads | ours CPU (s) | svm-train -h 1 CPU (s) | ratio | svm-train -h 0 CPU (s) | ratio |"
+        "| ours | threads | ours CPU (s) | svm-train -h 1 CPU (s) | ratio | svm-train -h 0 CPU (s) | ratio |"
     );
-    println!("|---|---|---|---|---|---|");
-    for (t, o) in cli.threads.iter().zip(&ours_cpu) {
+    println!("|---|---|---|---|---|---|---|");
+    for (&(mode, i), o) in cases.iter().zip(&ours_cpu) {
+        let (m, t) = (mode.name(), cli.threads[i]);
         let o = best(o);
         let (a, ar) = cell(lib(&h1_cpu), o);
         let (b, br) = cell(lib(&h0_cpu), o);
-        println!("| {t} | {o:.3} | {a} | {ar} | {b} | {br} |");
+        println!("| {m} | {t} | {o:.3} | {a} | {ar} | {b} | {br} |");
     }
     if libsvm_ok {
         println!();

@@ -24,10 +24,29 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use crate::data::{DIM, Dataset};
-use crate::svm::{KernelMatrix, Points, SvmError, rbf};
+use crate::svm::{KernelMatrix, Points, RowIsa, SvmError, best_isa, rbf_row_with};
 
 fn to_f64(x: &[f32; DIM]) -> [f64; DIM] {
     x.map(f64::from)
+}
+
+/// Appends `K_v(x, p)` as f32 for every point `x` of `xs` (flat, `DIM` per
+/// point) to `col`: the vectorised kernel row (bitwise the same as
+/// `svm::rbf(x, p)` per entry), in blocks so the f64 scratch stays small.
+fn extend_column(isa: RowIsa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], gamma: f64) {
+    const BLOCK: usize = 512;
+    let mut buf = [0.0f64; BLOCK];
+    for xb in xs.chunks(BLOCK * DIM) {
+        let out = &mut buf[..xb.len() / DIM];
+        rbf_row_with(isa, p, xb, DIM, gamma, out);
+        col.extend(out.iter().map(|&k| k as f32));
+    }
+}
+
+/// Capacity for `n` entries that are about to grow: a quarter more, so the
+/// next retraining's new points usually fit without moving the column.
+fn with_headroom(n: usize) -> usize {
+    n + n / 4
 }
 
 /// Grown-on-demand kernels for one data set.
@@ -43,7 +62,10 @@ pub struct KernelCache {
     ids: HashMap<[u32; DIM], usize>,
     /// Per transition: ids of its `s` and `s'`.
     point_of: Vec<(usize, usize)>,
-    /// `eval[k][c][x] = K_v(point_x, s_{D_k[c]})`: column `c` of action `k`.
+    /// Point id at each position of the evaluation columns.
+    order: Vec<usize>,
+    /// `eval[k][c][p] = K_v(point_{order[p]}, s_{D_k[c]})`: column `c` of
+    /// action `k`, by position.
     eval: Vec<Vec<Vec<f32>>>,
 }
 
@@ -63,6 +85,7 @@ impl KernelCache {
             points: Vec::new(),
             ids: HashMap::new(),
             point_of: Vec::new(),
+            order: Vec::new(),
             eval: vec![Vec::new(); n_actions],
         })
     }
@@ -76,14 +99,18 @@ impl KernelCache {
             return Ok(());
         }
         let gamma = self.gamma_value;
+        let isa = best_isa();
         let old_points = self.points.len();
         for t in &all[old..] {
             let a = self.intern(&t.s);
             let b = self.intern(&t.s2);
             self.point_of.push((a, b));
         }
+        // New points take the next positions, in id order.
+        self.order.extend(old_points..self.points.len());
         let new_x = &self.points[old_points..];
-        let points = &self.points;
+        let by_position: Vec<[f64; DIM]> = self.order.iter().map(|&id| self.points[id]).collect();
+        let points = &by_position;
         for k in 0..data.n_actions() {
             let ids = data.of_action(k);
             let old_cols = ids.partition_point(|&i| i < old);
@@ -98,14 +125,16 @@ impl KernelCache {
             // The old columns get the new evaluation points.
             eval.par_iter_mut().enumerate().for_each(|(c, col)| {
                 let p = to_f64(&all[ids[c]].s);
-                col.extend(new_x.iter().map(|x| rbf(x, &p, gamma) as f32));
+                extend_column(isa, col, &p, new_x.as_flattened(), gamma);
             });
             // The new columns get every evaluation point.
             let new_cols: Vec<Vec<f32>> = new_ids
                 .par_iter()
                 .map(|&i| {
                     let p = to_f64(&all[i].s);
-                    points.iter().map(|x| rbf(x, &p, gamma) as f32).collect()
+                    let mut col = Vec::with_capacity(with_headroom(points.len()));
+                    extend_column(isa, &mut col, &p, points.as_flattened(), gamma);
+                    col
                 })
                 .collect();
             eval.extend(new_cols);
@@ -123,10 +152,48 @@ impl KernelCache {
         &self.gen_[k]
     }
 
-    /// Column `c` of action `k`'s evaluation cross kernel: `K_v(X_x, s_c)`
-    /// for every evaluation point `x`.
+    /// Column `c` of action `k`'s evaluation cross kernel: `K_v(x, s_c)`
+    /// for every evaluation point `x`, by position (see [`Self::order`]).
     pub fn eval_column(&self, k: usize, c: usize) -> &[f32] {
         &self.eval[k][c]
+    }
+
+    /// The point id at each position of the evaluation columns.
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// Rearranges the evaluation columns so that points with a larger `key`
+    /// come first (`None`, a point in no set, first of all; ties in id
+    /// order). With the value indices of the last retraining as the key,
+    /// the points still unknown at stage `j` of the next one are, nearly, a
+    /// prefix, so the membership test skips most of the rest. Only the
+    /// layout changes: every entry keeps its bits, and each decision value
+    /// is summed in the same order, so results do not depend on it. `key`
+    /// is indexed by point id; ids beyond it count as `None`.
+    pub fn reorder(&mut self, key: &[Option<u32>]) {
+        let rank = |id: usize| key.get(id).copied().flatten().map_or(u64::MAX, u64::from);
+        let mut order: Vec<usize> = (0..self.points.len()).collect();
+        order.sort_by(|&a, &b| rank(b).cmp(&rank(a)).then(a.cmp(&b)));
+        if order == self.order {
+            return;
+        }
+        let mut position = vec![0usize; self.points.len()];
+        for (p, &id) in self.order.iter().enumerate() {
+            position[id] = p;
+        }
+        let from: Vec<usize> = order.iter().map(|&id| position[id]).collect();
+        // In place through a scratch buffer per thread: each column keeps
+        // its spare capacity for the next growth.
+        for cols in &mut self.eval {
+            cols.par_iter_mut()
+                .for_each_init(Vec::new, |buf: &mut Vec<f32>, col| {
+                    buf.clear();
+                    buf.extend(from.iter().map(|&p| col[p]));
+                    col.copy_from_slice(buf);
+                });
+        }
+        self.order = order;
     }
 
     /// Number of distinct evaluation points.

@@ -164,6 +164,9 @@ impl Learner {
             &self.svm(self.params.sigma_gen),
             log,
         )?;
+        // Lay the evaluation columns out for the next retraining: by this
+        // one's value indices (layout only; results do not depend on it).
+        self.cache.reorder(&values.v_points);
         let t3 = Instant::now();
         let p = &self.params;
         let tp = TrainParams {

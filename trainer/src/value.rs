@@ -20,7 +20,7 @@ use rayon::prelude::*;
 
 use crate::data::Dataset;
 use crate::kernels::KernelCache;
-use crate::svm::{Solution, SvmError, SvmParams, solve};
+use crate::svm::{RowIsa, Solution, SvmError, SvmParams, best_isa, solve};
 
 /// One SVM training of a retraining, as data: which action, which stage
 /// (`None` for generalization), which points of `D_k` and their labels. A
@@ -51,6 +51,9 @@ pub struct Values {
     pub fits: usize,
     /// SMO iterations over all fits.
     pub iterations: usize,
+    /// `v` of every distinct evaluation point, by point id (the key of
+    /// [`KernelCache::reorder`]).
+    pub v_points: Vec<Option<u32>>,
 }
 
 struct ActionState {
@@ -59,6 +62,16 @@ struct ActionState {
     /// `α_i y_i` per point of `D_k` (0 for non-support vectors).
     coef: Vec<f64>,
     bias: f64,
+}
+
+/// One action's share of a stage: its new SVM (if its labels changed; `None`
+/// keeps the previous one), that SVM's coefficients and bias, and the still
+/// unknown points (ids) where it is positive.
+struct ActionStage {
+    k: usize,
+    solved: Option<Result<Option<Solution>, SvmError>>,
+    coef: Option<(Vec<f64>, f64)>,
+    inside: Vec<usize>,
 }
 
 /// Runs up to `m` stages on `data` (whose kernels are in `cache`, updated).
@@ -114,65 +127,71 @@ pub fn estimate(
                 });
             }
         }
-        let solved: Vec<(usize, Result<Option<Solution>, SvmError>)> = todo
-            .par_iter()
-            .map(|&k| {
-                let labels = &new_labels[k];
-                if labels.is_empty() {
-                    return (k, Ok(None));
+        // Per action, in parallel: its SVM (trained again only if its
+        // labels changed), then the unknown points inside `{f_{j,k} > 0}`,
+        // itself split into chunks, so a thread that is done with a small
+        // action takes over chunks of a large one.
+        let isa = best_isa();
+        let (states_ref, v_ref, labels_ref, todo_ref) = (&states, &v, &new_labels, &todo);
+        let per_action: Vec<ActionStage> = (0..n_actions)
+            .into_par_iter()
+            .map(|k| {
+                let labels = &labels_ref[k];
+                let solved = todo_ref.contains(&k).then(|| {
+                    if labels.is_empty() {
+                        return Ok(None);
+                    }
+                    let warm = states_ref[k].solution.as_ref().map(|s| s.alpha.as_slice());
+                    solve(cache.value_kernel(k), labels, svm, warm).map(Some)
+                });
+                let fresh = match &solved {
+                    Some(Ok(Some(sol))) => Some((sol.coefficients(labels), sol.bias)),
+                    Some(Ok(None)) => Some((Vec::new(), -1.0)),
+                    Some(Err(_)) => {
+                        return ActionStage {
+                            k,
+                            solved,
+                            coef: None,
+                            inside: Vec::new(),
+                        };
+                    }
+                    None => None,
+                };
+                let (coef, bias) = match &fresh {
+                    Some((c, b)) => (c.as_slice(), *b),
+                    None => (states_ref[k].coef.as_slice(), states_ref[k].bias),
+                };
+                let inside = (0..n_points)
+                    .into_par_iter()
+                    .step_by(CHUNK)
+                    .flat_map_iter(|start| {
+                        let end = (start + CHUNK).min(n_points);
+                        members(isa, k, coef, bias, cache, v_ref, start, end)
+                    })
+                    .collect();
+                ActionStage {
+                    k,
+                    solved,
+                    coef: fresh,
+                    inside,
                 }
-                let warm = states[k].solution.as_ref().map(|s| s.alpha.as_slice());
-                (k, solve(cache.value_kernel(k), labels, svm, warm).map(Some))
             })
             .collect();
-        fits += solved.len();
-        for (k, sol) in solved {
-            let st = &mut states[k];
-            st.labels = new_labels[k].clone();
-            match sol? {
-                Some(sol) => {
-                    iterations += sol.iterations;
-                    st.coef = sol.coefficients(&st.labels);
-                    st.bias = sol.bias;
-                    st.solution = Some(sol);
-                }
-                None => {
-                    st.coef.clear();
-                    st.bias = -1.0;
-                    st.solution = None;
-                }
-            }
+        let mut hits = Vec::new();
+        for st in per_action {
+            hits.extend(st.inside);
+            let Some(sol) = st.solved else { continue };
+            fits += 1;
+            let state = &mut states[st.k];
+            state.labels = new_labels[st.k].clone();
+            let sol = sol?;
+            iterations += sol.as_ref().map_or(0, |s| s.iterations);
+            (state.coef, state.bias) = st.coef.unwrap_or((Vec::new(), -1.0));
+            state.solution = sol;
         }
         stages = j + 1;
-        // Membership in S_j of every point whose value is still unknown:
-        // f_{j,k} over all evaluation points as a sum of the columns of its
-        // support vectors, in cache-sized chunks of points.
-        let states_ref = &states;
-        let v_ref = &v;
-        let hits: Vec<usize> = (0..n_points)
-            .into_par_iter()
-            .step_by(CHUNK)
-            .flat_map_iter(|start| {
-                let end = (start + CHUNK).min(n_points);
-                let mut inside = vec![false; end - start];
-                let mut f = vec![0.0f64; end - start];
-                for (k, st) in states_ref.iter().enumerate() {
-                    f.fill(st.bias);
-                    for (c, &a) in st.coef.iter().enumerate() {
-                        if a != 0.0 {
-                            let col = &cache.eval_column(k, c)[start..end];
-                            for (fx, &kx) in f.iter_mut().zip(col) {
-                                *fx += a * f64::from(kx);
-                            }
-                        }
-                    }
-                    for (i, fx) in inside.iter_mut().zip(&f) {
-                        *i |= *fx > 0.0;
-                    }
-                }
-                (start..end).filter(move |&x| inside[x - start] && v_ref[x].is_none())
-            })
-            .collect();
+        // Membership in S_j: inside for some action (the union does not
+        // depend on the order).
         for x in hits {
             v[x] = Some(j as u32);
         }
@@ -193,8 +212,86 @@ pub fn estimate(
         stages,
         fits,
         iterations,
+        v_points: v,
     })
 }
 
-/// Evaluation points per work item of the membership test (fits in L1/L2).
-const CHUNK: usize = 1024;
+/// Positions per work item of the membership test: small enough that the
+/// span trimming of [`members`] skips most known points and that the two
+/// threads get even shares, large enough to keep each column slice a
+/// streaming loop.
+const CHUNK: usize = 256;
+
+/// The points at positions `start..end` of the evaluation columns whose
+/// value is still unknown and where action `k`'s `f_{j,k}(x) = bias + Σ_c
+/// coef_c K(x, s_c)` is positive, summed over the support vectors in index
+/// order (f64 sums of the f32 cross kernel). Returns point ids. Only the
+/// span from the first to the last unknown point of the range is
+/// evaluated; every value is computed by the same operations in the same
+/// order whatever the span, the position, the instruction set or the
+/// thread, so the result is the same.
+#[allow(clippy::too_many_arguments)]
+fn members(
+    isa: RowIsa,
+    k: usize,
+    coef: &[f64],
+    bias: f64,
+    cache: &KernelCache,
+    v: &[Option<u32>],
+    start: usize,
+    end: usize,
+) -> Vec<usize> {
+    let order = cache.order();
+    let unknown = |p: usize| v[order[p]].is_none();
+    let Some(first) = (start..end).find(|&p| unknown(p)) else {
+        return Vec::new();
+    };
+    let last = (first..end).rev().find(|&p| unknown(p)).unwrap_or(first);
+    let (lo, hi) = (first, last + 1);
+    let mut f = vec![bias; hi - lo];
+    for (c, &a) in coef.iter().enumerate() {
+        if a != 0.0 {
+            axpy_f32(isa, &mut f, a, &cache.eval_column(k, c)[lo..hi]);
+        }
+    }
+    (lo..hi)
+        .filter(|&p| f[p - lo] > 0.0 && unknown(p))
+        .map(|p| order[p])
+        .collect()
+}
+
+/// `f += a · col` (f32 column widened to f64; a multiply and an add per
+/// entry, no fused multiply-add, so every instruction set gives the same
+/// bits), compiled for the widest vector unit `isa` names.
+#[inline]
+fn axpy_f32(isa: RowIsa, f: &mut [f64], a: f64, col: &[f32]) {
+    #[inline(always)]
+    fn body(f: &mut [f64], a: f64, col: &[f32]) {
+        for (fx, &kx) in f.iter_mut().zip(col) {
+            *fx += a * f64::from(kx);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn avx512(f: &mut [f64], a: f64, col: &[f32]) {
+        body(f, a, col)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2(f: &mut [f64], a: f64, col: &[f32]) {
+        body(f, a, col)
+    }
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        RowIsa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+            // Safety: the CPU supports AVX-512F, checked on this line.
+            unsafe { avx512(f, a, col) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        RowIsa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+            // Safety: the CPU supports AVX2, checked on this line.
+            unsafe { avx2(f, a, col) }
+        }
+        _ => body(f, a, col),
+    }
+}

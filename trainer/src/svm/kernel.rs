@@ -339,9 +339,10 @@ pub fn cross_kernel(a: &Points, b: &Points, gamma: f64) -> Result<Vec<f64>, SvmE
 /// point set, reusable across trainings with any labels (the solver applies
 /// `y_i y_j` on the fly) and growable by appending points.
 ///
-/// Memory is `8·n²` bytes (32 MB at n = 2000). Rows are stored with a stride
-/// (the capacity) so that [`grow`](Self::grow) only computes the new rows and
-/// columns and seldom moves the old ones.
+/// Memory is `8·cap²` bytes for a capacity `cap` of `1.25·n` after a
+/// growth (50 MB at n = 2000). Rows are stored with that stride so that
+/// [`grow`](Self::grow) only computes the new rows and columns and seldom
+/// moves the old ones.
 ///
 /// ```
 /// use svrl_trainer::svm::{KernelMatrix, Points};
@@ -409,7 +410,10 @@ impl KernelMatrix {
             // Grow the capacity by half again (amortised O(n²) copying in
             // total) and move the old rows to the new stride. Nothing is
             // changed if the allocation fails.
-            let new_cap = n.max(self.cap + self.cap / 2);
+            // A quarter more than needed, so that a matrix built at once
+            // (as `trainer fit` and a first retraining do) takes the next
+            // few growths without moving.
+            let new_cap = (n + n / 4).max(self.cap + self.cap / 2);
             let too_large = || SvmError::KernelTooLarge { n };
             let len = new_cap.checked_mul(new_cap).ok_or_else(too_large)?;
             let mut data = Vec::new();

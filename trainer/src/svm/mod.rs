@@ -53,6 +53,7 @@ pub use params::{
 };
 
 use kernel::{CachedRbf, KernelRows, SubsetRows};
+pub(crate) use kernel::{RowIsa, best_isa, rbf_row_with};
 use params::check_labels;
 
 /// The result of one training on a kernel: the dual solution and the bias.

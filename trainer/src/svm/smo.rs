@@ -72,74 +72,199 @@ fn penalty(member: bool) -> f64 {
     if member { 0.0 } else { f64::NEG_INFINITY }
 }
 
-/// Width of the lane arrays in the max reductions: independent
-/// accumulators that the compiler turns into vector max instructions (a
-/// `if m > acc { m } else { acc }` select is exactly `maxpd`). The maximum
-/// does not depend on it, and the index is then found by a scan for the
-/// last position holding that maximum, so the choice is exactly a
-/// sequential scan with LIBSVM's `>=`.
-const LANES: usize = 8;
+/// Width of the lane arrays in the reductions: independent accumulators
+/// that the compiler turns into vector instructions (a `>=` select is a
+/// vector compare and blend).
+const LANES: usize = 32;
 
-/// `max_t (a_t + b_t)` over equal-length slices, vectorised.
+/// Splits `n` into the whole chunks and the length of the partial tail.
 #[inline(always)]
-fn max_sum(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [f64::NEG_INFINITY; LANES];
-    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let (ta, tb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..LANES {
-            let m = x[l] + y[l];
-            acc[l] = if m > acc[l] { m } else { acc[l] };
-        }
-    }
-    let mut best = f64::NEG_INFINITY;
-    for m in acc.into_iter().chain(ta.iter().zip(tb).map(|(x, y)| x + y)) {
-        best = if m > best { m } else { best };
-    }
-    best
+fn split(n: usize) -> (usize, usize) {
+    let full = n - n % LANES;
+    (full, n - full)
 }
 
-/// `i = argmax_t (up_pen_t + neg_f_t)` (`neg_f = −F`), ties to the last
-/// index, with its value; `usize::MAX` if every value is `−∞` (`I_up`
-/// empty).
+/// The tail `x[full..]` copied into a chunk, padded with `pad`.
 #[inline(always)]
-fn select_i(up_pen: &[f64], neg_f: &[f64]) -> (f64, usize) {
-    let gmax = max_sum(up_pen, neg_f);
-    if gmax == f64::NEG_INFINITY {
-        return (gmax, usize::MAX);
-    }
-    let i = (0..neg_f.len())
-        .rev()
-        .find(|&t| up_pen[t] + neg_f[t] == gmax)
-        .unwrap_or(usize::MAX);
-    (gmax, i)
+fn padded(x: &[f64], full: usize, pad: f64) -> [f64; LANES] {
+    let mut c = [pad; LANES];
+    let t = &x[full..];
+    c[..t.len()].copy_from_slice(t);
+    c
 }
 
-/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`), keeping
-/// `neg_f = −F` alongside, then [`select_i`].
+/// One chunk of [`update_and_select_i`]: `f += si·a + sj·b`, then the
+/// lane maxima of the candidates `up_pen − f` of the next `i` into `mx`.
+#[inline(always)]
+fn update_chunk(
+    fc: &mut [f64; LANES],
+    pc: &[f64; LANES],
+    ac: &[f64; LANES],
+    bc: &[f64; LANES],
+    si: f64,
+    sj: f64,
+    mx: &mut [f64; LANES],
+) {
+    for l in 0..LANES {
+        let x = fc[l] + (si * ac[l] + sj * bc[l]);
+        fc[l] = x;
+        let v = pc[l] + -x;
+        mx[l] = if v > mx[l] { v } else { mx[l] };
+    }
+}
+
+/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`) and the
+/// next `i = argmax_t { −F_t : t ∈ I_up }` (ties: the last index, as
+/// LIBSVM's `>=`) with its value `G_max`; `i = usize::MAX` if `I_up` is
+/// empty (every candidate is `−∞`). The maximum is taken in the update pass
+/// (lane maxima: vector max instructions); the index by a backward search
+/// for the last candidate equal to it, which recomputes `up_pen − F` with
+/// the same bits and usually stops after a few chunks.
 #[inline(always)]
 fn update_and_select_i(
     f: &mut [f64],
-    neg_f: &mut [f64],
     up_pen: &[f64],
     a: &[f64],
     b: &[f64],
     si: f64,
     sj: f64,
 ) -> (f64, usize) {
-    for (((fk, nk), &x), &z) in f.iter_mut().zip(neg_f.iter_mut()).zip(a).zip(b) {
-        *fk += si * x + sj * z;
-        *nk = -*fk;
+    let n = f.len();
+    let (full, rest) = split(n);
+    let mut mx = [f64::NEG_INFINITY; LANES];
+    for (((fc, pc), ac), bc) in f[..full]
+        .chunks_exact_mut(LANES)
+        .zip(up_pen.chunks_exact(LANES))
+        .zip(a.chunks_exact(LANES))
+        .zip(b.chunks_exact(LANES))
+    {
+        let (fc, pc, ac, bc) = (lanes_mut(fc), lanes(pc), lanes(ac), lanes(bc));
+        update_chunk(fc, pc, ac, bc, si, sj, &mut mx);
     }
-    select_i(up_pen, neg_f)
+    if rest > 0 {
+        // Padding: a = b = 0 leaves the pad's F alone, `−∞` excludes it.
+        let mut fc = padded(f, full, 0.0);
+        let (pc, ac) = (
+            padded(up_pen, full, f64::NEG_INFINITY),
+            padded(a, full, 0.0),
+        );
+        let bc = padded(b, full, 0.0);
+        update_chunk(&mut fc, &pc, &ac, &bc, si, sj, &mut mx);
+        f[full..].copy_from_slice(&fc[..rest]);
+    }
+    let mut gmax = f64::NEG_INFINITY;
+    for m in mx {
+        gmax = if m > gmax { m } else { gmax };
+    }
+    if gmax == f64::NEG_INFINITY {
+        return (gmax, usize::MAX);
+    }
+    let hit = |t: usize| up_pen[t] + -f[t] == gmax;
+    if let Some(t) = (full..n).rev().find(|&t| hit(t)) {
+        return (gmax, t);
+    }
+    for (c, (fc, pc)) in f[..full]
+        .chunks_exact(LANES)
+        .zip(up_pen.chunks_exact(LANES))
+        .enumerate()
+        .rev()
+    {
+        let (fc, pc) = (lanes(fc), lanes(pc));
+        let mut any = false;
+        for l in 0..LANES {
+            any |= pc[l] + -fc[l] == gmax;
+        }
+        if any {
+            let l = (0..LANES)
+                .rev()
+                .find(|&l| pc[l] + -fc[l] == gmax)
+                .unwrap_or(0);
+            return (gmax, c * LANES + l);
+        }
+    }
+    (gmax, usize::MAX)
+}
+
+/// A chunk of exactly `LANES` values as an array (the chunks come from
+/// `chunks_exact(LANES)`, so the conversion cannot fail).
+#[inline(always)]
+fn lanes(c: &[f64]) -> &[f64; LANES] {
+    c.try_into()
+        .expect("chunks_exact(LANES) yields LANES values")
+}
+
+/// [`lanes`] for a mutable chunk.
+#[inline(always)]
+fn lanes_mut(c: &mut [f64]) -> &mut [f64; LANES] {
+    c.try_into()
+        .expect("chunks_exact_mut(LANES) yields LANES values")
+}
+
+/// The first `i` of a solve: `argmax_t { −F_t : t ∈ I_up }`, as in
+/// [`update_and_select_i`] without an update.
+#[inline(always)]
+fn select_i(f: &[f64], up_pen: &[f64]) -> (f64, usize) {
+    let zeros = vec![0.0; f.len()];
+    let mut f = f.to_vec();
+    update_and_select_i(&mut f, up_pen, &zeros, &zeros, 0.0, 0.0)
+}
+
+/// One chunk of [`select_j`]'s first pass: `G_max2` candidates into `low`,
+/// the approximate gains into `out` and their lane maxima into `best`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn select_j_chunk(
+    fc: &[f64; LANES],
+    pc: &[f64; LANES],
+    kc: &[f64; LANES],
+    dc: &[f64; LANES],
+    di: f64,
+    gmax: f64,
+    low: &mut [f64; LANES],
+    best: &mut [f64; LANES],
+    out: &mut [f64; LANES],
+) {
+    for l in 0..LANES {
+        let fl = fc[l] + pc[l];
+        low[l] = if fl > low[l] { fl } else { low[l] };
+        let a = wss2_gain_approx(gmax, fl, di, dc[l], kc[l]);
+        best[l] = if a > best[l] { a } else { best[l] };
+        out[l] = a;
+    }
+}
+
+/// Relative error bound of [`wss2_gain_approx`] against [`wss2_gain`]
+/// (the true bound is `2⁻²³ + 2⁻⁵²` ≈ 1.2e-7; this leaves room).
+const APPROX_GAIN_REL: f64 = 1e-6;
+
+/// [`wss2_gain`] with the division done as an f32 reciprocal: the same
+/// `grad_diff²` (f64) times `1/q` rounded twice to f32 (`q` to f32, then
+/// `1/q` in f32), so within `APPROX_GAIN_REL` of the exact gain, and `−1`
+/// exactly where the exact gain is `−1`. An f32 division of eight lanes
+/// costs about a third of an f64 division of eight lanes, and the exact
+/// division is then needed only for the few indices close to the maximum.
+#[inline(always)]
+fn wss2_gain_approx(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
+    let gd = gmax + fl;
+    let q = di + dt - 2.0 * kit;
+    let q = if q > 0.0 { q } else { TAU };
+    let r = f64::from(1.0f32 / (q as f32));
+    if gd > 0.0 { (gd * gd) * r } else { -1.0 }
 }
 
 /// WSS 2's choice of `j` given `i`, exactly as LIBSVM: over `t ∈ I_low`
 /// with `grad_diff = G_max + F_t > 0`, minimise `−grad_diff² / quad_t`
 /// (ties: the last index), `quad_t = K_ii + K_tt − 2K_it`, or `TAU` if that
 /// is not positive. Returns `(G_max2, j)` with `G_max2 = max_{t ∈ I_low}
-/// F_t`; `j = usize::MAX` if there is no candidate. `gain` is scratch; it
-/// receives `grad_diff² / quad_t` for candidates and `−1` otherwise.
+/// F_t`; `j = usize::MAX` if there is no candidate.
+///
+/// Two passes, and the same `j` as one exact pass: the first computes
+/// every gain approximately ([`wss2_gain_approx`], relative error below
+/// `APPROX_GAIN_REL`) into `scratch` and their maximum `M`. The exact
+/// maximiser's approximate gain is at least `M·(1−δ)/(1+δ)`, so the second
+/// pass computes the exact gain ([`wss2_gain`], bit for bit LIBSVM's
+/// expression) only where the approximate one reaches `M·(1 − 4δ)` and
+/// takes the last index of the largest exact gain among those.
 #[inline(always)]
 fn select_j(
     f: &[f64],
@@ -148,42 +273,74 @@ fn select_j(
     diag: &[f64],
     di: f64,
     gmax: f64,
-    gain: &mut [f64],
+    scratch: &mut [f64],
 ) -> (f64, usize) {
-    let gmax2 = max_sum(f, low_pen);
-    for ((((g, &ft), &lp), &k), &dt) in gain.iter_mut().zip(f).zip(low_pen).zip(ki).zip(diag) {
-        let gd = gmax + (ft + lp);
-        let q = di + dt - 2.0 * k;
-        let q = if q > 0.0 { q } else { TAU };
-        *g = if gd > 0.0 { (gd * gd) / q } else { -1.0 };
+    let n = f.len();
+    let (full, rest) = split(n);
+    let mut low = [f64::NEG_INFINITY; LANES];
+    let mut best = [f64::NEG_INFINITY; LANES];
+    for ((((fc, pc), kc), dc), oc) in f[..full]
+        .chunks_exact(LANES)
+        .zip(low_pen.chunks_exact(LANES))
+        .zip(ki.chunks_exact(LANES))
+        .zip(diag.chunks_exact(LANES))
+        .zip(scratch[..full].chunks_exact_mut(LANES))
+    {
+        let (fc, pc, kc, dc) = (lanes(fc), lanes(pc), lanes(kc), lanes(dc));
+        select_j_chunk(fc, pc, kc, dc, di, gmax, &mut low, &mut best, lanes_mut(oc));
     }
-    let best = max_sum_one(gain);
-    if best < 0.0 {
+    if rest > 0 {
+        // Padding: `−∞` in `I_low` makes the pad no candidate (gain −1)
+        // and leaves `G_max2` alone.
+        let (fc, pc) = (
+            padded(f, full, 0.0),
+            padded(low_pen, full, f64::NEG_INFINITY),
+        );
+        let (kc, dc) = (padded(ki, full, 0.0), padded(diag, full, 1.0));
+        let mut oc = [0.0; LANES];
+        select_j_chunk(&fc, &pc, &kc, &dc, di, gmax, &mut low, &mut best, &mut oc);
+        scratch[full..n].copy_from_slice(&oc[..rest]);
+    }
+    let mut gmax2 = f64::NEG_INFINITY;
+    for m in low {
+        gmax2 = if m > gmax2 { m } else { gmax2 };
+    }
+    let mut m = f64::NEG_INFINITY;
+    for b in best {
+        m = if b > m { b } else { m };
+    }
+    if m < 0.0 {
         return (gmax2, usize::MAX);
     }
-    let j = (0..gain.len())
-        .rev()
-        .find(|&t| gain[t] == best)
-        .unwrap_or(usize::MAX);
+    let threshold = m * (1.0 - 4.0 * APPROX_GAIN_REL);
+    let (mut top, mut j) = (f64::NEG_INFINITY, usize::MAX);
+    for (c, sc) in scratch[..n].chunks(LANES).enumerate() {
+        if !sc.iter().fold(false, |any, &a| any | (a >= threshold)) {
+            continue;
+        }
+        for (l, &a) in sc.iter().enumerate() {
+            if a >= threshold {
+                let t = c * LANES + l;
+                let g = wss2_gain(gmax, f[t] + low_pen[t], di, diag[t], ki[t]);
+                if g >= top {
+                    top = g;
+                    j = t;
+                }
+            }
+        }
+    }
     (gmax2, j)
 }
 
-/// `max_t a_t`, vectorised.
+/// WSS 2's gain of candidate `t`: `grad_diff² / quad_t` with `grad_diff =
+/// G_max + F_t` (`fl` is `F_t` plus the `I_low` penalty), or `−1` when `t`
+/// is not a candidate (`grad_diff ≤ 0`, which includes `t ∉ I_low`).
 #[inline(always)]
-fn max_sum_one(a: &[f64]) -> f64 {
-    let mut acc = [f64::NEG_INFINITY; LANES];
-    let ca = a.chunks_exact(LANES);
-    let ta = ca.remainder();
-    for x in ca {
-        for l in 0..LANES {
-            acc[l] = if x[l] > acc[l] { x[l] } else { acc[l] };
-        }
-    }
-    let mut best = f64::NEG_INFINITY;
-    for &m in acc.iter().chain(ta) {
-        best = if m > best { m } else { best };
-    }
-    best
+fn wss2_gain(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
+    let gd = gmax + fl;
+    let q = di + dt - 2.0 * kit;
+    let q = if q > 0.0 { q } else { TAU };
+    if gd > 0.0 { (gd * gd) / q } else { -1.0 }
 }
 
 /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
@@ -279,10 +436,9 @@ fn solve_body<R: KernelRows>(
 
     // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
     // After the first iteration it is found inside the gradient update.
-    // Scratch holds −F for `select_i`, then the WSS 2 gains in `select_j`;
-    // each pass rewrites it whole before reading it.
-    let mut scratch: Vec<f64> = f.iter().map(|&v| -v).collect();
-    let (mut gmax, mut i) = select_i(&up_pen, &scratch);
+    let (mut gmax, mut i) = select_i(&f, &up_pen);
+    // The approximate WSS 2 gains of `select_j`.
+    let mut scratch = vec![0.0; n];
     let mut iterations = 0usize;
     let stop = loop {
         if i == usize::MAX {
@@ -322,7 +478,6 @@ fn solve_body<R: KernelRows>(
         // F += (y_i Δα_i) K_i + (y_j Δα_j) K_j, and the next i on the way.
         (gmax, i) = update_and_select_i(
             &mut f,
-            &mut scratch,
             &up_pen,
             ki,
             kj,
@@ -501,6 +656,169 @@ mod tests {
             repair_warm_start(&[1.0, 2.0, 0.0], &[1.0, 1.0, -1.0], 10.0),
             vec![0.0, 0.0, 0.0]
         );
+    }
+
+    /// SplitMix64, for reproducible test vectors.
+    fn stream(seed: u64) -> impl FnMut() -> u64 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        }
+    }
+
+    /// LIBSVM's sequential scans, written plainly: `i` maximises `−G` over
+    /// `I_up` with `>=`; `j` minimises `−grad_diff²/quad` with `<=` over
+    /// `I_low` where `grad_diff > 0`.
+    fn reference_i(f: &[f64], up_pen: &[f64]) -> (f64, usize) {
+        let (mut gmax, mut i) = (f64::NEG_INFINITY, usize::MAX);
+        for t in 0..f.len() {
+            if up_pen[t] == 0.0 && -f[t] >= gmax {
+                gmax = -f[t];
+                i = t;
+            }
+        }
+        (gmax, i)
+    }
+
+    fn reference_j(
+        f: &[f64],
+        low_pen: &[f64],
+        ki: &[f64],
+        diag: &[f64],
+        di: f64,
+        gmax: f64,
+    ) -> (f64, usize) {
+        let (mut gmax2, mut j, mut obj_min) = (f64::NEG_INFINITY, usize::MAX, f64::INFINITY);
+        for t in 0..f.len() {
+            if low_pen[t] != 0.0 {
+                continue;
+            }
+            gmax2 = gmax2.max(f[t]);
+            let gd = gmax + f[t];
+            if gd > 0.0 {
+                let q = di + diag[t] - 2.0 * ki[t];
+                let q = if q > 0.0 { q } else { TAU };
+                let obj = -(gd * gd) / q;
+                if obj <= obj_min {
+                    obj_min = obj;
+                    j = t;
+                }
+            }
+        }
+        (gmax2, j)
+    }
+
+    /// Vectors with many exact ties (values from small sets), every length
+    /// from 0 to 3 chunks and beyond (so every tail), kernel entries of 1
+    /// (curvature 0, replaced by `TAU`), near-ties within the
+    /// approximation's error, and empty sets.
+    #[test]
+    fn selections_equal_libsvm_scans_exactly() {
+        let mut next = stream(11);
+        let mut checked = 0;
+        for case in 0..3000 {
+            let n = (case % (3 * LANES + 5)) + usize::from(case % 7 == 0) * 200;
+            let levels = 1 + (case % 5) as u64 * 3;
+            let mut val = |scale: f64| ((next() % levels) as f64 - (levels / 2) as f64) * scale;
+            let f: Vec<f64> = (0..n).map(|_| val(0.25)).collect();
+            let near = case % 3 == 0;
+            let f: Vec<f64> = f
+                .iter()
+                .map(|&x| {
+                    if near {
+                        x * (1.0 + 1e-9 * (next() % 3) as f64)
+                    } else {
+                        x
+                    }
+                })
+                .collect();
+            let pen = |next: &mut dyn FnMut() -> u64, p: u64| {
+                if next() % 100 < p {
+                    f64::NEG_INFINITY
+                } else {
+                    0.0
+                }
+            };
+            let p_out = [0, 30, 90, 100][case % 4];
+            let up: Vec<f64> = (0..n).map(|_| pen(&mut next, p_out)).collect();
+            let low: Vec<f64> = (0..n).map(|_| pen(&mut next, p_out)).collect();
+            let ki: Vec<f64> = (0..n)
+                .map(|_| [1.0, 0.5, 0.25, 0.9999999999999, 0.0][(next() % 5) as usize])
+                .collect();
+            let diag = vec![1.0; n];
+            let (gmax, i) = reference_i(&f, &up);
+            let mut fc = f.clone();
+            let zeros = vec![0.0; n];
+            let got = update_and_select_i(&mut fc, &up, &zeros, &zeros, 0.0, 0.0);
+            assert_eq!(got.1, i, "i, case {case}");
+            if i != usize::MAX {
+                assert_eq!(got.0, gmax, "G_max, case {case}");
+            }
+            if i == usize::MAX {
+                continue;
+            }
+            let mut scratch = vec![0.0; n];
+            let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
+            let got = select_j(&f, &low, &ki, &diag, 1.0, gmax, &mut scratch);
+            assert_eq!(got.1, want.1, "j, case {case}");
+            assert!(
+                got.0 == want.0,
+                "G_max2, case {case}: {} vs {}",
+                got.0,
+                want.0
+            );
+            checked += 1;
+        }
+        assert!(checked > 1000, "enough cases with an i: {checked}");
+    }
+
+    /// Gains equal to within 1e-8, far below the f32 reciprocal's error, on
+    /// curvatures that all differ: the approximate ranking is then a coin
+    /// toss, and only the exact second pass gives LIBSVM's `j`.
+    #[test]
+    fn near_equal_gains_are_resolved_exactly() {
+        let mut next = stream(3);
+        let mut unit = move || (next() >> 11) as f64 / (1u64 << 53) as f64;
+        for case in 0..500 {
+            let n = 40 + case % 70;
+            let gmax = 0.5;
+            let ki: Vec<f64> = (0..n).map(|_| 0.9 * unit()).collect();
+            let diag = vec![1.0; n];
+            let big = 3.0;
+            let f: Vec<f64> = ki
+                .iter()
+                .map(|&k| {
+                    let q = 1.0 + 1.0 - 2.0 * k;
+                    -gmax + (big * q).sqrt() * (1.0 + 1e-8 * (unit() - 0.5))
+                })
+                .collect();
+            let low = vec![0.0; n];
+            let mut scratch = vec![0.0; n];
+            let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
+            let got = select_j(&f, &low, &ki, &diag, 1.0, gmax, &mut scratch);
+            assert_eq!(got, want, "case {case}");
+        }
+    }
+
+    #[test]
+    fn the_update_pass_adds_both_rows() {
+        let mut next = stream(5);
+        for n in [0, 1, 31, 32, 33, 100] {
+            let r = |next: &mut dyn FnMut() -> u64| (next() % 1000) as f64 / 999.0;
+            let f: Vec<f64> = (0..n).map(|_| r(&mut next) - 0.5).collect();
+            let a: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
+            let b: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
+            let up = vec![0.0; n];
+            let mut got = f.clone();
+            update_and_select_i(&mut got, &up, &a, &b, 0.3, -1.7);
+            for t in 0..n {
+                assert_eq!(got[t], f[t] + (0.3 * a[t] + -1.7 * b[t]));
+            }
+        }
     }
 
     #[test]
