@@ -249,15 +249,43 @@ fn members(
     let last = (first..end).rev().find(|&p| unknown(p)).unwrap_or(first);
     let (lo, hi) = (first, last + 1);
     let mut f = vec![bias; hi - lo];
-    for (c, &a) in coef.iter().enumerate() {
-        if a != 0.0 {
-            axpy_f32(isa, &mut f, a, &cache.eval_column(k, c)[lo..hi]);
+    // The support vectors' column slices, each a short stream of its own:
+    // the next one's cache lines are requested while this one is summed,
+    // so its first loads do not wait for memory (a hint; no effect on
+    // results).
+    let svs: Vec<(f64, &[f32])> = coef
+        .iter()
+        .enumerate()
+        .filter(|&(_, &a)| a != 0.0)
+        .map(|(c, &a)| (a, &cache.eval_column(k, c)[lo..hi]))
+        .collect();
+    for (t, &(a, col)) in svs.iter().enumerate() {
+        if let Some(&(_, next)) = svs.get(t + 1) {
+            prefetch(next);
         }
+        axpy_f32(isa, &mut f, a, col);
     }
     (lo..hi)
         .filter(|&p| f[p - lo] > 0.0 && unknown(p))
         .map(|p| order[p])
         .collect()
+}
+
+/// Asks for the cache lines of `x` ahead of use (x86-64; elsewhere nothing).
+#[inline]
+fn prefetch(x: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in x.chunks(16) {
+        // Safety: `_mm_prefetch` is a hint that never faults, and the
+        // pointer is to live memory of `x`.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                line.as_ptr().cast::<i8>(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// `f += a · col` (f32 column widened to f64; a multiply and an add per

@@ -77,6 +77,14 @@ fn penalty(member: bool) -> f64 {
 /// vector compare and blend).
 const LANES: usize = 32;
 
+/// The length of the solver's own vectors for `n` points: whole chunks,
+/// the pad holding values that are never chosen and never change (`F = 0`,
+/// `−∞` penalties, `K_tt = 1`).
+#[inline]
+fn padded_len(n: usize) -> usize {
+    n.div_ceil(LANES) * LANES
+}
+
 /// Splits `n` into the whole chunks and the length of the partial tail.
 #[inline(always)]
 fn split(n: usize) -> (usize, usize) {
@@ -113,7 +121,9 @@ fn update_chunk(
     }
 }
 
-/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`) and the
+/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`) over the
+/// `n = a.len()` points (`f` and `up_pen` are padded to whole chunks, see
+/// [`padded_len`]) and the
 /// next `i = argmax_t { −F_t : t ∈ I_up }` (ties: the last index, as
 /// LIBSVM's `>=`) with its value `G_max`; `i = usize::MAX` if `I_up` is
 /// empty (every candidate is `−∞`). The maximum is taken in the update pass
@@ -129,7 +139,7 @@ fn update_and_select_i(
     si: f64,
     sj: f64,
 ) -> (f64, usize) {
-    let n = f.len();
+    let n = a.len();
     let (full, rest) = split(n);
     let mut mx = [f64::NEG_INFINITY; LANES];
     for (((fc, pc), ac), bc) in f[..full]
@@ -142,15 +152,14 @@ fn update_and_select_i(
         update_chunk(fc, pc, ac, bc, si, sj, &mut mx);
     }
     if rest > 0 {
-        // Padding: a = b = 0 leaves the pad's F alone, `−∞` excludes it.
-        let mut fc = padded(f, full, 0.0);
-        let (pc, ac) = (
-            padded(up_pen, full, f64::NEG_INFINITY),
-            padded(a, full, 0.0),
+        // The solver's own vectors are padded (F = 0, `−∞` penalties); the
+        // kernel rows' tails are, here: a = b = 0 leaves the pad's F alone.
+        let (fc, pc) = (
+            lanes_mut(&mut f[full..full + LANES]),
+            lanes(&up_pen[full..full + LANES]),
         );
-        let bc = padded(b, full, 0.0);
-        update_chunk(&mut fc, &pc, &ac, &bc, si, sj, &mut mx);
-        f[full..].copy_from_slice(&fc[..rest]);
+        let (ac, bc) = (padded(a, full, 0.0), padded(b, full, 0.0));
+        update_chunk(fc, pc, &ac, &bc, si, sj, &mut mx);
     }
     let mut gmax = f64::NEG_INFINITY;
     for m in mx {
@@ -203,8 +212,8 @@ fn lanes_mut(c: &mut [f64]) -> &mut [f64; LANES] {
 /// The first `i` of a solve: `argmax_t { −F_t : t ∈ I_up }`, as in
 /// [`update_and_select_i`] without an update.
 #[inline(always)]
-fn select_i(f: &[f64], up_pen: &[f64]) -> (f64, usize) {
-    let zeros = vec![0.0; f.len()];
+fn select_i(f: &[f64], up_pen: &[f64], n: usize) -> (f64, usize) {
+    let zeros = vec![0.0; n];
     let mut f = f.to_vec();
     update_and_select_i(&mut f, up_pen, &zeros, &zeros, 0.0, 0.0)
 }
@@ -256,7 +265,8 @@ fn wss2_gain_approx(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
 /// with `grad_diff = G_max + F_t > 0`, minimise `−grad_diff² / quad_t`
 /// (ties: the last index), `quad_t = K_ii + K_tt − 2K_it`, or `TAU` if that
 /// is not positive. Returns `(G_max2, j)` with `G_max2 = max_{t ∈ I_low}
-/// F_t`; `j = usize::MAX` if there is no candidate.
+/// F_t`; `j = usize::MAX` if there is no candidate. `n = ki.len()`; the
+/// other vectors are padded to whole chunks (see [`padded_len`]).
 ///
 /// Two passes, and the same `j` as one exact pass: the first computes
 /// every gain approximately ([`wss2_gain_approx`], relative error below
@@ -275,7 +285,7 @@ fn select_j(
     gmax: f64,
     scratch: &mut [f64],
 ) -> (f64, usize) {
-    let n = f.len();
+    let n = ki.len();
     let (full, rest) = split(n);
     let mut low = [f64::NEG_INFINITY; LANES];
     let mut best = [f64::NEG_INFINITY; LANES];
@@ -290,16 +300,17 @@ fn select_j(
         select_j_chunk(fc, pc, kc, dc, di, gmax, &mut low, &mut best, lanes_mut(oc));
     }
     if rest > 0 {
-        // Padding: `−∞` in `I_low` makes the pad no candidate (gain −1)
-        // and leaves `G_max2` alone.
-        let (fc, pc) = (
-            padded(f, full, 0.0),
-            padded(low_pen, full, f64::NEG_INFINITY),
+        // Padded vectors: `−∞` in `I_low` makes the pad no candidate (gain
+        // −1) and leaves `G_max2` alone; the row's tail is padded here.
+        let r = full..full + LANES;
+        let (fc, pc, dc) = (
+            lanes(&f[r.clone()]),
+            lanes(&low_pen[r.clone()]),
+            lanes(&diag[r.clone()]),
         );
-        let (kc, dc) = (padded(ki, full, 0.0), padded(diag, full, 1.0));
-        let mut oc = [0.0; LANES];
-        select_j_chunk(&fc, &pc, &kc, &dc, di, gmax, &mut low, &mut best, &mut oc);
-        scratch[full..n].copy_from_slice(&oc[..rest]);
+        let kc = padded(ki, full, 0.0);
+        let oc = lanes_mut(&mut scratch[r]);
+        select_j_chunk(fc, pc, &kc, dc, di, gmax, &mut low, &mut best, oc);
     }
     let mut gmax2 = f64::NEG_INFINITY;
     for m in low {
@@ -410,7 +421,12 @@ fn solve_body<R: KernelRows>(
     let n = y.len();
     debug_assert_eq!(rows.n(), n);
     debug_assert_eq!(alpha.len(), n);
-    let diag: Vec<f64> = (0..n).map(|i| rows.diag(i)).collect();
+    // The solver's own vectors are padded to whole chunks (see
+    // `padded_len`); only the kernel rows have `n` entries.
+    let n_pad = padded_len(n);
+    let pad = |v: &mut Vec<f64>, x: f64| v.resize(n_pad, x);
+    let mut diag: Vec<f64> = (0..n).map(|i| rows.diag(i)).collect();
+    pad(&mut diag, 1.0);
 
     // F = K (y∘α) − y.
     let mut f: Vec<f64> = y.iter().map(|&yi| -yi).collect();
@@ -422,6 +438,7 @@ fn solve_body<R: KernelRows>(
             }
         }
     }
+    pad(&mut f, 0.0);
     let status = |a: f64, yi: f64| flags(a, c, yi);
     let mut up_pen: Vec<f64> = alpha
         .iter()
@@ -436,9 +453,11 @@ fn solve_body<R: KernelRows>(
 
     // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
     // After the first iteration it is found inside the gradient update.
-    let (mut gmax, mut i) = select_i(&f, &up_pen);
+    pad(&mut up_pen, f64::NEG_INFINITY);
+    pad(&mut low_pen, f64::NEG_INFINITY);
+    let (mut gmax, mut i) = select_i(&f, &up_pen, n);
     // The approximate WSS 2 gains of `select_j`.
-    let mut scratch = vec![0.0; n];
+    let mut scratch = vec![0.0; n_pad];
     let mut iterations = 0usize;
     let stop = loop {
         if i == usize::MAX {
@@ -670,6 +689,13 @@ mod tests {
         }
     }
 
+    /// `v` padded to whole chunks with `x`, as the solver keeps its vectors.
+    fn padv(v: &[f64], x: f64) -> Vec<f64> {
+        let mut v = v.to_vec();
+        v.resize(padded_len(v.len()), x);
+        v
+    }
+
     /// LIBSVM's sequential scans, written plainly: `i` maximises `−G` over
     /// `I_up` with `>=`; `j` minimises `−grad_diff²/quad` with `<=` over
     /// `I_low` where `grad_diff > 0`.
@@ -751,9 +777,11 @@ mod tests {
                 .collect();
             let diag = vec![1.0; n];
             let (gmax, i) = reference_i(&f, &up);
-            let mut fc = f.clone();
+            let mut fc = padv(&f, 0.0);
             let zeros = vec![0.0; n];
-            let got = update_and_select_i(&mut fc, &up, &zeros, &zeros, 0.0, 0.0);
+            let upp = padv(&up, f64::NEG_INFINITY);
+            let got = update_and_select_i(&mut fc, &upp, &zeros, &zeros, 0.0, 0.0);
+            assert_eq!(fc[..n], f[..], "no change with zero steps");
             assert_eq!(got.1, i, "i, case {case}");
             if i != usize::MAX {
                 assert_eq!(got.0, gmax, "G_max, case {case}");
@@ -761,9 +789,14 @@ mod tests {
             if i == usize::MAX {
                 continue;
             }
-            let mut scratch = vec![0.0; n];
+            let mut scratch = vec![0.0; padded_len(n)];
             let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
-            let got = select_j(&f, &low, &ki, &diag, 1.0, gmax, &mut scratch);
+            let (fp, lowp, dp) = (
+                padv(&f, 0.0),
+                padv(&low, f64::NEG_INFINITY),
+                padv(&diag, 1.0),
+            );
+            let got = select_j(&fp, &lowp, &ki, &dp, 1.0, gmax, &mut scratch);
             assert_eq!(got.1, want.1, "j, case {case}");
             assert!(
                 got.0 == want.0,
@@ -797,9 +830,14 @@ mod tests {
                 })
                 .collect();
             let low = vec![0.0; n];
-            let mut scratch = vec![0.0; n];
+            let mut scratch = vec![0.0; padded_len(n)];
             let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
-            let got = select_j(&f, &low, &ki, &diag, 1.0, gmax, &mut scratch);
+            let (fp, lowp, dp) = (
+                padv(&f, 0.0),
+                padv(&low, f64::NEG_INFINITY),
+                padv(&diag, 1.0),
+            );
+            let got = select_j(&fp, &lowp, &ki, &dp, 1.0, gmax, &mut scratch);
             assert_eq!(got, want, "case {case}");
         }
     }
@@ -812,9 +850,10 @@ mod tests {
             let f: Vec<f64> = (0..n).map(|_| r(&mut next) - 0.5).collect();
             let a: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
             let b: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
-            let up = vec![0.0; n];
-            let mut got = f.clone();
+            let up = padv(&vec![0.0; n], f64::NEG_INFINITY);
+            let mut got = padv(&f, 0.0);
             update_and_select_i(&mut got, &up, &a, &b, 0.3, -1.7);
+            assert!(got[n..].iter().all(|&x| x == 0.0), "the pad stays 0");
             for t in 0..n {
                 assert_eq!(got[t], f[t] + (0.3 * a[t] + -1.7 * b[t]));
             }
