@@ -64,6 +64,8 @@ pub struct KernelCache {
     point_of: Vec<(usize, usize)>,
     /// Point id at each position of the evaluation columns.
     order: Vec<usize>,
+    /// Number of points when the columns were last rearranged.
+    ordered_points: usize,
     /// `eval[k][c][p] = K_v(point_{order[p]}, s_{D_k[c]})`: column `c` of
     /// action `k`, by position.
     eval: Vec<Vec<Vec<f32>>>,
@@ -86,6 +88,7 @@ impl KernelCache {
             ids: HashMap::new(),
             point_of: Vec::new(),
             order: Vec::new(),
+            ordered_points: 0,
             eval: vec![Vec::new(); n_actions],
         })
     }
@@ -194,6 +197,18 @@ impl KernelCache {
                 });
         }
         self.order = order;
+    }
+
+    /// [`Self::reorder`], but only once the points have grown by a tenth
+    /// since the last time: rearranging costs a pass over every column,
+    /// while the value indices, and so the best order, change little from
+    /// one retraining to the next (the new points wait at the end).
+    pub fn refresh_order(&mut self, key: &[Option<u32>]) {
+        let n = self.points.len();
+        if self.ordered_points == 0 || n >= self.ordered_points + self.ordered_points / 10 {
+            self.reorder(key);
+            self.ordered_points = n;
+        }
     }
 
     /// Number of distinct evaluation points.

@@ -166,7 +166,7 @@ impl Learner {
         )?;
         // Lay the evaluation columns out for the next retraining: by this
         // one's value indices (layout only; results do not depend on it).
-        self.cache.reorder(&values.v_points);
+        self.cache.refresh_order(&values.v_points);
         let t3 = Instant::now();
         let p = &self.params;
         let tp = TrainParams {
