@@ -17,9 +17,9 @@
 //!
 //! The solver (the private `smo` module) reproduces LIBSVM's algorithm:
 //! WSS 2 working-set selection, LIBSVM's update, stopping rule, `rho` and
-//! objective. It does **not** shrink (measured not to pay here: it is
-//! 1.3–3.2× faster than `svm-train` with shrinking at n = 500–5000, see the
-//! `smo` module source) and keeps everything in f64 (LIBSVM stores `Q` in
+//! objective. It does **not** shrink (there is little to shrink on this
+//! task's problems, see the `smo` module source; the `smo` bench times it
+//! against `svm-train` with shrinking) and keeps everything in f64 (LIBSVM stores `Q` in
 //! f32), so results agree with LIBSVM to the stopping tolerance, not
 //! bitwise: on the committed fixtures the objective to 1e-7 relative, the
 //! SV count exactly, held-out decision values to 7.3e-5 of their scale.

@@ -18,19 +18,29 @@
 //! and the curvature is `K_ii + K_jj − 2K_ij` for either label pair. So the
 //! solver reads plain rows of `K`; `Q` never exists.
 //!
+//! Each iteration is two vectorised O(n) passes over whole chunks of
+//! `LANES` values (the solver's own vectors are padded; the kernel rows'
+//! last partial chunk is copied into a padded one):
+//! 1. `select_j`: `G_max2` and every WSS 2 gain, with the division done as an
+//!    f32 reciprocal (a third of the cost of an f64 division), then the exact
+//!    f64 gain only for the few indices within the approximation's error of
+//!    the maximum. The chosen `j` is provably LIBSVM's (see `select_j`).
+//! 2. `update_and_select_i`: the gradient update and the next `i`'s
+//!    maximum in one pass, then a backward search for its last index.
+//!
+//! Every selection is exactly LIBSVM's sequential scan with its `>=`/`<=`
+//! tie rule (tested against plain scans, ties and near-ties included), so
+//! the iterations, and the results, are the same bits as a plain
+//! implementation of the same arithmetic.
+//!
 //! Shrinking is not implemented. LIBSVM's shrinking permutes the kernel's
 //! rows in place, which a shared precomputed matrix cannot allow; doing it
-//! through an index list turns every inner loop into a gather. Without it,
-//! the two O(n) passes per iteration are plain vectorised loops (the
-//! gradient update, and the two selections as vector max-reductions
-//! followed by a scan for the last index holding the maximum — exactly a
-//! sequential scan with LIBSVM's `>=`). Measured with the `smo` bench on the
-//! 2-core development machine under a load average of 5.7–7.3 from other
-//! builds (best of 7 interleaved runs, task-like 4-D data, C = 10,
-//! gamma = 5.56), file to model against `svm-train` *with* shrinking:
-//! 3.2× faster at n = 500, 2.3× at n = 2000, 1.3× at n = 5000; 30 label sets
-//! on one n = 2000 point set, 3.3× (cold) and 4.0× (warm-started). So
-//! shrinking did not pay at these sizes; it might for much larger n.
+//! through an index list turns every inner loop into a gather. On the
+//! value-stage problems of this task, 46 % of the points are free support
+//! vectors at the solution and a fit takes about 1.4 n iterations, while
+//! LIBSVM first shrinks after min(n, 1000) iterations: there is little to
+//! shrink (measured: `svm-train -h 1` is not faster than `-h 0` on the
+//! update fixture).
 
 use super::kernel::KernelRows;
 use super::params::StopReason;
