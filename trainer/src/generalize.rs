@@ -14,7 +14,7 @@ use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
 
 use crate::data::{DIM, Dataset};
 use crate::kernels::KernelCache;
-use crate::svm::{SvmError, SvmParams, solve_subset};
+use crate::svm::{SvmError, SvmParams, solve, solve_subset};
 use crate::value::{FitProblem, Values};
 
 /// The generalization label of one transition (`None`: left out).
@@ -78,7 +78,17 @@ pub fn generalize(
                     bias: -1.0,
                 });
             }
-            let sol = solve_subset(cache.gen_kernel(k), local, labels, svm, None)?;
+            // Usually every transition has a label (the stages end when no
+            // state is left without a value); then the whole matrix is the
+            // problem and its rows need no gathering. Same rows, same bits.
+            let kernel = cache.gen_kernel(k);
+            let whole =
+                local.len() == kernel.len() && local.iter().enumerate().all(|(t, &c)| t == c);
+            let sol = if whole {
+                solve(kernel, labels, svm, None)?
+            } else {
+                solve_subset(kernel, local, labels, svm, None)?
+            };
             let mut support_vectors = Vec::with_capacity(sol.n_sv * DIM);
             let mut coefs = Vec::with_capacity(sol.n_sv);
             for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(labels) {
