@@ -870,6 +870,46 @@ mod tests {
         }
     }
 
+    /// The compiled copies (baseline SSE2, AVX2, AVX-512 where the CPU has
+    /// them) give the same bits: same iterations, alphas, rho, objective.
+    #[test]
+    fn every_instruction_set_solves_to_the_same_bits() {
+        use crate::svm::{KernelMatrix, Points};
+        let mut next = stream(21);
+        for n in [7usize, 64, 301] {
+            let data: Vec<f64> = (0..4 * n)
+                .map(|_| (next() % 2000) as f64 / 1000.0)
+                .collect();
+            let pts = Points::new(4, data).expect("points");
+            let k = KernelMatrix::rbf(&pts, 2.0).expect("kernel");
+            let y: Vec<f64> = (0..n)
+                .map(|_| if next() % 3 == 0 { 1.0 } else { -1.0 })
+                .collect();
+            let cold = vec![0.0; n];
+            let base = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
+            let same = |r: &RawSolution| {
+                r.iterations == base.iterations
+                    && r.alpha == base.alpha
+                    && r.rho.to_bits() == base.rho.to_bits()
+                    && r.objective.to_bits() == base.objective.to_bits()
+            };
+            assert!(base.iterations > 0);
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // Safety: the CPU supports AVX2, checked just above.
+                    let r = unsafe { solve_avx2(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone()) };
+                    assert!(same(&r), "AVX2, n = {n}");
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // Safety: the CPU supports AVX-512F, checked just above.
+                    let r = unsafe { solve_avx512(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone()) };
+                    assert!(same(&r), "AVX-512, n = {n}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn flags_follow_libsvm_sets() {
         // y = +1: at 0 it may only go up; at C only down.
