@@ -78,7 +78,7 @@ fn the_column_layout_does_not_change_the_values() {
     let random: Vec<Option<u32>> = (0..n)
         .map(|_| {
             let r = next();
-            (r % 5 != 0).then_some((r >> 32) as u32 % 30)
+            (!r.is_multiple_of(5)).then_some((r >> 32) as u32 % 30)
         })
         .collect();
     let distinct: Vec<Option<u32>> = (0..n).map(|_| Some(next() as u32)).collect();

@@ -757,11 +757,11 @@ mod tests {
         let mut next = stream(11);
         let mut checked = 0;
         for case in 0..3000 {
-            let n = (case % (3 * LANES + 5)) + usize::from(case % 7 == 0) * 200;
+            let n = (case % (3 * LANES + 5)) + usize::from(case.is_multiple_of(7)) * 200;
             let levels = 1 + (case % 5) as u64 * 3;
             let mut val = |scale: f64| ((next() % levels) as f64 - (levels / 2) as f64) * scale;
             let f: Vec<f64> = (0..n).map(|_| val(0.25)).collect();
-            let near = case % 3 == 0;
+            let near = case.is_multiple_of(3);
             let f: Vec<f64> = f
                 .iter()
                 .map(|&x| {
@@ -883,7 +883,7 @@ mod tests {
             let pts = Points::new(4, data).expect("points");
             let k = KernelMatrix::rbf(&pts, 2.0).expect("kernel");
             let y: Vec<f64> = (0..n)
-                .map(|_| if next() % 3 == 0 { 1.0 } else { -1.0 })
+                .map(|_| if next().is_multiple_of(3) { 1.0 } else { -1.0 })
                 .collect();
             let cold = vec![0.0; n];
             let base = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
