@@ -13,7 +13,13 @@
 //!   so it is stored in f32 (half the memory traffic; sums are taken in f64)
 //!   and by column (one column per point of `D_k`), so that a decision
 //!   function over all evaluation points is a sum of contiguous columns of
-//!   its support vectors only.
+//!   its support vectors only. Positions in the columns follow an order of
+//!   the points ([`KernelCache::order`]) that [`KernelCache::refresh_order`]
+//!   sets from the last retraining's value indices, so that the points a
+//!   stage still has to test are, nearly, a prefix.
+//!
+//! Matrices and new columns keep a quarter of spare capacity, so a
+//! retraining after a trial usually grows them in place.
 //!
 //! Every entry is computed by the same expression whether it was added now or
 //! many trials ago, so a cache grown trial by trial equals one built at once

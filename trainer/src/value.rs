@@ -8,7 +8,10 @@
 //!
 //! Exact shortcuts, none of which changes the result:
 //! * a label is positive at stage `j` iff `s'_i` is a goal or `v(s'_i) < j`,
-//!   so only points whose value is still unknown are ever evaluated;
+//!   so only points whose value is still unknown are ever evaluated (the
+//!   evaluation columns are laid out so that these are, nearly, a prefix,
+//!   and each chunk is summed only over the span of its unknown points;
+//!   every value is summed in the same order whatever the layout);
 //! * an action whose labels did not change keeps its SVM (same labels, same
 //!   solution), and when no label changes at all every later stage would be
 //!   identical, so the stages stop;
