@@ -30,7 +30,8 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use crate::data::{DIM, Dataset};
-use crate::svm::{KernelMatrix, Points, RowIsa, SvmError, best_isa, rbf_row_with};
+use crate::simd::{Isa, best_isa};
+use crate::svm::{KernelMatrix, Points, SvmError, rbf_row_with, with_headroom};
 
 fn to_f64(x: &[f32; DIM]) -> [f64; DIM] {
     x.map(f64::from)
@@ -39,7 +40,7 @@ fn to_f64(x: &[f32; DIM]) -> [f64; DIM] {
 /// Appends `K_v(x, p)` as f32 for every point `x` of `xs` (flat, `DIM` per
 /// point) to `col`: the vectorised kernel row (bitwise the same as
 /// `svm::rbf(x, p)` per entry), in blocks so the f64 scratch stays small.
-fn extend_column(isa: RowIsa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], gamma: f64) {
+fn extend_column(isa: Isa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], gamma: f64) {
     const BLOCK: usize = 512;
     let mut buf = [0.0f64; BLOCK];
     for xb in xs.chunks(BLOCK * DIM) {
@@ -47,12 +48,6 @@ fn extend_column(isa: RowIsa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], ga
         rbf_row_with(isa, p, xb, DIM, gamma, out);
         col.extend(out.iter().map(|&k| k as f32));
     }
-}
-
-/// Capacity for `n` entries that are about to grow: a quarter more, so the
-/// next retraining's new points usually fit without moving the column.
-fn with_headroom(n: usize) -> usize {
-    n + n / 4
 }
 
 /// Grown-on-demand kernels for one data set.

@@ -25,5 +25,6 @@ pub mod learn;
 pub mod params;
 pub mod plot;
 pub mod record;
+mod simd;
 pub mod svm;
 pub mod value;

@@ -23,7 +23,8 @@ use rayon::prelude::*;
 
 use crate::data::Dataset;
 use crate::kernels::KernelCache;
-use crate::svm::{RowIsa, Solution, SvmError, SvmParams, best_isa, solve};
+use crate::simd::{Isa, best_isa, multiversion};
+use crate::svm::{Solution, SvmError, SvmParams, solve};
 
 /// One SVM training of a retraining, as data: which action, which stage
 /// (`None` for generalization), which points of `D_k` and their labels. A
@@ -67,13 +68,28 @@ struct ActionState {
     bias: f64,
 }
 
-/// One action's share of a stage: its new SVM (if its labels changed; `None`
-/// keeps the previous one), that SVM's coefficients and bias, and the still
-/// unknown points (ids) where it is positive.
+impl ActionState {
+    /// The state after training on `labels` (`None`: no data, `f ≡ −1`).
+    fn trained(labels: &[i8], solution: Option<Solution>) -> Self {
+        let (coef, bias) = match &solution {
+            Some(sol) => (sol.coefficients(labels), sol.bias),
+            None => (Vec::new(), -1.0),
+        };
+        ActionState {
+            labels: labels.to_vec(),
+            solution,
+            coef,
+            bias,
+        }
+    }
+}
+
+/// One action's share of a stage: its new state if its labels changed
+/// (`None` keeps the previous one), and the still unknown points (ids)
+/// where its SVM is positive.
 struct ActionStage {
     k: usize,
-    solved: Option<Result<Option<Solution>, SvmError>>,
-    coef: Option<(Vec<f64>, f64)>,
+    fresh: Option<Result<ActionState, SvmError>>,
     inside: Vec<usize>,
 }
 
@@ -92,12 +108,7 @@ pub fn estimate(
     let n_points = cache.n_points();
     let mut v: Vec<Option<u32>> = vec![None; n_points];
     let mut states: Vec<ActionState> = (0..n_actions)
-        .map(|_| ActionState {
-            labels: Vec::new(),
-            solution: None,
-            coef: Vec::new(),
-            bias: -1.0,
-        })
+        .map(|_| ActionState::trained(&[], None))
         .collect();
     let mut stages = 0;
     let mut fits = 0;
@@ -140,30 +151,26 @@ pub fn estimate(
             .into_par_iter()
             .map(|k| {
                 let labels = &labels_ref[k];
-                let solved = todo_ref.contains(&k).then(|| {
+                let fresh = todo_ref.contains(&k).then(|| {
                     if labels.is_empty() {
-                        return Ok(None);
+                        return Ok(ActionState::trained(labels, None));
                     }
                     let warm = states_ref[k].solution.as_ref().map(|s| s.alpha.as_slice());
-                    solve(cache.value_kernel(k), labels, svm, warm).map(Some)
+                    let sol = solve(cache.value_kernel(k), labels, svm, warm)?;
+                    Ok(ActionState::trained(labels, Some(sol)))
                 });
-                let fresh = match &solved {
-                    Some(Ok(Some(sol))) => Some((sol.coefficients(labels), sol.bias)),
-                    Some(Ok(None)) => Some((Vec::new(), -1.0)),
+                let st = match &fresh {
+                    Some(Ok(st)) => st,
                     Some(Err(_)) => {
                         return ActionStage {
                             k,
-                            solved,
-                            coef: None,
+                            fresh,
                             inside: Vec::new(),
                         };
                     }
-                    None => None,
+                    None => &states_ref[k],
                 };
-                let (coef, bias) = match &fresh {
-                    Some((c, b)) => (c.as_slice(), *b),
-                    None => (states_ref[k].coef.as_slice(), states_ref[k].bias),
-                };
+                let (coef, bias) = (st.coef.as_slice(), st.bias);
                 let inside = (0..n_points)
                     .into_par_iter()
                     .step_by(CHUNK)
@@ -172,25 +179,18 @@ pub fn estimate(
                         members(isa, k, coef, bias, cache, v_ref, start, end)
                     })
                     .collect();
-                ActionStage {
-                    k,
-                    solved,
-                    coef: fresh,
-                    inside,
-                }
+                ActionStage { k, fresh, inside }
             })
             .collect();
         let mut hits = Vec::new();
         for st in per_action {
             hits.extend(st.inside);
-            let Some(sol) = st.solved else { continue };
-            fits += 1;
-            let state = &mut states[st.k];
-            state.labels = new_labels[st.k].clone();
-            let sol = sol?;
-            iterations += sol.as_ref().map_or(0, |s| s.iterations);
-            (state.coef, state.bias) = st.coef.unwrap_or((Vec::new(), -1.0));
-            state.solution = sol;
+            if let Some(fresh) = st.fresh {
+                let fresh = fresh?;
+                fits += 1;
+                iterations += fresh.solution.as_ref().map_or(0, |s| s.iterations);
+                states[st.k] = fresh;
+            }
         }
         stages = j + 1;
         // Membership in S_j: inside for some action (the union does not
@@ -235,7 +235,7 @@ const CHUNK: usize = 256;
 /// thread, so the result is the same.
 #[allow(clippy::too_many_arguments)]
 fn members(
-    isa: RowIsa,
+    isa: Isa,
     k: usize,
     coef: &[f64],
     bias: f64,
@@ -291,38 +291,16 @@ fn prefetch(x: &[f32]) {
     let _ = x;
 }
 
-/// `f += a · col` (f32 column widened to f64; a multiply and an add per
-/// entry, no fused multiply-add, so every instruction set gives the same
-/// bits), compiled for the widest vector unit `isa` names.
-#[inline]
-fn axpy_f32(isa: RowIsa, f: &mut [f64], a: f64, col: &[f32]) {
-    #[inline(always)]
-    fn body(f: &mut [f64], a: f64, col: &[f32]) {
-        for (fx, &kx) in f.iter_mut().zip(col) {
-            *fx += a * f64::from(kx);
-        }
+/// `f += a · col`: the f32 column widened to f64, a multiply and an add
+/// per entry (no fused multiply-add, so every copy gives the same bits).
+#[inline(always)]
+fn axpy_body(f: &mut [f64], a: f64, col: &[f32]) {
+    for (fx, &kx) in f.iter_mut().zip(col) {
+        *fx += a * f64::from(kx);
     }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn avx512(f: &mut [f64], a: f64, col: &[f32]) {
-        body(f, a, col)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn avx2(f: &mut [f64], a: f64, col: &[f32]) {
-        body(f, a, col)
-    }
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        RowIsa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
-            // Safety: the CPU supports AVX-512F, checked on this line.
-            unsafe { avx512(f, a, col) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        RowIsa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
-            // Safety: the CPU supports AVX2, checked on this line.
-            unsafe { avx2(f, a, col) }
-        }
-        _ => body(f, a, col),
-    }
+}
+
+multiversion! {
+    /// [`axpy_body`] compiled for the widest vector unit `isa` names.
+    fn axpy_f32(isa: Isa, f: &mut [f64], a: f64, col: &[f32]) => axpy_body;
 }

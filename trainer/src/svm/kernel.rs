@@ -19,6 +19,7 @@
 use rayon::prelude::*;
 
 use super::params::{SvmError, check_gamma};
+use crate::simd::{best_isa, multiversion};
 
 /// `n` points of dimension `dim`, stored row-major. Every coordinate is
 /// finite: the constructors check it.
@@ -238,69 +239,17 @@ fn rbf_row_body(x: &[f64], points: &[f64], dim: usize, gamma: f64, out: &mut [f6
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn rbf_row_avx512(x: &[f64], points: &[f64], dim: usize, gamma: f64, out: &mut [f64]) {
-    rbf_row_body(x, points, dim, gamma, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn rbf_row_avx2(x: &[f64], points: &[f64], dim: usize, gamma: f64, out: &mut [f64]) {
-    rbf_row_body(x, points, dim, gamma, out)
-}
-
-/// Which compiled copy of [`rbf_row_body`] [`rbf_row_into`] uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum RowIsa {
-    Baseline,
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-}
-
-/// The widest instruction set this CPU supports (detected once, cached by
-/// std).
-#[inline]
-pub(crate) fn best_isa() -> RowIsa {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return RowIsa::Avx512;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return RowIsa::Avx2;
-        }
-    }
-    RowIsa::Baseline
-}
-
-/// [`rbf_row_into`] with an explicit instruction set, which must be
-/// supported by the CPU (as [`best_isa`] ensures; falls back to baseline
-/// otherwise).
-#[inline]
-pub(crate) fn rbf_row_with(
-    isa: RowIsa,
-    x: &[f64],
-    points: &[f64],
-    dim: usize,
-    gamma: f64,
-    out: &mut [f64],
-) {
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        RowIsa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
-            // Safety: the CPU supports AVX-512F, checked on this line.
-            unsafe { rbf_row_avx512(x, points, dim, gamma, out) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        RowIsa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
-            // Safety: the CPU supports AVX2, checked on this line.
-            unsafe { rbf_row_avx2(x, points, dim, gamma, out) }
-        }
-        _ => rbf_row_body(x, points, dim, gamma, out),
-    }
+multiversion! {
+    /// [`rbf_row_into`] with an explicit instruction set (one the CPU lacks
+    /// falls back to the baseline copy).
+    pub(crate) fn rbf_row_with(
+        isa: Isa,
+        x: &[f64],
+        points: &[f64],
+        dim: usize,
+        gamma: f64,
+        out: &mut [f64],
+    ) => rbf_row_body;
 }
 
 /// Fill `out[j] = K(x, points[j])` for every point: the squared distances
@@ -333,6 +282,13 @@ pub fn cross_kernel(a: &Points, b: &Points, gamma: f64) -> Result<Vec<f64>, SvmE
         .zip(a.as_flat().par_chunks_exact(a.dim()))
         .for_each(|(row, x)| rbf_row_into(x, b.as_flat(), b.dim(), gamma, row));
     Ok(out)
+}
+
+/// Capacity for `n` entries that are about to grow: a quarter more, so a
+/// retraining after a trial usually finds room for its new points (kernel
+/// matrices here, evaluation columns in `kernels`).
+pub(crate) fn with_headroom(n: usize) -> usize {
+    n + n / 4
 }
 
 /// A precomputed RBF kernel matrix `K_ij = exp(-gamma ‖x_i − x_j‖²)` over a
@@ -410,10 +366,10 @@ impl KernelMatrix {
             // Grow the capacity by half again (amortised O(n²) copying in
             // total) and move the old rows to the new stride. Nothing is
             // changed if the allocation fails.
-            // A quarter more than needed, so that a matrix built at once
-            // (as `trainer fit` and a first retraining do) takes the next
-            // few growths without moving.
-            let new_cap = (n + n / 4).max(self.cap + self.cap / 2);
+            // Spare capacity, so that a matrix built at once (as `trainer
+            // fit` and a first retraining do) takes the next few growths
+            // without moving.
+            let new_cap = with_headroom(n).max(self.cap + self.cap / 2);
             let too_large = || SvmError::KernelTooLarge { n };
             let len = new_cap.checked_mul(new_cap).ok_or_else(too_large)?;
             let mut data = Vec::new();
@@ -712,6 +668,7 @@ impl KernelRows for SubsetRows<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Isa;
     use rand::{RngExt, SeedableRng};
     use rand_pcg::Pcg32;
 
@@ -854,9 +811,9 @@ mod tests {
     fn every_instruction_set_gives_the_same_bits() {
         let pts = random_points(1003, 4, 8);
         let p5 = random_points(301, 5, 9);
-        let mut isas = vec![RowIsa::Baseline];
+        let mut isas = vec![Isa::Baseline];
         #[cfg(target_arch = "x86_64")]
-        isas.extend([RowIsa::Avx2, RowIsa::Avx512]);
+        isas.extend([Isa::Avx2, Isa::Avx512]);
         for (p, gamma) in [(&pts, 5.5), (&p5, 0.01), (&pts, 1e6)] {
             let mut want = vec![0.0; p.len()];
             for (j, o) in want.iter_mut().enumerate() {

@@ -53,7 +53,7 @@ pub use params::{
 };
 
 use kernel::{CachedRbf, KernelRows, SubsetRows};
-pub(crate) use kernel::{RowIsa, best_isa, rbf_row_with};
+pub(crate) use kernel::{rbf_row_with, with_headroom};
 use params::check_labels;
 
 /// The result of one training on a kernel: the dual solution and the bias.
@@ -326,7 +326,7 @@ impl SvmModel {
             // pass), then the sum in SV order.
             const BLOCK: usize = 256;
             let mut buf = [0.0f64; BLOCK];
-            let isa = kernel::best_isa();
+            let isa = crate::simd::best_isa();
             let mut s = 0.0;
             for (svs, coef) in self
                 .support_vectors

@@ -44,6 +44,7 @@
 
 use super::kernel::KernelRows;
 use super::params::StopReason;
+use crate::simd::{best_isa, multiversion};
 
 /// LIBSVM's replacement for a non-positive curvature.
 const TAU: f64 = 1e-12;
@@ -379,44 +380,20 @@ pub(crate) fn solve<R: KernelRows>(
     max_iter: usize,
     alpha: Vec<f64>,
 ) -> RawSolution {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // Safety: the CPU supports AVX-512F, checked just above.
-            return unsafe { solve_avx512(rows, y, c, eps, max_iter, alpha) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // Safety: the CPU supports AVX2, checked just above.
-            return unsafe { solve_avx2(rows, y, c, eps, max_iter, alpha) };
-        }
-    }
-    solve_body(rows, y, c, eps, max_iter, alpha)
+    solve_with(best_isa(), rows, y, c, eps, max_iter, alpha)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn solve_avx512<R: KernelRows>(
-    rows: &mut R,
-    y: &[f64],
-    c: f64,
-    eps: f64,
-    max_iter: usize,
-    alpha: Vec<f64>,
-) -> RawSolution {
-    solve_body(rows, y, c, eps, max_iter, alpha)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn solve_avx2<R: KernelRows>(
-    rows: &mut R,
-    y: &[f64],
-    c: f64,
-    eps: f64,
-    max_iter: usize,
-    alpha: Vec<f64>,
-) -> RawSolution {
-    solve_body(rows, y, c, eps, max_iter, alpha)
+multiversion! {
+    /// [`solve`] in the compiled copy `isa` names.
+    fn solve_with<R: KernelRows>(
+        isa: Isa,
+        rows: &mut R,
+        y: &[f64],
+        c: f64,
+        eps: f64,
+        max_iter: usize,
+        alpha: Vec<f64>,
+    ) -> RawSolution => solve_body;
 }
 
 #[inline(always)]
@@ -666,6 +643,7 @@ pub(crate) fn repair_warm_start(alpha: &[f64], y: &[f64], c: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Isa;
 
     #[test]
     fn repair_makes_any_start_feasible() {
@@ -897,13 +875,11 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             {
                 if std::arch::is_x86_feature_detected!("avx2") {
-                    // Safety: the CPU supports AVX2, checked just above.
-                    let r = unsafe { solve_avx2(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone()) };
+                    let r = solve_with(Isa::Avx2, &mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
                     assert!(same(&r), "AVX2, n = {n}");
                 }
                 if std::arch::is_x86_feature_detected!("avx512f") {
-                    // Safety: the CPU supports AVX-512F, checked just above.
-                    let r = unsafe { solve_avx512(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone()) };
+                    let r = solve_with(Isa::Avx512, &mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
                     assert!(same(&r), "AVX-512, n = {n}");
                 }
             }
