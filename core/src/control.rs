@@ -254,6 +254,28 @@ pub struct ReplayReport {
     pub action_hash: u64,
 }
 
+impl ReplayReport {
+    /// The totals of no episode, with `hash`'s value (the hash the
+    /// episodes' actions will be pushed into).
+    pub fn start(hash: &ActionHash) -> Self {
+        ReplayReport {
+            episodes: 0,
+            successes: 0,
+            total_steps: 0,
+            max_steps: 0,
+            action_hash: hash.value(),
+        }
+    }
+
+    /// Counts one episode of `steps` steps that reached the goal or not.
+    pub fn add_episode(&mut self, steps: u32, success: bool) {
+        self.episodes += 1;
+        self.successes += u32::from(success);
+        self.total_steps += u64::from(steps);
+        self.max_steps = self.max_steps.max(steps);
+    }
+}
+
 /// Runs `episodes` consecutive episodes from one generator (the world draws
 /// each start state from it, the policy its random choices), hashing every
 /// action. This is the replay protocol shared by firmware and `firmware-sim`:
@@ -276,22 +298,13 @@ where
     F: FnMut(u32, &StepRecord<W::Obs>, &W),
 {
     let mut hash = ActionHash::new();
-    let mut report = ReplayReport {
-        episodes: 0,
-        successes: 0,
-        total_steps: 0,
-        max_steps: 0,
-        action_hash: hash.value(),
-    };
+    let mut report = ReplayReport::start(&hash);
     for episode in 0..episodes {
         let summary = run_episode(world, model, policy, rng, clock, cap, |rec, w| {
             hash.push(rec.decision.action);
             on_step(episode, rec, w);
         })?;
-        report.episodes += 1;
-        report.successes += u32::from(summary.success);
-        report.total_steps += u64::from(summary.steps);
-        report.max_steps = report.max_steps.max(summary.steps);
+        report.add_episode(summary.steps, summary.success);
     }
     report.action_hash = hash.value();
     Ok(report)

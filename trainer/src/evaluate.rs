@@ -126,13 +126,7 @@ pub fn eval_policy(
     let mut world = NavWorld::new(nav)?;
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut hash = ActionHash::new();
-    let mut report = ReplayReport {
-        episodes: 0,
-        successes: 0,
-        total_steps: 0,
-        max_steps: 0,
-        action_hash: hash.value(),
-    };
+    let mut report = ReplayReport::start(&hash);
     let mut success_steps = 0u64;
     for _ in 0..episodes {
         let mut s = world.reset(&mut rng);
@@ -149,10 +143,7 @@ pub fn eval_policy(
                 break;
             }
         }
-        report.episodes += 1;
-        report.successes += u32::from(success);
-        report.total_steps += u64::from(steps);
-        report.max_steps = report.max_steps.max(steps);
+        report.add_episode(steps, success);
         if success {
             success_steps += u64::from(steps);
         }
