@@ -18,15 +18,18 @@
 //! and the curvature is `K_ii + K_jj − 2K_ij` for either label pair. So the
 //! solver reads plain rows of `K`; `Q` never exists.
 //!
-//! Each iteration is two vectorised O(n) passes over whole chunks of
-//! `LANES` values (the solver's own vectors are padded; the kernel rows'
-//! last partial chunk is copied into a padded one):
+//! `F` is kept as two vectors, `−F` on `I_up` and `F` on `I_low`, `−∞`
+//! outside each set (`Views`), so the selections read one vector each and
+//! no set masks. Each iteration is two vectorised O(n) passes over whole
+//! chunks of `LANES` values (the solver's own vectors are padded; the
+//! kernel rows' last partial chunk is copied into a padded one):
 //! 1. `select_j`: `G_max2` and every WSS 2 gain, with the division done as an
 //!    f32 reciprocal (a third of the cost of an f64 division), then the exact
 //!    f64 gain only for the few indices within the approximation's error of
-//!    the maximum. The chosen `j` is provably LIBSVM's (see `select_j`).
-//! 2. `update_and_select_i`: the gradient update and the next `i`'s
-//!    maximum in one pass, then a backward search for its last index.
+//!    the maximum. The chosen `j` is provably LIBSVM's (see `select_j`). An
+//!    RBF kernel's diagonal is all ones, and is then not read.
+//! 2. `update_and_select_i`: the gradient update of both views and the next
+//!    `i`'s maximum in one pass, then a backward search for its last index.
 //!
 //! Every selection is exactly LIBSVM's sequential scan with its `>=`/`<=`
 //! tie rule (tested against plain scans, ties and near-ties included), so
@@ -76,13 +79,6 @@ fn flags(alpha: f64, c: f64, y: f64) -> u8 {
     }
 }
 
-/// `0` for a member of a set, `−∞` otherwise: adding it to a candidate
-/// value excludes non-members from a maximum without a branch.
-#[inline]
-fn penalty(member: bool) -> f64 {
-    if member { 0.0 } else { f64::NEG_INFINITY }
-}
-
 /// Width of the lane arrays in the reductions: independent accumulators
 /// that the compiler turns into vector instructions (a `>=` select is a
 /// vector compare and blend).
@@ -112,12 +108,13 @@ fn padded(x: &[f64], full: usize, pad: f64) -> [f64; LANES] {
     c
 }
 
-/// One chunk of [`update_and_select_i`]: `f += si·a + sj·b`, then the
-/// lane maxima of the candidates `up_pen − f` of the next `i` into `mx`.
+/// One chunk of [`update_and_select_i`]: `Δ = si·a + sj·b`, `fu −= Δ`,
+/// `fl += Δ`, then the lane maxima of `fu` (the next `i`'s candidates)
+/// into `mx`.
 #[inline(always)]
 fn update_chunk(
-    fc: &mut [f64; LANES],
-    pc: &[f64; LANES],
+    fu: &mut [f64; LANES],
+    fl: &mut [f64; LANES],
     ac: &[f64; LANES],
     bc: &[f64; LANES],
     si: f64,
@@ -125,26 +122,27 @@ fn update_chunk(
     mx: &mut [f64; LANES],
 ) {
     for l in 0..LANES {
-        let x = fc[l] + (si * ac[l] + sj * bc[l]);
-        fc[l] = x;
-        let v = pc[l] + -x;
-        mx[l] = if v > mx[l] { v } else { mx[l] };
+        let d = si * ac[l] + sj * bc[l];
+        let u = fu[l] - d;
+        fu[l] = u;
+        fl[l] += d;
+        mx[l] = if u > mx[l] { u } else { mx[l] };
     }
 }
 
-/// `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i + Q_j[k]Δα_j`) over the
-/// `n = a.len()` points (`f` and `up_pen` are padded to whole chunks, see
-/// [`padded_len`]) and the
+/// The gradient update `F += si·a + sj·b` (LIBSVM's `G[k] += Q_i[k]Δα_i +
+/// Q_j[k]Δα_j`) over the `n = a.len()` points, on the solver's two views of
+/// `F` (see [`Views`]; padded to whole chunks, see [`padded_len`]), and the
 /// next `i = argmax_t { −F_t : t ∈ I_up }` (ties: the last index, as
 /// LIBSVM's `>=`) with its value `G_max`; `i = usize::MAX` if `I_up` is
 /// empty (every candidate is `−∞`). The maximum is taken in the update pass
 /// (lane maxima: vector max instructions); the index by a backward search
-/// for the last candidate equal to it, which recomputes `up_pen − F` with
-/// the same bits and usually stops after a few chunks.
+/// for the last entry of `fu` equal to it, which usually stops after a few
+/// chunks.
 #[inline(always)]
 fn update_and_select_i(
-    f: &mut [f64],
-    up_pen: &[f64],
+    fu: &mut [f64],
+    fl: &mut [f64],
     a: &[f64],
     b: &[f64],
     si: f64,
@@ -153,24 +151,22 @@ fn update_and_select_i(
     let n = a.len();
     let (full, rest) = split(n);
     let mut mx = [f64::NEG_INFINITY; LANES];
-    for (((fc, pc), ac), bc) in f[..full]
+    for (((uc, lc), ac), bc) in fu[..full]
         .chunks_exact_mut(LANES)
-        .zip(up_pen.chunks_exact(LANES))
+        .zip(fl[..full].chunks_exact_mut(LANES))
         .zip(a.chunks_exact(LANES))
         .zip(b.chunks_exact(LANES))
     {
-        let (fc, pc, ac, bc) = (lanes_mut(fc), lanes(pc), lanes(ac), lanes(bc));
-        update_chunk(fc, pc, ac, bc, si, sj, &mut mx);
+        let (uc, lc, ac, bc) = (lanes_mut(uc), lanes_mut(lc), lanes(ac), lanes(bc));
+        update_chunk(uc, lc, ac, bc, si, sj, &mut mx);
     }
     if rest > 0 {
-        // The solver's own vectors are padded (F = 0, `−∞` penalties); the
-        // kernel rows' tails are, here: a = b = 0 leaves the pad's F alone.
-        let (fc, pc) = (
-            lanes_mut(&mut f[full..full + LANES]),
-            lanes(&up_pen[full..full + LANES]),
-        );
+        // The solver's own vectors are padded (`−∞`); the kernel rows'
+        // tails are, here: a = b = 0 leaves the pad alone.
+        let r = full..full + LANES;
+        let (uc, lc) = (lanes_mut(&mut fu[r.clone()]), lanes_mut(&mut fl[r]));
         let (ac, bc) = (padded(a, full, 0.0), padded(b, full, 0.0));
-        update_chunk(fc, pc, &ac, &bc, si, sj, &mut mx);
+        update_chunk(uc, lc, &ac, &bc, si, sj, &mut mx);
     }
     let mut gmax = f64::NEG_INFINITY;
     for m in mx {
@@ -179,26 +175,17 @@ fn update_and_select_i(
     if gmax == f64::NEG_INFINITY {
         return (gmax, usize::MAX);
     }
-    let hit = |t: usize| up_pen[t] + -f[t] == gmax;
-    if let Some(t) = (full..n).rev().find(|&t| hit(t)) {
+    if let Some(t) = (full..n).rev().find(|&t| fu[t] == gmax) {
         return (gmax, t);
     }
-    for (c, (fc, pc)) in f[..full]
-        .chunks_exact(LANES)
-        .zip(up_pen.chunks_exact(LANES))
-        .enumerate()
-        .rev()
-    {
-        let (fc, pc) = (lanes(fc), lanes(pc));
+    for (c, uc) in fu[..full].chunks_exact(LANES).enumerate().rev() {
+        let uc = lanes(uc);
         let mut any = false;
-        for l in 0..LANES {
-            any |= pc[l] + -fc[l] == gmax;
+        for &u in uc {
+            any |= u == gmax;
         }
         if any {
-            let l = (0..LANES)
-                .rev()
-                .find(|&l| pc[l] + -fc[l] == gmax)
-                .unwrap_or(0);
+            let l = (0..LANES).rev().find(|&l| uc[l] == gmax).unwrap_or(0);
             return (gmax, c * LANES + l);
         }
     }
@@ -208,7 +195,7 @@ fn update_and_select_i(
 /// A chunk of exactly `LANES` values as an array (the chunks come from
 /// `chunks_exact(LANES)`, so the conversion cannot fail).
 #[inline(always)]
-fn lanes(c: &[f64]) -> &[f64; LANES] {
+fn lanes<T>(c: &[T]) -> &[T; LANES] {
     c.try_into()
         .expect("chunks_exact(LANES) yields LANES values")
 }
@@ -223,19 +210,19 @@ fn lanes_mut(c: &mut [f64]) -> &mut [f64; LANES] {
 /// The first `i` of a solve: `argmax_t { −F_t : t ∈ I_up }`, as in
 /// [`update_and_select_i`] without an update.
 #[inline(always)]
-fn select_i(f: &[f64], up_pen: &[f64], n: usize) -> (f64, usize) {
+fn select_i(views: &Views, n: usize) -> (f64, usize) {
     let zeros = vec![0.0; n];
-    let mut f = f.to_vec();
-    update_and_select_i(&mut f, up_pen, &zeros, &zeros, 0.0, 0.0)
+    let (mut fu, mut fl) = (views.fu.clone(), views.fl.clone());
+    update_and_select_i(&mut fu, &mut fl, &zeros, &zeros, 0.0, 0.0)
 }
 
-/// One chunk of [`select_j`]'s first pass: `G_max2` candidates into `low`,
-/// the approximate gains into `out` and their lane maxima into `best`.
+/// One chunk of [`select_j`]'s first pass: `G_max2` candidates into
+/// `low`, the approximate gains into `out` and their lane maxima into
+/// `best`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn select_j_chunk(
-    fc: &[f64; LANES],
-    pc: &[f64; LANES],
+    lc: &[f64; LANES],
     kc: &[f64; LANES],
     dc: &[f64; LANES],
     di: f64,
@@ -245,53 +232,87 @@ fn select_j_chunk(
     out: &mut [f64; LANES],
 ) {
     for l in 0..LANES {
-        let fl = fc[l] + pc[l];
+        let fl = lc[l];
         low[l] = if fl > low[l] { fl } else { low[l] };
-        let a = wss2_gain_approx(gmax, fl, di, dc[l], kc[l]);
+        let a = approx_gain(gmax + fl, wss2_recip(di, dc[l], kc[l]));
         best[l] = if a > best[l] { a } else { best[l] };
         out[l] = a;
     }
 }
 
-/// Relative error bound of [`wss2_gain_approx`] against [`wss2_gain`]
+/// [`select_j_chunk`] for a kernel whose diagonal is one value `d` (the
+/// RBF's 1): `di + dc[l]` is the constant `d + d`, so the diagonal is not
+/// read (same bits).
+#[inline(always)]
+fn select_j_chunk_uniform(
+    lc: &[f64; LANES],
+    kc: &[f64; LANES],
+    d: f64,
+    gmax: f64,
+    low: &mut [f64; LANES],
+    best: &mut [f64; LANES],
+    out: &mut [f64; LANES],
+) {
+    for l in 0..LANES {
+        let fl = lc[l];
+        low[l] = if fl > low[l] { fl } else { low[l] };
+        let a = approx_gain(gmax + fl, wss2_recip(d, d, kc[l]));
+        best[l] = if a > best[l] { a } else { best[l] };
+        out[l] = a;
+    }
+}
+
+/// Relative error bound of [`approx_gain`] against [`wss2_gain`]
 /// (the true bound is `2⁻²³ + 2⁻⁵²` ≈ 1.2e-7; this leaves room).
 const APPROX_GAIN_REL: f64 = 1e-6;
 
-/// [`wss2_gain`] with the division done as an f32 reciprocal: the same
-/// `grad_diff²` (f64) times `1/q` rounded twice to f32 (`q` to f32, then
-/// `1/q` in f32), so within `APPROX_GAIN_REL` of the exact gain, and `−1`
-/// exactly where the exact gain is `−1`. An f32 division of eight lanes
-/// costs about a third of an f64 division of eight lanes, and the exact
-/// division is then needed only for the few indices close to the maximum.
+/// The f32 reciprocal of WSS 2's curvature `q = K_ii + K_tt − 2K_it` (or
+/// `TAU` if that is not positive): `q` rounded to f32, then `1/q` in f32,
+/// so within `2⁻²³` of `1/q`. An f32 division of eight lanes costs about a
+/// third of an f64 division of eight lanes, and the exact division is then
+/// needed only for the few indices close to the maximum.
 #[inline(always)]
-fn wss2_gain_approx(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
-    let gd = gmax + fl;
+fn wss2_recip(di: f64, dt: f64, kit: f64) -> f32 {
     let q = di + dt - 2.0 * kit;
     let q = if q > 0.0 { q } else { TAU };
-    let r = f64::from(1.0f32 / (q as f32));
-    if gd > 0.0 { (gd * gd) * r } else { -1.0 }
+    1.0f32 / (q as f32)
+}
+
+/// [`wss2_gain`] with the division replaced by the reciprocal `r` of
+/// [`wss2_recip`]: the same `grad_diff²` (f64) times `r`, so within
+/// `APPROX_GAIN_REL` of the exact gain, and `−1` exactly where the exact
+/// gain is `−1`.
+#[inline(always)]
+fn approx_gain(gd: f64, r: f32) -> f64 {
+    if gd > 0.0 {
+        (gd * gd) * f64::from(r)
+    } else {
+        -1.0
+    }
 }
 
 /// WSS 2's choice of `j` given `i`, exactly as LIBSVM: over `t ∈ I_low`
 /// with `grad_diff = G_max + F_t > 0`, minimise `−grad_diff² / quad_t`
 /// (ties: the last index), `quad_t = K_ii + K_tt − 2K_it`, or `TAU` if that
 /// is not positive. Returns `(G_max2, j)` with `G_max2 = max_{t ∈ I_low}
-/// F_t`; `j = usize::MAX` if there is no candidate. `n = ki.len()`; the
-/// other vectors are padded to whole chunks (see [`padded_len`]).
+/// F_t`; `j = usize::MAX` if there is no candidate. `fl` is `F` on `I_low`
+/// and `−∞` elsewhere (see [`Views`]), `ki` row `i` (`n = ki.len()`); `fl`,
+/// `diag` and `scratch` are padded to whole chunks (see [`padded_len`]).
 ///
 /// Two passes, and the same `j` as one exact pass: the first computes
-/// every gain approximately ([`wss2_gain_approx`], relative error below
+/// every gain approximately ([`approx_gain`], relative error below
 /// `APPROX_GAIN_REL`) into `scratch` and their maximum `M`. The exact
 /// maximiser's approximate gain is at least `M·(1−δ)/(1+δ)`, so the second
 /// pass computes the exact gain ([`wss2_gain`], bit for bit LIBSVM's
 /// expression) only where the approximate one reaches `M·(1 − 4δ)` and
 /// takes the last index of the largest exact gain among those.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn select_j(
-    f: &[f64],
-    low_pen: &[f64],
+    fl: &[f64],
     ki: &[f64],
     diag: &[f64],
+    uniform: bool,
     di: f64,
     gmax: f64,
     scratch: &mut [f64],
@@ -300,28 +321,34 @@ fn select_j(
     let (full, rest) = split(n);
     let mut low = [f64::NEG_INFINITY; LANES];
     let mut best = [f64::NEG_INFINITY; LANES];
-    for ((((fc, pc), kc), dc), oc) in f[..full]
-        .chunks_exact(LANES)
-        .zip(low_pen.chunks_exact(LANES))
-        .zip(ki.chunks_exact(LANES))
-        .zip(diag.chunks_exact(LANES))
-        .zip(scratch[..full].chunks_exact_mut(LANES))
-    {
-        let (fc, pc, kc, dc) = (lanes(fc), lanes(pc), lanes(kc), lanes(dc));
-        select_j_chunk(fc, pc, kc, dc, di, gmax, &mut low, &mut best, lanes_mut(oc));
+    if uniform {
+        for ((lc, kc), oc) in fl[..full]
+            .chunks_exact(LANES)
+            .zip(ki.chunks_exact(LANES))
+            .zip(scratch[..full].chunks_exact_mut(LANES))
+        {
+            let (lc, kc, oc) = (lanes(lc), lanes(kc), lanes_mut(oc));
+            select_j_chunk_uniform(lc, kc, di, gmax, &mut low, &mut best, oc);
+        }
+    } else {
+        for (((lc, kc), dc), oc) in fl[..full]
+            .chunks_exact(LANES)
+            .zip(ki.chunks_exact(LANES))
+            .zip(diag.chunks_exact(LANES))
+            .zip(scratch[..full].chunks_exact_mut(LANES))
+        {
+            let (lc, kc, dc, oc) = (lanes(lc), lanes(kc), lanes(dc), lanes_mut(oc));
+            select_j_chunk(lc, kc, dc, di, gmax, &mut low, &mut best, oc);
+        }
     }
     if rest > 0 {
-        // Padded vectors: `−∞` in `I_low` makes the pad no candidate (gain
+        // Padded vectors: `−∞` in `fl` makes the pad no candidate (gain
         // −1) and leaves `G_max2` alone; the row's tail is padded here.
         let r = full..full + LANES;
-        let (fc, pc, dc) = (
-            lanes(&f[r.clone()]),
-            lanes(&low_pen[r.clone()]),
-            lanes(&diag[r.clone()]),
-        );
+        let (lc, dc) = (lanes(&fl[r.clone()]), lanes(&diag[r.clone()]));
         let kc = padded(ki, full, 0.0);
         let oc = lanes_mut(&mut scratch[r]);
-        select_j_chunk(fc, pc, &kc, dc, di, gmax, &mut low, &mut best, oc);
+        select_j_chunk(lc, &kc, dc, di, gmax, &mut low, &mut best, oc);
     }
     let mut gmax2 = f64::NEG_INFINITY;
     for m in low {
@@ -336,14 +363,19 @@ fn select_j(
     }
     let threshold = m * (1.0 - 4.0 * APPROX_GAIN_REL);
     let (mut top, mut j) = (f64::NEG_INFINITY, usize::MAX);
-    for (c, sc) in scratch[..n].chunks(LANES).enumerate() {
-        if !sc.iter().fold(false, |any, &a| any | (a >= threshold)) {
+    for (c, sc) in scratch.chunks_exact(LANES).enumerate() {
+        let sc = lanes(sc);
+        let mut any = false;
+        for &a in sc {
+            any |= a >= threshold;
+        }
+        if !any {
             continue;
         }
         for (l, &a) in sc.iter().enumerate() {
             if a >= threshold {
                 let t = c * LANES + l;
-                let g = wss2_gain(gmax, f[t] + low_pen[t], di, diag[t], ki[t]);
+                let g = wss2_gain(gmax, fl[t], di, diag[t], ki[t]);
                 if g >= top {
                     top = g;
                     j = t;
@@ -355,7 +387,7 @@ fn select_j(
 }
 
 /// WSS 2's gain of candidate `t`: `grad_diff² / quad_t` with `grad_diff =
-/// G_max + F_t` (`fl` is `F_t` plus the `I_low` penalty), or `−1` when `t`
+/// G_max + F_t` (`fl` is `F_t`, or `−∞` outside `I_low`), or `−1` when `t`
 /// is not a candidate (`grad_diff ≤ 0`, which includes `t ∉ I_low`).
 #[inline(always)]
 fn wss2_gain(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
@@ -363,6 +395,56 @@ fn wss2_gain(gmax: f64, fl: f64, di: f64, dt: f64, kit: f64) -> f64 {
     let q = di + dt - 2.0 * kit;
     let q = if q > 0.0 { q } else { TAU };
     if gd > 0.0 { (gd * gd) / q } else { -1.0 }
+}
+
+/// The solver's gradient, `F = y∘G`, kept as the two vectors the
+/// selections read: `fu_t = −F_t` for `t ∈ I_up`, `fl_t = F_t` for `t ∈
+/// I_low`, `−∞` outside the set (and in the pad). A step adds `Δ` to `fl`
+/// and subtracts it from `fu` (`(−F) − Δ` is `−(F + Δ)` exactly), so the
+/// selections need no set masks; every point is in `I_up` or `I_low`, so
+/// `F_t` is always one of the two.
+struct Views {
+    fu: Vec<f64>,
+    fl: Vec<f64>,
+}
+
+impl Views {
+    /// The views of `f` (`n` values) for the sets of `status`, padded.
+    fn new(f: &[f64], status: impl Fn(usize) -> u8, n_pad: usize) -> Views {
+        let mut v = Views {
+            fu: vec![f64::NEG_INFINITY; n_pad],
+            fl: vec![f64::NEG_INFINITY; n_pad],
+        };
+        for (t, &ft) in f.iter().enumerate() {
+            v.set(t, ft, status(t));
+        }
+        v
+    }
+
+    /// `F_t`.
+    #[inline]
+    fn f(&self, t: usize) -> f64 {
+        if self.fl[t] != f64::NEG_INFINITY {
+            self.fl[t]
+        } else {
+            -self.fu[t]
+        }
+    }
+
+    /// Puts `F_t = ft` into the views for set membership `flags`.
+    #[inline]
+    fn set(&mut self, t: usize, ft: f64, flags: u8) {
+        self.fu[t] = if flags & UP != 0 {
+            -ft
+        } else {
+            f64::NEG_INFINITY
+        };
+        self.fl[t] = if flags & LOW != 0 {
+            ft
+        } else {
+            f64::NEG_INFINITY
+        };
+    }
 }
 
 /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
@@ -413,6 +495,8 @@ fn solve_body<R: KernelRows>(
     let n_pad = padded_len(n);
     let pad = |v: &mut Vec<f64>, x: f64| v.resize(n_pad, x);
     let mut diag: Vec<f64> = (0..n).map(|i| rows.diag(i)).collect();
+    // The RBF's diagonal is all ones: `select_j` need not read it.
+    let uniform = diag.iter().all(|&d| d == diag[0]);
     pad(&mut diag, 1.0);
 
     // F = K (y∘α) − y.
@@ -425,24 +509,13 @@ fn solve_body<R: KernelRows>(
             }
         }
     }
-    pad(&mut f, 0.0);
     let status = |a: f64, yi: f64| flags(a, c, yi);
-    let mut up_pen: Vec<f64> = alpha
-        .iter()
-        .zip(y)
-        .map(|(&a, &yi)| penalty(status(a, yi) & UP != 0))
-        .collect();
-    let mut low_pen: Vec<f64> = alpha
-        .iter()
-        .zip(y)
-        .map(|(&a, &yi)| penalty(status(a, yi) & LOW != 0))
-        .collect();
+    let mut views = Views::new(&f, |t| status(alpha[t], y[t]), n_pad);
+    drop(f);
 
     // i = argmax { −F_t : t ∈ I_up } (ties: the last, as LIBSVM's `>=`).
     // After the first iteration it is found inside the gradient update.
-    pad(&mut up_pen, f64::NEG_INFINITY);
-    pad(&mut low_pen, f64::NEG_INFINITY);
-    let (mut gmax, mut i) = select_i(&f, &up_pen, n);
+    let (mut gmax, mut i) = select_i(&views, n);
     // The approximate WSS 2 gains of `select_j`.
     let mut scratch = vec![0.0; n_pad];
     let mut iterations = 0usize;
@@ -451,10 +524,10 @@ fn solve_body<R: KernelRows>(
             break StopReason::Converged;
         }
         let (gmax2, j) = select_j(
-            &f,
-            &low_pen,
+            &views.fl,
             rows.row(i),
             &diag,
+            uniform,
             diag[i],
             gmax,
             &mut scratch,
@@ -469,28 +542,27 @@ fn solve_body<R: KernelRows>(
 
         let (ki, kj) = rows.two_rows(i, j);
         let (yi, yj) = (y[i], y[j]);
-        let (gi, gj) = (yi * f[i], yj * f[j]);
+        let (fi, fj) = (views.f(i), views.f(j));
+        let (gi, gj) = (yi * fi, yj * fj);
         let quad = diag[i] + diag[j] - 2.0 * ki[j];
         let quad = if quad > 0.0 { quad } else { TAU };
         let (old_ai, old_aj) = (alpha[i], alpha[j]);
         let (ai, aj) = update_pair(old_ai, old_aj, yi != yj, gi, gj, quad, c);
         alpha[i] = ai;
         alpha[j] = aj;
-        for (t, a, yt) in [(i, ai, yi), (j, aj, yj)] {
-            let st = status(a, yt);
-            up_pen[t] = penalty(st & UP != 0);
-            low_pen[t] = penalty(st & LOW != 0);
-        }
+        views.set(i, fi, status(ai, yi));
+        views.set(j, fj, status(aj, yj));
         // F += (y_i Δα_i) K_i + (y_j Δα_j) K_j, and the next i on the way.
         (gmax, i) = update_and_select_i(
-            &mut f,
-            &up_pen,
+            &mut views.fu,
+            &mut views.fl,
             ki,
             kj,
             yi * (ai - old_ai),
             yj * (aj - old_aj),
         );
     };
+    let f: Vec<f64> = (0..n).map(|t| views.f(t)).collect();
 
     // rho, as LIBSVM's calculate_rho, in terms of F = y∘G.
     let (mut ub, mut lb) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -677,11 +749,40 @@ mod tests {
         }
     }
 
-    /// `v` padded to whole chunks with `x`, as the solver keeps its vectors.
-    fn padv(v: &[f64], x: f64) -> Vec<f64> {
-        let mut v = v.to_vec();
-        v.resize(padded_len(v.len()), x);
+    /// A view of `f` as the solver keeps it (see `Views`): `sign·f_t` where
+    /// the set's penalty is 0, `−∞` elsewhere and in the pad.
+    fn view(f: &[f64], pen: &[f64], sign: f64) -> Vec<f64> {
+        let mut v: Vec<f64> = f
+            .iter()
+            .zip(pen)
+            .map(|(&x, &p)| {
+                if p == 0.0 {
+                    sign * x
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .collect();
+        v.resize(padded_len(f.len()), f64::NEG_INFINITY);
         v
+    }
+
+    /// `select_j` on the padded diagonal, with `K_ii = 1`.
+    fn select_j_padded(fl: &[f64], ki: &[f64], diag: &[f64], gmax: f64) -> (f64, usize) {
+        let n = ki.len();
+        let mut dp = diag.to_vec();
+        dp.resize(padded_len(n), 1.0);
+        let mut scratch = vec![0.0; padded_len(n)];
+        let uniform = diag.iter().all(|&d| d == 1.0);
+        let a = select_j(fl, ki, &dp, false, 1.0, gmax, &mut scratch);
+        if uniform {
+            let b = select_j(fl, ki, &dp, true, 1.0, gmax, &mut scratch);
+            assert!(
+                a.0.to_bits() == b.0.to_bits() && a.1 == b.1,
+                "uniform diagonal"
+            );
+        }
+        a
     }
 
     /// LIBSVM's sequential scans, written plainly: `i` maximises `−G` over
@@ -765,11 +866,11 @@ mod tests {
                 .collect();
             let diag = vec![1.0; n];
             let (gmax, i) = reference_i(&f, &up);
-            let mut fc = padv(&f, 0.0);
+            let (mut fu, mut fl) = (view(&f, &up, -1.0), view(&f, &low, 1.0));
             let zeros = vec![0.0; n];
-            let upp = padv(&up, f64::NEG_INFINITY);
-            let got = update_and_select_i(&mut fc, &upp, &zeros, &zeros, 0.0, 0.0);
-            assert_eq!(fc[..n], f[..], "no change with zero steps");
+            let (fu0, fl0) = (fu.clone(), fl.clone());
+            let got = update_and_select_i(&mut fu, &mut fl, &zeros, &zeros, 0.0, 0.0);
+            assert!(fu == fu0 && fl == fl0, "no change with zero steps");
             assert_eq!(got.1, i, "i, case {case}");
             if i != usize::MAX {
                 assert_eq!(got.0, gmax, "G_max, case {case}");
@@ -777,14 +878,8 @@ mod tests {
             if i == usize::MAX {
                 continue;
             }
-            let mut scratch = vec![0.0; padded_len(n)];
             let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
-            let (fp, lowp, dp) = (
-                padv(&f, 0.0),
-                padv(&low, f64::NEG_INFINITY),
-                padv(&diag, 1.0),
-            );
-            let got = select_j(&fp, &lowp, &ki, &dp, 1.0, gmax, &mut scratch);
+            let got = select_j_padded(&fl, &ki, &diag, gmax);
             assert_eq!(got.1, want.1, "j, case {case}");
             assert!(
                 got.0 == want.0,
@@ -818,14 +913,8 @@ mod tests {
                 })
                 .collect();
             let low = vec![0.0; n];
-            let mut scratch = vec![0.0; padded_len(n)];
             let want = reference_j(&f, &low, &ki, &diag, 1.0, gmax);
-            let (fp, lowp, dp) = (
-                padv(&f, 0.0),
-                padv(&low, f64::NEG_INFINITY),
-                padv(&diag, 1.0),
-            );
-            let got = select_j(&fp, &lowp, &ki, &dp, 1.0, gmax, &mut scratch);
+            let got = select_j_padded(&view(&f, &low, 1.0), &ki, &diag, gmax);
             assert_eq!(got, want, "case {case}");
         }
     }
@@ -838,12 +927,20 @@ mod tests {
             let f: Vec<f64> = (0..n).map(|_| r(&mut next) - 0.5).collect();
             let a: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
             let b: Vec<f64> = (0..n).map(|_| r(&mut next)).collect();
-            let up = padv(&vec![0.0; n], f64::NEG_INFINITY);
-            let mut got = padv(&f, 0.0);
-            update_and_select_i(&mut got, &up, &a, &b, 0.3, -1.7);
-            assert!(got[n..].iter().all(|&x| x == 0.0), "the pad stays 0");
+            let all = vec![0.0; n];
+            let (mut fu, mut fl) = (view(&f, &all, -1.0), view(&f, &all, 1.0));
+            update_and_select_i(&mut fu, &mut fl, &a, &b, 0.3, -1.7);
+            assert!(
+                fu[n..]
+                    .iter()
+                    .chain(&fl[n..])
+                    .all(|&x| x == f64::NEG_INFINITY),
+                "the pad stays -inf"
+            );
             for t in 0..n {
-                assert_eq!(got[t], f[t] + (0.3 * a[t] + -1.7 * b[t]));
+                let x = f[t] + (0.3 * a[t] + -1.7 * b[t]);
+                assert_eq!(fl[t].to_bits(), x.to_bits());
+                assert_eq!(fu[t], -x);
             }
         }
     }
