@@ -5,18 +5,18 @@
 //!
 //! * **Ours, in learning**: the update as `trainer learn` performs it after
 //!   the fixture's last trial. The learner holds the data of the trials
-//!   before (the first `--previous` transitions, retrained once, not timed);
-//!   the timed part is collecting the last trial's transitions and the
-//!   retraining: growing the kernel caches by the new points, every value
-//!   stage and the four `g_k`. The result is checked equal to the one from
-//!   scratch (a retraining is a function of the data).
-//! * **Ours, from scratch**: `Learner::new` + `collect` + `retrain` on the
-//!   whole fixture `trainer/fixtures/update/transitions.csv` (what `trainer
-//!   fit` does): also builds every kernel cache.
+//!   before (the first `--previous` transitions, retrained once, not timed),
+//!   whose solutions warm-start the update; the timed part is collecting
+//!   the last trial's transitions and the retraining: growing the kernel
+//!   caches by the new points, every value stage and the four `g_k`. The
+//!   result is checked the same in every repetition.
+//! * **Ours, from scratch**: `Learner::new` + `collect` + one cold
+//!   retraining on the whole fixture `trainer/fixtures/update/transitions.csv`:
+//!   also builds every kernel cache.
 //! * Both in a rayon pool of 1 and of 2 threads (what
 //!   `RAYON_NUM_THREADS=1`/`2` would give the global pool).
-//! * **LIBSVM**: `retrain_logged` lists every fit our retraining performs
-//!   (action, stage, points of `D_k`, labels). Each becomes a LIBSVM data
+//! * **LIBSVM**: `retrain_logged` lists every fit our update in learning
+//!   performs (action, stage, points of `D_k`, labels). Each becomes a LIBSVM data
 //!   file (written before timing starts); the baseline is the sum of the wall
 //!   times of `svm-train -s 0 -t 2 -c 10 -g <gamma> -e 0.001 -h 1` (and
 //!   `-h 0`) over them, with gamma 1/(2·0.3²) for value fits and 1/(2·0.5²)
@@ -45,7 +45,7 @@ use svrl_core::World;
 use svrl_core::world::{NavConfig, NavWorld, Pose};
 use svrl_trainer::data::{DIM, Transition, read_csv};
 use svrl_trainer::generalize::GenSvm;
-use svrl_trainer::learn::{Learner, Retrain};
+use svrl_trainer::learn::{Chain, Learner, Retrain};
 use svrl_trainer::params::{LearnParams, ValidParams};
 use svrl_trainer::svm::bench::run_libsvm_gamma;
 use svrl_trainer::svm::libsvm_format::{format_data, read_model};
@@ -87,16 +87,17 @@ type BoxError = Box<dyn std::error::Error + Send + Sync>;
 fn update(params: &ValidParams, ts: &[Transition]) -> Result<(Learner, Retrain), BoxError> {
     let mut learner = Learner::new(params.clone())?;
     learner.collect(ts.iter().copied());
-    let r = learner.retrain(params.seed, 75)?;
+    let r = learner.retrain(params.seed, 75, Chain::Leave)?;
     Ok((learner, r))
 }
 
 /// The learner as it stands before the update's trial: `before` collected
-/// and retrained (not timed).
+/// and retrained, its solutions the warm start of the next retraining (not
+/// timed).
 fn prepared(params: &ValidParams, before: &[Transition]) -> Result<Learner, BoxError> {
     let mut learner = Learner::new(params.clone())?;
     learner.collect(before.iter().copied());
-    learner.retrain(params.seed, 74)?;
+    learner.retrain(params.seed, 74, Chain::Extend)?;
     Ok(learner)
 }
 
@@ -107,8 +108,9 @@ fn update_in_learning(
     mut learner: Learner,
     last: &[Transition],
 ) -> Result<(Learner, Retrain), BoxError> {
-    learner.collect(last.iter().copied());
-    let r = learner.retrain(params.seed, 75)?;
+    let r = learner
+        .learn_from_success(params.seed, 75, last.iter().copied())?
+        .ok_or("the last trial collects nothing")?;
     Ok((learner, r))
 }
 
@@ -234,16 +236,20 @@ fn main() -> Result<(), BoxError> {
         ValidParams::gamma(params.sigma_value),
         ValidParams::gamma(params.sigma_gen),
     );
-    let mut learner = Learner::new(params.clone())?;
-    let added = learner.collect(ts.iter().copied());
-    if added != ts.len() {
+    let previous = cli.previous.min(ts.len());
+    let (before, last) = ts.split_at(previous);
+    let mut learner = prepared(&params, before)?;
+    let added = learner.collect(last.iter().copied());
+    if added + previous != ts.len() || learner.data().len() != ts.len() {
         println!(
-            "note: the collection rule kept {added} of {} transitions",
+            "note: the collection rule kept {} of {} transitions",
+            learner.data().len(),
             ts.len()
         );
     }
     let mut log: Vec<FitProblem> = Vec::new();
-    let retrain = learner.retrain_logged(params.seed, 75, Some(&mut log))?;
+    let retrain = learner.retrain_logged(params.seed, 75, Chain::Extend, Some(&mut log))?;
+    let (scratch, _) = update(&params, &ts)?;
     let dir = tempfile::tempdir()?;
     let data = learner.data();
     let mut jobs = Vec::new();
@@ -281,7 +287,7 @@ fn main() -> Result<(), BoxError> {
     }
     let n_value = jobs.iter().filter(|j| j.gen_action.is_none()).count();
     println!(
-        "ours: {} SMO iterations in value estimation (warm-started stage to stage), support vectors of g_k {:?}",
+        "ours in learning: {} SMO iterations in value estimation (warm-started from the previous trial's retraining), support vectors of g_k {:?}",
         retrain.value_iterations, retrain.support_vectors
     );
     println!(
@@ -294,8 +300,6 @@ fn main() -> Result<(), BoxError> {
     );
 
     // Timing, interleaved.
-    let previous = cli.previous.min(ts.len());
-    let (before, last) = ts.split_at(previous);
     println!(
         "in learning: {previous} transitions held before the update, {} added by its trial",
         last.len()
@@ -333,10 +337,14 @@ fn main() -> Result<(), BoxError> {
             })?;
             let s = t.elapsed().as_secs_f64();
             ours_cpu[c].push(cpu_self() - cpu);
+            let reference = match mode {
+                Mode::InLearning => &learner,
+                Mode::FromScratch => &scratch,
+            };
             assert_eq!(
                 l.gens(),
-                learner.gens(),
-                "the update is a function of the data"
+                reference.gens(),
+                "the update is a function of the data and its warm start"
             );
             if ours[c].iter().all(|&b| s < b) {
                 breakdown[c] = Some(r);

@@ -327,6 +327,9 @@ pub struct FitSummary {
     pub rows: usize,
     /// Transitions kept by the collection rule.
     pub transitions: usize,
+    /// Retrainings replayed (one per collected goal row, plus one if
+    /// collected rows follow the last).
+    pub retrainings: usize,
     /// Support vectors per action.
     pub support_vectors_per_action: Vec<usize>,
     /// Model file size.
@@ -339,7 +342,7 @@ pub struct FitSummary {
 pub fn fit(args: &FitArgs) -> Result<FitSummary, CommandError> {
     let params = args.params.resolve()?;
     let rows = data::read_csv(&args.transitions, svrl_core::world::NavAction::ALL.len())?;
-    let learner = learn::fit(&params, &rows)?;
+    let (learner, retrainings) = learn::fit(&params, &rows)?;
     let Some(bytes) = learner.model_bytes() else {
         return Err(CommandError::NoModel(format!(
             "{} holds no transition: no model written",
@@ -350,6 +353,7 @@ pub fn fit(args: &FitArgs) -> Result<FitSummary, CommandError> {
     Ok(FitSummary {
         rows: rows.len(),
         transitions: learner.data().len(),
+        retrainings,
         support_vectors_per_action: learner.gens().iter().map(|g| g.coefs.len()).collect(),
         model_bytes: bytes.len(),
         model: args.out.clone(),

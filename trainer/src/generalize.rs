@@ -15,7 +15,7 @@ use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
 use crate::data::{DIM, Dataset};
 use crate::kernels::KernelCache;
 use crate::svm::{SvmError, SvmParams, solve, solve_subset};
-use crate::value::{FitProblem, Values};
+use crate::value::{FitProblem, Values, WarmStart};
 
 /// The generalization label of one transition (`None`: left out).
 pub fn label(v: Option<u32>, v2: Option<i32>) -> Option<i8> {
@@ -38,14 +38,26 @@ pub struct GenSvm {
     pub bias: f64,
 }
 
-/// Trains every `g_k`.
+/// The trained `g_k` with their alphas by position in `D_k` (0 for
+/// transitions left out; `None` for an action without training data), for
+/// [`WarmStart::gen_`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Generalized {
+    /// `g_k` per action.
+    pub gens: Vec<GenSvm>,
+    /// Their alphas.
+    pub alphas: Vec<Option<Vec<f64>>>,
+}
+
+/// Trains every `g_k`, warm-started from `warm.gen_` where it has one.
 pub fn generalize(
     data: &Dataset,
     cache: &KernelCache,
     values: &Values,
     svm: &SvmParams,
+    warm: &WarmStart,
     log: Option<&mut Vec<FitProblem>>,
-) -> Result<Vec<GenSvm>, SvmError> {
+) -> Result<Generalized, SvmError> {
     let all = data.transitions();
     let problems: Vec<FitProblem> = (0..data.n_actions())
         .map(|k| {
@@ -72,12 +84,16 @@ pub fn generalize(
             let ids = data.of_action(k);
             let (local, labels) = (&p.points, &p.labels);
             if labels.is_empty() {
-                return Ok(GenSvm {
+                let gen_ = GenSvm {
                     support_vectors: Vec::new(),
                     coefs: Vec::new(),
                     bias: -1.0,
-                });
+                };
+                return Ok((gen_, None));
             }
+            let prev = WarmStart::extended(warm.gen_.get(k).and_then(Option::as_ref), ids.len());
+            let start: Option<Vec<f64>> = prev.map(|a| local.iter().map(|&c| a[c]).collect());
+            let start = start.as_deref();
             // Usually every transition has a label (the stages end when no
             // state is left without a value); then the whole matrix is the
             // problem and its rows need no gathering. Same rows, same bits.
@@ -85,10 +101,14 @@ pub fn generalize(
             let whole =
                 local.len() == kernel.len() && local.iter().enumerate().all(|(t, &c)| t == c);
             let sol = if whole {
-                solve(kernel, labels, svm, None)?
+                solve(kernel, labels, svm, start)?
             } else {
-                solve_subset(kernel, local, labels, svm, None)?
+                solve_subset(kernel, local, labels, svm, start)?
             };
+            let mut alpha = vec![0.0; ids.len()];
+            for (&c, &a) in local.iter().zip(&sol.alpha) {
+                alpha[c] = a;
+            }
             let mut support_vectors = Vec::with_capacity(sol.n_sv * DIM);
             let mut coefs = Vec::with_capacity(sol.n_sv);
             for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(labels) {
@@ -97,17 +117,19 @@ pub fn generalize(
                     coefs.push(a * f64::from(y));
                 }
             }
-            Ok(GenSvm {
+            let gen_ = GenSvm {
                 support_vectors,
                 coefs,
                 bias: sol.bias,
-            })
+            };
+            Ok((gen_, Some(alpha)))
         })
-        .collect();
+        .collect::<Result<Vec<_>, SvmError>>()?;
     if let Some(log) = log {
         log.extend(problems.into_iter().filter(|p| !p.labels.is_empty()));
     }
-    gens
+    let (gens, alphas) = gens.into_iter().unzip();
+    Ok(Generalized { gens, alphas })
 }
 
 /// The deployable model file spec for trained `g_k`.

@@ -2,10 +2,22 @@
 //! policy on the f32 model that would ship, collection after each success,
 //! retraining (value estimation + generalization) from all data so far.
 //!
-//! [`Learner`] holds the data and the grown kernel caches; [`run`] is
-//! `trainer learn`, [`fit`] is `trainer fit` (the same retraining on a
-//! transition log). Both end in the same [`Learner::retrain`], so `fit` on
-//! the log of a `learn` run writes the same decision functions.
+//! [`Learner`] holds the data, the grown kernel caches and the solutions
+//! of the last retraining that starts the next ones ([`WarmStart`]); [`run`]
+//! is `trainer learn`, [`fit`] is `trainer fit`.
+//!
+//! Each retraining is warm-started from an earlier one, which changes its
+//! SVM solutions within the solver's tolerance but not bit for bit, so the
+//! chain of warm starts is part of what a model is. It is fixed so that
+//! the transition log alone determines it: the retraining after a trial
+//! whose goal transition was collected (a goal row of the log) starts the
+//! next ones ([`Chain::Extend`]); the retraining after a successful trial
+//! whose goal transition was dropped as a duplicate uses the chain without
+//! extending it ([`Chain::Leave`]); a successful trial that collects
+//! nothing leaves the data, and so the model, as it was. `fit` replays that
+//! chain on the log: a retraining at every collected goal row, and one more
+//! if collected rows follow the last. So `fit` on the log of a `learn` run
+//! writes the same model bits.
 
 use std::time::Instant;
 
@@ -21,7 +33,7 @@ use crate::kernels::KernelCache;
 use crate::params::ValidParams;
 use crate::record::TrialRecord;
 use crate::svm::{SvmError, SvmParams};
-use crate::value;
+use crate::value::{self, WarmStart};
 
 /// Why learning stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -65,6 +77,18 @@ pub struct Retrain {
     pub gen_ms: f64,
 }
 
+/// Whether a retraining's solutions become the warm start of the later
+/// ones (see the [module](self) doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chain {
+    /// They do: the retraining after a trial whose goal transition was
+    /// collected, or at a goal row of a log.
+    Extend,
+    /// They do not: the retraining is warm-started from the chain and
+    /// leaves it as it was.
+    Leave,
+}
+
 /// Data, kernel caches and the current model of one learning run.
 #[derive(Debug, Clone)]
 pub struct Learner {
@@ -73,6 +97,7 @@ pub struct Learner {
     cache: KernelCache,
     gens: Vec<GenSvm>,
     model: Option<Vec<u8>>,
+    warm: WarmStart,
 }
 
 impl Learner {
@@ -90,6 +115,7 @@ impl Learner {
             cache,
             gens: Vec::new(),
             model: None,
+            warm: WarmStart::default(),
         })
     }
 
@@ -108,6 +134,12 @@ impl Learner {
         self.model.as_deref()
     }
 
+    /// The solutions that warm-start the next retraining (those of the
+    /// last [`Chain::Extend`] retraining; empty before it).
+    pub fn warm_start(&self) -> &WarmStart {
+        &self.warm
+    }
+
     /// The current `g_k` in f64.
     pub fn gens(&self) -> &[GenSvm] {
         &self.gens
@@ -123,6 +155,29 @@ impl Learner {
             .count()
     }
 
+    /// The learning loop's step after a trial that reached the goal:
+    /// collects its `transitions` (the last `L`, resets left out) and, if
+    /// any was collected, retrains, extending the warm-start chain if the
+    /// last one collected is a goal transition (only a trial's last
+    /// transition is). Returns the retraining, if there was one.
+    pub fn learn_from_success(
+        &mut self,
+        seed: u64,
+        trial: u32,
+        transitions: impl IntoIterator<Item = Transition>,
+    ) -> Result<Option<Retrain>, LearnError> {
+        if self.collect(transitions) == 0 {
+            return Ok(None);
+        }
+        let kept_goal = self.data.transitions().last().is_some_and(|t| t.goal);
+        let chain = if kept_goal {
+            Chain::Extend
+        } else {
+            Chain::Leave
+        };
+        self.retrain(seed, trial, chain).map(Some)
+    }
+
     fn svm(&self, sigma: f64) -> SvmParams {
         SvmParams {
             c: self.params.c,
@@ -132,10 +187,12 @@ impl Learner {
         }
     }
 
-    /// Recomputes value estimation and generalization from all data, and
-    /// the model file (recording `seed` and `trials` in it).
-    pub fn retrain(&mut self, seed: u64, trials: u32) -> Result<Retrain, LearnError> {
-        self.retrain_logged(seed, trials, None)
+    /// Recomputes value estimation and generalization from all data,
+    /// warm-started from the chain, and the model file (recording `seed`
+    /// and `trials` in it); `chain` says whether its solutions start the
+    /// later retrainings.
+    pub fn retrain(&mut self, seed: u64, trials: u32, chain: Chain) -> Result<Retrain, LearnError> {
+        self.retrain_logged(seed, trials, chain, None)
     }
 
     /// [`Learner::retrain`], appending every SVM training it performs to
@@ -144,26 +201,35 @@ impl Learner {
         &mut self,
         seed: u64,
         trials: u32,
+        chain: Chain,
         mut log: Option<&mut Vec<crate::value::FitProblem>>,
     ) -> Result<Retrain, LearnError> {
         let t0 = Instant::now();
         self.cache.update(&self.data)?;
         let t1 = Instant::now();
-        let values = value::estimate(
+        let mut values = value::estimate(
             &self.data,
             &self.cache,
             self.params.m,
             &self.svm(self.params.sigma_value),
+            &self.warm,
             log.as_deref_mut(),
         )?;
         let t2 = Instant::now();
-        let gens = generalize::generalize(
+        let generalize::Generalized { gens, alphas } = generalize::generalize(
             &self.data,
             &self.cache,
             &values,
             &self.svm(self.params.sigma_gen),
+            &self.warm,
             log,
         )?;
+        if chain == Chain::Extend {
+            self.warm = WarmStart {
+                value: std::mem::take(&mut values.trained),
+                gen_: alphas,
+            };
+        }
         // Lay the evaluation columns out for the next retraining: by this
         // one's value indices (layout only; results do not depend on it).
         self.cache.refresh_order(&values.v_points);
@@ -264,10 +330,10 @@ pub fn run(
                 .iter()
                 .filter(|(_, reset)| !reset)
                 .map(|(t, _)| *t);
-            learner.collect(tail);
-            let r = learner.retrain(params.seed, trial)?;
-            stages = r.stages;
-            retrain_ms = r.ms;
+            if let Some(r) = learner.learn_from_success(params.seed, trial, tail)? {
+                stages = r.stages;
+                retrain_ms = r.ms;
+            }
         }
         let rec = TrialRecord {
             trial,
@@ -284,14 +350,31 @@ pub fn run(
     Ok(RunOutput { records, learner })
 }
 
-/// `trainer fit`: applies the collection rule to a transition log in order,
-/// then one retraining. If the log holds no transition there is nothing to
-/// train and [`Learner::model_bytes`] stays `None`.
-pub fn fit(params: &ValidParams, transitions: &[Transition]) -> Result<Learner, LearnError> {
+/// `trainer fit`: applies the collection rule to a transition log in order
+/// and replays the learning loop's retrainings on it (see the
+/// [module](self) doc): one at every collected goal row, extending the
+/// warm-start chain, and one more if collected rows follow the last. If
+/// the log holds no transition there is nothing to train and
+/// [`Learner::model_bytes`] stays `None`. Returns the learner and the
+/// number of retrainings.
+pub fn fit(
+    params: &ValidParams,
+    transitions: &[Transition],
+) -> Result<(Learner, usize), LearnError> {
     let mut learner = Learner::new(params.clone())?;
-    learner.collect(transitions.iter().copied());
-    if !learner.data.is_empty() {
-        learner.retrain(params.seed, 0)?;
+    let (mut retrainings, mut pending) = (0, false);
+    for t in transitions {
+        if learner.data.offer(*t, params.d_th) {
+            pending = !t.goal;
+            if t.goal {
+                learner.retrain(params.seed, 0, Chain::Extend)?;
+                retrainings += 1;
+            }
+        }
     }
-    Ok(learner)
+    if pending {
+        learner.retrain(params.seed, 0, Chain::Leave)?;
+        retrainings += 1;
+    }
+    Ok((learner, retrainings))
 }

@@ -59,9 +59,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 print_json(&s)?;
             } else {
                 println!(
-                    "{} rows, {} transitions kept, support vectors {:?}, model {} ({} bytes)",
+                    "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes)",
                     s.rows,
                     s.transitions,
+                    s.retrainings,
                     s.support_vectors_per_action,
                     s.model.display(),
                     s.model_bytes

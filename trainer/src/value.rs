@@ -15,16 +15,22 @@
 //! * an action whose labels did not change keeps its SVM (same labels, same
 //!   solution), and when no label changes at all every later stage would be
 //!   identical, so the stages stop;
-//! * an action whose labels changed is warm-started from its previous
-//!   stage's alphas (positives only grow), and still solved to the same
-//!   KKT tolerance.
+//! * an action whose labels changed is warm-started, and still solved to
+//!   the same KKT tolerance: from the same stage of the previous retraining
+//!   ([`WarmStart`]; the data grew by one trial, most labels are the same),
+//!   else from its previous stage's alphas (positives only grow).
+//!
+//! A warm start changes the solution only within the solver's tolerance,
+//! but it does change its bits, so a model depends on the retraining it
+//! was warm-started from. [`crate::learn`] fixes that chain so that a
+//! transition log determines it (`trainer fit` replays it).
 
 use rayon::prelude::*;
 
 use crate::data::Dataset;
 use crate::kernels::KernelCache;
 use crate::simd::{Isa, best_isa, multiversion};
-use crate::svm::{Solution, SvmError, SvmParams, solve};
+use crate::svm::{Solution, SvmError, SvmParams, solve, solve_continued};
 
 /// One SVM training of a retraining, as data: which action, which stage
 /// (`None` for generalization), which points of `D_k` and their labels. A
@@ -58,6 +64,52 @@ pub struct Values {
     /// `v` of every distinct evaluation point, by point id (the key of
     /// [`KernelCache::reorder`]).
     pub v_points: Vec<Option<u32>>,
+    /// Every stage's SVMs ([`WarmStart::value`]).
+    pub trained: Vec<Vec<Option<Trained>>>,
+}
+
+/// One value SVM of a retraining, to warm-start a later one: its solution
+/// (alphas and gradient, by position in `D_k`) and its labels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trained {
+    /// The solution.
+    pub solution: Solution,
+    /// Its labels.
+    pub labels: Vec<i8>,
+}
+
+/// The solutions of one retraining's SVMs, to warm-start the next
+/// retraining (points appended since start at 0).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WarmStart {
+    /// `value[j][k]`: the SVM of action `k` at stage `j` (`None`: not
+    /// trained, no data).
+    pub value: Vec<Vec<Option<Trained>>>,
+    /// `gen_[k]`: the alphas of `g_k` by position in `D_k`, zero for
+    /// transitions left out of its training set.
+    pub gen_: Vec<Option<Vec<f64>>>,
+}
+
+impl WarmStart {
+    /// `alpha` extended with zeros to `n` points (a warm start for a data
+    /// set that grew), or `None` if there is none or it is longer.
+    pub(crate) fn extended(alpha: Option<&Vec<f64>>, n: usize) -> Option<Vec<f64>> {
+        let a = alpha?;
+        (a.len() <= n).then(|| {
+            let mut w = a.clone();
+            w.resize(n, 0.0);
+            w
+        })
+    }
+
+    /// The SVM of stage `j`, action `k`, if it has at most `n` points.
+    fn value_at(&self, j: usize, k: usize, n: usize) -> Option<&Trained> {
+        self.value
+            .get(j)?
+            .get(k)?
+            .as_ref()
+            .filter(|t| t.labels.len() <= n)
+    }
 }
 
 struct ActionState {
@@ -93,12 +145,15 @@ struct ActionStage {
     inside: Vec<usize>,
 }
 
-/// Runs up to `m` stages on `data` (whose kernels are in `cache`, updated).
+/// Runs up to `m` stages on `data` (whose kernels are in `cache`, updated),
+/// warm-started from `warm` where it has a stage (an empty [`WarmStart`]
+/// for none).
 pub fn estimate(
     data: &Dataset,
     cache: &KernelCache,
     m: usize,
     svm: &SvmParams,
+    warm: &WarmStart,
     mut log: Option<&mut Vec<FitProblem>>,
 ) -> Result<Values, SvmError> {
     let all = data.transitions();
@@ -113,6 +168,7 @@ pub fn estimate(
     let mut stages = 0;
     let mut fits = 0;
     let mut iterations = 0;
+    let mut trained = Vec::new();
     for j in 0..m {
         let new_labels: Vec<Vec<i8>> = (0..n_actions)
             .map(|k| {
@@ -155,8 +211,19 @@ pub fn estimate(
                     if labels.is_empty() {
                         return Ok(ActionState::trained(labels, None));
                     }
-                    let warm = states_ref[k].solution.as_ref().map(|s| s.alpha.as_slice());
-                    let sol = solve(cache.value_kernel(k), labels, svm, warm)?;
+                    // The same stage of the previous retraining, else the
+                    // previous stage.
+                    let kernel = cache.value_kernel(k);
+                    let before = states_ref[k].solution.as_ref();
+                    let sol = match warm.value_at(j, k, labels.len()) {
+                        Some(t) => solve_continued(kernel, labels, svm, &t.solution, &t.labels)?,
+                        None => match before {
+                            Some(b) => {
+                                solve_continued(kernel, labels, svm, b, &states_ref[k].labels)?
+                            }
+                            None => solve(kernel, labels, svm, None)?,
+                        },
+                    };
                     Ok(ActionState::trained(labels, Some(sol)))
                 });
                 let st = match &fresh {
@@ -193,6 +260,17 @@ pub fn estimate(
             }
         }
         stages = j + 1;
+        trained.push(
+            states
+                .iter()
+                .map(|st| {
+                    st.solution.as_ref().map(|s| Trained {
+                        solution: s.clone(),
+                        labels: st.labels.clone(),
+                    })
+                })
+                .collect(),
+        );
         // Membership in S_j: inside for some action (the union does not
         // depend on the order).
         for x in hits {
@@ -216,6 +294,7 @@ pub fn estimate(
         fits,
         iterations,
         v_points: v,
+        trained,
     })
 }
 

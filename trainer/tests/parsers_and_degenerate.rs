@@ -67,7 +67,7 @@ fn check_model(bytes: &[u8]) -> Model<'_> {
 
 #[test]
 fn a_single_transition_gives_a_constant_model() {
-    let l = learn::fit(
+    let (l, _) = learn::fit(
         &params(),
         &[t([0.2, 0.1, 0.9, 0.3], 0, [0.05, 0.0, 0.9, 0.3], true)],
     )
@@ -96,7 +96,7 @@ fn one_class_only_and_duplicates_finish_without_nan() {
             )
         })
         .collect();
-    let l = learn::fit(&params(), &rows).unwrap();
+    let (l, _) = learn::fit(&params(), &rows).unwrap();
     let m = check_model(l.model_bytes().unwrap());
     assert_eq!(m.total_support_vectors(), 0);
     // Exact duplicates (with d_th = 0 they are all kept): the kernel matrix is
@@ -118,12 +118,14 @@ fn one_class_only_and_duplicates_finish_without_nan() {
             )
         })
         .collect();
-    let l = learn::fit(&p, &dup).unwrap();
+    let (l, retrainings) = learn::fit(&p, &dup).unwrap();
+    assert_eq!(retrainings, 21, "one per goal row, one for the last row");
     check_model(l.model_bytes().unwrap());
 }
 
 #[test]
 fn an_empty_log_gives_no_model() {
-    let l = learn::fit(&params(), &[]).unwrap();
+    let (l, retrainings) = learn::fit(&params(), &[]).unwrap();
     assert!(l.model_bytes().is_none());
+    assert_eq!(retrainings, 0);
 }

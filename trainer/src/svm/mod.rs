@@ -71,6 +71,9 @@ pub struct Solution {
     pub stop: StopReason,
     /// Number of support vectors (`α_i > 0`).
     pub n_sv: usize,
+    /// `F = y∘G = K(y∘α) − y` at the solution as the solver kept it, so
+    /// that a later warm start can continue it ([`solve_continued`]).
+    pub gradient: Vec<f64>,
 }
 
 impl Solution {
@@ -83,6 +86,7 @@ impl Solution {
             objective: 0.0,
             stop: StopReason::SingleClass,
             n_sv: 0,
+            gradient: vec![-f64::from(label); n],
         }
     }
 
@@ -121,6 +125,7 @@ fn run<R: KernelRows>(
     labels: &[i8],
     params: &ValidatedParams,
     warm: Option<&[f64]>,
+    earlier: Option<smo::Earlier<'_>>,
 ) -> Solution {
     let y: Vec<f64> = labels.iter().map(|&l| f64::from(l)).collect();
     let c = params.c();
@@ -128,7 +133,8 @@ fn run<R: KernelRows>(
         Some(w) => smo::repair_warm_start(w, &y, c),
         None => vec![0.0; y.len()],
     };
-    let raw = smo::solve(rows, &y, c, params.eps(), params.max_iter(y.len()), alpha0);
+    let max_iter = params.max_iter(y.len());
+    let raw = smo::solve(rows, &y, c, params.eps(), max_iter, alpha0, earlier);
     let n_sv = raw.alpha.iter().filter(|&&a| a > 0.0).count();
     Solution {
         alpha: raw.alpha,
@@ -137,6 +143,7 @@ fn run<R: KernelRows>(
         objective: raw.objective,
         stop: raw.stop,
         n_sv,
+        gradient: raw.f,
     }
 }
 
@@ -176,7 +183,53 @@ pub fn solve(
     if let Some(label) = check_problem(n, labels, warm_start)? {
         return Ok(Solution::constant(n, label));
     }
-    Ok(run(&mut &*kernel, labels, &p, warm_start))
+    Ok(run(&mut &*kernel, labels, &p, warm_start, None))
+}
+
+/// Like [`solve`], warm-started from `earlier`, a solution (with labels
+/// `earlier_labels`) on the first `earlier.alpha.len() ≤ n` points of the
+/// same `kernel`: its alphas, extended with zeros and made feasible for
+/// `labels`, are the start, and its gradient is updated for what changed
+/// instead of being recomputed from every support vector. The result is a
+/// solution to the same tolerance; it differs from a [`solve`] with the
+/// same warm start only by rounding, and is a function of its inputs.
+pub fn solve_continued(
+    kernel: &KernelMatrix,
+    labels: &[i8],
+    params: &SvmParams,
+    earlier: &Solution,
+    earlier_labels: &[i8],
+) -> Result<Solution, SvmError> {
+    let p = validate_for(kernel, params)?;
+    let n = kernel.len();
+    let np = earlier.alpha.len();
+    if np > n {
+        return Err(SvmError::LengthMismatch {
+            what: "earlier solution (at most the kernel's points)",
+            expected: n,
+            found: np,
+        });
+    }
+    if earlier.gradient.len() != np {
+        return Err(SvmError::LengthMismatch {
+            what: "earlier gradient",
+            expected: np,
+            found: earlier.gradient.len(),
+        });
+    }
+    check_labels(earlier_labels, np)?;
+    let mut warm = earlier.alpha.clone();
+    warm.resize(n, 0.0);
+    if let Some(label) = check_problem(n, labels, Some(&warm))? {
+        return Ok(Solution::constant(n, label));
+    }
+    let y0: Vec<f64> = earlier_labels.iter().map(|&l| f64::from(l)).collect();
+    let e = smo::Earlier {
+        y: &y0,
+        alpha: &earlier.alpha,
+        f: &earlier.gradient,
+    };
+    Ok(run(&mut &*kernel, labels, &p, Some(&warm), Some(e)))
 }
 
 /// Like [`solve`], on the sub-problem made of the points `indices` of
@@ -206,7 +259,7 @@ pub fn solve_subset(
         return Ok(Solution::constant(n, label));
     }
     let mut rows = SubsetRows::new(kernel, indices, p.cache_mb());
-    Ok(run(&mut rows, labels, &p, warm_start))
+    Ok(run(&mut rows, labels, &p, warm_start, None))
 }
 
 /// Decision values `f_i = Σ_j α_j y_j K_ij + b` at every training point of
@@ -249,10 +302,10 @@ pub fn train(points: &Points, labels: &[i8], params: &SvmParams) -> Result<SvmMo
         || n.saturating_mul(n).saturating_mul(8) as f64 <= p.cache_mb() * 1024.0 * 1024.0
     {
         let k = KernelMatrix::rbf(points, p.gamma())?;
-        run(&mut &k, labels, &p, None)
+        run(&mut &k, labels, &p, None, None)
     } else {
         let mut rows = CachedRbf::new(points, p.gamma(), p.cache_mb());
-        run(&mut rows, labels, &p, None)
+        run(&mut rows, labels, &p, None, None)
     };
     Ok(SvmModel::from_solution(points, labels, &sol, p.gamma()))
 }

@@ -61,10 +61,24 @@ const LOW: u8 = 2;
 #[derive(Debug, Clone)]
 pub(crate) struct RawSolution {
     pub alpha: Vec<f64>,
+    /// `F = y∘G` at the solution, as the solver kept it.
+    pub f: Vec<f64>,
     pub rho: f64,
     pub objective: f64,
     pub iterations: usize,
     pub stop: StopReason,
+}
+
+/// An earlier solve on the first `y.len()` points of the same kernel,
+/// whose gradient a warm start continues instead of recomputing it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Earlier<'a> {
+    /// Its labels (±1.0).
+    pub y: &'a [f64],
+    /// Its alphas.
+    pub alpha: &'a [f64],
+    /// Its `F = y∘G`.
+    pub f: &'a [f64],
 }
 
 /// Set membership from the bound status of `alpha` for label `y`.
@@ -449,7 +463,9 @@ impl Views {
 
 /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
 /// most `max_iter` iterations, from the feasible start `alpha` (all zeros
-/// for a cold start; `0 ≤ α ≤ c`, `Σ y α = 0`).
+/// for a cold start; `0 ≤ α ≤ c`, `Σ y α = 0`). With `earlier`, the start's
+/// gradient is continued from that solve's (see [`continued_gradient`]),
+/// else computed as `K(y∘α) − y`.
 ///
 /// The loops are compiled for the widest vector unit the CPU has; there is
 /// no FMA and every reduction has a fixed order, so each copy computes the
@@ -461,12 +477,14 @@ pub(crate) fn solve<R: KernelRows>(
     eps: f64,
     max_iter: usize,
     alpha: Vec<f64>,
+    earlier: Option<Earlier<'_>>,
 ) -> RawSolution {
-    solve_with(best_isa(), rows, y, c, eps, max_iter, alpha)
+    solve_with(best_isa(), rows, y, c, eps, max_iter, alpha, earlier)
 }
 
 multiversion! {
     /// [`solve`] in the compiled copy `isa` names.
+    #[allow(clippy::too_many_arguments)]
     fn solve_with<R: KernelRows>(
         isa: Isa,
         rows: &mut R,
@@ -475,10 +493,57 @@ multiversion! {
         eps: f64,
         max_iter: usize,
         alpha: Vec<f64>,
+        earlier: Option<Earlier<'_>>,
     ) -> RawSolution => solve_body;
 }
 
+/// `F = K(y∘α) − y` from an earlier solve's `F'` on the first `n'` points
+/// (labels `y'`, alphas `α'`), in `O(changed · n' + n_SV · (n − n'))`
+/// instead of `O(n_SV · n)`: on the first `n'` points `F = F' + (y' − y) +
+/// Σ_s (y_s α_s − y'_s α'_s) K_s` over the points whose `y α` changed, on
+/// the new ones the full sum. Equal to the direct sum up to rounding, and a
+/// function of its inputs (fixed order), so a chain of warm starts gives
+/// the same bits wherever it is replayed.
 #[inline(always)]
+fn continued_gradient<R: KernelRows>(
+    rows: &mut R,
+    y: &[f64],
+    alpha: &[f64],
+    e: Earlier<'_>,
+) -> Vec<f64> {
+    let (n, np) = (y.len(), e.y.len());
+    let mut f: Vec<f64> = (0..n)
+        .map(|t| match (e.f.get(t), e.y.get(t)) {
+            (Some(&ft), Some(&yt)) if yt == y[t] => ft,
+            (Some(&ft), Some(&yt)) => ft + (yt - y[t]),
+            _ => -y[t],
+        })
+        .collect();
+    for s in 0..n {
+        let now = y[s] * alpha[s];
+        let before = if s < np { e.y[s] * e.alpha[s] } else { 0.0 };
+        let (d_old, d_new) = (now - before, now);
+        if d_old == 0.0 && (d_new == 0.0 || np == n) {
+            continue;
+        }
+        let row = rows.row(s);
+        let (f_old, f_new) = f.split_at_mut(np);
+        if d_old != 0.0 {
+            for (ft, &k) in f_old.iter_mut().zip(&row[..np]) {
+                *ft += d_old * k;
+            }
+        }
+        if d_new != 0.0 {
+            for (ft, &k) in f_new.iter_mut().zip(&row[np..]) {
+                *ft += d_new * k;
+            }
+        }
+    }
+    f
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn solve_body<R: KernelRows>(
     rows: &mut R,
     y: &[f64],
@@ -486,6 +551,7 @@ fn solve_body<R: KernelRows>(
     eps: f64,
     max_iter: usize,
     mut alpha: Vec<f64>,
+    earlier: Option<Earlier<'_>>,
 ) -> RawSolution {
     let n = y.len();
     debug_assert_eq!(rows.n(), n);
@@ -500,15 +566,21 @@ fn solve_body<R: KernelRows>(
     pad(&mut diag, 1.0);
 
     // F = K (y∘α) − y.
-    let mut f: Vec<f64> = y.iter().map(|&yi| -yi).collect();
-    for i in 0..n {
-        if alpha[i] > 0.0 {
-            let s = y[i] * alpha[i];
-            for (fk, &k) in f.iter_mut().zip(rows.row(i)) {
-                *fk += s * k;
+    let f = match earlier {
+        Some(e) => continued_gradient(rows, y, &alpha, e),
+        None => {
+            let mut f: Vec<f64> = y.iter().map(|&yi| -yi).collect();
+            for i in 0..n {
+                if alpha[i] > 0.0 {
+                    let s = y[i] * alpha[i];
+                    for (fk, &k) in f.iter_mut().zip(rows.row(i)) {
+                        *fk += s * k;
+                    }
+                }
             }
+            f
         }
-    }
+    };
     let status = |a: f64, yi: f64| flags(a, c, yi);
     let mut views = Views::new(&f, |t| status(alpha[t], y[t]), n_pad);
     drop(f);
@@ -600,6 +672,7 @@ fn solve_body<R: KernelRows>(
             .sum::<f64>();
     RawSolution {
         alpha,
+        f,
         rho,
         objective,
         iterations,
@@ -961,7 +1034,7 @@ mod tests {
                 .map(|_| if next().is_multiple_of(3) { 1.0 } else { -1.0 })
                 .collect();
             let cold = vec![0.0; n];
-            let base = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
+            let base = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone(), None);
             let same = |r: &RawSolution| {
                 r.iterations == base.iterations
                     && r.alpha == base.alpha
@@ -972,11 +1045,29 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             {
                 if std::arch::is_x86_feature_detected!("avx2") {
-                    let r = solve_with(Isa::Avx2, &mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
+                    let r = solve_with(
+                        Isa::Avx2,
+                        &mut &k,
+                        &y,
+                        10.0,
+                        1e-3,
+                        100_000,
+                        cold.clone(),
+                        None,
+                    );
                     assert!(same(&r), "AVX2, n = {n}");
                 }
                 if std::arch::is_x86_feature_detected!("avx512f") {
-                    let r = solve_with(Isa::Avx512, &mut &k, &y, 10.0, 1e-3, 100_000, cold.clone());
+                    let r = solve_with(
+                        Isa::Avx512,
+                        &mut &k,
+                        &y,
+                        10.0,
+                        1e-3,
+                        100_000,
+                        cold.clone(),
+                        None,
+                    );
                     assert!(same(&r), "AVX-512, n = {n}");
                 }
             }

@@ -118,6 +118,76 @@ fn warm_start_matches_cold_start() {
     assert!(again.iterations <= 1, "{}", again.iterations);
 }
 
+/// `solve_continued` from a solution on a prefix of the points (a data set
+/// that grew) with some labels flipped (a later stage): a solution to the
+/// same tolerance, the gradient it keeps equal to the direct one up to
+/// rounding, fewer iterations than cold, and the same bits when repeated.
+#[test]
+fn a_continued_solve_solves_the_grown_problem() {
+    let (pts, labels) = blobs(450, 4);
+    let p = SvmParams::default();
+    let k = KernelMatrix::rbf(&pts, p.gamma).unwrap();
+    let np = 400;
+    let prefix = Points::new(4, pts.as_flat()[..4 * np].to_vec()).unwrap();
+    let earlier_labels: Vec<i8> = labels[..np].to_vec();
+    let earlier = solve(
+        &KernelMatrix::rbf(&prefix, p.gamma).unwrap(),
+        &earlier_labels,
+        &p,
+        None,
+    )
+    .unwrap();
+    let flipped: Vec<i8> = labels
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| if i % 37 == 5 && l < 0 { 1 } else { l })
+        .collect();
+    for now in [&labels, &flipped] {
+        let cold = solve(&k, now, &p, None).unwrap();
+        let cont = solve_continued(&k, now, &p, &earlier, &earlier_labels).unwrap();
+        assert_eq!(cont.stop, StopReason::Converged);
+        assert!(kkt_violation(&k, now, &cont, p.c) < p.eps * 1.0001);
+        assert!(
+            cont.iterations < cold.iterations,
+            "{} vs {}",
+            cont.iterations,
+            cold.iterations
+        );
+        assert!((cont.objective - cold.objective).abs() <= 1e-3 * cold.objective.abs());
+        // The kept gradient F = K(y∘α) − y, against the direct sum.
+        let direct = decision_on_training(
+            &k,
+            now,
+            &Solution {
+                bias: 0.0,
+                ..cont.clone()
+            },
+        );
+        for (t, (&g, &d)) in cont.gradient.iter().zip(&direct).enumerate() {
+            let want = d - f64::from(now[t]);
+            assert!((g - want).abs() < 1e-9, "F_{t}: {g} vs {want}");
+        }
+        let again = solve_continued(&k, now, &p, &earlier, &earlier_labels).unwrap();
+        assert_eq!(again, cont, "a function of its inputs");
+    }
+    // Its own solution continued needs (almost) no iterations.
+    let cont = solve_continued(&k, &labels, &p, &earlier, &earlier_labels).unwrap();
+    let again = solve_continued(&k, &labels, &p, &cont, &labels).unwrap();
+    assert!(again.iterations <= 1, "{}", again.iterations);
+    // An earlier solution on more points, or with a gradient or labels of
+    // another length, is an error naming it.
+    let big = solve(&k, &labels, &p, None).unwrap();
+    let small_k = KernelMatrix::rbf(&prefix, p.gamma).unwrap();
+    let e = solve_continued(&small_k, &earlier_labels, &p, &big, &labels).unwrap_err();
+    assert!(e.to_string().contains("earlier solution"), "{e}");
+    let mut bad = earlier.clone();
+    bad.gradient.pop();
+    let e = solve_continued(&k, &labels, &p, &bad, &earlier_labels).unwrap_err();
+    assert!(e.to_string().contains("earlier gradient"), "{e}");
+    let e = solve_continued(&k, &labels, &p, &earlier, &labels[..10]).unwrap_err();
+    assert!(e.to_string().contains("labels"), "{e}");
+}
+
 #[test]
 fn one_class_gives_the_constant_model() {
     let (pts, _) = blobs(20, 3);
@@ -255,7 +325,7 @@ fn providers_give_the_same_solution() {
     .validate()
     .unwrap();
     let mut cached = kernel::CachedRbf::new(&pts, p.gamma, v.cache_mb());
-    let c = run(&mut cached, &labels, &v, None);
+    let c = run(&mut cached, &labels, &v, None, None);
     assert_eq!(c, full);
     // The identity subset is the same problem too.
     let all: Vec<usize> = (0..pts.len()).collect();
