@@ -341,10 +341,19 @@ fn members(
         .filter(|&(_, &a)| a != 0.0)
         .map(|(c, &a)| (a, &cache.eval_column(k, c)[lo..hi]))
         .collect();
-    for (t, &(a, col)) in svs.iter().enumerate() {
-        if let Some(&(_, next)) = svs.get(t + 1) {
+    // Four support vectors per pass over `f`: each entry still adds them
+    // one by one in index order (same bits as one pass each), but `f` is
+    // loaded and stored a quarter as often.
+    let mut quads = svs.chunks_exact(4);
+    for (q, quad) in quads.by_ref().enumerate() {
+        for &(_, next) in svs.get(4 * q + 4..).unwrap_or(&[]).iter().take(4) {
             prefetch(next);
         }
+        let a = [quad[0].0, quad[1].0, quad[2].0, quad[3].0];
+        let cols = [quad[0].1, quad[1].1, quad[2].1, quad[3].1];
+        axpy4_f32(isa, &mut f, a, cols);
+    }
+    for &(a, col) in quads.remainder() {
         axpy_f32(isa, &mut f, a, col);
     }
     (lo..hi)
@@ -382,4 +391,26 @@ fn axpy_body(f: &mut [f64], a: f64, col: &[f32]) {
 multiversion! {
     /// [`axpy_body`] compiled for the widest vector unit `isa` names.
     fn axpy_f32(isa: Isa, f: &mut [f64], a: f64, col: &[f32]) => axpy_body;
+}
+
+/// [`axpy_body`] for four columns in turn, entry by entry: `f += a_0 ·
+/// col_0`, then `+= a_1 · col_1`, … (the same operations in the same order
+/// per entry as four [`axpy_body`] passes).
+#[inline(always)]
+fn axpy4_body(f: &mut [f64], a: [f64; 4], cols: [&[f32]; 4]) {
+    let n = f.len();
+    let [c0, c1, c2, c3] = cols.map(|c| &c[..n]);
+    for (t, fx) in f.iter_mut().enumerate() {
+        let mut x = *fx;
+        x += a[0] * f64::from(c0[t]);
+        x += a[1] * f64::from(c1[t]);
+        x += a[2] * f64::from(c2[t]);
+        x += a[3] * f64::from(c3[t]);
+        *fx = x;
+    }
+}
+
+multiversion! {
+    /// [`axpy4_body`] compiled for the widest vector unit `isa` names.
+    fn axpy4_f32(isa: Isa, f: &mut [f64], a: [f64; 4], cols: [&[f32]; 4]) => axpy4_body;
 }

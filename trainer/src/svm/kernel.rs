@@ -318,6 +318,9 @@ pub struct KernelMatrix {
     cap: usize,
     /// `cap × cap` buffer; entries outside `n × n` are unused.
     data: Vec<f64>,
+    /// `K_ii`, apart: the solver reads the whole diagonal at every solve,
+    /// one cache line per row in `data`.
+    diag: Vec<f64>,
 }
 
 impl PartialEq for KernelMatrix {
@@ -341,6 +344,7 @@ impl KernelMatrix {
             },
             cap: 0,
             data: Vec::new(),
+            diag: Vec::new(),
         };
         k.grow(points)?;
         Ok(k)
@@ -392,6 +396,8 @@ impl KernelMatrix {
             .par_chunks_mut(cap)
             .zip(pts[old_n * dim..].par_chunks_exact(dim))
             .for_each(|(row, x)| rbf_row_into(x, pts, dim, gamma, &mut row[..n]));
+        let data = &self.data;
+        self.diag.extend((old_n..n).map(|t| data[t * cap + t]));
         // New columns of the old rows: copy from the new rows (symmetric).
         let (old_rows, new_rows) = self.data.split_at_mut(old_n * cap);
         old_rows
@@ -436,6 +442,11 @@ impl KernelMatrix {
     pub fn get(&self, i: usize, j: usize) -> f64 {
         self.row(i)[j]
     }
+
+    /// `K_ii`. Panics if `i >= len()`.
+    pub fn diag(&self, i: usize) -> f64 {
+        self.diag[i]
+    }
 }
 
 /// What the solver needs from a kernel: its size, its diagonal and its rows.
@@ -455,7 +466,7 @@ impl KernelRows for &KernelMatrix {
         self.len()
     }
     fn diag(&self, i: usize) -> f64 {
-        self.get(i, i)
+        KernelMatrix::diag(self, i)
     }
     fn row(&mut self, i: usize) -> &[f64] {
         KernelMatrix::row(self, i)
@@ -652,7 +663,7 @@ impl KernelRows for SubsetRows<'_> {
         self.indices.len()
     }
     fn diag(&self, i: usize) -> f64 {
-        self.kernel.get(self.indices[i], self.indices[i])
+        self.kernel.diag(self.indices[i])
     }
     fn row(&mut self, i: usize) -> &[f64] {
         let (k, idx) = (self.kernel, self.indices);
