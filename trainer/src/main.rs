@@ -22,7 +22,8 @@ struct Cli {
 enum Command {
     /// Learn a policy on the navigation task and write the model.
     Learn(LearnArgs),
-    /// Fit a model from a transition log (SPEC §5 CSV).
+    /// Fit a model from a transition log (SPEC §5 CSV), replaying the
+    /// learning loop's retrainings (one per collected goal row).
     Fit(FitArgs),
     /// Check a model file and show what is in it.
     Inspect(InspectArgs),
