@@ -232,13 +232,15 @@ fn select_i(views: &Views, n: usize) -> (f64, usize) {
 
 /// One chunk of [`select_j`]'s first pass: `G_max2` candidates into
 /// `low`, the approximate gains into `out` and their lane maxima into
-/// `best`.
+/// `best`. `dt(l)` is lane `l`'s `K_tt`: a read of the diagonal, or, for a
+/// kernel whose diagonal is one value (the RBF's 1), that constant, so the
+/// diagonal is not read (same bits).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn select_j_chunk(
     lc: &[f64; LANES],
     kc: &[f64; LANES],
-    dc: &[f64; LANES],
+    dt: impl Fn(usize) -> f64,
     di: f64,
     gmax: f64,
     low: &mut [f64; LANES],
@@ -248,29 +250,7 @@ fn select_j_chunk(
     for l in 0..LANES {
         let fl = lc[l];
         low[l] = if fl > low[l] { fl } else { low[l] };
-        let a = approx_gain(gmax + fl, wss2_recip(di, dc[l], kc[l]));
-        best[l] = if a > best[l] { a } else { best[l] };
-        out[l] = a;
-    }
-}
-
-/// [`select_j_chunk`] for a kernel whose diagonal is one value `d` (the
-/// RBF's 1): `di + dc[l]` is the constant `d + d`, so the diagonal is not
-/// read (same bits).
-#[inline(always)]
-fn select_j_chunk_uniform(
-    lc: &[f64; LANES],
-    kc: &[f64; LANES],
-    d: f64,
-    gmax: f64,
-    low: &mut [f64; LANES],
-    best: &mut [f64; LANES],
-    out: &mut [f64; LANES],
-) {
-    for l in 0..LANES {
-        let fl = lc[l];
-        low[l] = if fl > low[l] { fl } else { low[l] };
-        let a = approx_gain(gmax + fl, wss2_recip(d, d, kc[l]));
+        let a = approx_gain(gmax + fl, wss2_recip(di, dt(l), kc[l]));
         best[l] = if a > best[l] { a } else { best[l] };
         out[l] = a;
     }
@@ -342,7 +322,7 @@ fn select_j(
             .zip(scratch[..full].chunks_exact_mut(LANES))
         {
             let (lc, kc, oc) = (lanes(lc), lanes(kc), lanes_mut(oc));
-            select_j_chunk_uniform(lc, kc, di, gmax, &mut low, &mut best, oc);
+            select_j_chunk(lc, kc, |_| di, di, gmax, &mut low, &mut best, oc);
         }
     } else {
         for (((lc, kc), dc), oc) in fl[..full]
@@ -352,7 +332,7 @@ fn select_j(
             .zip(scratch[..full].chunks_exact_mut(LANES))
         {
             let (lc, kc, dc, oc) = (lanes(lc), lanes(kc), lanes(dc), lanes_mut(oc));
-            select_j_chunk(lc, kc, dc, di, gmax, &mut low, &mut best, oc);
+            select_j_chunk(lc, kc, |l| dc[l], di, gmax, &mut low, &mut best, oc);
         }
     }
     if rest > 0 {
@@ -362,7 +342,7 @@ fn select_j(
         let (lc, dc) = (lanes(&fl[r.clone()]), lanes(&diag[r.clone()]));
         let kc = padded(ki, full, 0.0);
         let oc = lanes_mut(&mut scratch[r]);
-        select_j_chunk(lc, &kc, dc, di, gmax, &mut low, &mut best, oc);
+        select_j_chunk(lc, &kc, |l| dc[l], di, gmax, &mut low, &mut best, oc);
     }
     let mut gmax2 = f64::NEG_INFINITY;
     for m in low {
