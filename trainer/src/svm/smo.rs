@@ -1014,42 +1014,61 @@ mod tests {
                 .map(|_| if next().is_multiple_of(3) { 1.0 } else { -1.0 })
                 .collect();
             let cold = vec![0.0; n];
-            let base = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone(), None);
-            let same = |r: &RawSolution| {
-                r.iterations == base.iterations
-                    && r.alpha == base.alpha
-                    && r.rho.to_bits() == base.rho.to_bits()
-                    && r.objective.to_bits() == base.objective.to_bits()
+            let first = solve_body(&mut &k, &y, 10.0, 1e-3, 100_000, cold.clone(), None);
+            assert!(first.iterations > 0);
+            // A cold solve, and one continued from it with every third
+            // label flipped (the continued gradient).
+            let y2: Vec<f64> = y
+                .iter()
+                .enumerate()
+                .map(|(t, &l)| if t % 3 == 0 { -l } else { l })
+                .collect();
+            let earlier = Earlier {
+                y: &y,
+                alpha: &first.alpha,
+                f: &first.f,
             };
-            assert!(base.iterations > 0);
-            #[cfg(target_arch = "x86_64")]
-            {
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    let r = solve_with(
+            let start = repair_warm_start(&first.alpha, &y2, 10.0);
+            let cases = [(&y, cold.clone(), None), (&y2, start, Some(earlier))];
+            for (labels, alpha, from) in cases {
+                let run = |isa: Isa| {
+                    solve_with(
+                        isa,
+                        &mut &k,
+                        labels,
+                        10.0,
+                        1e-3,
+                        100_000,
+                        alpha.clone(),
+                        from,
+                    )
+                };
+                let base = solve_body(&mut &k, labels, 10.0, 1e-3, 100_000, alpha.clone(), from);
+                let same = |r: &RawSolution| {
+                    r.iterations == base.iterations
+                        && r.alpha == base.alpha
+                        && r.f == base.f
+                        && r.rho.to_bits() == base.rho.to_bits()
+                        && r.objective.to_bits() == base.objective.to_bits()
+                };
+                #[cfg(target_arch = "x86_64")]
+                for (isa, name, has) in [
+                    (
                         Isa::Avx2,
-                        &mut &k,
-                        &y,
-                        10.0,
-                        1e-3,
-                        100_000,
-                        cold.clone(),
-                        None,
-                    );
-                    assert!(same(&r), "AVX2, n = {n}");
-                }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    let r = solve_with(
+                        "AVX2",
+                        std::arch::is_x86_feature_detected!("avx2"),
+                    ),
+                    (
                         Isa::Avx512,
-                        &mut &k,
-                        &y,
-                        10.0,
-                        1e-3,
-                        100_000,
-                        cold.clone(),
-                        None,
-                    );
-                    assert!(same(&r), "AVX-512, n = {n}");
+                        "AVX-512",
+                        std::arch::is_x86_feature_detected!("avx512f"),
+                    ),
+                ] {
+                    if has {
+                        assert!(same(&run(isa)), "{name}, n = {n}");
+                    }
                 }
+                assert!(same(&run(Isa::Baseline)), "baseline, n = {n}");
             }
         }
     }
