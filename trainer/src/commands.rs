@@ -327,8 +327,8 @@ pub struct FitSummary {
     pub rows: usize,
     /// Transitions kept by the collection rule.
     pub transitions: usize,
-    /// Retrainings replayed (one per collected goal row, plus one if
-    /// collected rows follow the last).
+    /// Retrainings replayed (one per trial of the log that collected a
+    /// transition).
     pub retrainings: usize,
     /// Support vectors per action.
     pub support_vectors_per_action: Vec<usize>,

@@ -14,10 +14,9 @@
 //! next ones ([`Chain::Extend`]); the retraining after a successful trial
 //! whose goal transition was dropped as a duplicate uses the chain without
 //! extending it ([`Chain::Leave`]); a successful trial that collects
-//! nothing leaves the data, and so the model, as it was. `fit` replays that
-//! chain on the log: a retraining at every collected goal row, and one more
-//! if collected rows follow the last. So `fit` on the log of a `learn` run
-//! writes the same model bits.
+//! nothing leaves the data, and so the model, as it was. `fit` replays the
+//! loop on the log, trial by trial (split at its goal rows), so `fit` on the
+//! log of a `learn` run writes the same model bits.
 
 use std::time::Instant;
 
@@ -350,31 +349,28 @@ pub fn run(
     Ok(RunOutput { records, learner })
 }
 
-/// `trainer fit`: applies the collection rule to a transition log in order
-/// and replays the learning loop's retrainings on it (see the
-/// [module](self) doc): one at every collected goal row, extending the
-/// warm-start chain, and one more if collected rows follow the last. If
-/// the log holds no transition there is nothing to train and
-/// [`Learner::model_bytes`] stays `None`. Returns the learner and the
-/// number of retrainings.
+/// `trainer fit`: replays the learning loop on a transition log (see the
+/// [module](self) doc). The log is split into trials at its goal rows (a
+/// trial ends with its goal row; rows after the last one form a last,
+/// unfinished piece), and each goes through the loop's step after a
+/// success, [`Learner::learn_from_success`]: the collection rule in order,
+/// then a retraining if anything was collected, extending the warm-start
+/// chain if the goal row was kept. If the log holds no transition there is
+/// nothing to train and [`Learner::model_bytes`] stays `None`. Returns the
+/// learner and the number of retrainings.
 pub fn fit(
     params: &ValidParams,
     transitions: &[Transition],
 ) -> Result<(Learner, usize), LearnError> {
     let mut learner = Learner::new(params.clone())?;
-    let (mut retrainings, mut pending) = (0, false);
-    for t in transitions {
-        if learner.data.offer(*t, params.d_th) {
-            pending = !t.goal;
-            if t.goal {
-                learner.retrain(params.seed, 0, Chain::Extend)?;
-                retrainings += 1;
-            }
+    let mut retrainings = 0;
+    for trial in transitions.split_inclusive(|t| t.goal) {
+        if learner
+            .learn_from_success(params.seed, 0, trial.iter().copied())?
+            .is_some()
+        {
+            retrainings += 1;
         }
-    }
-    if pending {
-        learner.retrain(params.seed, 0, Chain::Leave)?;
-        retrainings += 1;
     }
     Ok((learner, retrainings))
 }

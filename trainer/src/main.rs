@@ -23,7 +23,7 @@ enum Command {
     /// Learn a policy on the navigation task and write the model.
     Learn(LearnArgs),
     /// Fit a model from a transition log (SPEC §5 CSV), replaying the
-    /// learning loop's retrainings (one per collected goal row).
+    /// learning loop's retrainings (one per trial of the log).
     Fit(FitArgs),
     /// Check a model file and show what is in it.
     Inspect(InspectArgs),
