@@ -134,7 +134,8 @@ fn run<R: KernelRows>(
         None => vec![0.0; y.len()],
     };
     let max_iter = params.max_iter(y.len());
-    let raw = smo::solve(rows, &y, c, params.eps(), max_iter, alpha0, earlier);
+    let isa = crate::simd::best_isa();
+    let raw = smo::solve_with(isa, rows, &y, c, params.eps(), max_iter, alpha0, earlier);
     let n_sv = raw.alpha.iter().filter(|&&a| a > 0.0).count();
     Solution {
         alpha: raw.alpha,

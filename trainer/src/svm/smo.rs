@@ -47,7 +47,7 @@
 
 use super::kernel::KernelRows;
 use super::params::StopReason;
-use crate::simd::{best_isa, multiversion};
+use crate::simd::multiversion;
 
 /// LIBSVM's replacement for a non-positive curvature.
 const TAU: f64 = 1e-12;
@@ -79,6 +79,15 @@ pub(crate) struct Earlier<'a> {
     pub alpha: &'a [f64],
     /// Its `F = y∘G`.
     pub f: &'a [f64],
+}
+
+impl Earlier<'_> {
+    /// No earlier solve (on no points): the gradient is summed in full.
+    const NONE: Earlier<'static> = Earlier {
+        y: &[],
+        alpha: &[],
+        f: &[],
+    };
 }
 
 /// Set membership from the bound status of `alpha` for label `y`.
@@ -441,31 +450,18 @@ impl Views {
     }
 }
 
-/// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`, at
-/// most `max_iter` iterations, from the feasible start `alpha` (all zeros
-/// for a cold start; `0 ≤ α ≤ c`, `Σ y α = 0`). With `earlier`, the start's
-/// gradient is continued from that solve's (see [`continued_gradient`]),
-/// else computed as `K(y∘α) − y`.
-///
-/// The loops are compiled for the widest vector unit the CPU has; there is
-/// no FMA and every reduction has a fixed order, so each copy computes the
-/// same bits.
-pub(crate) fn solve<R: KernelRows>(
-    rows: &mut R,
-    y: &[f64],
-    c: f64,
-    eps: f64,
-    max_iter: usize,
-    alpha: Vec<f64>,
-    earlier: Option<Earlier<'_>>,
-) -> RawSolution {
-    solve_with(best_isa(), rows, y, c, eps, max_iter, alpha, earlier)
-}
-
 multiversion! {
-    /// [`solve`] in the compiled copy `isa` names.
+    /// Run SMO on `rows` with labels `y` (±1.0), box `c`, tolerance `eps`,
+    /// at most `max_iter` iterations, from the feasible start `alpha` (all
+    /// zeros for a cold start; `0 ≤ α ≤ c`, `Σ y α = 0`). With `earlier`,
+    /// the start's gradient is continued from that solve's (see
+    /// [`continued_gradient`]), else computed as `K(y∘α) − y`.
+    ///
+    /// The loops are compiled for the widest vector unit `isa` names (the
+    /// caller passes [`best_isa`](crate::simd::best_isa)); there is no FMA and every reduction has
+    /// a fixed order, so each copy computes the same bits.
     #[allow(clippy::too_many_arguments)]
-    fn solve_with<R: KernelRows>(
+    pub(crate) fn solve_with<R: KernelRows>(
         isa: Isa,
         rows: &mut R,
         y: &[f64],
@@ -483,7 +479,9 @@ multiversion! {
 /// Σ_s (y_s α_s − y'_s α'_s) K_s` over the points whose `y α` changed, on
 /// the new ones the full sum. Equal to the direct sum up to rounding, and a
 /// function of its inputs (fixed order), so a chain of warm starts gives
-/// the same bits wherever it is replayed.
+/// the same bits wherever it is replayed. With no earlier solve
+/// ([`Earlier::NONE`], `n' = 0`) it is the direct sum `−y + Σ_s y_s α_s K_s`
+/// over the support vectors in index order.
 #[inline(always)]
 fn continued_gradient<R: KernelRows>(
     rows: &mut R,
@@ -546,21 +544,7 @@ fn solve_body<R: KernelRows>(
     pad(&mut diag, 1.0);
 
     // F = K (y∘α) − y.
-    let f = match earlier {
-        Some(e) => continued_gradient(rows, y, &alpha, e),
-        None => {
-            let mut f: Vec<f64> = y.iter().map(|&yi| -yi).collect();
-            for i in 0..n {
-                if alpha[i] > 0.0 {
-                    let s = y[i] * alpha[i];
-                    for (fk, &k) in f.iter_mut().zip(rows.row(i)) {
-                        *fk += s * k;
-                    }
-                }
-            }
-            f
-        }
-    };
+    let f = continued_gradient(rows, y, &alpha, earlier.unwrap_or(Earlier::NONE));
     let status = |a: f64, yi: f64| flags(a, c, yi);
     let mut views = Views::new(&f, |t| status(alpha[t], y[t]), n_pad);
     drop(f);
