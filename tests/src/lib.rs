@@ -1,9 +1,11 @@
-//! svrl-tests: helpers for the end-to-end tests in `tests/`, which drive the
-//! real `trainer` and `firmware-sim` binaries and the crates together.
+//! svrl-tests: the end-to-end tests in `tests/` (one test binary, `e2e`),
+//! which drive the real `trainer` and `firmware-sim` binaries and the crates
+//! together, and the assertion helpers every crate's tests share.
 //!
 //! [`bin`] makes sure the binaries are built from the current sources (one
 //! `cargo build` per test process, a no-op when up to date) and returns
-//! their path; [`run`] runs one and captures its output.
+//! their path; [`run`] runs one and captures its output. [`keys`] lists the
+//! documented keys of each JSON output, [`assert_keys`] checks them.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -98,4 +100,65 @@ pub fn stdout_ok(out: &Output) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The documented keys of the JSON outputs (README, "Commands").
+pub mod keys {
+    /// `trainer learn --json`.
+    pub const LEARN_SUMMARY: &[&str] = &[
+        "trials",
+        "seed",
+        "first_success_trial",
+        "successes",
+        "last50_mean_steps",
+        "support_vectors",
+        "support_vectors_per_action",
+        "transitions",
+        "model_bytes",
+        "model",
+        "wall_time_s",
+    ];
+
+    /// `firmware-sim replay --json` (closed loop).
+    pub const REPLAY_REPORT: &[&str] = &[
+        "episodes",
+        "successes",
+        "success_rate",
+        "mean_steps",
+        "max_steps",
+        "decision_us_mean",
+        "decision_us_max",
+        "deadline_misses",
+        "hz",
+        "policy",
+        "seed",
+        "action_hash",
+        "support_vectors",
+    ];
+
+    /// One method's object in `trainer experiment`'s `summary.json`.
+    pub const EXPERIMENT_SUMMARY: &[&str] = &[
+        "method",
+        "runs",
+        "trials",
+        "plateau_steps",
+        "convergence_trial",
+        "support_vectors_mean",
+        "support_vectors_std",
+        "greedy_success_rate",
+        "greedy_mean_steps",
+        "wall_time_s",
+        "paper_reference",
+    ];
+}
+
+/// Asserts that the JSON object `v` has every key of `keys` (e.g. a list of
+/// [`keys`]); `what` names the object in the failure message.
+pub fn assert_keys(v: &serde_json::Value, keys: &[&str], what: &str) {
+    let missing: Vec<&str> = keys
+        .iter()
+        .copied()
+        .filter(|k| v.get(k).is_none())
+        .collect();
+    assert!(missing.is_empty(), "{what} lacks {missing:?}: {v}");
 }

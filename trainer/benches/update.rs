@@ -20,8 +20,8 @@
 //!   file (written before timing starts); the baseline is the sum of the wall
 //!   times of `svm-train -s 0 -t 2 -c 10 -g <gamma> -e 0.001 -h 1` (and
 //!   `-h 0`) over them, with gamma 1/(2·0.3²) for value fits and 1/(2·0.5²)
-//!   for generalization fits, run by the SMO bench's runner
-//!   (`svrl_trainer::svm::bench::run_libsvm_gamma`). Single-class fits are
+//!   for generalization fits, run by the benches' runner
+//!   (`support::run_libsvm`). Single-class fits are
 //!   left out of the LIBSVM sum (no SVM is trained; `svm-train` only warns),
 //!   which can only favour LIBSVM.
 //! * **Same model**: LIBSVM's four generalization models against our `g_k`
@@ -36,21 +36,22 @@
 //! `--grid N` (grid points per axis), `--threads 1,2`, `--keep DIR` (also
 //! write the LIBSVM data files there).
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Parser;
 use svrl_core::Model;
-use svrl_core::World;
 use svrl_core::world::{NavConfig, NavWorld, Pose};
-use svrl_trainer::data::{DIM, Transition, read_csv};
-use svrl_trainer::generalize::GenSvm;
-use svrl_trainer::learn::{Chain, Learner, Retrain};
-use svrl_trainer::params::{LearnParams, ValidParams};
-use svrl_trainer::svm::bench::run_libsvm_gamma;
+use svrl_trainer::method::fit_log::FitProblem;
+use svrl_trainer::method::transition_csv::read_csv;
+use svrl_trainer::method::{Chain, LearnParams, Learner, Retrain, Transition, ValidParams};
+use svrl_trainer::svm::Points;
 use svrl_trainer::svm::libsvm_format::{format_data, read_model};
-use svrl_trainer::svm::{Points, StopReason, SvmModel};
-use svrl_trainer::value::FitProblem;
+use svrl_trainer::task::{N_ACTIONS, OBS_DIM as DIM};
+
+use support::{best, loadavg, run_libsvm};
 
 #[derive(Parser)]
 struct Cli {
@@ -130,10 +131,6 @@ impl Mode {
     }
 }
 
-fn best(v: &[f64]) -> f64 {
-    v.iter().copied().fold(f64::INFINITY, f64::min)
-}
-
 /// CPU seconds of this process: the sum over its threads of
 /// `/proc/self/task/*/schedstat` (nanoseconds on the CPU; Linux).
 fn cpu_self() -> f64 {
@@ -165,13 +162,6 @@ fn cpu_children() -> f64 {
     }
 }
 
-fn loadavg() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .unwrap_or_default()
-        .trim()
-        .to_owned()
-}
-
 /// One fit as a LIBSVM job.
 struct Job {
     file: PathBuf,
@@ -196,34 +186,21 @@ fn run_all(
             Some(k) => dir.join(format!("gen{k}-h{}.model", u8::from(shrinking))),
             None => scratch.clone(),
         };
-        let (s, o, n) = run_libsvm_gamma(bin, &j.file, &model, shrinking, j.gamma)?;
-        t += s;
-        obj += o;
+        let r = run_libsvm(bin, &j.file, &model, shrinking, j.gamma)?;
+        t += r.secs;
+        obj += r.objective;
         if j.gen_action.is_none() {
-            nsv += n;
+            nsv += r.n_sv;
         }
     }
     Ok((t, nsv, obj))
-}
-
-fn gen_model(g: &GenSvm, gamma: f64) -> SvmModel {
-    SvmModel {
-        dim: DIM,
-        gamma,
-        support_vectors: g.support_vectors.clone(),
-        coef: g.coefs.clone(),
-        bias: g.bias,
-        iterations: 0,
-        objective: 0.0,
-        stop: StopReason::Converged,
-    }
 }
 
 fn main() -> Result<(), BoxError> {
     let cli = Cli::parse();
     let reps = cli.reps.max(1);
     let params = LearnParams::default().validate()?;
-    let ts = read_csv(&cli.transitions, NavWorld::N_ACTIONS)?;
+    let ts = read_csv(&cli.transitions, N_ACTIONS)?;
     println!("load average at start: {}", loadavg());
     println!(
         "transitions: {} ({}); best of {reps} interleaved repetitions",
@@ -457,15 +434,14 @@ fn main() -> Result<(), BoxError> {
     println!("|---|---|---|---|---|---|---|---|---|");
     let (mut tot, mut tot_agree, mut tot_agree32) = (0usize, 0usize, 0usize);
     let mut worst = 1.0f64;
-    for (k, gk) in learner.gens().iter().enumerate() {
-        let ours = gen_model(gk, gg);
+    for (k, ours) in learner.gens().iter().enumerate() {
         let p1 = dir.path().join(format!("gen{k}-h1.model"));
         let p0 = dir.path().join(format!("gen{k}-h0.model"));
         if !p1.exists() {
             println!(
                 "| {k} | {} | (single class or no data: constant {}) | | | | | | |",
-                gk.coefs.len(),
-                gk.bias
+                ours.n_sv(),
+                ours.bias
             );
             continue;
         }
@@ -489,7 +465,7 @@ fn main() -> Result<(), BoxError> {
         (tot, tot_agree, tot_agree32) = (tot + n, tot_agree + a64, tot_agree32 + a32);
         println!(
             "| {k} | {} | {} | {} | {:.2} % | {:.2} % | {:.2} % | {:.2} % | {:.1e} |",
-            gk.coefs.len(),
+            ours.n_sv(),
             l1.n_sv(),
             l0.n_sv(),
             pct(a64),
@@ -502,7 +478,7 @@ fn main() -> Result<(), BoxError> {
     if tot > 0 {
         println!(
             "| all | {} | | | {:.2} % | {:.2} % | | | |",
-            learner.gens().iter().map(|g| g.coefs.len()).sum::<usize>(),
+            learner.support_vectors().iter().sum::<usize>(),
             100.0 * tot_agree as f64 / tot as f64,
             100.0 * tot_agree32 as f64 / tot as f64
         );

@@ -1,30 +1,32 @@
 //! svrl-trainer: everything that runs on the host to turn trials into a
-//! deployable model.
+//! deployable model, and the experiments that compare it with baselines.
 //!
-//! * [`svm`] — C-SVC with the RBF kernel trained by SMO (LIBSVM's algorithm),
-//!   with precomputed, growable kernel matrices for repeated fits.
-//! * [`data`] — collected transitions, the collection rule, the SPEC §5 CSV.
-//! * [`kernels`] — kernel caches that grow with the data across trials.
-//! * [`value`] — staged value estimation (paper §4.2).
-//! * [`generalize`] — the per-action generalization SVMs `g_k` (§4.3).
-//! * [`learn`] — the learning loop (`trainer learn`) and `trainer fit`.
-//! * [`params`] — the parameters, their defaults and validation.
-//! * [`commands`] — the `learn`, `fit` and `inspect` commands.
-//! * [`record`], [`io`] — per-trial records and atomic file output.
+//! * [`method`]: the paper's method (SPEC §2): parameters, collected data,
+//!   kernel caches, value estimation, generalization, the learner and the
+//!   learning loop (`trainer learn`, `trainer fit`).
+//! * [`svm`]: C-SVC with the RBF kernel trained by SMO (LIBSVM's
+//!   algorithm), with precomputed, growable kernel matrices for repeated
+//!   fits, and LIBSVM's file formats.
+//! * [`experiment`]: the paper's experiments (SPEC §4): runs of the method
+//!   and of the [`experiment::baselines`], statistics, output files,
+//!   figures.
+//! * [`task`]: the world the trainer learns (svrl-core's navigation task)
+//!   and the transition every learner learns from.
+//! * [`trial_record`]: the per-trial record every learner reports.
+//! * [`io`]: atomic file output.
+//!
+//! The `trainer` binary (`src/bin/trainer/`) is the command line over these
+//! modules: it parses and resolves flags into the validated configurations
+//! ([`method::ValidParams`], [`experiment::ExperimentConfig`], …) that the
+//! library's entry points take.
 #![warn(missing_docs)]
 
-pub mod baselines;
-pub mod commands;
-pub mod data;
-pub mod evaluate;
 pub mod experiment;
-pub mod generalize;
 pub mod io;
-pub mod kernels;
-pub mod learn;
-pub mod params;
-pub mod plot;
-pub mod record;
+pub mod method;
 mod simd;
 pub mod svm;
-pub mod value;
+pub mod task;
+#[cfg(test)]
+mod test_support;
+pub mod trial_record;

@@ -1,23 +1,19 @@
-//! `trainer experiment` end to end through the library: a tiny experiment of
-//! every method writes every file with the documented columns and keys, and
-//! its results do not depend on the number of worker threads.
+//! The experiment harness through the library: a tiny experiment of every
+//! method writes every file with the documented columns and keys, and its
+//! results do not depend on the number of worker threads.
 
 use std::path::Path;
 
-use svrl_trainer::experiment::{
-    CURVE_CSV_HEADER, ExperimentArgs, ExperimentOutput, Method, read_curve_csv, run_experiment,
-};
+use svrl_tests::assert_keys;
+use svrl_tests::keys::EXPERIMENT_SUMMARY;
+use svrl_trainer::experiment::output::{CURVE_CSV_HEADER, read_curve_csv};
+use svrl_trainer::experiment::{self, ExperimentConfig, ExperimentOutput, Method};
+use svrl_trainer::method::LearnParams;
 
-const ALL: [Method; 4] = [
-    Method::Svm,
-    Method::QlearnGrid,
-    Method::TileSarsa,
-    Method::Random,
-];
+const ALL: [Method; 4] = Method::ALL;
 
-/// A small experiment in `dir`: `runs` runs of `trials` trials from seed 1,
-/// a 1500-step cap (set through a config file, as a user would), 10 greedy
-/// episodes.
+/// A small experiment into `dir/out`: `runs` runs of `trials` trials from
+/// seed 1, a 1500-step cap, 10 greedy episodes.
 fn tiny(
     dir: &Path,
     methods: &[Method],
@@ -25,20 +21,16 @@ fn tiny(
     trials: u32,
     threads: usize,
 ) -> ExperimentOutput {
-    let config = dir.join("learn.toml");
-    std::fs::write(&config, "trial_cap = 1500\n").unwrap();
-    let args = ExperimentArgs {
-        runs,
-        trials: Some(trials),
-        seed: Some(1),
-        methods: methods.to_vec(),
-        config: Some(config),
-        greedy_episodes: 10,
-        threads: Some(threads),
-        quiet: true,
-        ..ExperimentArgs::new(dir.join("out"))
-    };
-    run_experiment(&args).unwrap()
+    let params = LearnParams {
+        trials,
+        seed: 1,
+        trial_cap: 1500,
+        ..LearnParams::default()
+    }
+    .validate()
+    .unwrap();
+    let config = ExperimentConfig::new(params, runs, methods, 10, Some(threads)).unwrap();
+    experiment::run(&config, &dir.join("out"), &()).unwrap()
 }
 
 fn non_empty(path: &Path) -> Vec<u8> {
@@ -55,8 +47,8 @@ fn non_empty(path: &Path) -> Vec<u8> {
 #[test]
 fn every_method_writes_curve_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
-    // With seed 1 (at the time of writing) one SVM run reaches the goal and
-    // trains a model and the other does not, so both paths are exercised.
+    // With seed 1 one SVM run reaches the goal and trains a model and the
+    // other does not, so both paths are exercised (checked below).
     let (runs, trials) = (2, 5);
     let out = tiny(dir.path(), &ALL, runs, trials, 2);
     let out_dir = dir.path().join("out");
@@ -88,21 +80,7 @@ fn every_method_writes_curve_summary_and_figures() {
     let arr = summary.as_array().unwrap();
     assert_eq!(arr.len(), ALL.len());
     for (obj, method) in arr.iter().zip(ALL) {
-        for key in [
-            "method",
-            "runs",
-            "trials",
-            "plateau_steps",
-            "convergence_trial",
-            "support_vectors_mean",
-            "support_vectors_std",
-            "greedy_success_rate",
-            "greedy_mean_steps",
-            "wall_time_s",
-            "paper_reference",
-        ] {
-            assert!(obj.get(key).is_some(), "{method}: no key {key}");
-        }
+        assert_keys(obj, EXPERIMENT_SUMMARY, method.name());
         assert_eq!(obj["method"], method.name());
         assert_eq!(obj["runs"], runs);
         assert_eq!(obj["trials"], trials);
@@ -151,11 +129,12 @@ fn every_method_writes_curve_summary_and_figures() {
         // A run has a model exactly when one of its trials reached the goal.
         assert_eq!(r.model.is_some(), r.records.iter().any(|t| t.success));
     }
+    let with_model = svm.runs.iter().filter(|r| r.model.is_some()).count();
+    assert_eq!(with_model, 1, "one SVM run with a model and one without");
     assert_eq!(
         out.files.len(),
         5 + svm.runs.iter().filter(|r| r.model.is_some()).count()
     );
-    assert!(out.summary_table().contains("tile-sarsa"));
 
     // --replot redraws the figures from curve.csv alone, which holds the curves.
     let curves = read_curve_csv(&out_dir.join("curve.csv")).unwrap();
@@ -169,17 +148,11 @@ fn every_method_writes_curve_summary_and_figures() {
         }
     }
     std::fs::remove_file(out_dir.join("curve.png")).unwrap();
-    let args = ExperimentArgs {
-        replot: true,
-        quiet: true,
-        ..ExperimentArgs::new(&out_dir)
-    };
-    let again = run_experiment(&args).unwrap();
-    assert!(again.methods.is_empty() && again.summary_table().is_empty());
-    assert_eq!(again.files.len(), 2);
+    let redrawn = experiment::replot(&out_dir).unwrap();
+    assert_eq!(redrawn.len(), 2);
     assert_eq!(&non_empty(&out_dir.join("curve.png"))[1..4], b"PNG");
     std::fs::write(out_dir.join("curve.csv"), "trial,steps\n1,2\n").unwrap();
-    let e = run_experiment(&args).unwrap_err().to_string();
+    let e = experiment::replot(&out_dir).unwrap_err().to_string();
     assert!(e.contains("curve.csv:1"), "{e}");
 }
 

@@ -5,20 +5,21 @@
 //! For every case: the dual objective within 1e-3 relative, the support
 //! vector count within 1 % (spec §3; after a warm start from other labels,
 //! within 2 % of the eps = 1e-5 optimum instead, see below), decision values on held-out points
-//! within 1e-3 of their scale (spec §3; the issue asks for 1e-2), and the
+//! within 1e-3 of their scale (SPEC §3), and the
 //! same predicted sign on at least 99.5 % of them. LIBSVM's decision value is
 //! positive for the first label of its model's `label` line; the fixtures'
 //! `cases.txt` records that order and the comparison flips signs where it is
 //! `-1,1`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use svrl_trainer::svm::cli::{SvmPredictArgs, SvmTrainArgs, svm_predict, svm_train};
 use svrl_trainer::svm::libsvm_format::{read_data, read_model, read_training_data};
 use svrl_trainer::svm::{KernelMatrix, StopReason, SvmModel, SvmParams, solve, train};
 
+use crate::util::fixture;
+
 fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/libsvm")
+    fixture("libsvm")
 }
 
 #[derive(Debug)]
@@ -87,7 +88,7 @@ struct Agreement {
     sign_agree: f64,
 }
 
-fn compare(case: &Case, model: &SvmModel) -> Agreement {
+fn compare(case: &Case, model: &SvmModel, objective: f64) -> Agreement {
     let (test, _) = read_data(&fixtures().join(format!("{}.test", case.data)), 4).unwrap();
     let ours = model.decision_batch(&test);
     let (theirs, pred) = libsvm_decisions(case);
@@ -103,7 +104,7 @@ fn compare(case: &Case, model: &SvmModel) -> Agreement {
         .filter(|(d, p)| (if **d > 0.0 { 1 } else { -1 }) == **p)
         .count();
     Agreement {
-        obj_rel: (model.objective - case.obj).abs() / case.obj.abs(),
+        obj_rel: (objective - case.obj).abs() / case.obj.abs(),
         nsv_rel: (model.n_sv() as f64 - case.nsv as f64).abs() / case.nsv as f64,
         dec_rel: worst / scale,
         sign_agree: same as f64 / ours.len() as f64,
@@ -166,9 +167,13 @@ fn train_agrees_with_libsvm() {
         let (pts, labels) =
             read_training_data(&fixtures().join(format!("{}.train", case.data))).unwrap();
         assert_eq!(pts.dim(), 4);
-        let model = train(&pts, &labels, &params(&case)).unwrap();
-        assert_eq!(model.stop, StopReason::Converged);
-        check(&case, "train", &compare(&case, &model));
+        let t = train(&pts, &labels, &params(&case)).unwrap();
+        assert_eq!(t.solution.stop, StopReason::Converged);
+        check(
+            &case,
+            "train",
+            &compare(&case, &t.model, t.solution.objective),
+        );
     }
 }
 
@@ -190,7 +195,7 @@ fn reused_kernel_and_warm_start_agree_with_libsvm() {
         let cold = solve(&k, &labels, &p, None).unwrap();
         let warm = solve(&k, &labels, &p, Some(&other.alpha)).unwrap();
         let model = SvmModel::from_solution(&pts, &labels, &cold, p.gamma);
-        check(&case, "solve", &compare(&case, &model));
+        check(&case, "solve", &compare(&case, &model, cold.objective));
         // A warm start stops anywhere the same KKT tolerance allows, which
         // can keep or drop a few more near-zero alphas than a cold start
         // (task_g2: 196 SVs warm, 201 for LIBSVM, 199 at eps = 1e-5). So
@@ -206,7 +211,12 @@ fn reused_kernel_and_warm_start_agree_with_libsvm() {
             tight.n_sv
         );
         let model = SvmModel::from_solution(&pts, &labels, &warm, p.gamma);
-        check_with(&case, "warm", &compare(&case, &model), f64::INFINITY);
+        check_with(
+            &case,
+            "warm",
+            &compare(&case, &model, warm.objective),
+            f64::INFINITY,
+        );
     }
 }
 
@@ -228,80 +238,4 @@ fn libsvm_models_read_back_with_the_right_sign() {
             );
         }
     }
-}
-
-#[test]
-fn cli_train_and_predict_round_trip() {
-    let dir = tempfile::tempdir().unwrap();
-    for case in cases() {
-        let model_path = dir.path().join(format!("{}.model", case.name));
-        let out = dir.path().join(format!("{}.out", case.name));
-        let data = fixtures().join(format!("{}.train", case.data));
-        svm_train(&SvmTrainArgs {
-            c: case.c,
-            gamma: case.gamma,
-            eps: case.eps,
-            max_iter: None,
-            cache_mb: 100.0,
-            data: data.clone(),
-            model: model_path.clone(),
-        })
-        .unwrap();
-        let test = fixtures().join(format!("{}.test", case.data));
-        svm_predict(&SvmPredictArgs {
-            data: test.clone(),
-            model: model_path.clone(),
-            out: out.clone(),
-        })
-        .unwrap();
-        // The written model predicts what the in-memory one does.
-        let (pts, labels) = read_training_data(&data).unwrap();
-        let model = train(&pts, &labels, &params(&case)).unwrap();
-        let (test_pts, _) = read_data(&test, 4).unwrap();
-        let (theirs, _) = libsvm_decisions(&case);
-        let text = std::fs::read_to_string(&out).unwrap();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), test_pts.len());
-        for ((line, x), t) in lines.iter().zip(test_pts.rows()).zip(&theirs) {
-            let (label, dec) = line.split_once(' ').unwrap();
-            let dec: f64 = dec.parse().unwrap();
-            assert!((dec - model.decision(x)).abs() <= 1e-12 * dec.abs().max(1.0));
-            assert_eq!(label, if dec > 0.0 { "1" } else { "-1" });
-            assert!((dec - t).abs() < 1e-2);
-        }
-    }
-}
-
-#[test]
-fn cli_errors_name_file_and_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("bad.libsvm");
-    std::fs::write(&data, "1 1:0.5 2:0.1\n-1 1:0.2 2:x\n").unwrap();
-    let err = svm_train(&SvmTrainArgs {
-        c: 10.0,
-        gamma: 1.0,
-        eps: 1e-3,
-        max_iter: None,
-        cache_mb: 100.0,
-        data: data.clone(),
-        model: dir.path().join("m"),
-    })
-    .unwrap_err()
-    .to_string();
-    assert!(err.contains("bad.libsvm:2:"), "{err}");
-    assert!(err.contains("feature 2"), "{err}");
-    assert!(!dir.path().join("m").exists());
-    std::fs::write(&data, "1 1:0.5\n0 1:0.2\n").unwrap();
-    let err = svm_train(&SvmTrainArgs {
-        c: 10.0,
-        gamma: 1.0,
-        eps: 1e-3,
-        max_iter: None,
-        cache_mb: 100.0,
-        data,
-        model: dir.path().join("m"),
-    })
-    .unwrap_err()
-    .to_string();
-    assert!(err.contains(":2: label: 0 is not +1 or -1"), "{err}");
 }

@@ -18,18 +18,44 @@
 //! positive for the *first* label of the `label` line; reading maps that to
 //! this crate's convention (positive = +1), whatever the order. A constant
 //! (one-class) model is written as two classes with no support vectors and
-//! `rho = −bias`; LIBSVM's one-class files (`nr_class 1`) are read too. The
-//! format does not store the iteration count, the objective or the stop
-//! reason: a model read back has 0 iterations, objective 0, and stop reason
-//! `Converged` (or `SingleClass` without SVs).
+//! `rho = −bias`; LIBSVM's one-class files (`nr_class 1`) are read too.
 //!
 //! Every error names the file, the 1-based line and the field.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use super::params::SvmError;
-use super::{Points, StopReason, SvmModel};
+use super::{Points, SvmError, SvmModel};
+
+/// A LIBSVM data or model file that cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FormatError {
+    /// A malformed line.
+    #[error("{file}:{line}: {field}: {message}")]
+    Parse {
+        /// The file (or source name) being read.
+        file: String,
+        /// 1-based line number.
+        line: usize,
+        /// Which field of the line (e.g. `"feature 3"`, `"label"`, `"rho"`).
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The points read are not a valid point set.
+    #[error(transparent)]
+    Points(#[from] SvmError),
+}
 
 /// Largest feature index accepted (keeps a malformed file from asking for a
 /// huge dense matrix).
@@ -72,8 +98,8 @@ fn parse_err(
     line: usize,
     field: impl Into<String>,
     message: impl Into<String>,
-) -> SvmError {
-    SvmError::Parse {
+) -> FormatError {
+    FormatError::Parse {
         file: file.to_owned(),
         line,
         field: field.into(),
@@ -82,7 +108,7 @@ fn parse_err(
 }
 
 /// Parse LIBSVM data text. `file` names the source in errors.
-pub fn parse_data(text: &str, file: &str) -> Result<SparseData, SvmError> {
+pub fn parse_data(text: &str, file: &str) -> Result<SparseData, FormatError> {
     let mut data = SparseData::default();
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
@@ -156,7 +182,7 @@ pub fn parse_data(text: &str, file: &str) -> Result<SparseData, SvmError> {
 
 impl SparseData {
     /// Dense points of dimension `max(max_index, min_dim, 1)`.
-    pub fn to_points(&self, min_dim: usize, file: &str) -> Result<Points, SvmError> {
+    pub fn to_points(&self, min_dim: usize, file: &str) -> Result<Points, FormatError> {
         let dim = self.max_index.max(min_dim).max(1);
         let total = self.rows.len().saturating_mul(dim);
         if total > MAX_DENSE {
@@ -176,11 +202,11 @@ impl SparseData {
                 flat[r * dim + i - 1] = v;
             }
         }
-        Points::new(dim, flat)
+        Ok(Points::new(dim, flat)?)
     }
 
     /// The labels as ±1, or an error naming the line of the first other one.
-    pub fn labels_pm1(&self, file: &str) -> Result<Vec<i8>, SvmError> {
+    pub fn labels_pm1(&self, file: &str) -> Result<Vec<i8>, FormatError> {
         self.rows
             .iter()
             .map(|r| {
@@ -201,15 +227,15 @@ impl SparseData {
     }
 }
 
-fn read_text(path: &Path) -> Result<String, SvmError> {
-    std::fs::read_to_string(path).map_err(|source| SvmError::Io {
+fn read_text(path: &Path) -> Result<String, FormatError> {
+    std::fs::read_to_string(path).map_err(|source| FormatError::Io {
         path: path.to_owned(),
         source,
     })
 }
 
 /// Read a training file: points and ±1 labels.
-pub fn read_training_data(path: &Path) -> Result<(Points, Vec<i8>), SvmError> {
+pub fn read_training_data(path: &Path) -> Result<(Points, Vec<i8>), FormatError> {
     let name = path.display().to_string();
     let data = parse_data(&read_text(path)?, &name)?;
     let labels = data.labels_pm1(&name)?;
@@ -218,7 +244,7 @@ pub fn read_training_data(path: &Path) -> Result<(Points, Vec<i8>), SvmError> {
 
 /// Read a data file for prediction: points (of dimension at least `min_dim`)
 /// and the labels as written.
-pub fn read_data(path: &Path, min_dim: usize) -> Result<(Points, Vec<f64>), SvmError> {
+pub fn read_data(path: &Path, min_dim: usize) -> Result<(Points, Vec<f64>), FormatError> {
     let name = path.display().to_string();
     let data = parse_data(&read_text(path)?, &name)?;
     let labels = data.rows.iter().map(|r| r.label).collect();
@@ -252,8 +278,8 @@ pub fn format_data(points: &Points, labels: &[f64]) -> String {
 /// Write `contents` to `path` atomically with the trainer's
 /// [`crate::io::write_atomic`] (temporary file in the same directory, synced,
 /// then renamed).
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), SvmError> {
-    crate::io::write_atomic(path, contents).map_err(|e| SvmError::Io {
+fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FormatError> {
+    crate::io::write_atomic(path, contents).map_err(|e| FormatError::Io {
         path: e.path,
         source: e.source,
     })
@@ -292,19 +318,35 @@ pub fn format_model(model: &SvmModel) -> String {
     s
 }
 
+/// `svm-predict`'s output: one line `label decision_value` per decision
+/// value, the label `1` if it is > 0, else `-1`.
+pub fn format_predictions(decisions: &[f64]) -> String {
+    let mut out = String::with_capacity(decisions.len() * 24);
+    for &d in decisions {
+        let label: i8 = if d > 0.0 { 1 } else { -1 };
+        let _ = writeln!(out, "{label} {}", fmt_f64(d));
+    }
+    out
+}
+
+/// Writes [`format_predictions`] to `path` atomically.
+pub fn write_predictions(path: &Path, decisions: &[f64]) -> Result<(), FormatError> {
+    write_atomic(path, format_predictions(decisions).as_bytes())
+}
+
 /// Write a model file atomically.
-pub fn write_model(path: &Path, model: &SvmModel) -> Result<(), SvmError> {
+pub fn write_model(path: &Path, model: &SvmModel) -> Result<(), FormatError> {
     write_atomic(path, format_model(model).as_bytes())
 }
 
 /// Read a model file (ours or LIBSVM's, C-SVC with the RBF kernel, labels
 /// ±1).
-pub fn read_model(path: &Path) -> Result<SvmModel, SvmError> {
+pub fn read_model(path: &Path) -> Result<SvmModel, FormatError> {
     parse_model(&read_text(path)?, &path.display().to_string())
 }
 
 /// Parse model text; `file` names the source in errors.
-pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, SvmError> {
+pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, FormatError> {
     let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l));
     let mut gamma = None;
     let mut nr_class = None;
@@ -318,13 +360,13 @@ pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, SvmError> {
         let mut tok = raw.split_whitespace();
         let Some(key) = tok.next() else { continue };
         let rest: Vec<&str> = tok.collect();
-        let one = |name: &str| -> Result<&str, SvmError> {
+        let one = |name: &str| -> Result<&str, FormatError> {
             match rest.as_slice() {
                 [v] => Ok(*v),
                 _ => Err(parse_err(file, line, name, "expected exactly one value")),
             }
         };
-        let num = |name: &str, v: &str| -> Result<f64, SvmError> {
+        let num = |name: &str, v: &str| -> Result<f64, FormatError> {
             v.parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
@@ -337,7 +379,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, SvmError> {
                     )
                 })
         };
-        let int = |name: &str, v: &str| -> Result<i64, SvmError> {
+        let int = |name: &str, v: &str| -> Result<i64, FormatError> {
             v.parse::<i64>().map_err(|_| {
                 parse_err(file, line, name, format!("`{}` is not an integer", clip(v)))
             })
@@ -456,7 +498,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, SvmError> {
             continue;
         }
         let row = parse_data(raw, file).map_err(|e| match e {
-            SvmError::Parse { field, message, .. } => parse_err(
+            FormatError::Parse { field, message, .. } => parse_err(
                 file,
                 line,
                 if field == "label" {
@@ -498,20 +540,12 @@ pub fn parse_model(text: &str, file: &str) -> Result<SvmModel, SvmError> {
             support_vectors[k * dim + i - 1] = v;
         }
     }
-    let stop = if coef.is_empty() {
-        StopReason::SingleClass
-    } else {
-        StopReason::Converged
-    };
     Ok(SvmModel {
         dim,
         gamma,
         support_vectors,
         coef,
         bias: -sign * rho,
-        iterations: 0,
-        objective: 0.0,
-        stop,
     })
 }
 
@@ -522,7 +556,7 @@ mod tests {
 
     fn parse_error(text: &str) -> (usize, String, String) {
         match parse_data(text, "t.libsvm") {
-            Err(SvmError::Parse {
+            Err(FormatError::Parse {
                 file,
                 line,
                 field,
@@ -575,7 +609,7 @@ mod tests {
         assert!(msg.contains("not finite"));
         let d = parse_data("1 1:1\n2 1:1\n", "f").unwrap();
         match d.labels_pm1("f") {
-            Err(e @ SvmError::Parse { line: 2, .. }) => {
+            Err(e @ FormatError::Parse { line: 2, .. }) => {
                 assert_eq!(e.to_string(), "f:2: label: 2 is not +1 or -1");
             }
             other => panic!("{other:?}"),
@@ -590,9 +624,6 @@ mod tests {
             support_vectors: vec![0.1, 0.0, -3.25, 1e-9, 2.0, 0.0],
             coef: vec![-0.3333333333333333, 10.0],
             bias: 0.123456789012345,
-            iterations: 0,
-            objective: 0.0,
-            stop: StopReason::Converged,
         };
         let back = parse_model(&format_model(&m), "m").unwrap();
         // Written with class +1 first, so the SVs are reordered.
@@ -633,7 +664,7 @@ mod tests {
             "gamma 1\nnr_class 2\ntotal_sv 1\nrho 0\nlabel 1 -1\nSV\n1 1:1 1:2\n",
         ] {
             assert!(
-                matches!(parse_model(bad, "m"), Err(SvmError::Parse { .. })),
+                matches!(parse_model(bad, "m"), Err(FormatError::Parse { .. })),
                 "{bad}"
             );
         }

@@ -1,11 +1,10 @@
-//! Solver parameters, their validated form, the error type and the stop
-//! reason.
+//! Solver parameters and their validated form.
 //!
 //! Parameters are checked once, up front, into [`ValidatedParams`]; the solver
 //! only ever sees the checked type, so it never has to guard against a
 //! non-positive `C` or a NaN tolerance in its loops.
 
-use std::path::PathBuf;
+use super::error::SvmError;
 
 /// `gamma` for the spec's value-estimation kernel width σ = 0.3:
 /// `1 / (2 σ²)` ≈ 5.5556.
@@ -13,150 +12,6 @@ pub const DEFAULT_GAMMA: f64 = 1.0 / (2.0 * 0.3 * 0.3);
 
 /// LIBSVM's default kernel cache size in MB (`svm-train -m`).
 pub const DEFAULT_CACHE_MB: f64 = 100.0;
-
-/// Everything that can go wrong in this module. No function of the module
-/// panics on bad input; it returns one of these.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SvmError {
-    /// The training set has no points.
-    #[error("the training set is empty")]
-    EmptyTrainingSet,
-    /// `C` must be positive and finite.
-    #[error("C must be positive and finite, got {0}")]
-    InvalidC(f64),
-    /// `gamma` must be positive and finite.
-    #[error("gamma must be positive and finite, got {0}")]
-    InvalidGamma(f64),
-    /// The stopping tolerance must be positive and finite.
-    #[error("the stopping tolerance eps must be positive and finite, got {0}")]
-    InvalidEps(f64),
-    /// The kernel cache size must be positive and finite (in MB).
-    #[error("the kernel cache size must be positive and finite (MB), got {0}")]
-    InvalidCacheSize(f64),
-    /// An explicit iteration cap must be at least 1.
-    #[error("max_iter must be at least 1 when given, got 0")]
-    InvalidMaxIter,
-    /// Points must have at least one coordinate.
-    #[error("points must have dimension at least 1, got 0")]
-    ZeroDimension,
-    /// A flat coordinate buffer whose length is not a multiple of the dimension.
-    #[error("{len} coordinates do not split into points of dimension {dim}")]
-    RaggedData {
-        /// Length of the buffer.
-        len: usize,
-        /// The dimension asked for.
-        dim: usize,
-    },
-    /// A point of the wrong dimension.
-    #[error("point {index} has dimension {found}, expected {expected}")]
-    DimensionMismatch {
-        /// Index of the offending point (within the rows or points passed).
-        index: usize,
-        /// The dimension of the other points.
-        expected: usize,
-        /// Its dimension.
-        found: usize,
-    },
-    /// A coordinate that is NaN or infinite.
-    #[error("point {index}, coordinate {coord}, is not finite ({value})")]
-    NonFinitePoint {
-        /// Index of the point.
-        index: usize,
-        /// Index of the coordinate within the point.
-        coord: usize,
-        /// The value found.
-        value: f64,
-    },
-    /// A label other than +1 or -1.
-    #[error("label {index} is {value}; labels must be +1 or -1")]
-    InvalidLabel {
-        /// Index of the label.
-        index: usize,
-        /// The value found.
-        value: i8,
-    },
-    /// Two inputs that must have one entry per point do not.
-    #[error("{what} has {found} entries but there are {expected} points")]
-    LengthMismatch {
-        /// Which input (`"labels"`, `"warm start"`, ...).
-        what: &'static str,
-        /// The number of points.
-        expected: usize,
-        /// The number of entries given.
-        found: usize,
-    },
-    /// [`solve`](super::solve) was given parameters whose gamma differs from the
-    /// one the kernel matrix was built with.
-    #[error(
-        "the kernel matrix was built with gamma = {kernel}, but the parameters say gamma = {params}"
-    )]
-    GammaMismatch {
-        /// The kernel matrix's gamma.
-        kernel: f64,
-        /// The parameters' gamma.
-        params: f64,
-    },
-    /// A subset index that is out of range or repeated.
-    #[error("subset index {index} is out of range or repeated (the kernel has {len} points)")]
-    InvalidSubset {
-        /// The offending index.
-        index: usize,
-        /// Number of points in the kernel matrix.
-        len: usize,
-    },
-    /// The `n × n` kernel matrix cannot be allocated.
-    #[error("a kernel matrix for {n} points does not fit in memory")]
-    KernelTooLarge {
-        /// Number of points.
-        n: usize,
-    },
-    /// A malformed line in a LIBSVM data or model file.
-    #[error("{file}:{line}: {field}: {message}")]
-    Parse {
-        /// The file (or source name) being read.
-        file: String,
-        /// 1-based line number.
-        line: usize,
-        /// Which field of the line (e.g. `"field 3"`, `"label"`, `"rho"`).
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
-    /// Reading or writing a file failed.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
-}
-
-/// Why the solver stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StopReason {
-    /// The maximal KKT violation fell below `eps`.
-    Converged,
-    /// The iteration cap was reached first; the solution is feasible but not
-    /// optimal to `eps`.
-    MaxIterations,
-    /// Only one class was present: the model is the constant ±1 and no
-    /// optimisation was run.
-    SingleClass,
-}
-
-impl StopReason {
-    /// A short lowercase name (`converged`, `max_iterations`, `single_class`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StopReason::Converged => "converged",
-            StopReason::MaxIterations => "max_iterations",
-            StopReason::SingleClass => "single_class",
-        }
-    }
-}
 
 /// Raw, unchecked solver parameters. Turn them into [`ValidatedParams`] with
 /// [`SvmParams::validate`]; every training entry point does that first.

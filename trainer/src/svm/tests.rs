@@ -1,6 +1,8 @@
 //! Unit tests of the public API: validation, one-class sets, warm starts,
 //! providers agreeing with each other, decision helpers.
 
+use super::row_cache::CachedRbf;
+use super::train::run;
 use super::*;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
@@ -193,11 +195,12 @@ fn one_class_gives_the_constant_model() {
     let (pts, _) = blobs(20, 3);
     for label in [1i8, -1] {
         let labels = vec![label; pts.len()];
-        let m = train(&pts, &labels, &SvmParams::default()).unwrap();
+        let t = train(&pts, &labels, &SvmParams::default()).unwrap();
+        assert_eq!(t.solution.stop, StopReason::SingleClass);
+        let m = t.model;
         assert!(m.is_constant());
         assert_eq!(m.n_sv(), 0);
         assert_eq!(m.bias, f64::from(label));
-        assert_eq!(m.stop, StopReason::SingleClass);
         assert_eq!(m.decision(pts.row(3)), f64::from(label));
         let k = KernelMatrix::rbf(&pts, DEFAULT_GAMMA).unwrap();
         let s = solve(&k, &labels, &SvmParams::default(), None).unwrap();
@@ -305,9 +308,9 @@ fn iteration_cap_is_reported() {
         max_iter: Some(5),
         ..SvmParams::default()
     };
-    let m = train(&pts, &labels, &p).unwrap();
-    assert_eq!(m.stop, StopReason::MaxIterations);
-    assert_eq!(m.iterations, 5);
+    let t = train(&pts, &labels, &p).unwrap();
+    assert_eq!(t.solution.stop, StopReason::MaxIterations);
+    assert_eq!(t.solution.iterations, 5);
 }
 
 #[test]
@@ -324,7 +327,7 @@ fn providers_give_the_same_solution() {
     }
     .validate()
     .unwrap();
-    let mut cached = kernel::CachedRbf::new(&pts, p.gamma, v.cache_mb());
+    let mut cached = CachedRbf::new(&pts, p.gamma, v.cache_mb());
     let c = run(&mut cached, &labels, &v, None, None);
     assert_eq!(c, full);
     // The identity subset is the same problem too.
@@ -376,7 +379,8 @@ fn model_decisions_agree_with_training_decisions() {
         assert_eq!(model.predict(x), if f[i] > 0.0 { 1 } else { -1 });
     }
     // train() gives the same model as solve + from_solution.
-    assert_eq!(train(&pts, &labels, &p).unwrap(), model);
+    let t = train(&pts, &labels, &p).unwrap();
+    assert_eq!((&t.model, &t.solution), (&model, &sol));
     // Sparse semantics: a shorter point is padded with zeros.
     let x = [0.1, -0.2, 0.0, 0.0];
     assert!((model.decision(&x[..2]) - model.decision(&x)).abs() < 1e-12);
@@ -401,7 +405,7 @@ fn training_accuracy_is_high_on_separable_data() {
         })
         .collect();
     let pts = Points::from_rows(&rows).unwrap();
-    let m = train(&pts, &labels, &SvmParams::default()).unwrap();
+    let m = train(&pts, &labels, &SvmParams::default()).unwrap().model;
     let correct = pts
         .rows()
         .zip(&labels)

@@ -1,0 +1,131 @@
+//! `trainer experiment`: the paper's Fig. 5 protocol for the chosen
+//! methods, its files written into `--out-dir`, a table of the headline
+//! figures printed; `--replot` only redraws the figures.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use indicatif::ProgressBar;
+use svrl_trainer::experiment::{
+    self, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, Method, MethodResult, Progress,
+};
+
+use crate::flags::{choice, defaults, help, resolve};
+use crate::progress;
+
+/// `trainer experiment`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExperimentArgs {
+    /// Runs per method; run r learns from scratch with seed `seed + r`.
+    #[arg(long, default_value_t = DEFAULT_RUNS)]
+    pub runs: u32,
+    #[arg(long, help = help("Trials per run (`trials` of the config)", defaults().trials))]
+    pub trials: Option<u32>,
+    #[arg(long, help = help("Seed of the first run (`seed` of the config)", defaults().seed))]
+    pub seed: Option<u64>,
+    /// Method to run; repeat for several (they share one figure).
+    #[arg(long = "method", value_parser = choice::<Method>(), default_values_t = [Method::Svm])]
+    pub methods: Vec<Method>,
+    /// Learning and world parameters (TOML, as for `trainer learn`);
+    /// SPEC defaults otherwise.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Directory for curve.csv, summary.json, runs.csv, curve.svg,
+    /// curve.png and models/ (created if missing).
+    #[arg(long)]
+    pub out_dir: PathBuf,
+    /// Fresh start states of the greedy evaluation of each final policy.
+    #[arg(long, default_value_t = DEFAULT_GREEDY_EPISODES)]
+    pub greedy_episodes: u32,
+    /// Worker threads [default: one per core]; results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Run nothing: redraw curve.svg and curve.png from the curve.csv (and
+    /// summary.json) already in --out-dir.
+    #[arg(long)]
+    pub replot: bool,
+}
+
+/// The experiment's progress on a bar: the method as its message, one
+/// step per trial.
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn method(&self, method: Method) {
+        self.0.set_message(method.name());
+    }
+    fn trial(&self) {
+        self.0.inc(1);
+    }
+}
+
+/// Runs `trainer experiment`.
+pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
+    if args.replot {
+        for f in experiment::replot(&args.out_dir)? {
+            println!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
+    let params = resolve(args.config.as_deref(), |p| {
+        if let Some(t) = args.trials {
+            p.trials = t;
+        }
+        if let Some(s) = args.seed {
+            p.seed = s;
+        }
+    })?;
+    let config = ExperimentConfig::new(
+        params,
+        args.runs,
+        &args.methods,
+        args.greedy_episodes,
+        args.threads,
+    )?;
+    let total =
+        u64::from(config.runs) * u64::from(config.params.trials) * config.methods.len() as u64;
+    let bar = Bar(progress::experiment(total, args.quiet));
+    let out = experiment::run(&config, &args.out_dir, &bar)?;
+    bar.0.finish_and_clear();
+    print!("{}", summary_table(&out.methods));
+    for f in &out.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// A plain-text table of the headline numbers.
+fn summary_table(methods: &[MethodResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>10}",
+        "method", "plateau", "converged", "SVs", "greedy succ.", "greedy steps", "wall s"
+    );
+    for m in methods {
+        let m = &m.summary;
+        let conv = m
+            .convergence_trial
+            .map_or("never".into(), |t| t.to_string());
+        let svs = match (m.support_vectors_mean, m.support_vectors_std) {
+            (Some(mean), Some(sd)) => format!("{mean:.0} ± {sd:.0}"),
+            (Some(mean), None) => format!("{mean:.0}"),
+            _ => "-".into(),
+        };
+        let _ = writeln!(
+            s,
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>10.1}",
+            m.method.name(),
+            m.plateau_steps,
+            conv,
+            svs,
+            100.0 * m.greedy_success_rate,
+            m.greedy_mean_steps,
+            m.wall_time_s
+        );
+    }
+    s
+}

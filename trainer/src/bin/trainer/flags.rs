@@ -1,0 +1,191 @@
+//! The learning-parameter flags shared by `learn`, `fit` and `experiment`,
+//! and their resolution: the defaults of [`LearnParams::default`] (the
+//! SPEC), then the `--config` TOML file, then the flags, validated once
+//! into [`ValidParams`].
+//!
+//! Every flag is optional (`None` leaves the value of the config file or
+//! the default), so the defaults have one source, [`LearnParams`]; the
+//! help text shows them from there ([`help`]).
+
+use std::fmt::Display;
+use std::path::Path;
+
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use svrl_trainer::experiment::Method;
+use svrl_trainer::method::{HeadingChoice, LearnParams, ParamError, ValidParams};
+
+/// The parameters' defaults (the SPEC), the one source of every default
+/// shown in the help.
+pub fn defaults() -> LearnParams {
+    LearnParams::default()
+}
+
+/// A help line `text [default: value]`.
+pub fn help(text: &str, default: impl Display) -> String {
+    format!("{text} [default: {default}]")
+}
+
+/// Defaults ← the TOML file `config` (if any) ← `apply` (the flags),
+/// validated.
+pub fn resolve(
+    config: Option<&Path>,
+    apply: impl FnOnce(&mut LearnParams),
+) -> Result<ValidParams, ParamError> {
+    let mut p = match config {
+        Some(path) => LearnParams::from_toml_file(path)?,
+        None => defaults(),
+    };
+    apply(&mut p);
+    p.validate()
+}
+
+/// Sets each field of `$params` whose flag in `$flags` was given.
+macro_rules! set_given {
+    ($flags:expr, $params:expr, $($field:ident),* $(,)?) => {
+        $( if let Some(v) = $flags.$field { $params.$field = v; } )*
+    };
+}
+
+/// The parameters of the paper's method: what `learn` and `fit` both use.
+#[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Parameters of the method")]
+pub struct MethodFlags {
+    #[arg(long, allow_negative_numbers = true, value_name = "L",
+          help = help("Transitions collected back from the goal, L", defaults().l))]
+    pub l: Option<usize>,
+    #[arg(long, allow_negative_numbers = true, value_name = "M",
+          help = help("Value-estimation stages m", defaults().m))]
+    pub m: Option<usize>,
+    #[arg(long, allow_negative_numbers = true, value_name = "D_TH",
+          help = help("Duplicate threshold d_th", defaults().d_th))]
+    pub d_th: Option<f64>,
+    #[arg(long, allow_negative_numbers = true, value_name = "SIGMA",
+          help = help("Kernel width of value estimation σ_v", defaults().sigma_value))]
+    pub sigma_value: Option<f64>,
+    #[arg(long, allow_negative_numbers = true, value_name = "SIGMA",
+          help = help("Kernel width of generalization σ_g", defaults().sigma_gen))]
+    pub sigma_gen: Option<f64>,
+    #[arg(long, allow_negative_numbers = true, value_name = "C",
+          help = help("SVM cost C", defaults().c))]
+    pub c: Option<f64>,
+    #[arg(long, allow_negative_numbers = true, value_name = "EPS",
+          help = help("SMO stopping tolerance", defaults().svm_eps))]
+    pub svm_eps: Option<f64>,
+}
+
+impl MethodFlags {
+    /// Sets the given flags in `p`.
+    pub fn apply(&self, p: &mut LearnParams) {
+        set_given!(self, p, l, m, d_th, sigma_value, sigma_gen, c, svm_eps);
+    }
+}
+
+/// The parameters of a learning run in the world: what `learn` uses
+/// besides the method's.
+#[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Parameters of the run")]
+pub struct RunFlags {
+    #[arg(long, allow_negative_numbers = true,
+          help = help("Trials of learning", defaults().trials))]
+    pub trials: Option<u32>,
+    #[arg(long, allow_negative_numbers = true,
+          help = help("Seed of the run", defaults().seed))]
+    pub seed: Option<u64>,
+    #[arg(long, allow_negative_numbers = true,
+          help = help("Exploration probability ε", defaults().epsilon))]
+    pub epsilon: Option<f32>,
+    #[arg(long, allow_negative_numbers = true,
+          help = help("Advance/retreat length", defaults().step))]
+    pub step: Option<f32>,
+    #[arg(long, allow_negative_numbers = true,
+          help = help("Trial cap in steps", defaults().trial_cap))]
+    pub trial_cap: Option<u32>,
+    #[arg(long, value_parser = choice::<HeadingChoice>(),
+          help = help("Start heading", defaults().start_heading))]
+    pub start_heading: Option<HeadingChoice>,
+}
+
+impl RunFlags {
+    /// Sets the given flags in `p`.
+    pub fn apply(&self, p: &mut LearnParams) {
+        set_given!(
+            self,
+            p,
+            trials,
+            seed,
+            epsilon,
+            step,
+            trial_cap,
+            start_heading
+        );
+    }
+}
+
+/// A library enum offered as a flag value: its names and their help come
+/// from the library.
+pub trait Choice: Copy + Send + Sync + 'static {
+    /// Every value, in the order the help lists them.
+    fn all() -> &'static [Self];
+    /// The name on the command line.
+    fn name(self) -> &'static str;
+    /// Its line in the help.
+    fn description(self) -> &'static str;
+}
+
+impl Choice for HeadingChoice {
+    fn all() -> &'static [Self] {
+        &HeadingChoice::ALL
+    }
+    fn name(self) -> &'static str {
+        HeadingChoice::name(self)
+    }
+    fn description(self) -> &'static str {
+        HeadingChoice::description(self)
+    }
+}
+
+impl Choice for Method {
+    fn all() -> &'static [Self] {
+        &Method::ALL
+    }
+    fn name(self) -> &'static str {
+        Method::name(self)
+    }
+    fn description(self) -> &'static str {
+        Method::description(self)
+    }
+}
+
+/// The value parser of a [`Choice`]: one of its names, listed in the help.
+pub fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
+    let names = T::all()
+        .iter()
+        .map(|&c| PossibleValue::new(c.name()).help(c.description()));
+    PossibleValuesParser::new(names).try_map(|name: String| {
+        T::all()
+            .iter()
+            .copied()
+            .find(|c| c.name() == name)
+            .ok_or("not one of the possible values")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_override_the_config_and_the_config_the_defaults() {
+        let dir = tempfile::tempdir().unwrap();
+        let config = dir.path().join("learn.toml");
+        std::fs::write(&config, "m = 5\nepsilon = 0.1\n").unwrap();
+        let flags = MethodFlags {
+            m: Some(7),
+            ..MethodFlags::default()
+        };
+        let p = resolve(Some(&config), |p| flags.apply(p)).unwrap();
+        assert_eq!((p.m, p.epsilon, p.l), (7, 0.1, defaults().l));
+        let e = resolve(None, |p| p.m = 0).unwrap_err().to_string();
+        assert!(e.contains("`m`"), "{e}");
+    }
+}

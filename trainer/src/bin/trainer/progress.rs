@@ -1,0 +1,34 @@
+//! Progress bars on stderr (indicatif), hidden when asked.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// A bar over `trials` trials of one learning run.
+pub fn trials(trials: u32, hidden: bool) -> ProgressBar {
+    if hidden {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(u64::from(trials));
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] trial {pos}/{len} {msg}")
+    {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb
+}
+
+/// A bar over the `total` trials of an experiment, its message the method
+/// that runs.
+pub fn experiment(total: u64, hidden: bool) -> ProgressBar {
+    let pb = if hidden {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+    };
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{msg:>12} [{elapsed_precise}] {wide_bar} {pos}/{len} trials (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb
+}

@@ -1,0 +1,209 @@
+//! Greedy evaluation of a final policy (SPEC §4): run it with deterministic
+//! action selection on fresh start states and report success rate and mean
+//! steps.
+//!
+//! [`greedy_eval`] evaluates a model file exactly as a deployed controller
+//! runs it: the bytes are loaded with [`Model::from_bytes`] and driven by
+//! svrl-core's [`replay`] protocol with [`Policy::Greedy`], so the result is
+//! the one `firmware-sim` and the firmware report for the same model, seed
+//! and episode count. [`eval_policy`] runs the same protocol for any other
+//! policy (the baselines' greedy policies).
+//!
+//! Protocol: one [`SvrlRng::seed_from_u64`]`(seed)` for the whole
+//! evaluation; `episodes` consecutive episodes, each starting at a fresh
+//! start state drawn from it (the world also draws from it when the robot
+//! leaves the arena), each capped at the world's `trial_cap` steps; a capped
+//! episode is a failure and counts with the cap's steps in the mean.
+
+use rand::SeedableRng;
+use svrl_core::control::{ActionHash, NoClock, ReplayReport, replay};
+use svrl_core::world::{ConfigError, NavConfig, NavWorld, World, WorldError};
+use svrl_core::{ControlError, Model, ModelError, Policy, SvrlRng};
+
+use crate::task::Obs;
+
+/// Outcome of a greedy evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct EvalReport {
+    /// Episodes run.
+    pub episodes: u32,
+    /// Episodes that reached the goal.
+    pub successes: u32,
+    /// `successes / episodes` (0 for no episode).
+    pub success_rate: f64,
+    /// Mean steps per episode, failures counted with the cap (0 for no episode).
+    pub mean_steps: f64,
+    /// Mean steps over the successful episodes only (`None` if none succeeded).
+    pub mean_steps_success: Option<f64>,
+    /// Longest episode in steps.
+    pub max_steps: u32,
+    /// FNV-1a hash of every action taken ([`ActionHash`]), the number
+    /// `firmware-sim` and the firmware print for the same model and seed.
+    pub action_hash: u64,
+}
+
+impl EvalReport {
+    /// A report from the replay totals and the steps of the successful episodes.
+    fn new(r: &ReplayReport, success_steps: u64) -> Self {
+        let ratio = |a: f64, b: u32| if b == 0 { 0.0 } else { a / f64::from(b) };
+        Self {
+            episodes: r.episodes,
+            successes: r.successes,
+            success_rate: ratio(f64::from(r.successes), r.episodes),
+            mean_steps: ratio(r.total_steps as f64, r.episodes),
+            mean_steps_success: (r.successes > 0)
+                .then(|| success_steps as f64 / f64::from(r.successes)),
+            max_steps: r.max_steps,
+            action_hash: r.action_hash,
+        }
+    }
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// The model bytes are not a valid model file.
+    #[error("invalid model: {0}")]
+    Model(#[from] ModelError),
+    /// The world's parameters are invalid.
+    #[error("invalid world parameters: {0}")]
+    World(#[from] ConfigError),
+    /// The control loop failed (e.g. the model does not fit the world).
+    #[error("control loop failed: {0}")]
+    Control(#[from] ControlError),
+    /// The world rejected an action.
+    #[error("world step failed: {0}")]
+    Step(#[from] WorldError),
+}
+
+/// Runs the model in `model_bytes` greedily for `episodes` episodes on
+/// [`NavWorld`] with `nav` (cap `nav.trial_cap`), drawing start states from
+/// `SvrlRng::seed_from_u64(seed)`.
+///
+/// ```no_run
+/// # use svrl_trainer::experiment::evaluate::{greedy_eval, EvalError};
+/// let bytes = std::fs::read("model.bin").unwrap();
+/// let report = greedy_eval(&bytes, svrl_core::NavConfig::default(), 100, 7)?;
+/// println!("{:.0} % in {:.1} steps", 100.0 * report.success_rate, report.mean_steps);
+/// # Ok::<(), EvalError>(())
+/// ```
+pub fn greedy_eval(
+    model_bytes: &[u8],
+    nav: NavConfig,
+    episodes: u32,
+    seed: u64,
+) -> Result<EvalReport, EvalError> {
+    let model = Model::from_bytes(model_bytes)?;
+    let mut world = NavWorld::new(nav)?;
+    let mut rng = SvrlRng::seed_from_u64(seed);
+    let mut success_steps = 0u64;
+    let report = replay(
+        &mut world,
+        Some(&model),
+        Policy::Greedy,
+        &mut rng,
+        &mut NoClock,
+        episodes,
+        nav.trial_cap,
+        |_, rec, _| {
+            if rec.outcome.goal {
+                success_steps += u64::from(rec.step);
+            }
+        },
+    )?;
+    Ok(EvalReport::new(&report, success_steps))
+}
+
+/// Runs `act` (observation and the evaluation's generator → action) under
+/// the same protocol as [`greedy_eval`]; a deterministic policy should not
+/// draw from the generator, so that start states match the model's
+/// evaluation with the same seed.
+pub fn eval_policy(
+    nav: NavConfig,
+    episodes: u32,
+    seed: u64,
+    mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
+) -> Result<EvalReport, EvalError> {
+    let mut world = NavWorld::new(nav)?;
+    let mut rng = SvrlRng::seed_from_u64(seed);
+    let mut hash = ActionHash::new();
+    let mut report = ReplayReport::start(&hash);
+    let mut success_steps = 0u64;
+    for _ in 0..episodes {
+        let mut s = world.reset(&mut rng);
+        let mut steps = 0u32;
+        let mut success = false;
+        while steps < nav.trial_cap {
+            let a = act(&s, &mut rng);
+            hash.push(a);
+            let out = world.step(a, &mut rng)?;
+            steps += 1;
+            s = out.observation;
+            if out.goal {
+                success = true;
+                break;
+            }
+        }
+        report.add_episode(steps, success);
+        if success {
+            success_steps += u64::from(steps);
+        }
+    }
+    report.action_hash = hash.value();
+    Ok(EvalReport::new(&report, success_steps))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_bytes_are_a_model_error() {
+        let e = greedy_eval(b"SVRL", NavConfig::default(), 1, 0).unwrap_err();
+        assert!(matches!(e, EvalError::Model(_)), "{e}");
+    }
+
+    #[test]
+    fn eval_policy_counts_failures_at_the_cap() {
+        let nav = NavConfig {
+            trial_cap: 20,
+            ..NavConfig::default()
+        };
+        // Always turning left never reaches the goal.
+        let r = eval_policy(nav, 5, 1, |_, _| 2).unwrap();
+        assert_eq!((r.episodes, r.successes, r.max_steps), (5, 0, 20));
+        assert_eq!(r.mean_steps, 20.0);
+        assert_eq!(r.success_rate, 0.0);
+        assert_eq!(r.mean_steps_success, None);
+    }
+
+    #[test]
+    fn eval_policy_hashes_like_replay_without_a_model() {
+        // With no model the control loop acts uniformly at random from the
+        // generator, exactly as `below(rng, 4)` does: both protocols must
+        // then agree action for action.
+        let nav = NavConfig {
+            trial_cap: 200,
+            ..NavConfig::default()
+        };
+        let mut world = NavWorld::new(nav).unwrap();
+        let mut rng = SvrlRng::seed_from_u64(9);
+        let r = replay(
+            &mut world,
+            None,
+            Policy::Greedy,
+            &mut rng,
+            &mut NoClock,
+            10,
+            nav.trial_cap,
+            |_, _, _| (),
+        )
+        .unwrap();
+        let mine =
+            eval_policy(nav, 10, 9, |_, rng| svrl_core::rng::below(rng, 4) as usize).unwrap();
+        assert_eq!(mine.action_hash, r.action_hash);
+        assert_eq!(mine.successes, r.successes);
+        assert_eq!(mine.max_steps, r.max_steps);
+    }
+}

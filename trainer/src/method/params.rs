@@ -1,0 +1,336 @@
+//! The learning parameters of SPEC §1–§3: defaults, TOML loading and
+//! validation into a checked type before any work starts.
+//!
+//! Raw values (from defaults, a `--config learn.toml` file and flags) live in
+//! [`LearnParams`]; [`LearnParams::validate`] turns them into
+//! [`ValidParams`], the only form the learning loop accepts.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use svrl_core::model::TrainParams;
+use svrl_core::world::{NavConfig, StartHeading};
+
+use crate::svm::SvmParams;
+
+/// How the start heading is drawn (SPEC §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HeadingChoice {
+    /// Uniform in (−π, π] (SPEC choice).
+    Random,
+    /// Always north (π/2).
+    North,
+}
+
+impl HeadingChoice {
+    /// Every choice, in the order the help lists them.
+    pub const ALL: [HeadingChoice; 2] = [Self::Random, Self::North];
+
+    /// The name in flags and config files (`random`, `north`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Random => "random",
+            Self::North => "north",
+        }
+    }
+
+    /// A one-line description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Random => "Uniform in (−π, π] (SPEC choice)",
+            Self::North => "Always north (π/2)",
+        }
+    }
+}
+
+impl std::fmt::Display for HeadingChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Every parameter of the method and the task. [`Default`] is the SPEC.
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearnParams {
+    /// Trials of learning (200).
+    pub trials: u32,
+    /// Seed of the run (1).
+    pub seed: u64,
+    /// Transitions collected back from the goal, L (300, paper).
+    pub l: usize,
+    /// Value stages m (30, paper).
+    pub m: usize,
+    /// Duplicate threshold d_th (0.2, paper).
+    pub d_th: f64,
+    /// Exploration probability ε (0.3, paper).
+    pub epsilon: f32,
+    /// Kernel width of value estimation σ_v (0.3, paper).
+    pub sigma_value: f64,
+    /// Kernel width of generalization σ_g (0.5, paper).
+    pub sigma_gen: f64,
+    /// SVM cost C (10, SPEC choice).
+    pub c: f64,
+    /// SMO stopping tolerance (1e-3, SPEC choice).
+    pub svm_eps: f64,
+    /// Advance/retreat length (0.1, SPEC choice).
+    pub step: f32,
+    /// Trial cap in steps (3000, SPEC choice).
+    pub trial_cap: u32,
+    /// Start heading (random, SPEC choice).
+    pub start_heading: HeadingChoice,
+}
+
+impl Default for LearnParams {
+    fn default() -> Self {
+        Self {
+            trials: 200,
+            seed: 1,
+            l: 300,
+            m: 30,
+            d_th: 0.2,
+            epsilon: 0.3,
+            sigma_value: 0.3,
+            sigma_gen: 0.5,
+            c: 10.0,
+            svm_eps: 1e-3,
+            step: 0.1,
+            trial_cap: 3000,
+            start_heading: HeadingChoice::Random,
+        }
+    }
+}
+
+/// A parameter that is out of range, or a config file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// A parameter is out of range.
+    #[error("parameter `{name}` = {value} is invalid: {rule}")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// Its value, as text.
+        value: String,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// The config file could not be read.
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The config file is not valid TOML for these parameters.
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// TOML's message (names line, column and key).
+        message: String,
+    },
+}
+
+/// Parameters that passed [`LearnParams::validate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidParams(LearnParams);
+
+impl std::ops::Deref for ValidParams {
+    type Target = LearnParams;
+    fn deref(&self) -> &LearnParams {
+        &self.0
+    }
+}
+
+fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamError {
+    ParamError::OutOfRange {
+        name,
+        value: value.to_string(),
+        rule,
+    }
+}
+
+impl LearnParams {
+    /// Reads parameters from a TOML file; keys not in the file keep their defaults.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ParamError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            ParamError::Parse { message, .. } => ParamError::Parse {
+                path: path.display().to_string(),
+                message,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses parameters from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ParamError> {
+        toml::from_str(text).map_err(|e| {
+            // One line: "line L, column C: message" (TOML's own Display
+            // draws a multi-line excerpt).
+            let at = e.span().map(|span| {
+                let before = text.get(..span.start).unwrap_or(text);
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!("line {line}, column {col}: ")
+            });
+            ParamError::Parse {
+                path: "<string>".into(),
+                message: format!("{}{}", at.unwrap_or_default(), e.message().trim_end()),
+            }
+        })
+    }
+
+    /// Checks every rule; the learning loop only takes [`ValidParams`].
+    pub fn validate(self) -> Result<ValidParams, ParamError> {
+        let pos_f64 = [
+            ("sigma_value", self.sigma_value),
+            ("sigma_gen", self.sigma_gen),
+            ("c", self.c),
+            ("svm_eps", self.svm_eps),
+        ];
+        for (name, v) in pos_f64 {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(bad(name, v, "must be a finite number > 0"));
+            }
+        }
+        if !self.d_th.is_finite() || self.d_th < 0.0 {
+            return Err(bad("d_th", self.d_th, "must be a finite number ≥ 0"));
+        }
+        if !(0.0..=1.0).contains(&self.epsilon) {
+            return Err(bad("epsilon", self.epsilon, "must be within [0, 1]"));
+        }
+        if !self.step.is_finite() || self.step <= 0.0 {
+            return Err(bad("step", self.step, "must be a finite number > 0"));
+        }
+        if self.l == 0 {
+            return Err(bad("l", self.l, "must be ≥ 1"));
+        }
+        if self.m == 0 {
+            return Err(bad("m", self.m, "must be ≥ 1"));
+        }
+        if self.trial_cap == 0 {
+            return Err(bad("trial_cap", self.trial_cap, "must be ≥ 1"));
+        }
+        if self.trials == 0 {
+            return Err(bad("trials", self.trials, "must be ≥ 1"));
+        }
+        Ok(ValidParams(self))
+    }
+}
+
+impl ValidParams {
+    /// The world these parameters describe.
+    pub fn nav_config(&self) -> NavConfig {
+        NavConfig {
+            step: self.step,
+            trial_cap: self.trial_cap,
+            start_heading: match self.start_heading {
+                HeadingChoice::Random => StartHeading::Random,
+                HeadingChoice::North => StartHeading::Fixed(core::f32::consts::FRAC_PI_2),
+            },
+            ..NavConfig::default()
+        }
+    }
+
+    /// LIBSVM's gamma for a kernel width σ: 1/(2σ²).
+    pub fn gamma(sigma: f64) -> f64 {
+        1.0 / (2.0 * sigma * sigma)
+    }
+
+    /// The SVM parameters of a fit with kernel width `sigma`: C, the SMO
+    /// tolerance and the gamma of `sigma`.
+    pub fn svm_params(&self, sigma: f64) -> SvmParams {
+        SvmParams {
+            c: self.c,
+            gamma: Self::gamma(sigma),
+            eps: self.svm_eps,
+            ..SvmParams::default()
+        }
+    }
+
+    /// The same parameters with another seed (any seed is valid).
+    pub fn with_seed(&self, seed: u64) -> ValidParams {
+        ValidParams(LearnParams {
+            seed,
+            ..self.0.clone()
+        })
+    }
+
+    /// The training parameters a model file records: these, with `seed`,
+    /// the trial count `trials` and the number of transitions trained on.
+    pub fn train_params(&self, seed: u64, trials: u32, transitions: usize) -> TrainParams {
+        TrainParams {
+            sigma_value: self.sigma_value as f32,
+            sigma_gen: self.sigma_gen as f32,
+            c: self.c as f32,
+            epsilon: self.epsilon,
+            d_th: self.d_th as f32,
+            l: u32::try_from(self.l).unwrap_or(u32::MAX),
+            m: u32::try_from(self.m).unwrap_or(u32::MAX),
+            seed,
+            trials,
+            transitions: u32::try_from(transitions).unwrap_or(u32::MAX),
+        }
+    }
+
+    /// The parameters, unchecked (e.g. to change one and validate again).
+    pub fn into_inner(self) -> LearnParams {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rejects(f: impl FnOnce(&mut LearnParams), name: &str) {
+        let mut p = LearnParams::default();
+        f(&mut p);
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("`{name}`")), "{e}");
+    }
+
+    #[test]
+    fn defaults_are_valid_and_every_rule_is_checked() {
+        assert!(LearnParams::default().validate().is_ok());
+        rejects(|p| p.sigma_value = 0.0, "sigma_value");
+        rejects(|p| p.sigma_value = f64::NAN, "sigma_value");
+        rejects(|p| p.sigma_gen = -1.0, "sigma_gen");
+        rejects(|p| p.c = 0.0, "c");
+        rejects(|p| p.c = f64::INFINITY, "c");
+        rejects(|p| p.svm_eps = 0.0, "svm_eps");
+        rejects(|p| p.d_th = -0.1, "d_th");
+        rejects(|p| p.epsilon = 1.5, "epsilon");
+        rejects(|p| p.epsilon = -0.01, "epsilon");
+        rejects(|p| p.epsilon = f32::NAN, "epsilon");
+        rejects(|p| p.step = 0.0, "step");
+        rejects(|p| p.l = 0, "l");
+        rejects(|p| p.m = 0, "m");
+        rejects(|p| p.trial_cap = 0, "trial_cap");
+        rejects(|p| p.trials = 0, "trials");
+    }
+
+    #[test]
+    fn toml_keeps_defaults_and_rejects_unknown_keys() {
+        let p = LearnParams::from_toml_str("m = 5\nepsilon = 0.1\n").unwrap();
+        assert_eq!(p.m, 5);
+        assert_eq!(p.epsilon, 0.1);
+        assert_eq!(p.l, 300);
+        let e = LearnParams::from_toml_str("sigma = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sigma"), "{e}");
+        let e = LearnParams::from_toml_str("m = \"x\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1"), "{e}");
+    }
+}

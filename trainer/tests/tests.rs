@@ -1,0 +1,10 @@
+//! svrl-trainer's integration tests, in one test binary (a module per
+//! area, helpers in `util`): the library driven as a user of the crate
+//! would.
+
+mod experiment;
+mod libsvm_agreement;
+mod paper_exact;
+mod parsers_and_degenerate_data;
+mod retraining;
+mod util;
