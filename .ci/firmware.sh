@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Firmware check (issue 7): builds svrl-firmware for the Cortex-M4F, proves at
+# Firmware check: builds svrl-firmware for the Cortex-M4F, proves at
 # link time that no panic is reachable in it, runs it under QEMU (mps2-an386)
 # and checks that each policy's replay hash equals the host's, bit for bit.
 #
@@ -102,12 +102,9 @@ else
 fi
 
 # --- 4. Host reference --------------------------------------------------------
-# The same svrl-core replay on the host, printing the firmware's line format.
-# To compare with firmware-sim instead, replace this function's body with a
-# call printing `policy=NAME ... action_hash=HEX` lines (or the hashes) from
-# `firmware-sim replay --json`.
-# The host side is firmware-sim itself (svrl-core only, the same `replay`):
-# its text report ends with the firmware's own `policy=...` line.
+# The host side is firmware-sim (svrl-core only, the same `replay`): its text
+# report ends with the firmware's own line (svrl_core::ReportLine), one run
+# per policy.
 host_reference() {
     local policy
     for policy in greedy paper; do

@@ -274,6 +274,41 @@ impl ReplayReport {
         self.total_steps += u64::from(steps);
         self.max_steps = self.max_steps.max(steps);
     }
+
+    /// This replay's report line with `policy` ([`ReportLine`]).
+    pub fn line(&self, policy: Policy) -> ReportLine<'_> {
+        ReportLine {
+            policy,
+            report: self,
+        }
+    }
+}
+
+/// The one-line report of a replay that the firmware prints and the host
+/// must reproduce byte for byte (CI compares them):
+/// `policy=… episodes=… successes=… total_steps=… max_steps=… action_hash=…`,
+/// integers only, the hash as 16 lowercase hex digits. Its `Display`
+/// allocates nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReportLine<'a> {
+    policy: Policy,
+    report: &'a ReplayReport,
+}
+
+impl fmt::Display for ReportLine<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = self.report;
+        write!(
+            f,
+            "policy={} episodes={} successes={} total_steps={} max_steps={} action_hash={:016x}",
+            self.policy.name(),
+            r.episodes,
+            r.successes,
+            r.total_steps,
+            r.max_steps,
+            r.action_hash
+        )
+    }
 }
 
 /// Runs `episodes` consecutive episodes from one generator (the world draws
@@ -353,5 +388,25 @@ mod tests {
         let mut h = ActionHash::new();
         h.push(0x61);
         assert_eq!(h.value(), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn the_report_line_is_the_firmware_format() {
+        extern crate std;
+        use std::string::ToString;
+        let r = ReplayReport {
+            episodes: 20,
+            successes: 9,
+            total_steps: 33244,
+            max_steps: 3000,
+            action_hash: 0x0076_b50b_1bda_0437,
+        };
+        assert_eq!(
+            r.line(Policy::Greedy).to_string(),
+            "policy=greedy episodes=20 successes=9 total_steps=33244 max_steps=3000 \
+             action_hash=0076b50b1bda0437"
+        );
+        let paper = r.line(Policy::Paper { epsilon: 0.3 }).to_string();
+        assert!(paper.starts_with("policy=paper episodes=20 "), "{paper}");
     }
 }

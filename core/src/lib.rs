@@ -51,7 +51,7 @@ pub const MAX_ACTIONS: usize = 8;
 /// The largest observation dimension a model may have.
 pub const MAX_DIM: usize = 16;
 
-pub use control::{ActionHash, ControlError, EpisodeSummary, ReplayReport, StepRecord};
+pub use control::{ActionHash, ControlError, EpisodeSummary, ReplayReport, ReportLine, StepRecord};
 pub use kernel::ObservationError;
 pub use model::{Model, ModelError, TrainParams};
 pub use policy::{Decision, Policy, PolicyError};

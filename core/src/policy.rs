@@ -55,6 +55,19 @@ impl fmt::Display for PolicyError {
 impl core::error::Error for PolicyError {}
 
 impl Policy {
+    /// The paper's exploration probability ε (§5.2): the default of the
+    /// learning loop and of a deployed `paper` policy.
+    pub const PAPER_EPSILON: f32 = 0.3;
+
+    /// The policy's name in reports and on the command line: `greedy` or
+    /// `paper`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Greedy => "greedy",
+            Self::Paper { .. } => "paper",
+        }
+    }
+
     /// The paper's rule with a checked ε.
     pub fn paper(epsilon: f32) -> Result<Self, PolicyError> {
         if (0.0..=1.0).contains(&epsilon) {

@@ -40,8 +40,8 @@ use svrl_core::world::StartHeading;
 use svrl_core::{NavConfig, Policy};
 
 /// ε of the paper's rule when `--policy paper` is given without `--epsilon`
-/// (SPEC §2: 0.3, the value the firmware replays).
-pub const DEFAULT_EPSILON: f32 = 0.3;
+/// (the paper's, as the firmware replays it).
+pub const DEFAULT_EPSILON: f32 = Policy::PAPER_EPSILON;
 
 /// Command line of `firmware-sim`.
 #[derive(Debug, Parser)]

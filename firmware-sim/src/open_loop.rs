@@ -29,7 +29,6 @@ use svrl_core::world::World;
 use svrl_core::{Model, NavWorld, Policy, SvrlRng};
 
 use crate::observations::{self, COLUMNS};
-use crate::replay::policy_name;
 
 /// Open-loop settings.
 #[derive(Debug, Clone, Copy)]
@@ -148,7 +147,7 @@ pub fn write_json<W: Write>(
 ) -> anyhow::Result<()> {
     let out = JsonOut {
         model: model_path.display().to_string(),
-        policy: policy_name(opts.policy),
+        policy: opts.policy.name(),
         epsilon: match opts.policy {
             Policy::Paper { epsilon } => Some(epsilon),
             Policy::Greedy => None,

@@ -20,7 +20,7 @@ use rand::SeedableRng;
 use serde::Serialize;
 use svrl_core::control;
 use svrl_core::world::StartHeading;
-use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, SvrlRng};
+use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, ReportLine, SvrlRng};
 
 use crate::clock::InstantClock;
 use crate::trace::TraceWriter;
@@ -100,6 +100,12 @@ pub struct Report {
     pub action_hash: String,
     /// Trace file written, if any.
     pub trace: Option<String>,
+    /// The replay's totals (in the JSON as the fields above).
+    #[serde(skip)]
+    pub totals: ReplayReport,
+    /// The policy (in the JSON as `policy` and `epsilon`).
+    #[serde(skip)]
+    pub rule: Policy,
 }
 
 /// Decision-time and outcome statistics gathered per step.
@@ -145,14 +151,6 @@ impl StepStats {
     /// Worst decision time in µs.
     pub fn max_us(&self) -> f64 {
         self.max_ns as f64 / 1000.0
-    }
-}
-
-/// `greedy` or `paper`.
-pub fn policy_name(p: Policy) -> &'static str {
-    match p {
-        Policy::Greedy => "greedy",
-        Policy::Paper { .. } => "paper",
     }
 }
 
@@ -233,7 +231,7 @@ pub fn build_report(
         model_bytes,
         actions: model.n_actions(),
         support_vectors: model.total_support_vectors(),
-        policy: policy_name(opts.policy),
+        policy: opts.policy.name(),
         epsilon: match opts.policy {
             Policy::Paper { epsilon } => Some(epsilon),
             Policy::Greedy => None,
@@ -263,16 +261,15 @@ pub fn build_report(
         deadline_misses: stats.misses,
         action_hash: format!("{:016x}", r.action_hash),
         trace: opts.trace.as_ref().map(|p| p.display().to_string()),
+        totals: *r,
+        rule: opts.policy,
     }
 }
 
-/// The firmware's own report line for this replay
-/// (`policy=… episodes=… successes=… total_steps=… max_steps=… action_hash=…`).
-pub fn firmware_line(r: &Report) -> String {
-    format!(
-        "policy={} episodes={} successes={} total_steps={} max_steps={} action_hash={}",
-        r.policy, r.episodes, r.successes, r.total_steps, r.max_steps, r.action_hash
-    )
+/// The firmware's own report line for this replay (svrl-core's
+/// [`ReportLine`]).
+pub fn firmware_line(r: &Report) -> ReportLine<'_> {
+    r.totals.line(r.rule)
 }
 
 /// Writes the report as one JSON object on one line.
@@ -374,6 +371,14 @@ mod tests {
             deadline_misses: 0,
             action_hash: format!("{:016x}", 0x0076_b50b_1bda_0437_u64),
             trace: None,
+            totals: ReplayReport {
+                episodes: 20,
+                successes: 20,
+                total_steps: 14045,
+                max_steps: 2490,
+                action_hash: 0x0076_b50b_1bda_0437,
+            },
+            rule: Policy::Paper { epsilon: 0.3 },
         }
     }
 
@@ -384,23 +389,7 @@ mod tests {
         let text = String::from_utf8(buf).unwrap();
         assert_eq!(text.lines().count(), 1);
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        for key in [
-            "episodes",
-            "successes",
-            "success_rate",
-            "mean_steps",
-            "max_steps",
-            "decision_us_mean",
-            "decision_us_max",
-            "deadline_misses",
-            "hz",
-            "policy",
-            "seed",
-            "action_hash",
-            "support_vectors",
-        ] {
-            assert!(v.get(key).is_some(), "missing {key}");
-        }
+        svrl_tests::assert_keys(&v, svrl_tests::keys::REPLAY_REPORT, "the JSON report");
         // Leading zeros kept: always 16 lowercase hex digits, as a string.
         assert_eq!(v["action_hash"], "0076b50b1bda0437");
         assert_eq!(v["policy"], "paper");

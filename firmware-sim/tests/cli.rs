@@ -171,22 +171,6 @@ fn json(o: &Output) -> serde_json::Value {
     serde_json::from_str(&out).expect("JSON")
 }
 
-const KEYS: [&str; 13] = [
-    "episodes",
-    "successes",
-    "success_rate",
-    "mean_steps",
-    "max_steps",
-    "decision_us_mean",
-    "decision_us_max",
-    "deadline_misses",
-    "hz",
-    "policy",
-    "seed",
-    "action_hash",
-    "support_vectors",
-];
-
 #[test]
 fn json_report_has_the_keys() {
     let f = Fixture::new();
@@ -201,9 +185,7 @@ fn json_report_has_the_keys() {
         "200",
         "--json",
     ]));
-    for k in KEYS {
-        assert!(v.get(k).is_some(), "missing {k} in {v}");
-    }
+    svrl_tests::assert_keys(&v, svrl_tests::keys::REPLAY_REPORT, "replay --json");
     assert_eq!(v["episodes"], 5);
     assert_eq!(v["policy"], "greedy");
     assert_eq!(v["seed"], 1);
@@ -257,17 +239,18 @@ fn text_report_ends_with_the_firmware_line() {
     let mut json_args = args.to_vec();
     json_args.push("--json");
     let v = json(&run(&json_args));
+    // The last line is svrl-core's report line of the same totals.
+    let n = |k: &str| v[k].as_u64().unwrap();
+    let totals = svrl_core::ReplayReport {
+        episodes: n("episodes") as u32,
+        successes: n("successes") as u32,
+        total_steps: n("total_steps"),
+        max_steps: n("max_steps") as u32,
+        action_hash: u64::from_str_radix(v["action_hash"].as_str().unwrap(), 16).unwrap(),
+    };
     let last = text.lines().last().unwrap();
-    assert_eq!(
-        last,
-        format!(
-            "policy=greedy episodes=3 successes={} total_steps={} max_steps={} action_hash={}",
-            v["successes"],
-            v["total_steps"],
-            v["max_steps"],
-            v["action_hash"].as_str().unwrap()
-        )
-    );
+    assert_eq!(last, totals.line(svrl_core::Policy::Greedy).to_string());
+    assert!(last.starts_with("policy=greedy episodes=3 "), "{last}");
 }
 
 fn hash_of(model: &Path, extra: &[&str]) -> String {

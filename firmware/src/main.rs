@@ -279,15 +279,7 @@ fn replay_all(model: &Model<'_>) -> bool {
                 return false;
             }
         };
-        say!(
-            "policy={} episodes={} successes={} total_steps={} max_steps={} action_hash={:016x}",
-            name,
-            r.episodes,
-            r.successes,
-            r.total_steps,
-            r.max_steps,
-            r.action_hash
-        );
+        say!("{}", r.line(policy));
         let mean_instr = stats
             .ticks
             .saturating_mul(INSTR_PER_TICK)

@@ -1,57 +1,16 @@
-//! Shared pieces of the firmware's host tools: the replay protocol exactly
-//! as the firmware runs it, the report line format, and a synthetic model
-//! generator.
+//! The firmware's host tool `gen-model`: a generator of synthetic models
+//! of any size (for the cost measurements) and its flag parsing.
 //!
-//! The firmware (`firmware/src/main.rs`) runs, for each policy in
-//! [`POLICIES`], a fresh `NavWorld::new(NavConfig::default())` and a fresh
-//! `SvrlRng::seed_from_u64(seed)` through `svrl_core::control::replay` with
-//! the trial cap of `NavConfig::default()`, and prints [`report_line`]. This
-//! crate does the same on the host, so the lines can be compared verbatim.
+//! The host reference of the firmware's replay is `firmware-sim replay`
+//! (workspace crate `firmware-sim`): it runs the same
+//! `svrl_core::control::replay` and prints the same report line
+//! (`svrl_core::ReportLine`).
 
 use rand::SeedableRng;
-use svrl_core::control::{self, NoClock};
 use svrl_core::model::{ActionSpec, ModelSpec};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::world::World;
-use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, SvrlRng, TrainParams};
-
-/// The policies the firmware replays, in order, with their report names.
-pub const POLICIES: [(&str, Policy); 2] = [
-    ("greedy", Policy::Greedy),
-    ("paper", Policy::Paper { epsilon: 0.3 }),
-];
-
-/// The firmware's report line for one policy (integers only).
-pub fn report_line(name: &str, r: &ReplayReport) -> String {
-    format!(
-        "policy={name} episodes={} successes={} total_steps={} max_steps={} action_hash={:016x}",
-        r.episodes, r.successes, r.total_steps, r.max_steps, r.action_hash
-    )
-}
-
-/// Runs the replay protocol on the host, exactly as the firmware does.
-pub fn host_replay(
-    model: &Model<'_>,
-    policy: Policy,
-    seed: u64,
-    episodes: u32,
-) -> Result<ReplayReport, String> {
-    control::check_model::<NavWorld>(model).map_err(|e| e.to_string())?;
-    let config = NavConfig::default();
-    let mut world = NavWorld::new(config).map_err(|e| e.to_string())?;
-    let mut rng = SvrlRng::seed_from_u64(seed);
-    control::replay(
-        &mut world,
-        Some(model),
-        policy,
-        &mut rng,
-        &mut NoClock,
-        episodes,
-        config.trial_cap,
-        |_, _, _| {},
-    )
-    .map_err(|e| e.to_string())
-}
+use svrl_core::{NavConfig, NavWorld, SvrlRng, TrainParams};
 
 /// The hand-written "teacher" the synthetic models imitate: near the
 /// obstacle, turn until it is beside the robot and go round it while the goal

@@ -8,6 +8,7 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use svrl_core::Policy;
 use svrl_core::model::TrainParams;
 use svrl_core::world::{NavConfig, StartHeading};
 
@@ -90,7 +91,7 @@ impl Default for LearnParams {
             l: 300,
             m: 30,
             d_th: 0.2,
-            epsilon: 0.3,
+            epsilon: Policy::PAPER_EPSILON,
             sigma_value: 0.3,
             sigma_gen: 0.5,
             c: 10.0,
