@@ -29,10 +29,10 @@ for n in $SIZES; do
     cp "target/$TARGET/$PROFILE/svrl-firmware" "$elf"
     qemu "$elf" "$OUT/run-$n.log" || { echo "run failed for $n SVs:"; cat "$OUT/run-$n.log"; exit 1; }
     # Bit-for-bit parity with the host (firmware-sim) for this model too.
+    # (From the root: firmware/.cargo/config.toml would build it for the chip.)
     for policy in greedy paper; do
-        cargo run --release --locked -q --manifest-path ../Cargo.toml -p firmware-sim -- \
-            replay --model "$model" --seed 1 --episodes "$EPISODES" --policy "$policy" |
-            grep "^policy=$policy "
+        (cd .. && cargo run --release --locked -q -p firmware-sim -- replay --model "$model" \
+            --seed 1 --episodes "$EPISODES" --policy "$policy") | grep "^policy=$policy "
     done >"$OUT/host-$n.log"
     if ! diff <(grep '^policy=' "$OUT/run-$n.log") "$OUT/host-$n.log" >/dev/null; then
         echo "PARITY FAILED for $n SVs:"; grep '^policy=' "$OUT/run-$n.log"; cat "$OUT/host-$n.log"; exit 1

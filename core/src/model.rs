@@ -24,8 +24,9 @@
 //! Every check happens once, at load: magic, version, flags, length, CRC,
 //! postcard structure, no trailing bytes, dimension and action count in
 //! range, byte lengths consistent with `n_sv` and `dim`, every float finite,
-//! `gamma > 0`, coefficients small enough that no decision value overflows. After a successful load, evaluating decisions cannot fail
-//! except on an invalid observation.
+//! `gamma > 0`, coefficients small enough that no decision value overflows.
+//! After a successful load, evaluating decisions cannot fail except on an
+//! invalid observation.
 
 use core::fmt;
 

@@ -1,10 +1,11 @@
 //! The chip has no heap: loading a model and running it must not allocate.
 //!
 //! A counting `#[global_allocator]` counts every allocation, reallocation
-//! and deallocation made on the test thread while armed. With the model bytes built beforehand, loading them
-//! (`Model::from_bytes`), 10 000 decisions (`Model::decisions`,
-//! `policy::select` with both policies, with and without a model), control
-//! loop ticks and `control::replay` episodes on `NavWorld` allocate nothing.
+//! and deallocation made on the test thread while armed. With the model
+//! bytes built beforehand, loading them (`Model::from_bytes`), 10 000
+//! decisions (`Model::decisions`, `policy::select` with both policies, with
+//! and without a model), control loop ticks and `control::replay` episodes
+//! on `NavWorld` allocate nothing.
 //! A control case proves that the counter does see allocations.
 
 mod common;

@@ -105,9 +105,10 @@ struct ReplayArgs {
     #[arg(long, value_enum, default_value_t = PolicyKind::Greedy)]
     policy: PolicyKind,
 
-    /// ε of `--policy paper`, in [0, 1] (default 0.3). Rejected with
-    /// `--policy greedy`, which has no randomness.
-    #[arg(long)]
+    #[arg(long, help = format!(
+        "ε of `--policy paper`, in [0, 1] [default: {DEFAULT_EPSILON}]. Rejected with \
+         `--policy greedy`, which has no randomness"
+    ))]
     epsilon: Option<f32>,
 
     /// Control rate in Hz: a decision longer than 1/hz seconds counts as a
@@ -313,6 +314,17 @@ mod tests {
     #[test]
     fn cli_is_well_formed() {
         Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn policy_names_are_svrl_cores() {
+        for (kind, policy) in [
+            (PolicyKind::Greedy, Policy::Greedy),
+            (PolicyKind::Paper, Policy::Paper { epsilon: 0.3 }),
+        ] {
+            let value = kind.to_possible_value().expect("listed");
+            assert_eq!(value.get_name(), policy.name());
+        }
     }
 
     #[test]

@@ -3,9 +3,9 @@
 //! were made). LIBSVM itself is not needed to run these tests.
 //!
 //! For every case: the dual objective within 1e-3 relative, the support
-//! vector count within 1 % (spec §3; after a warm start from other labels,
-//! within 2 % of the eps = 1e-5 optimum instead, see below), decision values on held-out points
-//! within 1e-3 of their scale (SPEC §3), and the
+//! vector count within 1 % (SPEC §3; after a warm start from other labels,
+//! within 2 % of the eps = 1e-5 optimum instead, see below), decision
+//! values on held-out points within 1e-3 of their scale (SPEC §3), and the
 //! same predicted sign on at least 99.5 % of them. LIBSVM's decision value is
 //! positive for the first label of its model's `label` line; the fixtures'
 //! `cases.txt` records that order and the comparison flips signs where it is

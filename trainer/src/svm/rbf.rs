@@ -21,7 +21,7 @@ pub(crate) fn dist2(a: &[f64], b: &[f64]) -> f64 {
 /// split of ln 2), the degree-13 Taylor polynomial of `exp(r)` (truncation
 /// error below 1e-17) evaluated by Estrin's scheme (a short dependency
 /// chain), and `2^k` assembled in the exponent bits. Relative error below
-/// 1e-15 (tested against `f64::exp`; measured 4.3e-16). Results below
+/// 1e-15 (tested against `f64::exp`). Results below
 /// `exp(-708)` ≈ 3e-308 are flushed to 0. Only IEEE multiplies and adds in a
 /// fixed order, no FMA: the same bits whatever vector width the loop is
 /// compiled for.
