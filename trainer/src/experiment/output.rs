@@ -14,10 +14,11 @@
 
 use std::path::{Path, PathBuf};
 
+use super::config::ExperimentConfig;
+use super::error::ExperimentError;
 use super::plot;
 use super::stats::CurvePoint;
 use super::summary::{MethodResult, MethodSummary};
-use super::{ExperimentConfig, ExperimentError};
 use crate::io::{WriteError, write_atomic, write_atomic_with};
 
 /// Creates `path` and its parents if missing.

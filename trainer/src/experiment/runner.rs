@@ -7,10 +7,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::config::ExperimentConfig;
+use super::error::ExperimentError;
 use super::evaluate::EvalReport;
 use super::method::{GreedyEval, Method, MethodSpec, RunError};
-use super::summary::{MethodResult, summarize};
-use super::{ExperimentConfig, ExperimentError};
 use crate::trial_record::TrialRecord;
 
 /// Offset of the greedy evaluation's seed from the run's seed (1 000 000).
@@ -25,6 +25,8 @@ pub struct RunResult {
     pub seed: u64,
     /// One record per trial.
     pub records: Vec<TrialRecord>,
+    /// The seed of the greedy evaluation (`seed + 1_000_000`).
+    pub eval_seed: u64,
     /// Greedy evaluation of the final policy; `None` for an SVM run that
     /// never reached the goal (no model: counted as all failures).
     pub greedy: Option<EvalReport>,
@@ -46,11 +48,24 @@ pub trait Progress: Sync {
 /// No progress display.
 impl Progress for () {}
 
-/// Runs every method of `config`, in order; returns their results.
+/// The runs of one method.
+#[derive(Debug, Clone)]
+pub struct MethodRuns {
+    /// The method with its parameters.
+    pub spec: MethodSpec,
+    /// Its runs, in run order.
+    pub runs: Vec<RunResult>,
+    /// Wall time of the runs (in parallel), seconds.
+    pub wall_s: f64,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+/// Runs every method of `config`, in order.
 pub fn run_methods(
     config: &ExperimentConfig,
     progress: &dyn Progress,
-) -> Result<Vec<MethodResult>, ExperimentError> {
+) -> Result<Vec<MethodRuns>, ExperimentError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads.unwrap_or(0))
         .build()?;
@@ -66,8 +81,12 @@ pub fn run_methods(
                 .map(|r| run_one(config, &spec, r, progress))
                 .collect::<Result<_, _>>()
         })?;
-        let wall = t0.elapsed().as_secs_f64();
-        methods.push(summarize(config, &spec, runs, wall, threads)?);
+        methods.push(MethodRuns {
+            spec,
+            runs,
+            wall_s: t0.elapsed().as_secs_f64(),
+            threads,
+        });
     }
     Ok(methods)
 }
@@ -97,6 +116,7 @@ fn run_one(
     Ok(RunResult {
         run,
         seed,
+        eval_seed: eval.seed,
         records: outcome.records,
         greedy: outcome.greedy,
         model: outcome.model,

@@ -2,9 +2,9 @@
 //! method), computed from its runs: the curve statistics of [`super::stats`],
 //! the support vectors of the final models, and the greedy evaluations.
 
-use super::ExperimentConfig;
-use super::method::{Method, MethodSpec};
-use super::runner::{GREEDY_SEED_OFFSET, RunResult};
+use super::config::ExperimentConfig;
+use super::method::Method;
+use super::runner::{MethodRuns, RunResult};
 use super::stats::{
     CONVERGENCE_FACTOR, CurvePoint, MA_WINDOW, PLATEAU_TRIALS, convergence_trial, curve_stats,
     mean_std, plateau,
@@ -112,16 +112,18 @@ pub struct MethodResult {
     pub runs: Vec<RunResult>,
 }
 
-/// Summarizes the runs of `spec` (in run order): the curve, the headline
-/// figures and the greedy results; `wall_time_s` and `threads` are those
-/// of the method's runs.
+/// Summarizes the runs of one method of `config`: the curve, the headline
+/// figures and the greedy results.
 pub fn summarize(
     config: &ExperimentConfig,
-    spec: &MethodSpec,
-    runs: Vec<RunResult>,
-    wall_time_s: f64,
-    threads: usize,
+    method_runs: MethodRuns,
 ) -> serde_json::Result<MethodResult> {
+    let MethodRuns {
+        spec,
+        runs,
+        wall_s: wall_time_s,
+        threads,
+    } = method_runs;
     let method = spec.method();
     let params = &config.params;
     let steps: Vec<Vec<u32>> = runs
@@ -162,7 +164,7 @@ pub fn summarize(
         .iter()
         .map(|r| GreedyRun {
             seed: r.seed,
-            eval_seed: r.seed.wrapping_add(GREEDY_SEED_OFFSET),
+            eval_seed: r.eval_seed,
             success_rate: r.greedy.map_or(0.0, |g| g.success_rate),
             mean_steps: r.greedy.map_or(cap, |g| g.mean_steps),
             has_model: r.greedy.is_some(),

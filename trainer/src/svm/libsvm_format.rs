@@ -25,7 +25,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{Points, SvmError, SvmModel};
+use super::error::SvmError;
+use super::model::SvmModel;
+use super::points::Points;
 
 /// A LIBSVM data or model file that cannot be read or written.
 #[derive(Debug, thiserror::Error)]

@@ -4,7 +4,8 @@
 //!
 //! | file | what | LIBSVM |
 //! |---|---|---|
-//! | `train.rs` | the entry points [`train`], [`solve`], [`solve_continued`], [`solve_subset`], [`decision_on_training`] and the dual [`Solution`] | `svm_train` |
+//! | `train.rs` | the entry points [`train`], [`solve`], [`solve_continued`], [`solve_subset`], [`decision_on_training`] | `svm_train` |
+//! | `solution.rs` | the dual [`Solution`] of a training | `SolutionInfo` |
 //! | `smo.rs` | the solver loop: update of a pair, stopping rule, `rho`, objective, warm-start repair | `Solver::Solve`, `calculate_rho` |
 //! | `working_set.rs` | second-order working-set selection over the gradient as the solver keeps it | `Solver::select_working_set` |
 //! | `kernel_matrix.rs` | the precomputed, growable [`KernelMatrix`] and the interface the solver reads kernels through | `QMatrix`, `SVC_Q` |
@@ -42,6 +43,7 @@ mod points;
 mod rbf;
 mod row_cache;
 mod smo;
+mod solution;
 mod train;
 mod working_set;
 
@@ -52,9 +54,8 @@ pub use params::{DEFAULT_CACHE_MB, DEFAULT_GAMMA, SvmParams, ValidatedParams};
 pub use points::Points;
 pub use rbf::rbf;
 pub use smo::StopReason;
-pub use train::{
-    Solution, Trained, decision_on_training, solve, solve_continued, solve_subset, train,
-};
+pub use solution::Solution;
+pub use train::{Trained, decision_on_training, solve, solve_continued, solve_subset, train};
 
 pub(crate) use kernel_matrix::with_headroom;
 pub(crate) use rbf::rbf_row_with;

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::error::SvmError;
 use super::points::Points;
 use super::rbf::{dist2, rbf_row_with};
-use super::train::Solution;
+use super::solution::Solution;
 
 /// A trained model: `f(x) = Σ_i coef_i exp(−gamma ‖sv_i − x‖²) + bias`,
 /// positive side = label +1.

@@ -11,7 +11,7 @@ use svrl_trainer::experiment::{
 };
 
 use crate::flags::{choice, defaults, help, resolve};
-use crate::progress;
+use crate::terminal;
 
 /// `trainer experiment`.
 #[derive(Debug, Clone, clap::Args)]
@@ -87,7 +87,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     )?;
     let total =
         u64::from(config.runs) * u64::from(config.params.trials) * config.methods.len() as u64;
-    let bar = Bar(progress::experiment(total, args.quiet));
+    let bar = Bar(terminal::experiment(total, args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
     print!("{}", summary_table(&out.methods));

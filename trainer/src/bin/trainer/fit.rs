@@ -11,6 +11,7 @@ use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::task::N_ACTIONS;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
+use crate::terminal;
 
 /// `trainer fit`.
 #[derive(Debug, Clone, clap::Args)]
@@ -82,7 +83,7 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         model: args.out.clone(),
     };
     if args.json {
-        return crate::print_json(&s);
+        return terminal::print_json(&s);
     }
     println!(
         "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes)",

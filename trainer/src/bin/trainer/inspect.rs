@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use crate::terminal;
 use anyhow::Context;
 use serde::Serialize;
 use svrl_core::model::{FORMAT_VERSION, HEADER_LEN, Model, crc32};
@@ -75,7 +76,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         }),
     };
     if args.json {
-        crate::print_json(&report)
+        terminal::print_json(&report)
     } else {
         println!("{}", report.render());
         Ok(())

@@ -12,7 +12,7 @@ use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
-use crate::progress;
+use crate::terminal;
 
 /// `trainer learn`.
 #[derive(Debug, Clone, clap::Args)]
@@ -79,7 +79,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         args.method.apply(p);
     })?;
     let t0 = Instant::now();
-    let pb = progress::trials(params.trials, args.quiet || args.json);
+    let pb = terminal::trials(params.trials, args.quiet || args.json);
     let out = method::run(&params, |r| {
         pb.set_message(format!(
             "steps {:>4} {} data {:>5} SVs {:>5}",
@@ -117,7 +117,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         wall,
     );
     if args.json {
-        crate::print_json(&summary)
+        terminal::print_json(&summary)
     } else {
         println!("{}", summary.render());
         Ok(())

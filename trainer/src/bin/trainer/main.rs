@@ -14,8 +14,8 @@ mod flags;
 mod inspect;
 mod learn;
 mod plot_policy;
-mod progress;
 mod svm_tools;
+mod terminal;
 
 use std::process::ExitCode;
 
@@ -58,12 +58,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::SvmTrain(args) => svm_tools::train_cmd(&args),
         Command::SvmPredict(args) => svm_tools::predict(&args),
     }
-}
-
-/// Prints `v` as one line of JSON.
-fn print_json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string(v)?);
-    Ok(())
 }
 
 fn main() -> ExitCode {

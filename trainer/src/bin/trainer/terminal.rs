@@ -1,6 +1,13 @@
-//! Progress bars on stderr (indicatif), hidden when asked.
+//! What the commands show besides their text: progress bars on stderr
+//! (indicatif, hidden when asked) and JSON summaries on stdout.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Prints `v` as one line of JSON.
+pub fn print_json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string(v)?);
+    Ok(())
+}
 
 /// A bar over `trials` trials of one learning run.
 pub fn trials(trials: u32, hidden: bool) -> ProgressBar {

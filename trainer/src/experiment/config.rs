@@ -1,0 +1,59 @@
+//! [`ExperimentConfig`]: a checked experiment, what the library's
+//! [`run`](super::run) takes, and the protocol's defaults.
+
+use super::error::ExperimentError;
+use super::method::Method;
+use crate::method::ValidParams;
+
+/// Runs per method of SPEC §4's protocol (10).
+pub const DEFAULT_RUNS: u32 = 10;
+/// Fresh start states of each final policy's greedy evaluation (100).
+pub const DEFAULT_GREEDY_EPISODES: u32 = 100;
+
+/// A checked experiment: what to run, and how.
+#[derive(Debug, Clone)]
+pub struct ExperimentConfig {
+    /// Learning and world parameters of every run (`trials`, the seed of
+    /// run 0, the world, the paper's method's parameters, ε).
+    pub params: ValidParams,
+    /// Runs per method (≥ 1).
+    pub runs: u32,
+    /// The methods, in order, each once (at least one).
+    pub methods: Vec<Method>,
+    /// Fresh start states of each final policy's greedy evaluation.
+    pub greedy_episodes: u32,
+    /// Worker threads (`None`: one per core); results do not depend on it.
+    pub threads: Option<usize>,
+}
+
+impl ExperimentConfig {
+    /// A configuration, checked: at least one run and one method; a method
+    /// given twice runs once, at its first place.
+    pub fn new(
+        params: ValidParams,
+        runs: u32,
+        methods: &[Method],
+        greedy_episodes: u32,
+        threads: Option<usize>,
+    ) -> Result<Self, ExperimentError> {
+        if runs == 0 {
+            return Err(ExperimentError::NoRuns);
+        }
+        let mut unique = Vec::new();
+        for &m in methods {
+            if !unique.contains(&m) {
+                unique.push(m);
+            }
+        }
+        if unique.is_empty() {
+            return Err(ExperimentError::NoMethods);
+        }
+        Ok(Self {
+            params,
+            runs,
+            methods: unique,
+            greedy_episodes,
+            threads,
+        })
+    }
+}
