@@ -19,6 +19,8 @@
 
 use thiserror::Error;
 
+use crate::Obs;
+
 /// The observation columns, in observation order `(d1, θ1, d2, θ2)`.
 pub const COLUMNS: [&str; 4] = ["d1", "th1", "d2", "th2"];
 
@@ -28,7 +30,7 @@ pub struct ObservationRow {
     /// 1-based line number in the file.
     pub line: usize,
     /// `(d1, θ1, d2, θ2)`.
-    pub values: [f32; 4],
+    pub values: Obs,
 }
 
 /// Why an observation file was rejected.

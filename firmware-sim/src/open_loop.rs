@@ -30,6 +30,8 @@ use svrl_core::{Model, NavWorld, Policy, SvrlRng};
 
 use crate::observations::{self, COLUMNS};
 
+use crate::Obs;
+
 /// Open-loop settings.
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
@@ -47,7 +49,7 @@ pub struct RowDecision {
     /// Line in the file, from 1.
     pub line: usize,
     /// The observation `(d1, θ1, d2, θ2)`.
-    pub observation: [f32; 4],
+    pub observation: Obs,
     /// Decision values `g_k`, in action order.
     pub values: Vec<f32>,
     /// The chosen action.

@@ -25,6 +25,8 @@ use svrl_core::StepRecord;
 use svrl_core::world::NavWorld;
 use tempfile::NamedTempFile;
 
+use crate::Obs;
+
 /// Streams trace rows into a temporary file; [`TraceWriter::finish`] puts
 /// it in place.
 #[derive(Debug)]
@@ -80,7 +82,7 @@ impl TraceWriter {
     }
 
     /// Appends the row of one step.
-    pub fn step(&mut self, episode: u32, rec: &StepRecord<[f32; 4]>, world: &NavWorld) {
+    pub fn step(&mut self, episode: u32, rec: &StepRecord<Obs>, world: &NavWorld) {
         if self.error.is_some() {
             return;
         }
@@ -121,7 +123,7 @@ impl TraceWriter {
 }
 
 /// Formats one row (without newline) into `line`.
-pub fn format_row(line: &mut String, episode: u32, rec: &StepRecord<[f32; 4]>, world: &NavWorld) {
+pub fn format_row(line: &mut String, episode: u32, rec: &StepRecord<Obs>, world: &NavWorld) {
     let [d1, th1, d2, th2] = rec.observation;
     let _ = write!(line, "{episode},{},{d1},{th1},{d2},{th2}", rec.step);
     for v in rec.decision.values.as_slice() {

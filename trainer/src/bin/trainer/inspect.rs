@@ -67,7 +67,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         support_vectors_per_action: model.actions().iter().map(|a| a.n_sv()).collect(),
         bias_per_action: model.actions().iter().map(|a| a.bias()).collect(),
         gamma_per_action: model.actions().iter().map(|a| a.gamma()).collect(),
-        bytes_per_support_vector: 4 * (model.dim() + 1),
+        bytes_per_support_vector: size_of::<f32>() * (model.dim() + 1),
         params: serde_json::json!({
             "sigma_value": short(p.sigma_value), "sigma_gen": short(p.sigma_gen),
             "c": short(p.c), "epsilon": short(p.epsilon), "d_th": short(p.d_th),
