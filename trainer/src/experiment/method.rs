@@ -182,7 +182,9 @@ impl MethodSpec {
 
     /// One run from scratch: `trials` trials on [`svrl_core::NavWorld`]
     /// with `nav`, everything drawn from `seed`, `on_trial` after each; then
-    /// the greedy evaluation `eval` of the final policy.
+    /// the greedy evaluation `eval` of the final policy. `nav` and `trials`
+    /// are the experiment's; the paper's method reads the same from its
+    /// parameters, which are the experiment's.
     pub fn run(
         &self,
         nav: NavConfig,
