@@ -10,20 +10,15 @@ pub const DEFAULT_RUNS: u32 = 10;
 /// Fresh start states of each final policy's greedy evaluation (100).
 pub const DEFAULT_GREEDY_EPISODES: u32 = 100;
 
-/// A checked experiment: what to run, and how.
+/// A checked experiment: what to run, and how. Made by
+/// [`ExperimentConfig::new`], the only way to one.
 #[derive(Debug, Clone)]
 pub struct ExperimentConfig {
-    /// Learning and world parameters of every run (`trials`, the seed of
-    /// run 0, the world, the paper's method's parameters, ε).
-    pub params: ValidParams,
-    /// Runs per method (≥ 1).
-    pub runs: u32,
-    /// The methods, in order, each once (at least one).
-    pub methods: Vec<Method>,
-    /// Fresh start states of each final policy's greedy evaluation.
-    pub greedy_episodes: u32,
-    /// Worker threads (`None`: one per core); results do not depend on it.
-    pub threads: Option<usize>,
+    params: ValidParams,
+    runs: u32,
+    methods: Vec<Method>,
+    greedy_episodes: u32,
+    threads: Option<usize>,
 }
 
 impl ExperimentConfig {
@@ -55,5 +50,36 @@ impl ExperimentConfig {
             greedy_episodes,
             threads,
         })
+    }
+
+    /// Learning and world parameters of every run (`trials`, the seed of
+    /// run 0, the world, the paper's method's parameters, ε).
+    pub fn params(&self) -> &ValidParams {
+        &self.params
+    }
+
+    /// Runs per method (≥ 1).
+    pub fn runs(&self) -> u32 {
+        self.runs
+    }
+
+    /// The methods, in order, each once (at least one).
+    pub fn methods(&self) -> &[Method] {
+        &self.methods
+    }
+
+    /// Fresh start states of each final policy's greedy evaluation.
+    pub fn greedy_episodes(&self) -> u32 {
+        self.greedy_episodes
+    }
+
+    /// Worker threads (`None`: one per core); results do not depend on it.
+    pub fn threads(&self) -> Option<usize> {
+        self.threads
+    }
+
+    /// Trials over all runs of all methods.
+    pub fn total_trials(&self) -> u64 {
+        u64::from(self.runs) * u64::from(self.params.trials) * self.methods.len() as u64
     }
 }

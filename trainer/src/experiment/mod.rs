@@ -2,8 +2,8 @@
 //! method and the [`baselines`], side by side.
 //!
 //! For every method, R runs of T trials learn from scratch; run `r` uses
-//! seed `seed + r` for the same world ([`ValidParams::nav_config`](crate::method::ValidParams::nav_config)) and
-//! trial cap ([`runner`]). After its last trial each run's final policy is
+//! seed `seed + r` for the same world and trial cap ([`runner`]). After
+//! its last trial each run's final policy is
 //! evaluated greedily ([`evaluate`]) on `greedy_episodes` fresh start states
 //! with seed `seed + r + 1_000_000`. The per-trial records give the curves
 //! and headline figures ([`stats`], [`summary`]), written to files

@@ -207,8 +207,8 @@ pub fn write_all(
         .iter()
         .map(|m| (m.summary.method.name(), m.curve.as_slice()))
         .collect();
-    let p = &config.params;
-    let sub = subtitle(config.runs, p.trials, p.seed, p.trial_cap);
+    let p = &config.params();
+    let sub = subtitle(config.runs(), p.trials, p.seed, p.trial_cap);
     files.extend(write_figures(out, &curves, &sub)?);
     let models: Vec<(String, &[u8])> = methods
         .iter()

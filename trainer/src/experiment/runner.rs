@@ -67,16 +67,16 @@ pub fn run_methods(
     progress: &dyn Progress,
 ) -> Result<Vec<MethodRuns>, ExperimentError> {
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads.unwrap_or(0))
+        .num_threads(config.threads().unwrap_or(0))
         .build()?;
     let threads = pool.current_num_threads();
-    let mut methods = Vec::with_capacity(config.methods.len());
-    for &method in &config.methods {
+    let mut methods = Vec::with_capacity(config.methods().len());
+    for &method in config.methods() {
         progress.method(method);
-        let spec = MethodSpec::new(method, &config.params);
+        let spec = MethodSpec::new(method, config.params());
         let t0 = Instant::now();
         let runs: Vec<RunResult> = pool.install(|| {
-            (0..config.runs)
+            (0..config.runs())
                 .into_par_iter()
                 .map(|r| run_one(config, &spec, r, progress))
                 .collect::<Result<_, _>>()
@@ -99,15 +99,15 @@ fn run_one(
     progress: &dyn Progress,
 ) -> Result<RunResult, ExperimentError> {
     let t0 = Instant::now();
-    let seed = config.params.seed.wrapping_add(u64::from(run));
+    let seed = config.params().seed.wrapping_add(u64::from(run));
     let eval = GreedyEval {
-        episodes: config.greedy_episodes,
+        episodes: config.greedy_episodes(),
         seed: seed.wrapping_add(GREEDY_SEED_OFFSET),
     };
     let outcome = spec
         .run(
-            config.params.nav_config(),
-            config.params.trials,
+            config.params().nav_config(),
+            config.params().trials,
             seed,
             eval,
             |_| progress.trial(),

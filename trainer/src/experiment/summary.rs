@@ -125,7 +125,7 @@ pub fn summarize(
         threads,
     } = method_runs;
     let method = spec.method();
-    let params = &config.params;
+    let params = &config.params();
     let steps: Vec<Vec<u32>> = runs
         .iter()
         .map(|r| r.records.iter().map(|t| t.steps).collect())
@@ -173,7 +173,7 @@ pub fn summarize(
     let n = runs.len() as f64;
     let summary = MethodSummary {
         method,
-        runs: config.runs,
+        runs: config.runs(),
         trials: params.trials,
         seed: params.seed,
         trial_cap: params.trial_cap,
@@ -183,7 +183,7 @@ pub fn summarize(
         support_vectors_mean,
         support_vectors_std,
         transitions_mean: mean_std(&transitions).0,
-        greedy_episodes: config.greedy_episodes,
+        greedy_episodes: config.greedy_episodes(),
         greedy_success_rate: greedy_per_run.iter().map(|g| g.success_rate).sum::<f64>() / n,
         greedy_mean_steps: greedy_per_run.iter().map(|g| g.mean_steps).sum::<f64>() / n,
         runs_without_model: greedy_per_run.iter().filter(|g| !g.has_model).count() as u32,

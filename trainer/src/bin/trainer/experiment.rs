@@ -85,9 +85,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         args.greedy_episodes,
         args.threads,
     )?;
-    let total =
-        u64::from(config.runs) * u64::from(config.params.trials) * config.methods.len() as u64;
-    let bar = Bar(terminal::experiment(total, args.quiet));
+    let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
     print!("{}", summary_table(&out.methods));
