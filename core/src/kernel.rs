@@ -93,45 +93,105 @@ pub fn validate_observation(x: &[f32], dim: usize) -> Result<(), ObservationErro
 /// bits. Maximum relative error ≤ 3·10⁻⁷ over `[−87, 0]` (tested against f64
 /// `exp`); below −87 the result is 0 (true value < 2·10⁻³⁸). Positive inputs
 /// are clamped to 0 (result 1); the decision function never produces them.
-/// Branch-free, so the compiler can vectorise it, and bit-identical on every
-/// target because every operation is a correctly rounded IEEE operation in a
-/// fixed order.
+/// Bit-identical on every target because every operation is a correctly
+/// rounded IEEE operation in a fixed order.
 #[inline(always)]
 pub fn exp_neg(x: f32) -> f32 {
-    const LOG2E: f32 = core::f32::consts::LOG2_E;
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
-    // 1.5·2^23: adding and subtracting rounds to the nearest integer.
-    const ROUND: f32 = 12_582_912.0;
     let xc = if x > 0.0 { 0.0 } else { x };
-    let xc = if xc < -87.0 { -87.0 } else { xc };
-    let t = xc * LOG2E + ROUND;
+    let xc = if xc < EXP_UNDERFLOW { EXP_UNDERFLOW } else { xc };
+    let out = exp_neg_in_range(xc);
+    if x < EXP_UNDERFLOW { 0.0 } else { out }
+}
+
+/// Below this argument [`exp_neg`] returns exactly 0.
+pub const EXP_UNDERFLOW: f32 = -87.0;
+
+const LOG2E: f32 = core::f32::consts::LOG2_E;
+const LN2_HI: f32 = 0.693_359_4;
+const LN2_LO: f32 = -2.121_944_4e-4;
+/// 1.5·2^23: adding and subtracting rounds to the nearest integer.
+const ROUND: f32 = 12_582_912.0;
+/// Cephes' polynomial for `e^r`: `1 + r + r²·P(r)`, `P`'s coefficients from
+/// the highest degree down. Cephes writes 5.0000001e-1, which rounds to
+/// exactly 0.5 in f32.
+const EXP_POLY: [f32; 6] = [
+    1.987_569_1e-4,
+    1.398_199_9e-3,
+    8.333_452e-3,
+    4.166_579_6e-2,
+    1.666_666_5e-1,
+    0.5,
+];
+
+/// [`exp_neg`] for `x ∈ [−87, 0]` (either zero), without the clamps: the
+/// same operations in the same order, so the same bits on that range.
+#[inline(always)]
+fn exp_neg_in_range(x: f32) -> f32 {
+    let [c0, c1, c2, c3, c4, c5] = EXP_POLY;
+    let t = x * LOG2E + ROUND;
     let k = t - ROUND;
-    let r = (xc - k * LN2_HI) - k * LN2_LO;
-    let mut p = 1.987_569_1e-4_f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 1.666_666_5e-1;
-    // Cephes writes 5.0000001e-1, which rounds to exactly 0.5 in f32.
-    p = p * r + 0.5;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let mut p = c0;
+    p = p * r + c1;
+    p = p * r + c2;
+    p = p * r + c3;
+    p = p * r + c4;
+    p = p * r + c5;
     let y = p * (r * r) + r + 1.0;
     // k ∈ [−126, 0]: 2^k is a normal float built from its exponent bits.
     // `t = ROUND + k` lies in [2^23, 2^24), where consecutive floats are 1
     // apart, so `t`'s bits are `ROUND`'s plus k: the biased exponent k + 127
     // comes from an integer subtraction. Same value as `(k as i32) + 127`,
     // but a float-to-int `as` (saturating, NaN → 0) is not vectorised on x86
-    // (one scalar convert-and-fix-up per lane, ~40 % of the loop) and is a
-    // library call on soft-float targets. For a NaN `x` the result is NaN
-    // either way.
+    // and is a library call on soft-float targets.
     let scale = f32::from_bits(t.to_bits().wrapping_sub(ROUND.to_bits() - 127) << 23);
-    let out = y * scale;
-    if x < -87.0 { 0.0 } else { out }
+    y * scale
+}
+
+/// One support vector's term `coef · exp(−γ‖x − sv‖²)` added to `lane`,
+/// or nothing when the kernel value is exactly 0.
+///
+/// **Why skipping is exact.** The argument `a = −(γ·d²)` is never NaN and
+/// never positive: `d²` is a sum of squares of finite differences (≥ 0, at
+/// worst +∞) and the loader guarantees `0 < γ < ∞`. So `exp_neg(a)` is 0
+/// exactly when `a < −87` (for `a ≥ −87` it is at least `2^−126·e^−0.35`),
+/// and then the term is `coef · 0 = ±0` (`coef` is finite). A lane starts at
+/// +0 and is never −0: an IEEE sum is −0 only if both operands are −0 (a
+/// cancellation `u + (−u)` gives +0 in round-to-nearest). Adding ±0 to any
+/// value other than −0 returns it unchanged, bit for bit. So leaving the
+/// term out gives the lane the same bits, and the lanes are combined as
+/// before: the decision value's bits do not change.
+#[inline(always)]
+fn add_term(lane: &mut f32, coef: f32, gamma: f32, d2: f32) {
+    let a = -(gamma * d2);
+    if a < EXP_UNDERFLOW {
+        return;
+    }
+    *lane += coef * exp_neg_in_range(a);
 }
 
 #[inline(always)]
-fn f32_at(b: &[u8; 4]) -> f32 {
-    f32::from_le_bytes(*b)
+fn f32_le(b: &[u8]) -> f32 {
+    match <[u8; 4]>::try_from(b) {
+        Ok(a) => f32::from_le_bytes(a),
+        Err(_) => 0.0,
+    }
+}
+
+#[inline(always)]
+fn dist2_4(row: &[f32; 4], x: &[f32; 4]) -> f32 {
+    let d0 = x[0] - row[0];
+    let d1 = x[1] - row[1];
+    let d2 = x[2] - row[2];
+    let d3 = x[3] - row[3];
+    ((d0 * d0 + d1 * d1) + d2 * d2) + d3 * d3
+}
+
+/// The fixed pairwise tree that combines the lanes, then the bias.
+#[inline(always)]
+fn combine(lanes: [f32; LANES], bias: f32) -> f32 {
+    let [l0, l1, l2, l3, l4, l5, l6, l7] = lanes;
+    (((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))) + bias
 }
 
 /// The decision value `Σ coef_i · exp(−γ‖x − sv_i‖²) + bias`.
@@ -140,107 +200,381 @@ fn f32_at(b: &[u8; 4]) -> f32 {
 /// `coef` holds `n` little-endian f32; `x.len()` is the dimension. The model
 /// loader guarantees the lengths agree; if they do not, only the common
 /// prefix is used (never a panic or an out-of-bounds read).
+///
+/// This is the reference definition of the f32 decision value; the
+/// [lane-major](decision_lane_major) layout gives the same bits faster.
 pub fn decision(sv: &[u8], coef: &[u8], gamma: f32, bias: f32, x: &[f32]) -> f32 {
+    let dim = x.len();
+    if dim == 0 {
+        return combine([0.0; LANES], bias);
+    }
+    let rows = sv.chunks_exact(dim * 4).zip(coef.chunks_exact(4));
     let mut lanes = [0.0f32; LANES];
     if let Ok(x4) = <&[f32; 4]>::try_from(x) {
-        accumulate_dim4(sv, coef, gamma, x4, &mut lanes);
+        for (i, (row, c)) in rows.enumerate() {
+            let mut v = [0.0f32; 4];
+            for (vj, b) in v.iter_mut().zip(row.chunks_exact(4)) {
+                *vj = f32_le(b);
+            }
+            if let Some(lane) = lanes.get_mut(i % LANES) {
+                add_term(lane, f32_le(c), gamma, dist2_4(&v, x4));
+            }
+        }
     } else {
-        accumulate_generic(sv, coef, gamma, x, &mut lanes);
-    }
-    let [l0, l1, l2, l3, l4, l5, l6, l7] = lanes;
-    (((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))) + bias
-}
-
-/// The dimension-4 path (the navigation task): blocks of `LANES` support
-/// vectors, one per lane, laid out so the compiler can vectorise across lanes.
-#[inline]
-fn accumulate_dim4(sv: &[u8], coef: &[u8], gamma: f32, x: &[f32; 4], lanes: &mut [f32; LANES]) {
-    const ROW: usize = 16;
-    let mut sv_blocks = sv.chunks_exact(ROW * LANES);
-    let mut coef_blocks = coef.chunks_exact(4 * LANES);
-    for (sb, cb) in (&mut sv_blocks).zip(&mut coef_blocks) {
-        let mut d2 = [0.0f32; LANES];
-        let mut c = [0.0f32; LANES];
-        for ((d, cc), (row, cbytes)) in d2
-            .iter_mut()
-            .zip(c.iter_mut())
-            .zip(sb.chunks_exact(ROW).zip(cb.chunks_exact(4)))
-        {
-            *d = dist2_4(row, x);
-            *cc = coef_of(cbytes);
-        }
-        for ((lane, d), cc) in lanes.iter_mut().zip(d2).zip(c) {
-            *lane += cc * exp_neg(-(gamma * d));
+        for (i, (row, c)) in rows.enumerate() {
+            let mut d2 = 0.0f32;
+            for (xj, b) in x.iter().zip(row.chunks_exact(4)) {
+                let d = xj - f32_le(b);
+                d2 += d * d;
+            }
+            if let Some(lane) = lanes.get_mut(i % LANES) {
+                add_term(lane, f32_le(c), gamma, d2);
+            }
         }
     }
-    // The tail (fewer than LANES support vectors) continues the lane pattern.
-    let tail = sv_blocks
-        .remainder()
-        .chunks_exact(ROW)
-        .zip(coef_blocks.remainder().chunks_exact(4));
-    for (lane, (row, cbytes)) in lanes.iter_mut().zip(tail) {
-        *lane += coef_of(cbytes) * exp_neg(-(gamma * dist2_4(row, x)));
-    }
+    combine(lanes, bias)
 }
 
-#[inline(always)]
-fn coef_of(bytes: &[u8]) -> f32 {
-    match <&[u8; 4]>::try_from(bytes) {
-        Ok(b) => f32_at(b),
-        Err(_) => 0.0,
-    }
+/// Rows of `row_len = dim + 1` values `(sv_0, …, sv_{dim−1}, coef)` that
+/// support vector `i` of `n` occupies in the lane-major layout: lane `j`
+/// holds support vectors `j, j + 8, j + 16, …` in that order, lane 0 first.
+/// Lane `j` has `(n + 7 − j) / 8` rows.
+pub fn lane_len(n: usize, lane: usize) -> usize {
+    (n + (LANES - 1)).saturating_sub(lane) / LANES
 }
 
-#[inline(always)]
-fn dist2_4(row: &[u8], x: &[f32; 4]) -> f32 {
-    let Ok(row) = <&[u8; 16]>::try_from(row) else {
-        return 0.0;
-    };
-    let [
-        a0,
-        a1,
-        a2,
-        a3,
-        b0,
-        b1,
-        b2,
-        b3,
-        c0,
-        c1,
-        c2,
-        c3,
-        e0,
-        e1,
-        e2,
-        e3,
-    ] = *row;
-    let d0 = x[0] - f32::from_le_bytes([a0, a1, a2, a3]);
-    let d1 = x[1] - f32::from_le_bytes([b0, b1, b2, b3]);
-    let d2 = x[2] - f32::from_le_bytes([c0, c1, c2, c3]);
-    let d3 = x[3] - f32::from_le_bytes([e0, e1, e2, e3]);
-    ((d0 * d0 + d1 * d1) + d2 * d2) + d3 * d3
+/// The position in the lane-major layout of support vector `i` of `n`.
+pub fn lane_major_position(n: usize, i: usize) -> usize {
+    let lane = i % LANES;
+    (0..lane).map(|j| lane_len(n, j)).sum::<usize>() + i / LANES
 }
 
-/// Any dimension: same lane assignment and summation order as the dim-4 path.
-fn accumulate_generic(sv: &[u8], coef: &[u8], gamma: f32, x: &[f32], lanes: &mut [f32; LANES]) {
-    let row_bytes = x.len() * 4;
-    if row_bytes == 0 {
-        return;
+/// The same decision value as [`decision`], bit for bit, from the
+/// lane-major interleaved layout of model format 2: `rows` holds `n` rows of
+/// `x.len() + 1` f32 `(sv, coef)`, lane 0's rows first (see [`lane_len`]).
+///
+/// Each lane's partial sum sees its support vectors in the same order as in
+/// [`decision`], and the lanes are combined by the same tree, so the result
+/// has the same bits; only one partial sum is live at a time, which keeps
+/// the loop in registers on a Cortex-M4F.
+pub fn decision_lane_major(rows: &[f32], n: usize, gamma: f32, bias: f32, x: &[f32]) -> f32 {
+    if let Ok(x4) = <&[f32; 4]>::try_from(x) {
+        let (all, _) = rows.as_chunks::<5>();
+        return decision_4(all.get(..n).unwrap_or(all), gamma, bias, x4);
     }
-    for (i, (row, cbytes)) in sv
-        .chunks_exact(row_bytes)
-        .zip(coef.chunks_exact(4))
-        .enumerate()
+    let mut lanes = [0.0f32; LANES];
+    let (q, r) = (n / LANES, n % LANES);
     {
-        let mut d2 = 0.0f32;
-        for (xj, b) in x.iter().zip(row.chunks_exact(4)) {
-            let d = xj - coef_of(b);
-            d2 += d * d;
-        }
-        if let Some(lane) = lanes.get_mut(i % LANES) {
-            *lane += coef_of(cbytes) * exp_neg(-(gamma * d2));
+        let row_len = x.len() + 1;
+        let mut rest = rows;
+        for (j, lane) in lanes.iter_mut().enumerate() {
+            let len = (q + usize::from(j < r)) * row_len;
+            let (mine, after) = rest.split_at(len.min(rest.len()));
+            rest = after;
+            let mut acc = 0.0f32;
+            for row in mine.chunks_exact(row_len) {
+                let Some((c, sv)) = row.split_last() else {
+                    continue;
+                };
+                let mut d2 = 0.0f32;
+                for (xj, s) in x.iter().zip(sv) {
+                    let d = xj - s;
+                    d2 += d * d;
+                }
+                add_term(&mut acc, *c, gamma, d2);
+            }
+            *lane = acc;
         }
     }
+    combine(lanes, bias)
+}
+
+/// One lane of the dimension-4 lane-major path (the navigation task).
+#[inline(always)]
+fn lane_sum_4(rows: &[[f32; 5]], gamma: f32, x: &[f32; 4]) -> f32 {
+    let mut acc = 0.0f32;
+    for &[s0, s1, s2, s3, c] in rows {
+        add_term(&mut acc, c, gamma, dist2_4(&[s0, s1, s2, s3], x));
+    }
+    acc
+}
+
+/// The dimension-4 lane-major decision value on a Cortex-M4F: the Thumb-2
+/// routine `svrl_decision_dim4` (below), which performs exactly the IEEE
+/// operations of [`lane_sum_4`] and [`combine`] in the same order (the
+/// non-fused `vmla`/`vmls` round the product, then the sum, like the
+/// separate Rust operations; the lanes are combined by the same tree), so it
+/// gives the same bits. The host runs the portable code, and the firmware
+/// compares the two on the chip ([`decision_lane_major_portable`]).
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+#[inline(always)]
+fn decision_4(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
+    // Safety: the routine reads `rows.len()` rows of five f32 from
+    // `rows.as_ptr()` (aligned, in bounds) and four f32 from `x`, writes no
+    // memory but its own stack frame, and follows the AAPCS (it saves and
+    // restores r4–r6 and s16–s31).
+    unsafe { svrl_decision_dim4(rows.as_ptr(), rows.len(), x, gamma, bias) }
+}
+
+/// The dimension-4 lane-major decision value, portable code.
+#[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+#[inline(always)]
+fn decision_4(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
+    decision_4_portable(rows, gamma, bias, x)
+}
+
+#[inline(always)]
+fn decision_4_portable(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
+    let (q, r) = (rows.len() / LANES, rows.len() % LANES);
+    let mut lanes = [0.0f32; LANES];
+    let mut rest = rows;
+    for (j, lane) in lanes.iter_mut().enumerate() {
+        let len = q + usize::from(j < r);
+        let (mine, after) = rest.split_at(len.min(rest.len()));
+        rest = after;
+        *lane = lane_sum_4(mine, gamma, x);
+    }
+    combine(lanes, bias)
+}
+
+/// [`decision_lane_major`] in dimension 4 with the portable code only (no
+/// target-specific routine): the reference the firmware checks its
+/// Cortex-M4F routine against, on the chip.
+pub fn decision_lane_major_portable(rows: &[f32], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
+    let (rows, _) = rows.as_chunks::<5>();
+    decision_4_portable(rows, gamma, bias, x)
+}
+
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+unsafe extern "C" {
+    /// See the `global_asm!` below.
+    fn svrl_decision_dim4(
+        rows: *const [f32; 5],
+        n: usize,
+        x: &[f32; 4],
+        gamma: f32,
+        bias: f32,
+    ) -> f32;
+}
+
+// `decision_4_portable` in Thumb-2 with the FPv4-SP unit (AAPCS, hard
+// float): r0 = rows (lane-major, 20 bytes each), r1 = n, r2 = x,
+// s0 = gamma, s1 = bias; returns the decision value in s0.
+// Per support vector: one `vldmia` (sv_0..3, coef), the distance, the
+// exact-skip test, `exp_neg_in_range` operation by operation, one `vmla`
+// into the lane; the body is written twice so that one loop test serves two
+// rows: 37 instructions per row, 14 when skipped (plus one per row pair).
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+core::arch::global_asm!(
+    ".syntax unified",
+    ".thumb",
+    ".fpu fpv4-sp-d16",
+    ".section .text.svrl_decision_dim4,\"ax\",%progbits",
+    ".global svrl_decision_dim4",
+    ".type svrl_decision_dim4,%function",
+    ".thumb_func",
+    ".p2align 2",
+    "svrl_decision_dim4:",
+    "    push {{r4, r5, r6, lr}}",
+    "    vpush {{s16-s31}}",
+    // s16-s19 x, s20 gamma, s13 bias, s21 -87, s22 log2e, s23 ROUND,
+    // s24 ln2_hi, s25 ln2_lo, s26-s31 the polynomial, s15 = 1.0,
+    // r12 = 2^k's exponent bias.
+    "    vldmia r2, {{s16-s19}}",
+    "    vmov.f32 s20, s0",
+    "    vmov.f32 s13, s1",
+    "    adr r2, 9f",
+    "    vldmia r2, {{s21-s31}}",
+    "    vmov.f32 s15, #1.0",
+    "    mov.w r12, #0x3f800000",
+    // r5 = bytes of a short lane (q rows), r6 = long lanes left (n mod 8),
+    // r4 = lanes left; s14 = +0, the first lane's sum.
+    "    lsrs r5, r1, #3",
+    "    add.w r5, r5, r5, lsl #2",
+    "    lsls r5, r5, #2",
+    "    and r6, r1, #7",
+    "    movs r4, #8",
+    "    movs r2, #0",
+    "    vmov s14, r2",
+    "3:",
+    // this lane's end r1 = r0 + r5, plus one row while long lanes are left
+    "    add.w r1, r0, r5",
+    "    subs r6, #1",
+    "    it pl",
+    "    addpl r1, #20",
+    // rows come in pairs (two copies of the body, one loop test); an odd
+    // count starts at the second copy (20·m bytes: bit 2 is m's parity)
+    "    subs r2, r1, r0",
+    "    beq 4f",
+    "    tst r2, #4",
+    "    bne 5f",
+    "1:",
+    "    vldmia r0!, {{s0-s4}}",
+    // d_j = x_j - sv_j; d2 = ((d0² + d1²) + d2²) + d3²
+    "    vsub.f32 s0, s16, s0",
+    "    vsub.f32 s1, s17, s1",
+    "    vsub.f32 s2, s18, s2",
+    "    vsub.f32 s3, s19, s3",
+    "    vmul.f32 s5, s0, s0",
+    "    vmla.f32 s5, s1, s1",
+    "    vmla.f32 s5, s2, s2",
+    "    vmla.f32 s5, s3, s3",
+    // a = -(gamma·d2); skip when a < -87 (exact, see add_term)
+    "    vnmul.f32 s6, s5, s20",
+    "    vcmp.f32 s6, s21",
+    "    vmrs APSR_nzcv, fpscr",
+    "    bmi 5f",
+    // t = a·log2e + ROUND; k = t - ROUND; r = (a - k·hi) - k·lo
+    "    vmov.f32 s7, s23",
+    "    vmla.f32 s7, s6, s22",
+    "    vsub.f32 s8, s7, s23",
+    "    vmls.f32 s6, s8, s24",
+    "    vmls.f32 s6, s8, s25",
+    // p = ((((c0·r + c1)·r + c2)·r + c3)·r + c4)·r + c5
+    "    vmov.f32 s9, s27",
+    "    vmla.f32 s9, s26, s6",
+    "    vmov.f32 s10, s28",
+    "    vmla.f32 s10, s9, s6",
+    "    vmov.f32 s9, s29",
+    "    vmla.f32 s9, s10, s6",
+    "    vmov.f32 s10, s30",
+    "    vmla.f32 s10, s9, s6",
+    "    vmov.f32 s9, s31",
+    "    vmla.f32 s9, s10, s6",
+    // y = p·(r·r) + r + 1
+    "    vmul.f32 s10, s6, s6",
+    "    vmla.f32 s6, s9, s10",
+    "    vadd.f32 s6, s6, s15",
+    // 2^k from t's bits: (t << 23) + 0x3f800000
+    "    vmov r2, s7",
+    "    add.w r2, r12, r2, lsl #23",
+    "    vmov s7, r2",
+    "    vmul.f32 s6, s6, s7",
+    // lane += coef · e
+    "    vmla.f32 s14, s4, s6",
+    "5:",
+    "    vldmia r0!, {{s0-s4}}",
+    // d_j = x_j - sv_j; d2 = ((d0² + d1²) + d2²) + d3²
+    "    vsub.f32 s0, s16, s0",
+    "    vsub.f32 s1, s17, s1",
+    "    vsub.f32 s2, s18, s2",
+    "    vsub.f32 s3, s19, s3",
+    "    vmul.f32 s5, s0, s0",
+    "    vmla.f32 s5, s1, s1",
+    "    vmla.f32 s5, s2, s2",
+    "    vmla.f32 s5, s3, s3",
+    // a = -(gamma·d2); skip when a < -87 (exact, see add_term)
+    "    vnmul.f32 s6, s5, s20",
+    "    vcmp.f32 s6, s21",
+    "    vmrs APSR_nzcv, fpscr",
+    "    bmi 2f",
+    // t = a·log2e + ROUND; k = t - ROUND; r = (a - k·hi) - k·lo
+    "    vmov.f32 s7, s23",
+    "    vmla.f32 s7, s6, s22",
+    "    vsub.f32 s8, s7, s23",
+    "    vmls.f32 s6, s8, s24",
+    "    vmls.f32 s6, s8, s25",
+    // p = ((((c0·r + c1)·r + c2)·r + c3)·r + c4)·r + c5
+    "    vmov.f32 s9, s27",
+    "    vmla.f32 s9, s26, s6",
+    "    vmov.f32 s10, s28",
+    "    vmla.f32 s10, s9, s6",
+    "    vmov.f32 s9, s29",
+    "    vmla.f32 s9, s10, s6",
+    "    vmov.f32 s10, s30",
+    "    vmla.f32 s10, s9, s6",
+    "    vmov.f32 s9, s31",
+    "    vmla.f32 s9, s10, s6",
+    // y = p·(r·r) + r + 1
+    "    vmul.f32 s10, s6, s6",
+    "    vmla.f32 s6, s9, s10",
+    "    vadd.f32 s6, s6, s15",
+    // 2^k from t's bits: (t << 23) + 0x3f800000
+    "    vmov r2, s7",
+    "    add.w r2, r12, r2, lsl #23",
+    "    vmov s7, r2",
+    "    vmul.f32 s6, s6, s7",
+    // lane += coef · e
+    "    vmla.f32 s14, s4, s6",
+    "2:",
+    "    cmp r0, r1",
+    "    bne 1b",
+    "4:",
+    // keep the lane's sum; the next lane starts at +0 (s − s for finite s)
+    "    vpush {{s14}}",
+    "    vsub.f32 s14, s14, s14",
+    "    subs r4, #1",
+    "    bne 3b",
+    // s7 = lane 0, …, s0 = lane 7 (pushed in order, popped lowest first);
+    // (((l0+l1) + (l2+l3)) + ((l4+l5) + (l6+l7))) + bias
+    "    vpop {{s0-s7}}",
+    "    vadd.f32 s8, s7, s6",
+    "    vadd.f32 s9, s5, s4",
+    "    vadd.f32 s10, s3, s2",
+    "    vadd.f32 s11, s1, s0",
+    "    vadd.f32 s8, s8, s9",
+    "    vadd.f32 s10, s10, s11",
+    "    vadd.f32 s0, s8, s10",
+    "    vadd.f32 s0, s0, s13",
+    "    vpop {{s16-s31}}",
+    "    pop {{r4, r5, r6, pc}}",
+    ".p2align 2",
+    "9:",
+    ".word {underflow}",
+    ".word {log2e}",
+    ".word {round}",
+    ".word {ln2_hi}",
+    ".word {ln2_lo}",
+    ".word {c0}",
+    ".word {c1}",
+    ".word {c2}",
+    ".word {c3}",
+    ".word {c4}",
+    ".word {c5}",
+    ".size svrl_decision_dim4, . - svrl_decision_dim4",
+    underflow = const EXP_UNDERFLOW.to_bits(),
+    log2e = const LOG2E.to_bits(),
+    round = const ROUND.to_bits(),
+    ln2_hi = const LN2_HI.to_bits(),
+    ln2_lo = const LN2_LO.to_bits(),
+    c0 = const EXP_POLY[0].to_bits(),
+    c1 = const EXP_POLY[1].to_bits(),
+    c2 = const EXP_POLY[2].to_bits(),
+    c3 = const EXP_POLY[3].to_bits(),
+    c4 = const EXP_POLY[4].to_bits(),
+    c5 = const EXP_POLY[5].to_bits(),
+);
+
+/// [`decision_lane_major`] over little-endian bytes at any alignment (a
+/// model file that does not sit at a 4-byte boundary in memory).
+pub fn decision_lane_major_bytes(
+    rows: &[u8],
+    n: usize,
+    gamma: f32,
+    bias: f32,
+    x: &[f32],
+) -> f32 {
+    let mut lanes = [0.0f32; LANES];
+    let row_bytes = (x.len() + 1) * 4;
+    let mut rest = rows;
+    for (j, lane) in lanes.iter_mut().enumerate() {
+        let (mine, after) = rest.split_at(lane_len(n, j).saturating_mul(row_bytes).min(rest.len()));
+        rest = after;
+        let mut acc = 0.0f32;
+        for row in mine.chunks_exact(row_bytes) {
+            let Some((sv, c)) = row.split_last_chunk::<4>() else {
+                continue;
+            };
+            let mut d2 = 0.0f32;
+            for (xj, s) in x.iter().zip(sv.chunks_exact(4)) {
+                let d = xj - f32_le(s);
+                d2 += d * d;
+            }
+            add_term(&mut acc, f32::from_le_bytes(*c), gamma, d2);
+        }
+        *lane = acc;
+    }
+    combine(lanes, bias)
 }
 
 #[cfg(test)]
@@ -302,25 +636,131 @@ mod tests {
         }
     }
 
-    #[test]
-    fn dim4_and_generic_paths_agree_bit_for_bit() {
-        // 21 SVs: two full blocks and a tail of 5.
-        let mut sv = [0u8; 21 * 16];
-        let mut coef = [0u8; 21 * 4];
-        for i in 0..21 {
-            for j in 0..4 {
-                let v = ((i * 7 + j * 3) % 11) as f32 * 0.1 - 0.5;
-                sv[(i * 4 + j) * 4..][..4].copy_from_slice(&v.to_le_bytes());
+    /// The decision function exactly as it was written before the exact
+    /// skip and the lane-major layout (blocks of eight, every term added):
+    /// the reference every faster path must reproduce bit for bit.
+    fn decision_every_term(sv: &[u8], coef: &[u8], gamma: f32, bias: f32, x: &[f32]) -> f32 {
+        let dim = x.len();
+        let mut lanes = [0.0f32; LANES];
+        for (i, (row, c)) in sv
+            .chunks_exact(dim * 4)
+            .zip(coef.chunks_exact(4))
+            .enumerate()
+        {
+            let mut d2 = 0.0f32;
+            for (xj, b) in x.iter().zip(row.chunks_exact(4)) {
+                let d = xj - f32_le(b);
+                d2 += d * d;
             }
-            let c = (i as f32 - 10.0) * 0.37;
-            coef[i * 4..][..4].copy_from_slice(&c.to_le_bytes());
+            lanes[i % LANES] += f32_le(c) * exp_neg(-(gamma * d2));
         }
-        let x = [0.1f32, -0.2, 0.3, 0.05];
-        let mut a = [0.0f32; LANES];
-        let mut b = [0.0f32; LANES];
-        accumulate_dim4(&sv, &coef, 2.0, &x, &mut a);
-        accumulate_generic(&sv, &coef, 2.0, &x, &mut b);
-        assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+        combine(lanes, bias)
+    }
+
+    /// A random model of `n` support vectors in dimension `dim`, the SVs
+    /// spread over `spread` (so many kernel values underflow when it is large).
+    fn random_rows(seed: u64, n: usize, dim: usize, spread: f32) -> (Vec<f32>, Vec<f32>) {
+        use crate::rng::uniform_f32;
+        use rand::SeedableRng;
+        let mut r = crate::SvrlRng::seed_from_u64(seed);
+        let sv = (0..n * dim)
+            .map(|_| uniform_f32(&mut r, -spread, spread))
+            .collect();
+        let coef = (0..n).map(|_| uniform_f32(&mut r, -10.0, 10.0)).collect();
+        (sv, coef)
+    }
+
+    fn le(v: &[f32]) -> Vec<u8> {
+        v.iter().flat_map(|x| x.to_le_bytes()).collect()
+    }
+
+    fn lane_major(sv: &[f32], coef: &[f32], dim: usize) -> Vec<f32> {
+        let n = coef.len();
+        let mut out = vec![0.0f32; n * (dim + 1)];
+        for i in 0..n {
+            let p = lane_major_position(n, i) * (dim + 1);
+            out[p..p + dim].copy_from_slice(&sv[i * dim..(i + 1) * dim]);
+            out[p + dim] = coef[i];
+        }
+        out
+    }
+
+    #[test]
+    fn every_path_gives_the_reference_bits() {
+        let mut checked = 0;
+        let mut skipped_some = false;
+        for (case, (n, dim, spread)) in [
+            (0, 4, 1.0),
+            (1, 4, 1.0),
+            (7, 4, 2.0),
+            (21, 4, 3.0),
+            (64, 4, 8.0),
+            (333, 4, 6.0),
+            (19, 3, 5.0),
+            (40, 1, 9.0),
+            (17, 16, 2.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let (sv, coef) = random_rows(case as u64, n, dim, spread);
+            let (svb, coefb) = (le(&sv), le(&coef));
+            let lm = lane_major(&sv, &coef, dim);
+            let lmb = le(&lm);
+            // The same bytes one byte off a 4-byte boundary.
+            let mut shifted = vec![0u8; lmb.len() + 1];
+            shifted[1..].copy_from_slice(&lmb);
+            let (sx, _) = random_rows(1000 + case as u64, 64, dim, spread);
+            for (o, x) in sx.chunks_exact(dim).enumerate() {
+                let gamma = [0.5f32, 2.0, 5.5][o % 3];
+                let bias = 0.25 * o as f32 - 3.0;
+                let want = decision_every_term(&svb, &coefb, gamma, bias, x).to_bits();
+                assert_eq!(decision(&svb, &coefb, gamma, bias, x).to_bits(), want);
+                assert_eq!(decision_lane_major(&lm, n, gamma, bias, x).to_bits(), want);
+                assert_eq!(
+                    decision_lane_major_bytes(&shifted[1..], n, gamma, bias, x).to_bits(),
+                    want
+                );
+                skipped_some |= sv
+                    .chunks_exact(dim)
+                    .any(|s| -(gamma * s.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f32>()) < EXP_UNDERFLOW);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 9 * 64);
+        assert!(skipped_some, "no case reaches the exact skip");
+    }
+
+    #[test]
+    fn skipping_keeps_the_bits_at_the_edges() {
+        // Kernel arguments around the underflow limit, terms that cancel to
+        // +0, and a lane whose only terms are skipped.
+        let x = [0.0f32; 4];
+        for gamma in [1.0f32, 87.0, 87.000_01, 86.999_99] {
+            let sv: Vec<f32> = vec![1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0];
+            let coef = vec![3.5f32, -3.5, 1.0e-30];
+            let (svb, coefb) = (le(&sv), le(&coef));
+            let lm = lane_major(&sv, &coef, 4);
+            for bias in [0.0f32, -0.0, 1.0] {
+                let want = decision_every_term(&svb, &coefb, gamma, bias, &x).to_bits();
+                assert_eq!(decision(&svb, &coefb, gamma, bias, &x).to_bits(), want);
+                assert_eq!(decision_lane_major(&lm, 3, gamma, bias, &x).to_bits(), want);
+            }
+        }
+    }
+
+    #[test]
+    fn lane_layout_is_a_permutation() {
+        for n in 0..40 {
+            let total: usize = (0..LANES).map(|j| lane_len(n, j)).sum();
+            assert_eq!(total, n);
+            let mut seen = vec![false; n];
+            for i in 0..n {
+                let p = lane_major_position(n, i);
+                assert!(!seen[p]);
+                seen[p] = true;
+            }
+        }
     }
 
     #[test]

@@ -40,6 +40,7 @@
 extern crate alloc;
 
 pub mod control;
+pub mod fixed;
 pub mod kernel;
 pub mod model;
 pub mod policy;

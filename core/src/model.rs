@@ -1,51 +1,161 @@
-//! The model file: a versioned, CRC-checked postcard payload that the chip
-//! reads **zero-copy** from flash, and (feature `alloc`) the writer that the
+//! The model file: a versioned, CRC-checked payload that the chip reads
+//! **zero-copy** from flash, and (feature `alloc`) the writer that the
 //! trainer uses, kept in this one module so reader and writer cannot drift.
 //!
-//! # Layout (format version 1)
+//! # Header (every version)
 //!
 //! | bytes | field |
 //! |---|---|
 //! | 0..4 | magic `b"SVRL"` |
-//! | 4..6 | format version, u16 little-endian (= [`FORMAT_VERSION`]) |
+//! | 4..6 | format version, u16 little-endian: 1 or 2 ([`FORMAT_VERSION`]) |
 //! | 6..8 | flags, u16 LE, must be 0 (reserved) |
 //! | 8..12 | payload length in bytes, u32 LE |
 //! | 12..16 | CRC-32 (ISO-HDLC, as zlib) of the payload, u32 LE |
-//! | 16.. | payload: postcard encoding of the body below |
+//! | 16.. | payload |
 //!
-//! The body is `dim: u8`, [`TrainParams`], then a postcard sequence of
-//! actions, each `gamma: f32, bias: f32, n_sv: u32 (varint), sv: bytes,
-//! coef: bytes`. `sv` is `n_sv·dim` f32 and `coef` is `n_sv` f32, written as
-//! raw little-endian bytes with a byte-length prefix, so
-//! [`Model::from_bytes`] borrows them from the input without copying and
-//! without any alignment requirement. A support vector costs
-//! `4·(dim + 1)` bytes: 20 for the navigation task.
+//! The payload uses postcard's encoding of its fields: `u8` as one byte,
+//! `f32` as 4 bytes LE, unsigned integers as varints (LEB128), signed ones
+//! zigzag-encoded, a string or byte string as a varint length and the bytes,
+//! an `Option` as a tag byte 0/1 and the value. The reader decodes it field
+//! by field ([`Cursor`]), so each field has its own error and no generic
+//! deserializer is linked into the firmware.
+//!
+//! # Version 2 (written by this crate)
+//!
+//! `dim: u8`, `n_actions: u8`, `encoding: u8` (0 = f32, 1 = i16), then
+//!
+//! * `world: str` — the task the model was trained on (`"navigation"`);
+//! * observation names: `varint count` (0, or `dim`) and that many `str`;
+//! * action names: `varint count` (0, or `n_actions`) and that many `str`;
+//! * provenance: `method: str` (`"paper"`, …), `varint count` and that many
+//!   `(name: str, value: f32)` parameters, `seed: Option<u64>`,
+//!   `trials: Option<u32>`, `transitions: Option<u32>` (absent = unknown);
+//! * for i16 only, the quantization: `gamma: f32`, `scale: f32`,
+//!   `shift: u8`, `coef_frac: u8`, `dim × offset: f32` (see [`crate::fixed`]);
+//! * per action: f32 — `gamma: f32, bias: f32, n_sv: varint`; i16 —
+//!   `n_sv: varint`;
+//! * zero bytes up to the next multiple of 4 from the start of the file;
+//! * the data, per action in order, each block padded with zeros to a
+//!   multiple of 4 bytes: f32 — `n_sv` rows of `dim + 1` f32
+//!   `(sv_0, …, sv_{dim−1}, coef)` in the lane-major order of
+//!   [`kernel::lane_len`] (20 bytes per support vector in 4-D); i16 — the
+//!   bias as i64 LE (units `2^−(F+15)`), then `n_sv` rows of `dim + 1` i16
+//!   `(v_0, …, v_{dim−1}, c)` in index order (10 bytes per support vector in
+//!   4-D).
+//!
+//! Names (world, observations, actions, method, parameters) are 1 to
+//! [`NAME_MAX`] bytes of UTF-8 without control characters, commas or double
+//! quotes (so that they can be CSV column names).
+//!
+//! # Version 1 (still read)
+//!
+//! `dim: u8`, the paper mode's [`TrainParams`] (five f32, then `l`, `m`,
+//! `seed`, `trials`, `transitions` as varints), then a varint count of
+//! actions, each `gamma: f32, bias: f32, n_sv: varint, sv: bytes, coef:
+//! bytes` (`n_sv·dim` and `n_sv` raw f32). A version-1 file loads as an f32
+//! model of the `"navigation"` world, trained by method `"paper"`, without
+//! names.
 //!
 //! Every check happens once, at load: magic, version, flags, length, CRC,
-//! postcard structure, no trailing bytes, dimension and action count in
-//! range, byte lengths consistent with `n_sv` and `dim`, every float finite,
-//! `gamma > 0`, coefficients small enough that no decision value overflows. After a successful load, evaluating decisions cannot fail
-//! except on an invalid observation.
+//! structure, no trailing bytes, dimension and action count in range, names,
+//! byte lengths consistent with `n_sv` and `dim`, every float finite,
+//! `gamma > 0`, coefficients small enough that no decision value overflows.
+//! After a successful load, evaluating decisions cannot fail except on an
+//! invalid observation.
 
 use core::fmt;
 
-use serde::{Deserialize, Serialize};
-
 use crate::kernel::{self, ObservationError};
-use crate::{MAX_ACTIONS, MAX_DIM};
+use crate::{MAX_ACTIONS, MAX_DIM, fixed};
 
 /// The first four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"SVRL";
-/// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this crate writes (and the newest it reads).
+pub const FORMAT_VERSION: u16 = 2;
+/// The oldest format version this crate reads.
+pub const OLDEST_FORMAT_VERSION: u16 = 1;
 /// Size of the fixed header in bytes.
 pub const HEADER_LEN: usize = 16;
+/// Longest name (world, observation, action, method, parameter) in bytes.
+pub const NAME_MAX: usize = 32;
+/// The world of every version-1 file.
+pub const NAVIGATION: &str = "navigation";
+/// The method name of the paper-exact learning mode (and of every version-1 file).
+pub const PAPER_METHOD: &str = "paper";
 
 const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The CRC-32 (ISO-HDLC, the zlib/PNG one) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
     CRC32.checksum(bytes)
+}
+
+/// How a model's decision functions are stored and evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Encoding {
+    /// f32 support vectors and coefficients; the RBF kernel of [`kernel`].
+    F32,
+    /// int16 support vectors and coefficients in fixed point; the
+    /// float-free kernel of [`fixed`].
+    I16,
+}
+
+impl Encoding {
+    /// The encoding's name: `"f32"` or `"i16"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F32 => "f32",
+            Self::I16 => "i16",
+        }
+    }
+
+    /// The encoding byte of a version-2 file.
+    pub fn code(self) -> u8 {
+        match self {
+            Self::F32 => 0,
+            Self::I16 => 1,
+        }
+    }
+}
+
+impl fmt::Display for Encoding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Which name of a model file an error is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum NameField {
+    /// The world's name.
+    World,
+    /// An observation dimension's name.
+    Observation,
+    /// An action's name.
+    Action,
+    /// The training method's name.
+    Method,
+    /// A training parameter's name.
+    Parameter,
+}
+
+impl NameField {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::World => "world name",
+            Self::Observation => "observation name",
+            Self::Action => "action name",
+            Self::Method => "method name",
+            Self::Parameter => "parameter name",
+        }
+    }
+}
+
+impl fmt::Display for NameField {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 /// Why a model file was rejected.
@@ -63,7 +173,7 @@ pub enum ModelError {
     UnsupportedVersion {
         /// Version in the file.
         found: u16,
-        /// Version this build reads.
+        /// Newest version this build reads (it reads 1 up to this one).
         supported: u16,
     },
     /// Reserved header flags are set.
@@ -85,7 +195,8 @@ pub enum ModelError {
         /// CRC computed over the payload.
         computed: u32,
     },
-    /// The payload is not a valid encoding of a model body.
+    /// The payload is not a valid encoding of a model body (it ends early,
+    /// or a varint, tag or length is out of range).
     Malformed,
     /// Bytes follow the encoded body inside the payload.
     TrailingBytes {
@@ -102,6 +213,46 @@ pub enum ModelError {
         /// Count in the file.
         count: usize,
     },
+    /// The encoding byte names no known encoding.
+    UnknownEncoding {
+        /// The byte.
+        code: u8,
+    },
+    /// A name is not valid UTF-8.
+    NameNotUtf8 {
+        /// Which name.
+        field: NameField,
+        /// Its index (0 for the world and the method).
+        index: usize,
+    },
+    /// A name is empty or longer than [`NAME_MAX`] bytes.
+    NameLength {
+        /// Which name.
+        field: NameField,
+        /// Its index (0 for the world and the method).
+        index: usize,
+        /// Its length in bytes.
+        len: usize,
+    },
+    /// A name contains a control character, a comma or a double quote.
+    NameCharacter {
+        /// Which name.
+        field: NameField,
+        /// Its index (0 for the world and the method).
+        index: usize,
+    },
+    /// The file has names for some but not all observation dimensions or
+    /// actions.
+    NameCount {
+        /// Observation or action names.
+        field: NameField,
+        /// Names in the file.
+        found: usize,
+        /// Names expected (`dim` or the action count).
+        expected: usize,
+    },
+    /// Padding bytes before or between the data blocks are not zero.
+    NonZeroPadding,
     /// An action's support-vector bytes do not hold `n_sv · dim` floats.
     SupportVectorLength {
         /// Action index.
@@ -122,17 +273,26 @@ pub enum ModelError {
     },
     /// A support vector, coefficient, bias or parameter is NaN or infinite.
     NonFinite {
-        /// Action index (`None` for the training parameters).
+        /// Action index (`None` for the training parameters or the
+        /// quantization).
         action: Option<usize>,
     },
-    /// An action's kernel gamma is not positive.
+    /// An action's kernel gamma (or a quantized model's) is not positive.
     BadGamma {
-        /// Action index.
+        /// Action index (0 for a quantized model's common gamma).
         action: usize,
     },
     /// An action's coefficients and bias are so large (Σ|coef| + |b| near
     /// `f32::MAX`) that a decision value could overflow to ±∞ or NaN.
     DecisionOverflow {
+        /// Action index.
+        action: usize,
+    },
+    /// A quantized model's scale is not positive, or its kernel exponent or
+    /// coefficient fraction bits are out of range.
+    BadQuantization,
+    /// A quantized action's bias is beyond ±2^62.
+    BiasRange {
         /// Action index.
         action: usize,
     },
@@ -152,7 +312,7 @@ impl fmt::Display for ModelError {
             }
             Self::UnsupportedVersion { found, supported } => write!(
                 f,
-                "unsupported model format version {found} (this build reads version {supported})"
+                "unsupported model format version {found} (this build reads versions {OLDEST_FORMAT_VERSION} to {supported})"
             ),
             Self::UnknownFlags { flags } => {
                 write!(f, "model header has unknown flags {flags:#06x}")
@@ -177,6 +337,30 @@ impl fmt::Display for ModelError {
                 f,
                 "model action count {count} is out of range 1..={MAX_ACTIONS}"
             ),
+            Self::UnknownEncoding { code } => write!(
+                f,
+                "model encoding {code} is unknown (this build reads 0 = f32 and 1 = i16)"
+            ),
+            Self::NameNotUtf8 { field, index } => {
+                write!(f, "model {field} {index} is not valid UTF-8")
+            }
+            Self::NameLength { field, index, len } => write!(
+                f,
+                "model {field} {index} is {len} bytes long, expected 1..={NAME_MAX}"
+            ),
+            Self::NameCharacter { field, index } => write!(
+                f,
+                "model {field} {index} contains a control character, comma or double quote"
+            ),
+            Self::NameCount {
+                field,
+                found,
+                expected,
+            } => write!(
+                f,
+                "model has {found} {field}s, expected none or {expected}"
+            ),
+            Self::NonZeroPadding => f.write_str("model padding bytes are not zero"),
             Self::SupportVectorLength {
                 action,
                 bytes,
@@ -197,13 +381,19 @@ impl fmt::Display for ModelError {
                 write!(f, "action {a}: a value is NaN or infinite")
             }
             Self::NonFinite { action: None } => {
-                f.write_str("training parameters: a value is NaN or infinite")
+                f.write_str("training parameters or quantization: a value is NaN or infinite")
             }
             Self::BadGamma { action } => write!(f, "action {action}: kernel gamma must be > 0"),
             Self::DecisionOverflow { action } => write!(
                 f,
                 "action {action}: coefficients and bias are so large that a decision value could overflow"
             ),
+            Self::BadQuantization => f.write_str(
+                "model quantization is invalid (scale must be > 0, kernel exponent 6..=14, coefficient fraction bits ≤ 30)",
+            ),
+            Self::BiasRange { action } => {
+                write!(f, "action {action}: quantized bias is beyond ±2^62")
+            }
             Self::TooLarge => f.write_str("model too large for the format"),
         }
     }
@@ -211,9 +401,9 @@ impl fmt::Display for ModelError {
 
 impl core::error::Error for ModelError {}
 
-/// The training parameters recorded in the model, for a reader to see how it
-/// was made. They do not affect evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// The paper mode's training parameters as version 1 stores them (and as
+/// the trainer records them for [`PAPER_METHOD`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainParams {
     /// Kernel width of value estimation (σ_v).
     pub sigma_value: f32,
@@ -255,53 +445,367 @@ impl Default for TrainParams {
 }
 
 impl TrainParams {
-    fn all_finite(&self) -> bool {
+    /// The names of [`TrainParams::named`], in order.
+    pub const NAMES: [&'static str; 7] = ["sigma_value", "sigma_gen", "c", "epsilon", "d_th", "l", "m"];
+
+    /// The method parameters as `(name, value)` pairs, in the order version
+    /// 1 stores them (`seed`, `trials` and `transitions` are provenance
+    /// fields of their own).
+    pub fn named(&self) -> [(&'static str, f32); 7] {
         [
-            self.sigma_value,
-            self.sigma_gen,
-            self.c,
-            self.epsilon,
-            self.d_th,
+            ("sigma_value", self.sigma_value),
+            ("sigma_gen", self.sigma_gen),
+            ("c", self.c),
+            ("epsilon", self.epsilon),
+            ("d_th", self.d_th),
+            ("l", self.l as f32),
+            ("m", self.m as f32),
         ]
-        .iter()
-        .all(|v| v.is_finite())
     }
 }
 
-/// A byte string serialized with postcard's byte encoding (length prefix +
-/// raw bytes), borrowed on deserialization.
+/// Reads the payload field by field, in postcard's encoding.
+#[derive(Debug, Clone, Copy)]
+struct Cursor<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Cursor<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], ModelError> {
+        if n > self.rest.len() {
+            return Err(ModelError::Malformed);
+        }
+        let (head, tail) = self.rest.split_at(n);
+        self.rest = tail;
+        Ok(head)
+    }
+
+    fn u8(&mut self) -> Result<u8, ModelError> {
+        let (&b, tail) = self.rest.split_first().ok_or(ModelError::Malformed)?;
+        self.rest = tail;
+        Ok(b)
+    }
+
+    fn f32(&mut self) -> Result<f32, ModelError> {
+        let (b, tail) = self
+            .rest
+            .split_first_chunk::<4>()
+            .ok_or(ModelError::Malformed)?;
+        self.rest = tail;
+        Ok(f32::from_le_bytes(*b))
+    }
+
+    /// An unsigned LEB128 varint of at most `max_bits` bits (postcard
+    /// refuses values beyond the type, and so does this).
+    fn varint(&mut self, max_bits: u32) -> Result<u64, ModelError> {
+        let mut v = 0u64;
+        let mut shift = 0u32;
+        loop {
+            let b = self.u8()?;
+            let bits = u64::from(b & 0x7f);
+            if shift >= max_bits || (shift > 0 && bits >> (max_bits - shift).min(63) != 0) {
+                return Err(ModelError::Malformed);
+            }
+            v |= bits << shift;
+            if b & 0x80 == 0 {
+                return Ok(v);
+            }
+            shift += 7;
+        }
+    }
+
+    fn u32(&mut self) -> Result<u32, ModelError> {
+        u32::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    }
+
+    fn len(&mut self) -> Result<usize, ModelError> {
+        usize::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    }
+
+    fn option_tag(&mut self) -> Result<bool, ModelError> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(ModelError::Malformed),
+        }
+    }
+
+    fn bytes(&mut self) -> Result<&'a [u8], ModelError> {
+        let n = self.len()?;
+        self.take(n)
+    }
+
+    fn name(&mut self, field: NameField, index: usize) -> Result<&'a str, ModelError> {
+        let b = self.bytes()?;
+        check_name(b, field, index)
+    }
+}
+
+/// A valid name of `field` from its bytes (see [`NAME_MAX`]).
+fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelError> {
+    if b.is_empty() || b.len() > NAME_MAX {
+        return Err(ModelError::NameLength {
+            field,
+            index,
+            len: b.len(),
+        });
+    }
+    let s = core::str::from_utf8(b).map_err(|_| ModelError::NameNotUtf8 { field, index })?;
+    if s.chars().any(|c| c.is_control() || c == ',' || c == '"') {
+        return Err(ModelError::NameCharacter { field, index });
+    }
+    Ok(s)
+}
+
+/// A list of names borrowed from the file (checked at load).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct RawBytes<'a>(&'a [u8]);
+pub struct Names<'a> {
+    bytes: &'a [u8],
+    count: usize,
+}
 
-impl Serialize for RawBytes<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_bytes(self.0)
+impl<'a> Names<'a> {
+    const NONE: Self = Self {
+        bytes: &[],
+        count: 0,
+    };
+
+    /// Number of names (0 when the file has none).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether the file has no names here.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The names in order.
+    pub fn iter(&self) -> impl Iterator<Item = &'a str> + 'a {
+        let mut c = Cursor { rest: self.bytes };
+        (0..self.count).map_while(move |_| {
+            c.bytes()
+                .ok()
+                .and_then(|b| core::str::from_utf8(b).ok())
+        })
+    }
+
+    /// Name `i`, if there is one.
+    pub fn get(&self, i: usize) -> Option<&'a str> {
+        self.iter().nth(i)
+    }
+
+    /// The index of the name equal to `name`.
+    pub fn position(&self, name: &str) -> Option<usize> {
+        self.iter().position(|n| n == name)
     }
 }
 
-impl<'de: 'a, 'a> Deserialize<'de> for RawBytes<'a> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        <&'a [u8]>::deserialize(d).map(RawBytes)
+/// Reads `count` names of `field` and returns them as a borrowed list.
+fn read_names<'a>(
+    c: &mut Cursor<'a>,
+    field: NameField,
+    expected: usize,
+) -> Result<Names<'a>, ModelError> {
+    let count = c.len()?;
+    if count != 0 && count != expected {
+        return Err(ModelError::NameCount {
+            field,
+            found: count,
+            expected,
+        });
+    }
+    let start = c.rest;
+    for i in 0..count {
+        c.name(field, i)?;
+    }
+    let used = start.len() - c.rest.len();
+    Ok(Names {
+        bytes: start.get(..used).unwrap_or(&[]),
+        count,
+    })
+}
+
+/// The training method's parameters: `(name, value)` pairs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ParamSource<'a> {
+    /// Version 2: `count` encoded pairs, checked at load.
+    Encoded { bytes: &'a [u8], count: usize },
+    /// Version 1: the paper mode's fixed parameters, in the order of
+    /// [`TrainParams::named`].
+    V1([f32; 7]),
+}
+
+/// How a model was made, as far as is known.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Provenance<'a> {
+    method: &'a str,
+    params: ParamSource<'a>,
+    seed: Option<u64>,
+    trials: Option<u32>,
+    transitions: Option<u32>,
+}
+
+impl<'a> Provenance<'a> {
+    /// The learning method (`"paper"` for the paper-exact mode).
+    pub fn method(&self) -> &'a str {
+        self.method
+    }
+
+    /// The method's parameters as `(name, value)` pairs, in file order.
+    pub fn params(&self) -> impl Iterator<Item = (&'a str, f32)> + 'a {
+        let (mut c, count, v1) = match self.params {
+            ParamSource::Encoded { bytes, count } => (Cursor { rest: bytes }, count, None),
+            ParamSource::V1(v) => (Cursor { rest: &[] }, 0, Some(v)),
+        };
+        let encoded = (0..count).map_while(move |_| {
+            let name = c.bytes().ok()?;
+            let value = c.f32().ok()?;
+            Some((core::str::from_utf8(name).ok()?, value))
+        });
+        let v1 = v1
+            .into_iter()
+            .flat_map(|v| TrainParams::NAMES.into_iter().zip(v));
+        encoded.chain(v1)
+    }
+
+    /// Parameter `name`'s value, if recorded.
+    pub fn param(&self, name: &str) -> Option<f32> {
+        self.params().find(|(n, _)| *n == name).map(|(_, v)| v)
+    }
+
+    /// The learning run's seed, if known.
+    pub fn seed(&self) -> Option<u64> {
+        self.seed
+    }
+
+    /// Trials run, if known.
+    pub fn trials(&self) -> Option<u32> {
+        self.trials
+    }
+
+    /// Transitions in the training data, if known.
+    pub fn transitions(&self) -> Option<u32> {
+        self.transitions
     }
 }
 
-#[derive(Serialize, Deserialize)]
-struct ActionBody<'a> {
+/// A quantized model's common parameters (see [`crate::fixed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantization<'a> {
     gamma: f32,
-    bias: f32,
-    n_sv: u32,
-    #[serde(borrow)]
-    sv: RawBytes<'a>,
-    #[serde(borrow)]
-    coef: RawBytes<'a>,
+    scale: f32,
+    shift: u8,
+    coef_frac: u8,
+    /// `dim` little-endian f32, borrowed from the file.
+    offsets: &'a [u8],
 }
 
-#[derive(Serialize, Deserialize)]
-struct ModelBody<'a> {
-    dim: u8,
-    params: TrainParams,
-    #[serde(borrow)]
-    actions: heapless::Vec<ActionBody<'a>, MAX_ACTIONS>,
+impl Quantization<'_> {
+    /// The kernel γ the model was quantized for (all actions share it).
+    pub fn gamma(&self) -> f32 {
+        self.gamma
+    }
+    /// Kernel units per observation unit, `m = √γ·2^P`.
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+    /// The kernel-unit exponent `P`.
+    pub fn shift(&self) -> u8 {
+        self.shift
+    }
+    /// Fraction bits `F` of the coefficients (decisions have `F + 15`).
+    pub fn coef_frac(&self) -> u8 {
+        self.coef_frac
+    }
+    /// Fraction bits of the decision values (`F + 15`).
+    pub fn decision_frac(&self) -> u32 {
+        u32::from(self.coef_frac) + fixed::K_FRAC
+    }
+    /// Per-dimension offset `o_j` (0 beyond the dimension).
+    pub fn offset(&self, j: usize) -> f32 {
+        self.offsets
+            .get(4 * j..4 * j + 4)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map_or(0.0, f32::from_le_bytes)
+    }
+    /// Observation component `j` in kernel units.
+    pub fn quantize(&self, j: usize, x: f32) -> i32 {
+        fixed::quantize_coordinate(x, self.offset(j), self.scale)
+    }
+}
+
+/// An observation in a quantized model's kernel units.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QuantizedObservation {
+    u: [i32; MAX_DIM],
+    len: u8,
+}
+
+impl QuantizedObservation {
+    /// An observation from kernel-unit coordinates (at most [`MAX_DIM`];
+    /// each is clamped to `±32767`).
+    pub fn new(coords: &[i32]) -> Self {
+        let mut u = [0i32; MAX_DIM];
+        let mut len = 0u8;
+        for (slot, &c) in u.iter_mut().zip(coords) {
+            *slot = c.clamp(-fixed::COORD_LIMIT, fixed::COORD_LIMIT);
+            len += 1;
+        }
+        Self { u, len }
+    }
+
+    /// The coordinates.
+    pub fn as_slice(&self) -> &[i32] {
+        self.u.get(..usize::from(self.len)).unwrap_or(&[])
+    }
+}
+
+/// One action's stored data, borrowed from the file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Data<'a> {
+    /// Version 1: row-major support vectors and coefficients, unaligned.
+    F32Split { sv: &'a [u8], coef: &'a [u8] },
+    /// Version 2 f32: lane-major rows (read as `&[f32]` when they sit at a
+    /// 4-byte boundary of a little-endian target).
+    F32Rows(&'a [u8]),
+    /// Version 2 i16: the bias (i64 LE), then the rows in index order
+    /// (read as `&[i16]` when aligned).
+    I16Rows(&'a [u8]),
+}
+
+/// The bytes as f32 if they start at a 4-byte boundary and the target is
+/// little-endian (so a value's bytes are its file bytes).
+fn aligned_f32(bytes: &[u8]) -> Option<&[f32]> {
+    if cfg!(target_endian = "big") {
+        return None;
+    }
+    // Safety: every bit pattern is a valid f32, and `align_to` only returns
+    // the middle part at a correctly aligned address.
+    let (head, mid, tail) = unsafe { bytes.align_to::<f32>() };
+    (head.is_empty() && tail.is_empty()).then_some(mid)
+}
+
+/// The bytes as i16 if they start at a 2-byte boundary of a little-endian
+/// target.
+fn aligned_i16(bytes: &[u8]) -> Option<&[i16]> {
+    if cfg!(target_endian = "big") {
+        return None;
+    }
+    // Safety: every bit pattern is a valid i16, and `align_to` only returns
+    // the middle part at a correctly aligned address.
+    let (head, mid, tail) = unsafe { bytes.align_to::<i16>() };
+    (head.is_empty() && tail.is_empty()).then_some(mid)
+}
+
+/// Bytes of the bias at the start of an i16 action's data block.
+const I16_BIAS_BYTES: usize = 8;
+
+/// The bias at the start of an i16 data block (checked at load).
+fn i16_block_bias(block: &[u8]) -> i64 {
+    block
+        .first_chunk::<I16_BIAS_BYTES>()
+        .map_or(0, |b| i64::from_le_bytes(*b))
 }
 
 /// One action's decision function, borrowing its bytes from the model file.
@@ -310,8 +814,8 @@ pub struct ActionSvm<'a> {
     gamma: f32,
     bias: f32,
     n_sv: usize,
-    sv: &'a [u8],
-    coef: &'a [u8],
+    dim: u8,
+    data: Data<'a>,
 }
 
 impl<'a> ActionSvm<'a> {
@@ -319,45 +823,129 @@ impl<'a> ActionSvm<'a> {
     pub fn gamma(&self) -> f32 {
         self.gamma
     }
-    /// Bias b (for a one-class action the constant decision ±1).
+    /// Bias b (for a one-class action the constant decision ±1); for a
+    /// quantized model the fixed-point bias as f32.
     pub fn bias(&self) -> f32 {
         self.bias
+    }
+    /// A quantized action's bias in units of `2^−(F+15)` (0 for f32).
+    pub fn bias_fixed(&self) -> i64 {
+        match self.data {
+            Data::I16Rows(bytes) => i16_block_bias(bytes),
+            _ => 0,
+        }
     }
     /// Number of support vectors.
     pub fn n_sv(&self) -> usize {
         self.n_sv
     }
-    /// The support vectors' raw little-endian f32 bytes (row-major).
-    pub fn sv_bytes(&self) -> &'a [u8] {
-        self.sv
+    /// The stored data bytes of this action (layout depends on version and
+    /// encoding; see the module docs).
+    pub fn data_bytes(&self) -> &'a [u8] {
+        match self.data {
+            Data::F32Split { sv, .. } => sv,
+            Data::F32Rows(bytes) | Data::I16Rows(bytes) => bytes,
+        }
     }
-    /// The coefficients' raw little-endian f32 bytes.
-    pub fn coef_bytes(&self) -> &'a [u8] {
-        self.coef
-    }
-    /// The coefficients `α_i y_i`, decoded.
-    pub fn coefs(&self) -> impl Iterator<Item = f32> + 'a {
-        self.coef.chunks_exact(4).map(le_f32)
-    }
-    /// All support-vector components, row-major, decoded.
-    pub fn sv_values(&self) -> impl Iterator<Item = f32> + 'a {
-        self.sv.chunks_exact(4).map(le_f32)
-    }
-    /// The decision value at `x` (no validation; see [`Model::decisions`]).
-    #[inline]
-    pub fn decision_unchecked(&self, x: &[f32]) -> f32 {
-        kernel::decision(self.sv, self.coef, self.gamma, self.bias, x)
-    }
-}
 
-fn le_f32(b: &[u8]) -> f32 {
-    match <[u8; 4]>::try_from(b) {
-        Ok(a) => f32::from_le_bytes(a),
-        Err(_) => 0.0,
+    /// Support vector `i`'s row `(components, coefficient)` as stored: f32
+    /// values, or for i16 the integers as f32 (kernel units, coefficient
+    /// units) — see [`Model::to_spec`] for real values.
+    fn raw_row(&self, i: usize, out: &mut [f32]) -> f32 {
+        let dim = usize::from(self.dim);
+        let f32_at = |b: &[u8], k: usize| {
+            b.get(4 * k..4 * k + 4)
+                .and_then(|s| <[u8; 4]>::try_from(s).ok())
+                .map_or(0.0, f32::from_le_bytes)
+        };
+        match self.data {
+            Data::F32Split { sv, coef } => {
+                for (j, o) in out.iter_mut().enumerate().take(dim) {
+                    *o = f32_at(sv, i * dim + j);
+                }
+                f32_at(coef, i)
+            }
+            Data::F32Rows(bytes) => {
+                let p = kernel::lane_major_position(self.n_sv, i) * (dim + 1);
+                for (j, o) in out.iter_mut().enumerate().take(dim) {
+                    *o = f32_at(bytes, p + j);
+                }
+                f32_at(bytes, p + dim)
+            }
+            Data::I16Rows(bytes) => {
+                let i16_at = |k: usize| {
+                    bytes
+                        .get(2 * k..2 * k + 2)
+                        .and_then(|s| <[u8; 2]>::try_from(s).ok())
+                        .map_or(0, i16::from_le_bytes)
+                };
+                let p = I16_BIAS_BYTES / 2 + i * (dim + 1);
+                for (j, o) in out.iter_mut().enumerate().take(dim) {
+                    *o = f32::from(i16_at(p + j));
+                }
+                f32::from(i16_at(p + dim))
+            }
+        }
+    }
+
+    /// The coefficients as stored, in support-vector order (f32 models:
+    /// `α_i y_i`; i16 models: the integers `c_i`).
+    pub fn coefs(&self) -> impl Iterator<Item = f32> + '_ {
+        let mut row = [0.0f32; MAX_DIM];
+        (0..self.n_sv).map(move |i| self.raw_row(i, &mut row))
+    }
+
+    /// All support-vector components as stored, row-major in support-vector
+    /// order (f32 models: observation units; i16 models: kernel units).
+    pub fn sv_values(&self) -> impl Iterator<Item = f32> + '_ {
+        let dim = usize::from(self.dim);
+        (0..self.n_sv).flat_map(move |i| {
+            let mut row = [0.0f32; MAX_DIM];
+            self.raw_row(i, &mut row);
+            row.into_iter().take(dim)
+        })
+    }
+
+    /// The f32 decision value at `x` (no validation; see [`Model::decisions`]).
+    /// For an i16 action use [`Model::decisions`].
+    #[inline(always)]
+    pub fn decision_unchecked(&self, x: &[f32]) -> f32 {
+        match self.data {
+            Data::F32Split { sv, coef } => kernel::decision(sv, coef, self.gamma, self.bias, x),
+            Data::F32Rows(bytes) => match aligned_f32(bytes) {
+                Some(rows) => kernel::decision_lane_major(rows, self.n_sv, self.gamma, self.bias, x),
+                None => {
+                    kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x)
+                }
+            },
+            Data::I16Rows(_) => self.bias,
+        }
+    }
+
+    /// The fixed-point decision value at `u` (kernel units; no validation).
+    #[inline(always)]
+    fn decision_fixed(&self, u: &[i32], shift: u8) -> i64 {
+        match self.data {
+            Data::I16Rows(block) => {
+                let bias = i16_block_bias(block);
+                let rows = block.get(I16_BIAS_BYTES..).unwrap_or(&[]);
+                match aligned_i16(rows) {
+                    Some(rows) => fixed::decision_i16(rows, u, shift, bias),
+                    None => fixed::decision_i16_bytes(rows, u, shift, bias),
+                }
+            }
+            _ => 0,
+        }
     }
 }
 
 /// The decision values of all actions at one observation.
+///
+/// For a quantized model each value is the nearest f32 of the exact
+/// fixed-point sum ([`fixed::fixed_to_f32`], integer operations only): same
+/// sign, and the same comparisons except between sums closer than one part
+/// in 2^24, which compare equal (both the policies and the chip use these
+/// f32 values, so host and chip still agree bit for bit).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DecisionValues {
     values: [f32; MAX_ACTIONS],
@@ -377,11 +965,17 @@ impl DecisionValues {
     }
 }
 
-/// A loaded model: per-action RBF decision functions borrowed from the bytes.
+/// A loaded model: per-action decision functions borrowed from the bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model<'a> {
+    version: u16,
     dim: usize,
-    params: TrainParams,
+    encoding: Encoding,
+    world: &'a str,
+    observation_names: Names<'a>,
+    action_names: Names<'a>,
+    provenance: Provenance<'a>,
+    quantization: Option<Quantization<'a>>,
     actions: heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
 }
 
@@ -418,7 +1012,7 @@ impl<'a> Model<'a> {
             return Err(ModelError::BadMagic);
         }
         let version = u16::from_le_bytes([v0, v1]);
-        if version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(ModelError::UnsupportedVersion {
                 found: version,
                 supported: FORMAT_VERSION,
@@ -440,37 +1034,246 @@ impl<'a> Model<'a> {
         if stored != computed {
             return Err(ModelError::CrcMismatch { stored, computed });
         }
-        let (body, rest) = postcard::take_from_bytes::<ModelBody<'a>>(payload)
-            .map_err(|_| too_many_actions(payload).unwrap_or(ModelError::Malformed))?;
-        if !rest.is_empty() {
-            return Err(ModelError::TrailingBytes { count: rest.len() });
+        let mut c = Cursor { rest: payload };
+        let model = if version == 1 {
+            Self::read_v1(&mut c)?
+        } else {
+            Self::read_v2(&mut c, payload.len())?
+        };
+        if !c.rest.is_empty() {
+            return Err(ModelError::TrailingBytes {
+                count: c.rest.len(),
+            });
         }
-        Self::from_body(body)
+        Ok(model)
     }
 
-    fn from_body(body: ModelBody<'a>) -> Result<Self, ModelError> {
-        let dim = usize::from(body.dim);
-        if dim == 0 || dim > MAX_DIM {
-            return Err(ModelError::BadDimension { dim });
-        }
-        if body.actions.is_empty() {
-            return Err(ModelError::BadActionCount { count: 0 });
-        }
-        if !body.params.all_finite() {
+    fn read_v1(c: &mut Cursor<'a>) -> Result<Self, ModelError> {
+        let dim = check_dim(c.u8()?)?;
+        let p = TrainParams {
+            sigma_value: c.f32()?,
+            sigma_gen: c.f32()?,
+            c: c.f32()?,
+            epsilon: c.f32()?,
+            d_th: c.f32()?,
+            l: c.u32()?,
+            m: c.u32()?,
+            seed: c.varint(64)?,
+            trials: c.u32()?,
+            transitions: c.u32()?,
+        };
+        let count = c.len()?;
+        check_action_count(count)?;
+        if !p.named().iter().all(|(_, v)| v.is_finite()) {
             return Err(ModelError::NonFinite { action: None });
         }
         let mut actions = heapless::Vec::new();
-        for (k, a) in body.actions.iter().enumerate() {
-            let svm = check_action(k, dim, a.gamma, a.bias, a.n_sv, a.sv.0, a.coef.0)?;
+        for k in 0..count {
+            let gamma = c.f32()?;
+            let bias = c.f32()?;
+            let n_sv = c.u32()?;
+            let sv = c.bytes()?;
+            let coef = c.bytes()?;
+            let n = usize::try_from(n_sv).map_err(|_| ModelError::Malformed)?;
+            let expected_sv = n.checked_mul(dim * 4).ok_or(ModelError::Malformed)?;
+            if sv.len() != expected_sv {
+                return Err(ModelError::SupportVectorLength {
+                    action: k,
+                    bytes: sv.len(),
+                    expected: expected_sv,
+                });
+            }
+            let expected_coef = n.checked_mul(4).ok_or(ModelError::Malformed)?;
+            if coef.len() != expected_coef {
+                return Err(ModelError::CoefficientLength {
+                    action: k,
+                    bytes: coef.len(),
+                    expected: expected_coef,
+                });
+            }
+            let svm = ActionSvm {
+                gamma,
+                bias,
+                n_sv: n,
+                dim: dim as u8,
+                data: Data::F32Split { sv, coef },
+            };
+            check_f32_action(k, &svm, sv.chunks_exact(4), coef.chunks_exact(4))?;
             actions
                 .push(svm)
-                .map_err(|_| ModelError::BadActionCount { count: k + 1 })?;
+                .map_err(|_| ModelError::BadActionCount { count })?;
         }
         Ok(Self {
+            version: 1,
             dim,
-            params: body.params,
+            encoding: Encoding::F32,
+            world: NAVIGATION,
+            observation_names: Names::NONE,
+            action_names: Names::NONE,
+            provenance: Provenance {
+                method: PAPER_METHOD,
+                params: ParamSource::V1(p.named().map(|(_, v)| v)),
+                seed: Some(p.seed),
+                trials: Some(p.trials),
+                transitions: Some(p.transitions),
+            },
+            quantization: None,
             actions,
         })
+    }
+
+    fn read_v2(c: &mut Cursor<'a>, payload_len: usize) -> Result<Self, ModelError> {
+        let dim = check_dim(c.u8()?)?;
+        let count = usize::from(c.u8()?);
+        check_action_count(count)?;
+        let encoding = match c.u8()? {
+            0 => Encoding::F32,
+            1 => Encoding::I16,
+            code => return Err(ModelError::UnknownEncoding { code }),
+        };
+        let world = c.name(NameField::World, 0)?;
+        let observation_names = read_names(c, NameField::Observation, dim)?;
+        let action_names = read_names(c, NameField::Action, count)?;
+        let method = c.name(NameField::Method, 0)?;
+        let n_params = c.len()?;
+        let params_start = c.rest;
+        for i in 0..n_params {
+            c.name(NameField::Parameter, i)?;
+            if !c.f32()?.is_finite() {
+                return Err(ModelError::NonFinite { action: None });
+            }
+        }
+        let used = params_start.len() - c.rest.len();
+        let params = ParamSource::Encoded {
+            bytes: params_start.get(..used).unwrap_or(&[]),
+            count: n_params,
+        };
+        let seed = if c.option_tag()? {
+            Some(c.varint(64)?)
+        } else {
+            None
+        };
+        let trials = if c.option_tag()? { Some(c.u32()?) } else { None };
+        let transitions = if c.option_tag()? { Some(c.u32()?) } else { None };
+        let quantization = match encoding {
+            Encoding::F32 => None,
+            Encoding::I16 => Some(read_quantization(c, dim)?),
+        };
+        // Per-action headers.
+        let mut heads: heapless::Vec<(f32, f32, usize), MAX_ACTIONS> = heapless::Vec::new();
+        for _ in 0..count {
+            let head = match &quantization {
+                Some(q) => (q.gamma, 0.0, c.len()?),
+                None => {
+                    let gamma = c.f32()?;
+                    let bias = c.f32()?;
+                    (gamma, bias, c.len()?)
+                }
+            };
+            heads
+                .push(head)
+                .map_err(|_| ModelError::BadActionCount { count })?;
+        }
+        let at = payload_len - c.rest.len();
+        skip_padding(c, at)?;
+        let value_bytes = match encoding {
+            Encoding::F32 => 4,
+            Encoding::I16 => 2,
+        };
+        let mut actions = heapless::Vec::new();
+        for (k, &(gamma, bias, n)) in heads.iter().enumerate() {
+            let prefix = match encoding {
+                Encoding::F32 => 0,
+                Encoding::I16 => I16_BIAS_BYTES,
+            };
+            let len = n
+                .checked_mul(dim + 1)
+                .and_then(|v| v.checked_mul(value_bytes))
+                .and_then(|v| v.checked_add(prefix))
+                .ok_or(ModelError::Malformed)?;
+            let bytes = c.take(len)?;
+            let mut bias = bias;
+            if let (Encoding::I16, Some(q)) = (encoding, &quantization) {
+                let b = i16_block_bias(bytes);
+                if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&b) {
+                    return Err(ModelError::BiasRange { action: k });
+                }
+                bias = fixed::fixed_to_f32(b, q.decision_frac());
+            }
+            let at = payload_len - c.rest.len();
+            skip_padding(c, at)?;
+            let data = match encoding {
+                Encoding::F32 => Data::F32Rows(bytes),
+                Encoding::I16 => Data::I16Rows(bytes),
+            };
+            let svm = ActionSvm {
+                gamma,
+                bias,
+                n_sv: n,
+                dim: dim as u8,
+                data,
+            };
+            if encoding == Encoding::F32 {
+                let values = bytes.chunks_exact(4);
+                let coefs = bytes.chunks_exact(4).skip(dim).step_by(dim + 1);
+                check_f32_action(k, &svm, values, coefs)?;
+            }
+            actions
+                .push(svm)
+                .map_err(|_| ModelError::BadActionCount { count })?;
+        }
+        Ok(Self {
+            version: 2,
+            dim,
+            encoding,
+            world,
+            observation_names,
+            action_names,
+            provenance: Provenance {
+                method,
+                params,
+                seed,
+                trials,
+                transitions,
+            },
+            quantization,
+            actions,
+        })
+    }
+
+    /// The file's format version (1 or 2).
+    pub fn version(&self) -> u16 {
+        self.version
+    }
+
+    /// How the decision functions are stored.
+    pub fn encoding(&self) -> Encoding {
+        self.encoding
+    }
+
+    /// The world the model was trained on (`"navigation"` for version 1).
+    pub fn world(&self) -> &'a str {
+        self.world
+    }
+
+    /// The observation dimensions' names (empty if the file has none).
+    pub fn observation_names(&self) -> Names<'a> {
+        self.observation_names
+    }
+
+    /// The actions' names (empty if the file has none).
+    pub fn action_names(&self) -> Names<'a> {
+        self.action_names
+    }
+
+    /// How the model was made.
+    pub fn provenance(&self) -> &Provenance<'a> {
+        &self.provenance
+    }
+
+    /// A quantized model's common parameters (`None` for f32).
+    pub fn quantization(&self) -> Option<&Quantization<'a>> {
+        self.quantization.as_ref()
     }
 
     /// Observation dimension.
@@ -481,11 +1284,6 @@ impl<'a> Model<'a> {
     /// Number of actions.
     pub fn n_actions(&self) -> usize {
         self.actions.len()
-    }
-
-    /// The recorded training parameters.
-    pub fn params(&self) -> &TrainParams {
-        &self.params
     }
 
     /// Action `k`'s decision function, if `k < n_actions()`.
@@ -503,9 +1301,23 @@ impl<'a> Model<'a> {
         self.actions.iter().map(|a| a.n_sv).sum()
     }
 
-    /// Validates `x` and evaluates every action's decision function.
+    /// Bytes one support vector takes in the file: `4·(dim + 1)` for f32,
+    /// `2·(dim + 1)` for i16.
+    pub fn bytes_per_support_vector(&self) -> usize {
+        match self.encoding {
+            Encoding::F32 => 4 * (self.dim + 1),
+            Encoding::I16 => 2 * (self.dim + 1),
+        }
+    }
+
+    /// Validates `x` and evaluates every action's decision function. For a
+    /// quantized model `x` is first put into kernel units
+    /// ([`Model::quantize_observation`]).
     pub fn decisions(&self, x: &[f32]) -> Result<DecisionValues, ObservationError> {
         kernel::validate_observation(x, self.dim)?;
+        if let Some(q) = &self.quantization {
+            return Ok(self.fixed_decisions(&quantize(q, x), q));
+        }
         let mut out = DecisionValues::EMPTY;
         for (slot, a) in out.values.iter_mut().zip(self.actions.iter()) {
             *slot = a.decision_unchecked(x);
@@ -514,57 +1326,141 @@ impl<'a> Model<'a> {
         Ok(out)
     }
 
+    /// Validates `x` and puts it into a quantized model's kernel units
+    /// (`None` for an f32 model).
+    pub fn quantize_observation(
+        &self,
+        x: &[f32],
+    ) -> Result<Option<QuantizedObservation>, ObservationError> {
+        kernel::validate_observation(x, self.dim)?;
+        Ok(self.quantization.as_ref().map(|q| quantize(q, x)))
+    }
+
+    /// A quantized model's decisions at an observation already in kernel
+    /// units: integer arithmetic only. `None` for an f32 model or when `u`
+    /// has the wrong dimension.
+    pub fn decisions_quantized(&self, u: &QuantizedObservation) -> Option<DecisionValues> {
+        let q = self.quantization.as_ref()?;
+        (u.as_slice().len() == self.dim).then(|| self.fixed_decisions(u, q))
+    }
+
+    #[inline(never)]
+    fn fixed_decisions(&self, u: &QuantizedObservation, q: &Quantization<'_>) -> DecisionValues {
+        let mut out = DecisionValues::EMPTY;
+        let frac = q.decision_frac();
+        for (v, a) in out.values.iter_mut().zip(self.actions.iter()) {
+            *v = fixed::fixed_to_f32(a.decision_fixed(u.as_slice(), q.shift), frac);
+        }
+        out.len = self.actions.len() as u8;
+        out
+    }
+
+    /// A quantized model's exact fixed-point decision values (units
+    /// `2^−(F+15)`) at `u`; `None` for an f32 model or a wrong dimension.
+    pub fn decisions_fixed(&self, u: &QuantizedObservation) -> Option<[i64; MAX_ACTIONS]> {
+        let q = self.quantization.as_ref()?;
+        if u.as_slice().len() != self.dim {
+            return None;
+        }
+        let mut out = [0i64; MAX_ACTIONS];
+        for (v, a) in out.iter_mut().zip(self.actions.iter()) {
+            *v = a.decision_fixed(u.as_slice(), q.shift);
+        }
+        Some(out)
+    }
+
     /// Validates `x` and evaluates action `k` (`None` if there is no such action).
     pub fn decision(&self, k: usize, x: &[f32]) -> Result<Option<f32>, ObservationError> {
-        kernel::validate_observation(x, self.dim)?;
-        Ok(self.actions.get(k).map(|a| a.decision_unchecked(x)))
+        let d = self.decisions(x)?;
+        Ok(d.as_slice().get(k).copied())
     }
 }
 
-/// When the body does not decode, tells whether that is because it declares
-/// more actions than [`MAX_ACTIONS`] (the fixed-capacity vector refuses them).
-fn too_many_actions(payload: &[u8]) -> Option<ModelError> {
-    let (_, rest) = postcard::take_from_bytes::<(u8, TrainParams)>(payload).ok()?;
-    // The sequence length is a varint, the same encoding as a u64's.
-    let (count, _) = postcard::take_from_bytes::<u64>(rest).ok()?;
-    let count = usize::try_from(count).unwrap_or(usize::MAX);
-    (count > MAX_ACTIONS).then_some(ModelError::BadActionCount { count })
+fn quantize(q: &Quantization<'_>, x: &[f32]) -> QuantizedObservation {
+    let mut u = QuantizedObservation {
+        u: [0; MAX_DIM],
+        len: 0,
+    };
+    for (j, (slot, &xj)) in u.u.iter_mut().zip(x).enumerate() {
+        *slot = q.quantize(j, xj);
+        u.len += 1;
+    }
+    u
 }
 
-fn check_action<'a>(
+fn check_dim(dim: u8) -> Result<usize, ModelError> {
+    let dim = usize::from(dim);
+    if dim == 0 || dim > MAX_DIM {
+        return Err(ModelError::BadDimension { dim });
+    }
+    Ok(dim)
+}
+
+fn check_action_count(count: usize) -> Result<(), ModelError> {
+    if count == 0 || count > MAX_ACTIONS {
+        return Err(ModelError::BadActionCount { count });
+    }
+    Ok(())
+}
+
+/// Skips the zero padding from payload offset `at` to the next multiple of
+/// 4 from the start of the file (the header is 16 bytes).
+fn skip_padding(c: &mut Cursor<'_>, at: usize) -> Result<(), ModelError> {
+    let pad = (4 - (HEADER_LEN + at) % 4) % 4;
+    let bytes = c.take(pad)?;
+    if bytes.iter().any(|&b| b != 0) {
+        return Err(ModelError::NonZeroPadding);
+    }
+    Ok(())
+}
+
+fn read_quantization<'a>(c: &mut Cursor<'a>, dim: usize) -> Result<Quantization<'a>, ModelError> {
+    let gamma = c.f32()?;
+    let scale = c.f32()?;
+    let shift = c.u8()?;
+    let coef_frac = c.u8()?;
+    let offsets = c.take(4 * dim)?;
+    let finite_offsets = offsets
+        .chunks_exact(4)
+        .all(|b| <[u8; 4]>::try_from(b).is_ok_and(|b| f32::from_le_bytes(b).is_finite()));
+    if !(gamma.is_finite() && scale.is_finite() && finite_offsets) {
+        return Err(ModelError::NonFinite { action: None });
+    }
+    if gamma <= 0.0 {
+        return Err(ModelError::BadGamma { action: 0 });
+    }
+    if scale <= 0.0
+        || !(fixed::MIN_SHIFT..=fixed::MAX_SHIFT).contains(&shift)
+        || coef_frac > fixed::MAX_COEF_FRAC
+    {
+        return Err(ModelError::BadQuantization);
+    }
+    Ok(Quantization {
+        gamma,
+        scale,
+        shift,
+        coef_frac,
+        offsets,
+    })
+}
+
+/// The content checks of an f32 action: every value finite, `gamma > 0`,
+/// no decision value can overflow.
+fn check_f32_action<'b>(
     k: usize,
-    dim: usize,
-    gamma: f32,
-    bias: f32,
-    n_sv: u32,
-    sv: &'a [u8],
-    coef: &'a [u8],
-) -> Result<ActionSvm<'a>, ModelError> {
-    let n = usize::try_from(n_sv).map_err(|_| ModelError::Malformed)?;
-    let expected_sv = n.checked_mul(dim * 4).ok_or(ModelError::Malformed)?;
-    if sv.len() != expected_sv {
-        return Err(ModelError::SupportVectorLength {
-            action: k,
-            bytes: sv.len(),
-            expected: expected_sv,
-        });
-    }
-    let expected_coef = n.checked_mul(4).ok_or(ModelError::Malformed)?;
-    if coef.len() != expected_coef {
-        return Err(ModelError::CoefficientLength {
-            action: k,
-            bytes: coef.len(),
-            expected: expected_coef,
-        });
-    }
-    let finite = bias.is_finite()
-        && gamma.is_finite()
-        && sv.chunks_exact(4).map(le_f32).all(f32::is_finite)
-        && coef.chunks_exact(4).map(le_f32).all(f32::is_finite);
+    a: &ActionSvm<'_>,
+    mut values: impl Iterator<Item = &'b [u8]>,
+    coefs: impl Iterator<Item = &'b [u8]> + Clone,
+) -> Result<(), ModelError> {
+    let le = |b: &[u8]| <[u8; 4]>::try_from(b).map_or(0.0, f32::from_le_bytes);
+    let finite = a.bias.is_finite()
+        && a.gamma.is_finite()
+        && values.all(|v| le(v).is_finite())
+        && coefs.clone().all(|v| le(v).is_finite());
     if !finite {
         return Err(ModelError::NonFinite { action: Some(k) });
     }
-    if gamma <= 0.0 {
+    if a.gamma <= 0.0 {
         return Err(ModelError::BadGamma { action: k });
     }
     // Each kernel value is in [0, 1], so |f(x)| ≤ Σ|coef| + |b| exactly. Each
@@ -572,37 +1468,32 @@ fn check_action<'a>(
     // magnitude sum here) can grow a partial sum by a factor (1 + 2^-24), in
     // all at most e^x with x = (n + 8)·2^-24, and e^x ≤ 1 + 2x for x ≤ 1.
     // Computed in f32 only: the M4F has no double-precision FPU.
-    let magnitude = coef
-        .chunks_exact(4)
-        .map(|c| libm::fabsf(le_f32(c)))
-        .fold(0.0f32, |a, b| a + b)
-        + libm::fabsf(bias);
-    let x = (n as f32 + 8.0) * (f32::EPSILON / 2.0);
+    let magnitude = coefs
+        .map(|c| libm::fabsf(le(c)))
+        .fold(0.0f32, |s, v| s + v)
+        + libm::fabsf(a.bias);
+    let x = (a.n_sv as f32 + 8.0) * (f32::EPSILON / 2.0);
     let growth = 1.0 + 2.0 * x;
     let bound = magnitude * growth * growth;
     if x > 1.0 || bound.is_nan() || bound > f32::MAX {
         return Err(ModelError::DecisionOverflow { action: k });
     }
-    Ok(ActionSvm {
-        gamma,
-        bias,
-        n_sv: n,
-        sv,
-        coef,
-    })
+    Ok(())
 }
 
 #[cfg(feature = "alloc")]
-pub use writer::{ActionSpec, ModelSpec};
+pub use writer::{ActionSpec, ModelSpec, ProvenanceSpec, QuantizedActionSpec, QuantizedSpec};
 
 #[cfg(feature = "alloc")]
 mod writer {
-    //! The host-side writer: owned f32 data in, model file bytes out.
+    //! The host-side writer: owned data in, model file bytes out (always
+    //! the newest format version).
+    use alloc::string::{String, ToString};
     use alloc::vec::Vec;
 
     use super::*;
 
-    /// One action's decision function in owned form, for writing.
+    /// One action's f32 decision function in owned form, for writing.
     #[derive(Debug, Clone, PartialEq)]
     pub struct ActionSpec {
         /// Kernel γ.
@@ -615,82 +1506,363 @@ mod writer {
         pub coefs: Vec<f32>,
     }
 
+    /// One quantized action in owned form (see [`crate::fixed`]).
+    #[derive(Debug, Clone, PartialEq, Eq)]
+    pub struct QuantizedActionSpec {
+        /// Bias in units of `2^−(F+15)`.
+        pub bias: i64,
+        /// Support vectors in kernel units, row-major, `n_sv · dim` values.
+        pub support_vectors: Vec<i16>,
+        /// Coefficients in units of `2^−F`, `n_sv` values.
+        pub coefs: Vec<i16>,
+    }
+
+    /// A quantized model's data in owned form.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct QuantizedSpec {
+        /// The kernel γ all actions share.
+        pub gamma: f32,
+        /// Kernel units per observation unit, `√γ·2^P`.
+        pub scale: f32,
+        /// The kernel-unit exponent `P` (6..=14).
+        pub shift: u8,
+        /// Fraction bits `F` of the coefficients (≤ 30).
+        pub coef_frac: u8,
+        /// Per-dimension offsets, `dim` values.
+        pub offsets: Vec<f32>,
+        /// Per-action data.
+        pub actions: Vec<QuantizedActionSpec>,
+    }
+
+    /// How a model was made, in owned form.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ProvenanceSpec {
+        /// The learning method (`"paper"`, …).
+        pub method: String,
+        /// The method's parameters as `(name, value)` pairs.
+        pub params: Vec<(String, f32)>,
+        /// The learning run's seed, if known.
+        pub seed: Option<u64>,
+        /// Trials run, if known.
+        pub trials: Option<u32>,
+        /// Transitions in the training data, if known.
+        pub transitions: Option<u32>,
+    }
+
+    impl ProvenanceSpec {
+        /// Nothing known: method `"unknown"`, no parameters.
+        pub fn unknown() -> Self {
+            Self {
+                method: "unknown".to_string(),
+                params: Vec::new(),
+                seed: None,
+                trials: None,
+                transitions: None,
+            }
+        }
+
+        /// The paper mode with its parameters; seed, trials and transitions
+        /// as `p` records them.
+        pub fn paper(p: &TrainParams) -> Self {
+            Self {
+                method: PAPER_METHOD.to_string(),
+                params: p
+                    .named()
+                    .iter()
+                    .map(|&(n, v)| (n.to_string(), v))
+                    .collect(),
+                seed: Some(p.seed),
+                trials: Some(p.trials),
+                transitions: Some(p.transitions),
+            }
+        }
+    }
+
+    impl From<&Provenance<'_>> for ProvenanceSpec {
+        fn from(p: &Provenance<'_>) -> Self {
+            Self {
+                method: p.method().to_string(),
+                params: p.params().map(|(n, v)| (n.to_string(), v)).collect(),
+                seed: p.seed(),
+                trials: p.trials(),
+                transitions: p.transitions(),
+            }
+        }
+    }
+
     /// A whole model in owned form, for writing.
     #[derive(Debug, Clone, PartialEq)]
     pub struct ModelSpec {
         /// Observation dimension.
         pub dim: usize,
-        /// Training parameters to record.
-        pub params: TrainParams,
-        /// Per-action decision functions.
+        /// The world the model was trained on.
+        pub world: String,
+        /// One name per observation dimension, or none.
+        pub observation_names: Vec<String>,
+        /// One name per action, or none.
+        pub action_names: Vec<String>,
+        /// How the model was made.
+        pub provenance: ProvenanceSpec,
+        /// Per-action f32 decision functions (for a quantized model, the
+        /// dequantized values, which [`ModelSpec::to_bytes`] does not write).
         pub actions: Vec<ActionSpec>,
-    }
-
-    fn le_bytes(values: &[f32]) -> Vec<u8> {
-        values.iter().flat_map(|v| v.to_le_bytes()).collect()
+        /// `Some`: the model is written as i16 from this data.
+        pub quantized: Option<QuantizedSpec>,
     }
 
     impl ModelSpec {
-        /// Encodes the model file. The result passes every check of
-        /// [`Model::from_bytes`], which is run on it before returning.
-        pub fn to_bytes(&self) -> Result<Vec<u8>, ModelError> {
-            let dim =
-                u8::try_from(self.dim).map_err(|_| ModelError::BadDimension { dim: self.dim })?;
-            let buffers: Vec<(Vec<u8>, Vec<u8>)> = self
-                .actions
-                .iter()
-                .map(|a| (le_bytes(&a.support_vectors), le_bytes(&a.coefs)))
-                .collect();
-            let mut actions = heapless::Vec::<ActionBody<'_>, MAX_ACTIONS>::new();
-            for (a, (sv, coef)) in self.actions.iter().zip(&buffers) {
-                let n_sv = u32::try_from(a.coefs.len()).map_err(|_| ModelError::TooLarge)?;
-                actions
-                    .push(ActionBody {
-                        gamma: a.gamma,
-                        bias: a.bias,
-                        n_sv,
-                        sv: RawBytes(sv),
-                        coef: RawBytes(coef),
-                    })
-                    .map_err(|_| ModelError::BadActionCount {
-                        count: self.actions.len(),
-                    })?;
-            }
-            let body = ModelBody {
+        /// An f32 model of the navigation world with unknown provenance and
+        /// no names.
+        pub fn new(dim: usize, actions: Vec<ActionSpec>) -> Self {
+            Self {
                 dim,
-                params: self.params,
+                world: NAVIGATION.to_string(),
+                observation_names: Vec::new(),
+                action_names: Vec::new(),
+                provenance: ProvenanceSpec::unknown(),
                 actions,
+                quantized: None,
+            }
+        }
+
+        /// The same model with provenance `p`.
+        pub fn with_provenance(mut self, p: ProvenanceSpec) -> Self {
+            self.provenance = p;
+            self
+        }
+
+        /// The encoding [`ModelSpec::to_bytes`] writes.
+        pub fn encoding(&self) -> Encoding {
+            if self.quantized.is_some() {
+                Encoding::I16
+            } else {
+                Encoding::F32
+            }
+        }
+
+        /// Encodes the model file (format version 2). The result passes
+        /// every check of [`Model::from_bytes`], which is run on it before
+        /// returning.
+        pub fn to_bytes(&self) -> Result<Vec<u8>, ModelError> {
+            let dim = u8::try_from(self.dim)
+                .ok()
+                .filter(|&d| d != 0 && usize::from(d) <= MAX_DIM)
+                .ok_or(ModelError::BadDimension { dim: self.dim })?;
+            let n_actions = match &self.quantized {
+                Some(q) => q.actions.len(),
+                None => self.actions.len(),
             };
-            let payload = postcard::to_allocvec(&body).map_err(|_| ModelError::TooLarge)?;
-            let len = u32::try_from(payload.len()).map_err(|_| ModelError::TooLarge)?;
-            let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+            let count = u8::try_from(n_actions)
+                .ok()
+                .filter(|&c| usize::from(c) <= MAX_ACTIONS)
+                .ok_or(ModelError::BadActionCount { count: n_actions })?;
+            let mut p = Vec::new();
+            p.push(dim);
+            p.push(count);
+            p.push(self.encoding().code());
+            push_str(&mut p, &self.world);
+            push_names(&mut p, &self.observation_names);
+            push_names(&mut p, &self.action_names);
+            let pr = &self.provenance;
+            push_str(&mut p, &pr.method);
+            push_varint(&mut p, pr.params.len() as u64);
+            for (name, value) in &pr.params {
+                push_str(&mut p, name);
+                p.extend_from_slice(&value.to_le_bytes());
+            }
+            push_option(&mut p, pr.seed);
+            push_option(&mut p, pr.trials.map(u64::from));
+            push_option(&mut p, pr.transitions.map(u64::from));
+            let mut data: Vec<Vec<u8>> = Vec::new();
+            match &self.quantized {
+                None => {
+                    for (k, a) in self.actions.iter().enumerate() {
+                        p.extend_from_slice(&a.gamma.to_le_bytes());
+                        p.extend_from_slice(&a.bias.to_le_bytes());
+                        push_varint(&mut p, a.coefs.len() as u64);
+                        data.push(lane_major_bytes(k, a, self.dim)?);
+                    }
+                }
+                Some(q) => {
+                    p.extend_from_slice(&q.gamma.to_le_bytes());
+                    p.extend_from_slice(&q.scale.to_le_bytes());
+                    p.push(q.shift);
+                    p.push(q.coef_frac);
+                    if q.offsets.len() != self.dim {
+                        return Err(ModelError::BadDimension { dim: q.offsets.len() });
+                    }
+                    for o in &q.offsets {
+                        p.extend_from_slice(&o.to_le_bytes());
+                    }
+                    for (k, a) in q.actions.iter().enumerate() {
+                        push_varint(&mut p, a.coefs.len() as u64);
+                        data.push(i16_rows(k, a, self.dim)?);
+                    }
+                }
+            }
+            pad4(&mut p);
+            for block in &data {
+                p.extend_from_slice(block);
+                pad4(&mut p);
+            }
+            let len = u32::try_from(p.len()).map_err(|_| ModelError::TooLarge)?;
+            let mut out = Vec::with_capacity(HEADER_LEN + p.len());
             out.extend_from_slice(&MAGIC);
             out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
             out.extend_from_slice(&0u16.to_le_bytes());
             out.extend_from_slice(&len.to_le_bytes());
-            out.extend_from_slice(&crc32(&payload).to_le_bytes());
-            out.extend_from_slice(&payload);
+            out.extend_from_slice(&crc32(&p).to_le_bytes());
+            out.extend_from_slice(&p);
             Model::from_bytes(&out)?;
             Ok(out)
         }
     }
 
+    fn push_varint(out: &mut Vec<u8>, mut v: u64) {
+        loop {
+            let byte = (v & 0x7f) as u8;
+            v >>= 7;
+            if v == 0 {
+                out.push(byte);
+                return;
+            }
+            out.push(byte | 0x80);
+        }
+    }
+
+    fn push_str(out: &mut Vec<u8>, s: &str) {
+        push_varint(out, s.len() as u64);
+        out.extend_from_slice(s.as_bytes());
+    }
+
+    fn push_names(out: &mut Vec<u8>, names: &[String]) {
+        push_varint(out, names.len() as u64);
+        for n in names {
+            push_str(out, n);
+        }
+    }
+
+    fn push_option(out: &mut Vec<u8>, v: Option<u64>) {
+        match v {
+            None => out.push(0),
+            Some(v) => {
+                out.push(1);
+                push_varint(out, v);
+            }
+        }
+    }
+
+    /// Zero bytes up to the next multiple of 4 of the file offset (the
+    /// 16-byte header keeps payload and file offsets congruent).
+    fn pad4(out: &mut Vec<u8>) {
+        while !out.len().is_multiple_of(4) {
+            out.push(0);
+        }
+    }
+
+    fn lane_major_bytes(k: usize, a: &ActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+        let n = a.coefs.len();
+        if a.support_vectors.len() != n * dim {
+            return Err(ModelError::SupportVectorLength {
+                action: k,
+                bytes: 4 * a.support_vectors.len(),
+                expected: 4 * n * dim,
+            });
+        }
+        let rows: Vec<(&[f32], f32)> = a
+            .support_vectors
+            .chunks_exact(dim)
+            .zip(a.coefs.iter().copied())
+            .collect();
+        let mut out = Vec::with_capacity(4 * n * (dim + 1));
+        for lane in 0..kernel::LANES {
+            for (sv, c) in rows.iter().skip(lane).step_by(kernel::LANES) {
+                for v in sv.iter().chain(core::iter::once(c)) {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn i16_rows(k: usize, a: &QuantizedActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+        let n = a.coefs.len();
+        if a.support_vectors.len() != n * dim {
+            return Err(ModelError::SupportVectorLength {
+                action: k,
+                bytes: 2 * a.support_vectors.len(),
+                expected: 2 * n * dim,
+            });
+        }
+        let mut out = Vec::with_capacity(I16_BIAS_BYTES + 2 * n * (dim + 1));
+        out.extend_from_slice(&a.bias.to_le_bytes());
+        for (row, c) in a.support_vectors.chunks_exact(dim.max(1)).zip(&a.coefs) {
+            for v in row.iter().chain(core::iter::once(c)) {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        Ok(out)
+    }
+
     impl Model<'_> {
-        /// The model in owned form (e.g. to edit and write again).
+        /// The model in owned form (e.g. to edit and write again). For a
+        /// quantized model, `actions` holds the dequantized values (support
+        /// vectors `o_j + v/m`, coefficients `c·2^−F`, bias `b·2^−(F+15)`)
+        /// and `quantized` the exact integers.
         pub fn to_spec(&self) -> ModelSpec {
-            ModelSpec {
-                dim: self.dim,
-                params: self.params,
+            let names = |n: Names<'_>| n.iter().map(ToString::to_string).collect();
+            let quantized = self.quantization.as_ref().map(|q| QuantizedSpec {
+                gamma: q.gamma,
+                scale: q.scale,
+                shift: q.shift,
+                coef_frac: q.coef_frac,
+                offsets: (0..self.dim).map(|j| q.offset(j)).collect(),
                 actions: self
                     .actions
                     .iter()
-                    .map(|a| ActionSpec {
+                    .map(|a| QuantizedActionSpec {
+                        bias: a.bias_fixed(),
+                        support_vectors: a.sv_values().map(|v| v as i16).collect(),
+                        coefs: a.coefs().map(|v| v as i16).collect(),
+                    })
+                    .collect(),
+            });
+            let actions = self
+                .actions
+                .iter()
+                .map(|a| match &self.quantization {
+                    None => ActionSpec {
                         gamma: a.gamma,
                         bias: a.bias,
                         support_vectors: a.sv_values().collect(),
                         coefs: a.coefs().collect(),
-                    })
-                    .collect(),
+                    },
+                    Some(q) => {
+                        let dim = self.dim;
+                        let coef_scale = fixed::fixed_to_f32(1, u32::from(q.coef_frac));
+                        ActionSpec {
+                            gamma: q.gamma,
+                            bias: a.bias,
+                            support_vectors: a
+                                .sv_values()
+                                .enumerate()
+                                .map(|(i, v)| {
+                                    q.offset(i % dim) + v / q.scale
+                                })
+                                .collect(),
+                            coefs: a.coefs().map(|c| c * coef_scale).collect(),
+                        }
+                    }
+                })
+                .collect();
+            ModelSpec {
+                dim: self.dim,
+                world: self.world.to_string(),
+                observation_names: names(self.observation_names),
+                action_names: names(self.action_names),
+                provenance: ProvenanceSpec::from(&self.provenance),
+                actions,
+                quantized,
             }
         }
     }

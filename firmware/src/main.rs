@@ -68,10 +68,15 @@ mod config {
 /// Size of the embedded model file in bytes.
 const MODEL_LEN: usize = include_bytes!(env!("SVRL_MODEL_PATH")).len();
 
+/// Bytes at a 4-byte boundary: format 2 aligns the model's data blocks to 4
+/// bytes from the start of the file, so the kernels read them as f32 / i16.
+#[repr(C, align(4))]
+struct Aligned<const N: usize>([u8; N]);
+
 /// The model file, in flash, in its own output section `.svrl_model` (see
 /// `memory.x`) so that `llvm-size` shows code and model separately.
 #[unsafe(link_section = ".svrl_model")]
-static MODEL: [u8; MODEL_LEN] = *include_bytes!(env!("SVRL_MODEL_PATH"));
+static MODEL: Aligned<MODEL_LEN> = Aligned(*include_bytes!(env!("SVRL_MODEL_PATH")));
 
 /// The policies replayed, in order, with the names printed for them.
 const POLICIES: [(&str, Policy); 2] = [
@@ -210,7 +215,7 @@ fn main() -> ! {
 fn run() -> bool {
     // Read the model through an opaque reference, as if it had been flashed
     // separately, so the compiler cannot specialise code for its contents.
-    let bytes: &[u8] = core::hint::black_box(&MODEL);
+    let bytes: &[u8] = core::hint::black_box(&MODEL.0);
     let model = match Model::from_bytes(bytes) {
         Ok(m) => m,
         Err(e) => {

@@ -10,10 +10,10 @@
 
 use rand::SeedableRng;
 use svrl_core::control::{self, NoClock};
-use svrl_core::model::{ActionSpec, ModelSpec};
+use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::world::World;
-use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, SvrlRng, TrainParams};
+use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, SvrlRng};
 
 /// The policies the firmware replays, in order, with their report names.
 pub const POLICIES: [(&str, Policy); 2] = [
@@ -121,15 +121,13 @@ pub fn synthetic_model(total_svs: usize, seed: u64) -> Result<Vec<u8>, String> {
         spec.support_vectors.extend_from_slice(&obs);
         spec.coefs.push(coef);
     }
-    let spec = ModelSpec {
-        dim: 4,
-        params: TrainParams {
-            sigma_gen: sigma,
-            seed,
-            ..TrainParams::default()
-        },
-        actions,
-    };
+    let spec = ModelSpec::new(4, actions).with_provenance(ProvenanceSpec {
+        method: "synthetic".into(),
+        params: vec![("sigma_gen".into(), sigma)],
+        seed: Some(seed),
+        trials: None,
+        transitions: None,
+    });
     spec.to_bytes().map_err(|e| e.to_string())
 }
 
@@ -171,4 +169,12 @@ where
         None => Ok(default),
         Some((_, v)) => v.parse().map_err(|e| format!("--{name} {v:?}: {e}")),
     }
+}
+
+/// The model file `bytes` rewritten in the newest format version: the same
+/// world, names, provenance and values (so the same decisions, bit for bit),
+/// in the current layout.
+pub fn rewrite(bytes: &[u8]) -> Result<Vec<u8>, String> {
+    let model = Model::from_bytes(bytes).map_err(|e| e.to_string())?;
+    model.to_spec().to_bytes().map_err(|e| e.to_string())
 }

@@ -1,0 +1,315 @@
+//! The fixed-point kernel of quantized (int16) models: integer arithmetic
+//! only, so a Cortex-M0 evaluates it without a soft-float library and every
+//! target computes the same bits.
+//!
+//! # Units
+//!
+//! A quantized model stores, per support vector, `dim` coordinates and one
+//! coefficient as `i16`. Coordinates are in *kernel units* of the model:
+//! a real coordinate `x_j` is `u_j = round((x_j − o_j)·m)` with the model's
+//! per-dimension offset `o_j` and its scale `m = √γ·2^P`, so that the RBF
+//! argument is `γ‖x − s‖² = Σ_j (u_j − v_j)² · 2^−2P`: integer squares and
+//! sums, no per-dimension multiply (the RBF is isotropic, so one scale per
+//! model keeps it that way; the offsets centre each coordinate's range).
+//!
+//! * `z = Σ_j (u_j − v_j)²` as `u32` (each square of a difference of two
+//!   `i16` is below 2^32). If the sum overflows, or `z ≥ 12·2^2P`, the
+//!   kernel value is **defined** to be 0 and the support vector is skipped:
+//!   a true argument ≥ 12 gives `e^−12·2^15 < 0.2`, below the output's
+//!   resolution. `P ≤ 14` makes an overflowing sum mean an argument ≥ 16.
+//! * Otherwise `q = z >> (2P − 12)` is the argument in Q12 (`P ≥ 6`), and
+//!   `K = exp_q15(q)` is `e^(−q/4096)` in Q15 from three small tables:
+//!   `e^−a · e^(−b/64) · e^(−c/4096)` for `q = 4096a + 64b + c`, each product
+//!   rounded to Q15 (at most 2.5·2^−15 from the true value, tested).
+//! * Coefficients are `c_i·2^−F` (model-wide `F`, so decisions of different
+//!   actions compare as integers), the bias is `b·2^−(F+15)`, and the
+//!   decision value is `Σ c_i·K_i + b` as `i64` in units of `2^−(F+15)`:
+//!   exact, in any summation order, and far from overflow (the loader bounds
+//!   `|b| ≤ 2^62`; each term is below 2^30 in magnitude).
+//!
+//! The only float step of the quantized path is [`quantize_coordinate`],
+//! which turns an f32 observation into kernel units with three IEEE
+//! operations and a rounding (the same bits everywhere); an integer sensor
+//! can feed [`Model::decisions_quantized`](crate::Model::decisions_quantized)
+//! directly.
+
+/// Fraction bits of the kernel argument `q` (Q12).
+pub const Z_FRAC: u32 = 12;
+/// Arguments (in real units) from which the kernel value is 0.
+pub const Z_LIMIT: u32 = 12;
+/// Fraction bits of a kernel value (Q15: 1.0 is 32768).
+pub const K_FRAC: u32 = 15;
+/// Smallest kernel-unit exponent `P` a quantized model may use.
+pub const MIN_SHIFT: u8 = 6;
+/// Largest kernel-unit exponent `P` a quantized model may use.
+pub const MAX_SHIFT: u8 = 14;
+/// Largest coefficient fraction-bit count `F` a quantized model may use.
+pub const MAX_COEF_FRAC: u8 = 30;
+/// Largest bias magnitude (in units of `2^−(F+15)`) a quantized model may use.
+pub const MAX_BIAS: i64 = 1 << 62;
+/// Quantized coordinates are clamped to `±COORD_LIMIT`.
+pub const COORD_LIMIT: i32 = 32767;
+
+/// `round(2^15·e^−a)` for `a = 0..11` (zero beyond).
+#[rustfmt::skip]
+const EXP_INT: [u16; 16] = [
+    32768, 12055, 4435, 1631, 600, 221, 81, 30,
+    11, 4, 1, 1, 0, 0, 0, 0,
+];
+
+/// `round(2^15·e^(−b/64))` for `b = 0..63`.
+#[rustfmt::skip]
+const EXP_MID: [u16; 64] = [
+    32768, 32260, 31760, 31267, 30783, 30305, 29836, 29373,
+    28918, 28469, 28028, 27593, 27166, 26744, 26330, 25922,
+    25520, 25124, 24735, 24351, 23974, 23602, 23236, 22876,
+    22521, 22172, 21828, 21490, 21157, 20829, 20506, 20188,
+    19875, 19567, 19263, 18965, 18671, 18381, 18096, 17816,
+    17539, 17268, 17000, 16736, 16477, 16221, 15970, 15722,
+    15479, 15239, 15002, 14770, 14541, 14315, 14093, 13875,
+    13660, 13448, 13239, 13034, 12832, 12633, 12437, 12245,
+];
+
+/// `round(2^15·e^(−c/4096))` for `c = 0..63`.
+#[rustfmt::skip]
+const EXP_LOW: [u16; 64] = [
+    32768, 32760, 32752, 32744, 32736, 32728, 32720, 32712,
+    32704, 32696, 32688, 32680, 32672, 32664, 32656, 32648,
+    32640, 32632, 32624, 32616, 32608, 32600, 32592, 32585,
+    32577, 32569, 32561, 32553, 32545, 32537, 32529, 32521,
+    32513, 32505, 32497, 32489, 32481, 32473, 32465, 32457,
+    32450, 32442, 32434, 32426, 32418, 32410, 32402, 32394,
+    32386, 32378, 32370, 32363, 32355, 32347, 32339, 32331,
+    32323, 32315, 32307, 32299, 32291, 32284, 32276, 32268,
+];
+
+/// `e^(−q/4096)` in Q15 for a Q12 argument `q < 12·4096` (0 beyond).
+#[inline(always)]
+pub fn exp_q15(q: u32) -> u32 {
+    const HALF: u32 = 1 << (K_FRAC - 1);
+    if q >= Z_LIMIT << Z_FRAC {
+        return 0;
+    }
+    // The masks keep every index in range, so the lookups cannot fail.
+    let at = |t: &[u16], i: u32| u32::from(t.get(i as usize).copied().unwrap_or(0));
+    let a = at(&EXP_INT, (q >> 12) & 15);
+    let b = at(&EXP_MID, (q >> 6) & 63);
+    let c = at(&EXP_LOW, q & 63);
+    let ab = (a * b + HALF) >> K_FRAC;
+    (ab * c + HALF) >> K_FRAC
+}
+
+/// One support vector's `(u − v)²` summed over the dimensions, `None` when
+/// the sum leaves `u32` or reaches `limit` (the kernel value is then 0).
+#[inline(always)]
+fn argument<I: Iterator<Item = i32>>(u: &[i32], v: I, limit: u32) -> Option<u32> {
+    let mut z = 0u32;
+    for (uj, vj) in u.iter().zip(v) {
+        let d = uj.wrapping_sub(vj);
+        // |d| ≤ 65535, so d² < 2^32 is exact as u32.
+        z = z.checked_add(d.wrapping_mul(d) as u32)?;
+    }
+    (z < limit).then_some(z)
+}
+
+/// The Q12 argument limit and shift for kernel-unit exponent `p`.
+#[inline(always)]
+fn limits(p: u8) -> (u32, u32) {
+    let p = u32::from(p).clamp(u32::from(MIN_SHIFT), u32::from(MAX_SHIFT));
+    (Z_LIMIT << (2 * p), 2 * p - Z_FRAC)
+}
+
+/// The decision value `Σ c_i·K_i + bias` (units `2^−(F+15)`) of `rows`:
+/// `dim + 1` values `(v_0, …, v_{dim−1}, c)` per support vector, `u` the
+/// observation in kernel units (`u.len() = dim`), `p` the model's exponent.
+pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
+    let (limit, shift) = limits(p);
+    let mut acc = bias;
+    if let Ok(u4) = <&[i32; 4]>::try_from(u) {
+        for row in rows.chunks_exact(5) {
+            let Ok(&[v0, v1, v2, v3, c]) = <&[i16; 5]>::try_from(row) else {
+                continue;
+            };
+            let v = [v0, v1, v2, v3].map(i32::from);
+            let Some(z) = argument(u4, v.into_iter(), limit) else {
+                continue;
+            };
+            acc += i64::from(i32::from(c) * exp_q15(z >> shift) as i32);
+        }
+    } else {
+        for row in rows.chunks_exact(u.len() + 1) {
+            let Some((&c, v)) = row.split_last() else {
+                continue;
+            };
+            let Some(z) = argument(u, v.iter().map(|&x| i32::from(x)), limit) else {
+                continue;
+            };
+            acc += i64::from(i32::from(c) * exp_q15(z >> shift) as i32);
+        }
+    }
+    acc
+}
+
+/// [`decision_i16`] over little-endian bytes at any alignment.
+pub fn decision_i16_bytes(rows: &[u8], u: &[i32], p: u8, bias: i64) -> i64 {
+    let (limit, shift) = limits(p);
+    let mut acc = bias;
+    for row in rows.chunks_exact((u.len() + 1) * 2) {
+        let Some((v, c)) = row.split_last_chunk::<2>() else {
+            continue;
+        };
+        let v = v.chunks_exact(2).map(|b| match <[u8; 2]>::try_from(b) {
+            Ok(b) => i32::from(i16::from_le_bytes(b)),
+            Err(_) => 0,
+        });
+        let Some(z) = argument(u, v, limit) else {
+            continue;
+        };
+        acc += i64::from(i32::from(i16::from_le_bytes(*c)) * exp_q15(z >> shift) as i32);
+    }
+    acc
+}
+
+/// `raw · 2^−frac` as the nearest f32 (ties to even), with integer
+/// operations only (no soft-float call on a Cortex-M0). Exact for
+/// `|raw| < 2^24`; `frac ≤ 100` keeps the result a normal float.
+pub fn fixed_to_f32(raw: i64, frac: u32) -> f32 {
+    if raw == 0 {
+        return 0.0;
+    }
+    let sign = if raw < 0 { 1u32 << 31 } else { 0 };
+    let m = raw.unsigned_abs();
+    let top = 63 - m.leading_zeros(); // position of the leading 1
+    // 24 significant bits, rounded to nearest even.
+    let mut mant = if top > 23 {
+        let drop = top - 23;
+        let kept = m >> drop;
+        let rest = m & ((1u64 << drop) - 1);
+        let half = 1u64 << (drop - 1);
+        if rest > half || (rest == half && kept & 1 == 1) {
+            kept + 1
+        } else {
+            kept
+        }
+    } else {
+        m << (23 - top)
+    };
+    let mut exp = top as i32 - frac.min(100) as i32;
+    if mant >> 24 != 0 {
+        mant >>= 1;
+        exp += 1;
+    }
+    let biased = (exp + 127).clamp(1, 254) as u32;
+    f32::from_bits(sign | (biased << 23) | (mant as u32 & 0x007f_ffff))
+}
+
+/// An f32 coordinate in kernel units: `round((x − offset)·scale)` (ties to
+/// even), clamped to `±COORD_LIMIT`. Plain IEEE operations in a fixed order,
+/// so the same bits on every target; `x`, `offset` and `scale` finite.
+pub fn quantize_coordinate(x: f32, offset: f32, scale: f32) -> i32 {
+    // 1.5·2^23: adding and subtracting rounds to the nearest integer.
+    const ROUND: f32 = 12_582_912.0;
+    const LIMIT: f32 = COORD_LIMIT as f32;
+    let t = (x - offset) * scale;
+    let t = if t > LIMIT { LIMIT } else { t };
+    let t = if t < -LIMIT { -LIMIT } else { t };
+    // t + ROUND lies in [2^23, 2^24), where floats are the integers: its
+    // bits minus ROUND's are the rounded value (NaN cannot occur: the inputs
+    // are finite and validated, and the clamps would map it to itself).
+    (t + ROUND).to_bits() as i32 - ROUND.to_bits() as i32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_are_the_rounded_exponentials() {
+        let q15 = |v: f64| (v * 32768.0).round() as u32;
+        for (a, &t) in EXP_INT.iter().enumerate() {
+            let want = if a < 12 { q15((-(a as f64)).exp()) } else { 0 };
+            assert_eq!(u32::from(t), want, "EXP_INT[{a}]");
+        }
+        for (b, &t) in EXP_MID.iter().enumerate() {
+            assert_eq!(u32::from(t), q15((-(b as f64) / 64.0).exp()), "EXP_MID[{b}]");
+        }
+        for (c, &t) in EXP_LOW.iter().enumerate() {
+            assert_eq!(u32::from(t), q15((-(c as f64) / 4096.0).exp()), "EXP_LOW[{c}]");
+        }
+    }
+
+    #[test]
+    fn exp_q15_is_within_its_error_bound() {
+        let mut worst = 0.0f64;
+        for q in 0..(Z_LIMIT << Z_FRAC) + 100 {
+            let want = (-(f64::from(q)) / 4096.0).exp() * 32768.0;
+            let got = f64::from(exp_q15(q));
+            let want = if q >= Z_LIMIT << Z_FRAC { 0.0 } else { want };
+            worst = worst.max((got - want).abs());
+        }
+        assert!(worst <= 2.5, "worst error {worst} (units of 2^-15)");
+        assert!(worst > 0.5, "the bound is not vacuous: {worst}");
+        assert_eq!(exp_q15(0), 32768);
+    }
+
+    #[test]
+    fn fixed_to_f32_rounds_like_the_float_conversion() {
+        let mut r = 0x1234_5678_9abc_def0u64;
+        for i in 0..200_000u64 {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            let raw = (r as i64) >> (i % 63);
+            let frac = (i % 60) as u32;
+            let want = (raw as f32) * (2.0f32).powi(-(frac as i32));
+            assert_eq!(fixed_to_f32(raw, frac).to_bits(), want.to_bits(), "{raw} {frac}");
+        }
+        assert_eq!(fixed_to_f32(0, 5), 0.0);
+        assert_eq!(fixed_to_f32(-1, 0), -1.0);
+        assert_eq!(fixed_to_f32(3, 1), 1.5);
+        assert_eq!(fixed_to_f32(i64::MIN, 0), -9.223_372e18);
+    }
+
+    #[test]
+    fn quantize_rounds_ties_to_even_and_clamps() {
+        assert_eq!(quantize_coordinate(0.5, 0.0, 1.0), 0);
+        assert_eq!(quantize_coordinate(1.5, 0.0, 1.0), 2);
+        assert_eq!(quantize_coordinate(-2.5, 0.0, 1.0), -2);
+        assert_eq!(quantize_coordinate(1.0, 0.25, 4.0), 3);
+        assert_eq!(quantize_coordinate(1.0e6, 0.0, 4096.0), COORD_LIMIT);
+        assert_eq!(quantize_coordinate(-1.0e6, 0.0, 4096.0), -COORD_LIMIT);
+    }
+
+    #[test]
+    fn every_layout_gives_the_same_value_and_skips_are_exact() {
+        // 9 support vectors in 4-D and 3-D, some far away (skipped).
+        for dim in [4usize, 3] {
+            let mut rows = Vec::new();
+            for i in 0..9i32 {
+                for j in 0..dim as i32 {
+                    rows.push(((i * 977 + j * 3571) % 20000 - 10000) as i16);
+                }
+                rows.push(((i * 7919) % 30000 - 15000) as i16);
+            }
+            let bytes: Vec<u8> = rows.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let u: Vec<i32> = (0..dim as i32).map(|j| 1000 * j - 1500).collect();
+            for p in [MIN_SHIFT, 10, 12, MAX_SHIFT] {
+                let a = decision_i16(&rows, &u, p, -77);
+                assert_eq!(a, decision_i16_bytes(&bytes, &u, p, -77));
+                // The same sum term by term, without any skip shortcut.
+                let mut want = -77i64;
+                for row in rows.chunks_exact(dim + 1) {
+                    let z: u64 = u
+                        .iter()
+                        .zip(row)
+                        .map(|(&x, &v)| ((x - i32::from(v)) as i64).pow(2) as u64)
+                        .sum();
+                    let real = z as f64 / f64::from(1u32 << (2 * p));
+                    let k = if real >= 12.0 { 0 } else { exp_q15((z >> (2 * u32::from(p) - 12)) as u32) };
+                    want += i64::from(row[dim]) * i64::from(k);
+                }
+                assert_eq!(a, want, "dim {dim} p {p}");
+            }
+        }
+    }
+}
