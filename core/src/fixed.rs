@@ -17,15 +17,16 @@
 //!   kernel value is **defined** to be 0 and the support vector is skipped:
 //!   a true argument ≥ 12 gives `e^−12·2^15 < 0.2`, below the output's
 //!   resolution. `P ≤ 14` makes an overflowing sum mean an argument ≥ 16.
-//! * Otherwise `q = z >> (2P − 12)` is the argument in Q12 (`P ≥ 6`), and
-//!   `K = exp_q15(q)` is `e^(−q/4096)` in Q15 from three small tables:
-//!   `e^−a · e^(−b/64) · e^(−c/4096)` for `q = 4096a + 64b + c`, each product
-//!   rounded to Q15 (at most 2.5·2^−15 from the true value, tested).
-//! * Coefficients are `c_i·2^−F` (model-wide `F`, so decisions of different
-//!   actions compare as integers), the bias is `b·2^−(F+15)`, and the
-//!   decision value is `Σ c_i·K_i + b` as `i64` in units of `2^−(F+15)`:
-//!   exact, in any summation order, and far from overflow (the loader bounds
-//!   `|b| ≤ 2^62`; each term is below 2^30 in magnitude).
+//! * Otherwise `q = (z + 2^(s−1)) >> s`, `s = 2P − 12`, is the argument in
+//!   Q12 rounded to nearest (`P ≥ 6`), and `K = exp_q16(q)` is `e^(−q/4096)`
+//!   in Q16 from three small tables: `e^−a · e^(−b/64) · e^(−c/4096)` for
+//!   `q = 4096a + 64b + c`, each product rounded to Q16 (at most 2.5·2^−16
+//!   from the true value, tested).
+//! * Coefficients are `c_i·2^−F` (`|c_i| ≤ 32767`, model-wide `F`), the bias
+//!   is `b·2^−(F+16)`, and the decision value is `Σ c_i·K_i + b` as `i64` in
+//!   units of `2^−(F+16)`: exact, in any summation order, and far from
+//!   overflow (the loader bounds `|b| ≤ 2^62`; each term is below 2^31 in
+//!   magnitude).
 //!
 //! The only float step of the quantized path is [`quantize_coordinate`],
 //! which turns an f32 observation into kernel units with three IEEE
@@ -37,24 +38,24 @@
 pub const Z_FRAC: u32 = 12;
 /// Arguments (in real units) from which the kernel value is 0.
 pub const Z_LIMIT: u32 = 12;
-/// Fraction bits of a kernel value (Q15: 1.0 is 32768).
-pub const K_FRAC: u32 = 15;
+/// Fraction bits of a kernel value (Q16: 1.0 is 65536).
+pub const K_FRAC: u32 = 16;
 /// Smallest kernel-unit exponent `P` a quantized model may use.
 pub const MIN_SHIFT: u8 = 6;
 /// Largest kernel-unit exponent `P` a quantized model may use.
 pub const MAX_SHIFT: u8 = 14;
 /// Largest coefficient fraction-bit count `F` a quantized model may use.
 pub const MAX_COEF_FRAC: u8 = 30;
-/// Largest bias magnitude (in units of `2^−(F+15)`) a quantized model may use.
+/// Largest bias magnitude (in units of `2^−(F+16)`) a quantized model may use.
 pub const MAX_BIAS: i64 = 1 << 62;
 /// Quantized coordinates are clamped to `±COORD_LIMIT`.
 pub const COORD_LIMIT: i32 = 32767;
 
-/// `round(2^15·e^−a)` for `a = 0..11` (zero beyond).
+/// `round(2^16·e^−a)` for `a = 0..11` (zero beyond).
 #[rustfmt::skip]
-const EXP_INT: [u16; 16] = [
-    32768, 12055, 4435, 1631, 600, 221, 81, 30,
-    11, 4, 1, 1, 0, 0, 0, 0,
+const EXP_INT: [u32; 16] = [
+    65536, 24109, 8869, 3263, 1200, 442, 162, 60,
+    22, 8, 3, 1, 0, 0, 0, 0,
 ];
 
 /// `round(2^15·e^(−b/64))` for `b = 0..63`.
@@ -83,20 +84,22 @@ const EXP_LOW: [u16; 64] = [
     32323, 32315, 32307, 32299, 32291, 32284, 32276, 32268,
 ];
 
-/// `e^(−q/4096)` in Q15 for a Q12 argument `q < 12·4096` (0 beyond).
+/// `e^(−q/4096)` in Q16 for a Q12 argument `q < 12·4096` (0 beyond):
+/// `e^−a` (Q16) times `e^(−b/64)` and `e^(−c/4096)` (Q15), each product
+/// rounded back to Q16 (below 2^31 before the shift, so `u32` holds it).
 #[inline(always)]
-pub fn exp_q15(q: u32) -> u32 {
-    const HALF: u32 = 1 << (K_FRAC - 1);
+pub fn exp_q16(q: u32) -> u32 {
+    const HALF: u32 = 1 << 14;
     if q >= Z_LIMIT << Z_FRAC {
         return 0;
     }
     // The masks keep every index in range, so the lookups cannot fail.
+    let a = EXP_INT.get((q >> 12) as usize & 15).copied().unwrap_or(0);
     let at = |t: &[u16], i: u32| u32::from(t.get(i as usize).copied().unwrap_or(0));
-    let a = at(&EXP_INT, (q >> 12) & 15);
     let b = at(&EXP_MID, (q >> 6) & 63);
     let c = at(&EXP_LOW, q & 63);
-    let ab = (a * b + HALF) >> K_FRAC;
-    (ab * c + HALF) >> K_FRAC
+    let ab = (a * b + HALF) >> 15;
+    (ab * c + HALF) >> 15
 }
 
 /// One support vector's `(u − v)²` summed over the dimensions, `None` when
@@ -112,18 +115,21 @@ fn argument<I: Iterator<Item = i32>>(u: &[i32], v: I, limit: u32) -> Option<u32>
     (z < limit).then_some(z)
 }
 
-/// The Q12 argument limit and shift for kernel-unit exponent `p`.
+/// For kernel-unit exponent `p`: the argument limit `12·2^2p`, the shift
+/// to Q12 and half its unit (the argument is rounded to nearest; `z + half`
+/// stays below 2^32 as `z < 12·2^28`).
 #[inline(always)]
-fn limits(p: u8) -> (u32, u32) {
+fn limits(p: u8) -> (u32, u32, u32) {
     let p = u32::from(p).clamp(u32::from(MIN_SHIFT), u32::from(MAX_SHIFT));
-    (Z_LIMIT << (2 * p), 2 * p - Z_FRAC)
+    let shift = 2 * p - Z_FRAC;
+    (Z_LIMIT << (2 * p), shift, (1u32 << shift) >> 1)
 }
 
-/// The decision value `Σ c_i·K_i + bias` (units `2^−(F+15)`) of `rows`:
+/// The decision value `Σ c_i·K_i + bias` (units `2^−(F+16)`) of `rows`:
 /// `dim + 1` values `(v_0, …, v_{dim−1}, c)` per support vector, `u` the
 /// observation in kernel units (`u.len() = dim`), `p` the model's exponent.
 pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
-    let (limit, shift) = limits(p);
+    let (limit, shift, half) = limits(p);
     let mut acc = bias;
     if let Ok(u4) = <&[i32; 4]>::try_from(u) {
         for row in rows.chunks_exact(5) {
@@ -134,7 +140,7 @@ pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
             let Some(z) = argument(u4, v.into_iter(), limit) else {
                 continue;
             };
-            acc += i64::from(i32::from(c) * exp_q15(z >> shift) as i32);
+            acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
         }
     } else {
         for row in rows.chunks_exact(u.len() + 1) {
@@ -144,7 +150,7 @@ pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
             let Some(z) = argument(u, v.iter().map(|&x| i32::from(x)), limit) else {
                 continue;
             };
-            acc += i64::from(i32::from(c) * exp_q15(z >> shift) as i32);
+            acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
         }
     }
     acc
@@ -152,7 +158,7 @@ pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
 
 /// [`decision_i16`] over little-endian bytes at any alignment.
 pub fn decision_i16_bytes(rows: &[u8], u: &[i32], p: u8, bias: i64) -> i64 {
-    let (limit, shift) = limits(p);
+    let (limit, shift, half) = limits(p);
     let mut acc = bias;
     for row in rows.chunks_exact((u.len() + 1) * 2) {
         let Some((v, c)) = row.split_last_chunk::<2>() else {
@@ -165,7 +171,7 @@ pub fn decision_i16_bytes(rows: &[u8], u: &[i32], p: u8, bias: i64) -> i64 {
         let Some(z) = argument(u, v, limit) else {
             continue;
         };
-        acc += i64::from(i32::from(i16::from_le_bytes(*c)) * exp_q15(z >> shift) as i32);
+        acc += i64::from(i32::from(i16::from_le_bytes(*c)) * exp_q16((z + half) >> shift) as i32);
     }
     acc
 }
@@ -227,8 +233,8 @@ mod tests {
     fn tables_are_the_rounded_exponentials() {
         let q15 = |v: f64| (v * 32768.0).round() as u32;
         for (a, &t) in EXP_INT.iter().enumerate() {
-            let want = if a < 12 { q15((-(a as f64)).exp()) } else { 0 };
-            assert_eq!(u32::from(t), want, "EXP_INT[{a}]");
+            let want = if a < 12 { (65536.0 * (-(a as f64)).exp()).round() as u32 } else { 0 };
+            assert_eq!(t, want, "EXP_INT[{a}]");
         }
         for (b, &t) in EXP_MID.iter().enumerate() {
             assert_eq!(u32::from(t), q15((-(b as f64) / 64.0).exp()), "EXP_MID[{b}]");
@@ -239,17 +245,17 @@ mod tests {
     }
 
     #[test]
-    fn exp_q15_is_within_its_error_bound() {
+    fn exp_q16_is_within_its_error_bound() {
         let mut worst = 0.0f64;
         for q in 0..(Z_LIMIT << Z_FRAC) + 100 {
-            let want = (-(f64::from(q)) / 4096.0).exp() * 32768.0;
-            let got = f64::from(exp_q15(q));
+            let want = (-(f64::from(q)) / 4096.0).exp() * 65536.0;
+            let got = f64::from(exp_q16(q));
             let want = if q >= Z_LIMIT << Z_FRAC { 0.0 } else { want };
             worst = worst.max((got - want).abs());
         }
-        assert!(worst <= 2.5, "worst error {worst} (units of 2^-15)");
+        assert!(worst <= 2.5, "worst error {worst} (units of 2^-16)");
         assert!(worst > 0.5, "the bound is not vacuous: {worst}");
-        assert_eq!(exp_q15(0), 32768);
+        assert_eq!(exp_q16(0), 65536);
     }
 
     #[test]
@@ -305,7 +311,8 @@ mod tests {
                         .map(|(&x, &v)| ((x - i32::from(v)) as i64).pow(2) as u64)
                         .sum();
                     let real = z as f64 / f64::from(1u32 << (2 * p));
-                    let k = if real >= 12.0 { 0 } else { exp_q15((z >> (2 * u32::from(p) - 12)) as u32) };
+                    let s = 2 * u32::from(p) - 12;
+                    let k = if real >= 12.0 { 0 } else { exp_q16(((z + ((1 << s) >> 1)) >> s) as u32) };
                     want += i64::from(row[dim]) * i64::from(k);
                 }
                 assert_eq!(a, want, "dim {dim} p {p}");

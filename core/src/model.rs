@@ -39,7 +39,7 @@
 //!   multiple of 4 bytes: f32 — `n_sv` rows of `dim + 1` f32
 //!   `(sv_0, …, sv_{dim−1}, coef)` in the lane-major order of
 //!   [`kernel::lane_len`] (20 bytes per support vector in 4-D); i16 — the
-//!   bias as i64 LE (units `2^−(F+15)`), then `n_sv` rows of `dim + 1` i16
+//!   bias as i64 LE (units `2^−(F+16)`), then `n_sv` rows of `dim + 1` i16
 //!   `(v_0, …, v_{dim−1}, c)` in index order (10 bytes per support vector in
 //!   4-D).
 //!
@@ -714,11 +714,11 @@ impl Quantization<'_> {
     pub fn shift(&self) -> u8 {
         self.shift
     }
-    /// Fraction bits `F` of the coefficients (decisions have `F + 15`).
+    /// Fraction bits `F` of the coefficients (decisions have `F + 16`).
     pub fn coef_frac(&self) -> u8 {
         self.coef_frac
     }
-    /// Fraction bits of the decision values (`F + 15`).
+    /// Fraction bits of the decision values (`F + 16`).
     pub fn decision_frac(&self) -> u32 {
         u32::from(self.coef_frac) + fixed::K_FRAC
     }
@@ -828,7 +828,7 @@ impl<'a> ActionSvm<'a> {
     pub fn bias(&self) -> f32 {
         self.bias
     }
-    /// A quantized action's bias in units of `2^−(F+15)` (0 for f32).
+    /// A quantized action's bias in units of `2^−(F+16)` (0 for f32).
     pub fn bias_fixed(&self) -> i64 {
         match self.data {
             Data::I16Rows(bytes) => i16_block_bias(bytes),
@@ -1356,7 +1356,7 @@ impl<'a> Model<'a> {
     }
 
     /// A quantized model's exact fixed-point decision values (units
-    /// `2^−(F+15)`) at `u`; `None` for an f32 model or a wrong dimension.
+    /// `2^−(F+16)`) at `u`; `None` for an f32 model or a wrong dimension.
     pub fn decisions_fixed(&self, u: &QuantizedObservation) -> Option<[i64; MAX_ACTIONS]> {
         let q = self.quantization.as_ref()?;
         if u.as_slice().len() != self.dim {
@@ -1509,7 +1509,7 @@ mod writer {
     /// One quantized action in owned form (see [`crate::fixed`]).
     #[derive(Debug, Clone, PartialEq, Eq)]
     pub struct QuantizedActionSpec {
-        /// Bias in units of `2^−(F+15)`.
+        /// Bias in units of `2^−(F+16)`.
         pub bias: i64,
         /// Support vectors in kernel units, row-major, `n_sv · dim` values.
         pub support_vectors: Vec<i16>,
@@ -1807,7 +1807,7 @@ mod writer {
     impl Model<'_> {
         /// The model in owned form (e.g. to edit and write again). For a
         /// quantized model, `actions` holds the dequantized values (support
-        /// vectors `o_j + v/m`, coefficients `c·2^−F`, bias `b·2^−(F+15)`)
+        /// vectors `o_j + v/m`, coefficients `c·2^−F`, bias `b·2^−(F+16)`)
         /// and `quantized` the exact integers.
         pub fn to_spec(&self) -> ModelSpec {
             let names = |n: Names<'_>| n.iter().map(ToString::to_string).collect();

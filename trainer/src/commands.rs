@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
-use svrl_core::model::{FORMAT_VERSION, HEADER_LEN, Model, ModelError, crc32};
+use svrl_core::model::{HEADER_LEN, Model, ModelError, crc32};
 
 use crate::data::{self, CsvError};
 use crate::io::{WriteError, write_atomic, write_atomic_with};
 use crate::learn::{self, LearnError};
 use crate::params::{HeadingChoice, LearnParams, ParamError, ValidParams};
+use crate::quantize::{self, Fidelity, QuantizeError};
 use crate::record::{TrialRecord, write_curve};
 
 /// An error of a trainer command.
@@ -53,6 +54,38 @@ pub enum CommandError {
     /// Nothing to build a model from.
     #[error("{0}")]
     NoModel(String),
+    /// Quantizing or comparing a model failed.
+    #[error(transparent)]
+    Quantize(#[from] QuantizeError),
+}
+
+/// Encodings `--quantize` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum QuantizeFormat {
+    /// int16 support vectors and coefficients, the float-free kernel.
+    I16,
+}
+
+/// Fresh starts of the deployment comparison (SPEC §6).
+const FIDELITY_EPISODES: u32 = 1000;
+
+/// The model to write: `f32` as learned, or quantized (with its fidelity
+/// against `f32` on fresh starts seeded `1_000_000 + seed`; `samples` for
+/// the bias refit).
+fn finish_model(
+    f32_bytes: &[u8],
+    quantize: Option<QuantizeFormat>,
+    samples: &[[f32; 4]],
+    seed: u64,
+) -> Result<(Vec<u8>, Option<Fidelity>), CommandError> {
+    let Some(QuantizeFormat::I16) = quantize else {
+        return Ok((f32_bytes.to_vec(), None));
+    };
+    let model = Model::from_bytes(f32_bytes).map_err(QuantizeError::from)?;
+    let q = quantize::quantize(&model, samples)?.to_bytes().map_err(QuantizeError::from)?;
+    let nav = svrl_core::NavConfig::default();
+    let f = quantize::fidelity(f32_bytes, &q, nav, FIDELITY_EPISODES, 1_000_000 + seed)?;
+    Ok((q, Some(f)))
 }
 
 /// Parameter flags shared by `learn` and `fit`; each overrides the config file.
@@ -151,6 +184,9 @@ pub struct LearnArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Write the model quantized (`i16`), and print its fidelity.
+    #[arg(long, value_name = "FORMAT")]
+    pub quantize: Option<QuantizeFormat>,
     /// Learning parameters.
     #[command(flatten)]
     pub params: ParamArgs,
@@ -181,6 +217,8 @@ pub struct LearnSummary {
     pub model: PathBuf,
     /// Wall time of the whole run in seconds.
     pub wall_time_s: f64,
+    /// With `--quantize`: the quantized model against the f32 one.
+    pub fidelity: Option<Fidelity>,
 }
 
 fn summarize(
@@ -210,6 +248,7 @@ fn summarize(
         model_bytes,
         model: model.to_path_buf(),
         wall_time_s: wall,
+        fidelity: None,
     }
 }
 
@@ -257,9 +296,11 @@ pub fn learn(args: &LearnArgs) -> Result<LearnSummary, CommandError> {
             args.out.display()
         )));
     };
-    write_atomic(&args.out, bytes)?;
+    let samples: Vec<[f32; 4]> = out.learner.data().transitions().iter().map(|t| t.s).collect();
+    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    write_atomic(&args.out, &bytes)?;
     let svs = out.learner.gens().iter().map(|g| g.coefs.len()).collect();
-    Ok(summarize(
+    let mut summary = summarize(
         &out.records,
         params.seed,
         svs,
@@ -267,7 +308,9 @@ pub fn learn(args: &LearnArgs) -> Result<LearnSummary, CommandError> {
         bytes.len(),
         &args.out,
         wall,
-    ))
+    );
+    summary.fidelity = fidelity;
+    Ok(summary)
 }
 
 impl LearnSummary {
@@ -276,13 +319,16 @@ impl LearnSummary {
         let first = self
             .first_success_trial
             .map_or("never".to_string(), |t| t.to_string());
+        let fidelity = self
+            .fidelity
+            .map_or(String::new(), |f| format!("\n{}", f.render()));
         format!(
             "trials {} (seed {}), first success at trial {first}, {} successes\n\
              mean steps over the last 50 trials: {:.1}\n\
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
-             wall time: {:.1} s",
+             wall time: {:.1} s{fidelity}",
             self.trials,
             self.seed,
             self.successes,
@@ -315,6 +361,9 @@ pub struct FitArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Write the model quantized (`i16`), and print its fidelity.
+    #[arg(long, value_name = "FORMAT")]
+    pub quantize: Option<QuantizeFormat>,
     /// Learning parameters (only those of the method matter here).
     #[command(flatten)]
     pub params: ParamArgs,
@@ -336,6 +385,8 @@ pub struct FitSummary {
     pub model_bytes: usize,
     /// Where the model was written.
     pub model: PathBuf,
+    /// With `--quantize`: the quantized model against the f32 one.
+    pub fidelity: Option<Fidelity>,
 }
 
 /// Runs `trainer fit`.
@@ -349,7 +400,9 @@ pub fn fit(args: &FitArgs) -> Result<FitSummary, CommandError> {
             args.transitions.display()
         )));
     };
-    write_atomic(&args.out, bytes)?;
+    let samples: Vec<[f32; 4]> = learner.data().transitions().iter().map(|t| t.s).collect();
+    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    write_atomic(&args.out, &bytes)?;
     Ok(FitSummary {
         rows: rows.len(),
         transitions: learner.data().len(),
@@ -357,6 +410,7 @@ pub fn fit(args: &FitArgs) -> Result<FitSummary, CommandError> {
         support_vectors_per_action: learner.gens().iter().map(|g| g.coefs.len()).collect(),
         model_bytes: bytes.len(),
         model: args.out.clone(),
+        fidelity,
     })
 }
 
@@ -368,6 +422,10 @@ pub struct InspectArgs {
     /// Print as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// A flash budget to check the model (and the firmware's code) against,
+    /// e.g. `64KiB`.
+    #[arg(long, value_name = "SIZE", value_parser = quantize::parse_size)]
+    pub flash: Option<u64>,
 }
 
 /// What `trainer inspect` reports.
@@ -389,8 +447,19 @@ pub struct InspectReport {
     pub gamma_per_action: Vec<f32>,
     /// Bytes per support vector in the file format.
     pub bytes_per_support_vector: usize,
-    /// Training parameters recorded in the file.
+    /// `"f32"` or `"i16"`.
+    pub encoding: &'static str,
+    /// The world the model was trained on.
+    pub world: String,
+    /// Observation names (empty if the file has none).
+    pub observation_names: Vec<String>,
+    /// Action names (empty if the file has none).
+    pub action_names: Vec<String>,
+    /// How the model was made: method, its parameters, and seed, trials and
+    /// transitions (`null` when unknown).
     pub params: serde_json::Value,
+    /// What the model costs on the chip.
+    pub footprint: quantize::Footprint,
 }
 
 /// An f32 as the shortest decimal that reads back to it (0.3, not 0.30000001192092896).
@@ -412,37 +481,95 @@ pub fn inspect(args: &InspectArgs) -> Result<InspectReport, CommandError> {
         path: args.model.clone(),
         source,
     })?;
-    let p = model.params();
+    let p = model.provenance();
+    let mut params = serde_json::Map::new();
+    params.insert("method".into(), p.method().into());
+    for (name, value) in p.params() {
+        params.insert(name.into(), short(value));
+    }
+    params.insert("seed".into(), p.seed().into());
+    params.insert("trials".into(), p.trials().into());
+    params.insert("transitions".into(), p.transitions().into());
+    let names = |n: svrl_core::model::Names<'_>| n.iter().map(String::from).collect();
     Ok(InspectReport {
         bytes: bytes.len(),
-        format_version: FORMAT_VERSION,
+        format_version: model.version(),
         crc32: format!("{:#010x} (ok)", crc32(&bytes[HEADER_LEN..])),
         dim: model.dim(),
         support_vectors_per_action: model.actions().iter().map(|a| a.n_sv()).collect(),
         bias_per_action: model.actions().iter().map(|a| a.bias()).collect(),
         gamma_per_action: model.actions().iter().map(|a| a.gamma()).collect(),
-        bytes_per_support_vector: 4 * (model.dim() + 1),
-        params: serde_json::json!({
-            "sigma_value": short(p.sigma_value), "sigma_gen": short(p.sigma_gen),
-            "c": short(p.c), "epsilon": short(p.epsilon), "d_th": short(p.d_th),
-            "l": p.l, "m": p.m,
-            "seed": p.seed, "trials": p.trials, "transitions": p.transitions,
-        }),
+        bytes_per_support_vector: model.bytes_per_support_vector(),
+        encoding: model.encoding().name(),
+        world: model.world().to_string(),
+        observation_names: names(model.observation_names()),
+        action_names: names(model.action_names()),
+        params: serde_json::Value::Object(params),
+        footprint: quantize::footprint(
+            model.encoding(),
+            model.total_support_vectors(),
+            bytes.len(),
+            args.flash,
+        ),
     })
+}
+
+/// `trainer quantize`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct QuantizeArgs {
+    /// The f32 model file.
+    pub model: PathBuf,
+    /// Where to write the quantized model (atomically).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Print the fidelity as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `trainer quantize`: quantizes (the bias refit on the observations
+/// of 100 greedy episodes of the f32 model, seeded `2_000_000 + seed`),
+/// writes the model and measures its fidelity on 1000 other fresh starts
+/// (seeded `1_000_000 + seed`, SPEC §6), `seed` the model's learning seed
+/// (0 if unknown).
+pub fn quantize_model(args: &QuantizeArgs) -> Result<Fidelity, CommandError> {
+    let bytes = std::fs::read(&args.model).map_err(|source| CommandError::ReadModel {
+        path: args.model.clone(),
+        source,
+    })?;
+    let model = Model::from_bytes(&bytes).map_err(|source| CommandError::BadModel {
+        path: args.model.clone(),
+        source,
+    })?;
+    let seed = model.provenance().seed().unwrap_or(0);
+    let nav = svrl_core::NavConfig::default();
+    let samples = quantize::episode_observations(&model, nav, 100, 2_000_000 + seed)?;
+    let (q, fidelity) = finish_model(&bytes, Some(QuantizeFormat::I16), &samples, seed)?;
+    write_atomic(&args.out, &q)?;
+    fidelity.ok_or_else(|| CommandError::NoModel("no fidelity measured".into()))
 }
 
 impl InspectReport {
     /// The human-readable report.
     pub fn render(&self) -> String {
-        let names = ["advance", "retreat", "left", "right"];
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "(none)".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
         let mut s = format!(
-            "svrl model, format version {}, {} bytes, CRC-32 {}\n\
-             observation dimension {}, {} actions, {} bytes per support vector\n\
+            "svrl model, format version {}, {} encoding, {} bytes, CRC-32 {}\n\
+             world {}, observation dimension {} ({}), {} actions, {} bytes per support vector\n\
              parameters: {}\n",
             self.format_version,
+            self.encoding,
             self.bytes,
             self.crc32,
+            self.world,
             self.dim,
+            list(&self.observation_names),
             self.support_vectors_per_action.len(),
             self.bytes_per_support_vector,
             self.params
@@ -454,12 +581,13 @@ impl InspectReport {
             .zip(&self.gamma_per_action)
             .enumerate()
         {
-            let name = names.get(k).copied().unwrap_or("action");
+            let name = self.action_names.get(k).map_or("unnamed", String::as_str);
             s += &format!("  action {k} ({name}): {n} support vectors, bias {b}, gamma {g}\n");
         }
         s += &format!(
-            "  total: {} support vectors",
-            self.support_vectors_per_action.iter().sum::<usize>()
+            "  total: {} support vectors\n{}",
+            self.support_vectors_per_action.iter().sum::<usize>(),
+            self.footprint.render()
         );
         s
     }

@@ -10,7 +10,7 @@
 //! gets the constant decision ±1 (SPEC §3).
 
 use rayon::prelude::*;
-use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
+use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec, TrainParams};
 
 use crate::data::{DIM, Dataset};
 use crate::kernels::KernelCache;
@@ -132,21 +132,31 @@ pub fn generalize(
     Ok(Generalized { gens, alphas })
 }
 
-/// The deployable model file spec for trained `g_k`.
+/// The deployable model file spec for trained `g_k`: the navigation world,
+/// its observation and action names, and the paper mode's parameters
+/// (`trials` 0, as `fit` records it, means no trials were run: seed and
+/// trials are then unknown).
 pub fn model_spec(gens: &[GenSvm], gamma: f64, params: TrainParams) -> ModelSpec {
-    ModelSpec {
-        dim: DIM,
-        params,
-        actions: gens
-            .iter()
-            .map(|g| ActionSpec {
-                gamma: gamma as f32,
-                bias: g.bias as f32,
-                support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
-                coefs: g.coefs.iter().map(|&x| x as f32).collect(),
-            })
-            .collect(),
+    let actions = gens
+        .iter()
+        .map(|g| ActionSpec {
+            gamma: gamma as f32,
+            bias: g.bias as f32,
+            support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
+            coefs: g.coefs.iter().map(|&x| x as f32).collect(),
+        })
+        .collect();
+    let mut provenance = ProvenanceSpec::paper(&params);
+    if params.trials == 0 {
+        provenance.seed = None;
+        provenance.trials = None;
     }
+    let mut spec = ModelSpec::new(DIM, actions).with_provenance(provenance);
+    spec.observation_names = ["d1", "th1", "d2", "th2"].map(String::from).to_vec();
+    spec.action_names = ["advance", "retreat", "left", "right"]
+        .map(String::from)
+        .to_vec();
+    spec
 }
 
 #[cfg(test)]

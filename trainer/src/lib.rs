@@ -9,7 +9,8 @@
 //! * [`generalize`] — the per-action generalization SVMs `g_k` (§4.3).
 //! * [`learn`] — the learning loop (`trainer learn`) and `trainer fit`.
 //! * [`params`] — the parameters, their defaults and validation.
-//! * [`commands`] — the `learn`, `fit` and `inspect` commands.
+//! * [`commands`] — the `learn`, `fit`, `inspect` and `quantize` commands.
+//! * [`quantize`] — int16 models from f32 ones, their fidelity, footprints.
 //! * [`record`], [`io`] — per-trial records and atomic file output.
 #![warn(missing_docs)]
 
@@ -24,6 +25,7 @@ pub mod kernels;
 pub mod learn;
 pub mod params;
 pub mod plot;
+pub mod quantize;
 pub mod record;
 mod simd;
 pub mod svm;

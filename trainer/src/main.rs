@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use svrl_trainer::commands::{self, FitArgs, InspectArgs, LearnArgs};
+use svrl_trainer::commands::{self, FitArgs, InspectArgs, LearnArgs, QuantizeArgs};
 use svrl_trainer::experiment::{ExperimentArgs, run_experiment};
 use svrl_trainer::plot::{PlotPolicyArgs, run_plot_policy};
 use svrl_trainer::svm::bench::{BenchSmoArgs, bench_smo};
@@ -27,6 +27,8 @@ enum Command {
     Fit(FitArgs),
     /// Check a model file and show what is in it.
     Inspect(InspectArgs),
+    /// Quantize an f32 model to int16 and measure its fidelity.
+    Quantize(QuantizeArgs),
     /// Reproduce the paper's learning-curve experiment (Fig. 5), with baselines.
     Experiment(ExperimentArgs),
     /// Draw where each action's g_k > 0 over the arena (the paper's Fig. 7).
@@ -68,6 +70,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     s.model.display(),
                     s.model_bytes
                 );
+                if let Some(f) = s.fidelity {
+                    println!("{}", f.render());
+                }
             }
         }
         Command::Inspect(args) => {
@@ -76,6 +81,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 print_json(&r)?;
             } else {
                 println!("{}", r.render());
+            }
+        }
+        Command::Quantize(args) => {
+            let f = commands::quantize_model(&args)?;
+            if args.json {
+                print_json(&f)?;
+            } else {
+                println!("wrote {}\n{}", args.out.display(), f.render());
             }
         }
         Command::Experiment(args) => {

@@ -451,7 +451,10 @@ pub fn run_plot_policy(args: &PlotPolicyArgs) -> Result<(), PlotError> {
             .file_name()
             .map_or_else(|| "model".into(), |f| f.to_string_lossy()),
         model.total_support_vectors(),
-        model.params().trials
+        model
+            .provenance()
+            .trials()
+            .map_or_else(|| "?".to_string(), |t| t.to_string())
     );
     plot_policy(&map, NavConfig::default(), &title, &args.out)
 }
@@ -631,25 +634,19 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svrl_core::TrainParams;
     use svrl_core::model::{ActionSpec, ModelSpec};
 
     fn constant_model(biases: [f32; 4]) -> Vec<u8> {
-        ModelSpec {
-            dim: 4,
-            params: TrainParams::default(),
-            actions: biases
-                .iter()
-                .map(|&bias| ActionSpec {
-                    gamma: 2.0,
-                    bias,
-                    support_vectors: vec![],
-                    coefs: vec![],
-                })
-                .collect(),
-        }
-        .to_bytes()
-        .unwrap()
+        let actions = biases
+            .iter()
+            .map(|&bias| ActionSpec {
+                gamma: 2.0,
+                bias,
+                support_vectors: vec![],
+                coefs: vec![],
+            })
+            .collect();
+        ModelSpec::new(4, actions).to_bytes().unwrap()
     }
 
     #[test]
@@ -707,18 +704,13 @@ mod tests {
 
     #[test]
     fn wrong_model_shape_is_rejected() {
-        let bytes = ModelSpec {
-            dim: 2,
-            params: TrainParams::default(),
-            actions: vec![ActionSpec {
-                gamma: 1.0,
-                bias: 1.0,
-                support_vectors: vec![],
-                coefs: vec![],
-            }],
-        }
-        .to_bytes()
-        .unwrap();
+        let actions = vec![ActionSpec {
+            gamma: 1.0,
+            bias: 1.0,
+            support_vectors: vec![],
+            coefs: vec![],
+        }];
+        let bytes = ModelSpec::new(2, actions).to_bytes().unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
         let e = policy_map(&model, NavConfig::default(), 0.0, 10).unwrap_err();
         assert!(

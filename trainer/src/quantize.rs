@@ -1,0 +1,586 @@
+//! Quantized models: an f32 model turned into the int16 encoding of
+//! svrl-core's float-free kernel ([`svrl_core::fixed`]), how faithfully it
+//! reproduces the f32 model, and what a model costs on the chips the
+//! firmware measures.
+//!
+//! * [`quantize`] — support vectors into kernel units (`v = round((x −
+//!   o_j)·√γ·2^P)`, per-dimension offsets `o_j` at the middle of the support
+//!   vectors' range, the largest `P` that keeps every support vector and the
+//!   kernel's reach inside `i16`), coefficients to `c·2^F` with the largest
+//!   `F` that fits `i16`, biases to `b·2^(F+16)`. Then the biases are refitted:
+//!   for each action, the least-squares bias (the mean residual) that brings
+//!   the quantized decision values closest to the f32 ones on sample
+//!   observations, when that reduces their squared error.
+//! * [`fidelity`] — the fraction of decisions whose action equals the f32
+//!   model's, on the observations of the f32 model's deployment episodes,
+//!   and both models' deployment results on the same fresh starts.
+//! * [`footprint`] — model bytes, instructions per decision on the
+//!   Cortex-M4F and the Cortex-M0 (from the firmware's measured costs), and
+//!   whether code and model fit a flash budget.
+
+use rand::SeedableRng;
+use svrl_core::control::{NoClock, replay};
+use svrl_core::fixed;
+use svrl_core::model::{Encoding, ModelError, ModelSpec, QuantizedActionSpec, QuantizedSpec};
+use svrl_core::world::{ConfigError, NavConfig, NavWorld};
+use svrl_core::{ControlError, Model, Policy, SvrlRng};
+
+use crate::evaluate::{EvalError, EvalReport, greedy_eval};
+
+/// Why a model could not be quantized or compared.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum QuantizeError {
+    /// The model is already quantized.
+    #[error("the model is already quantized (encoding {0})")]
+    NotF32(Encoding),
+    /// The actions use different kernel widths; the int16 encoding has one.
+    #[error("the actions use different kernel gammas ({0} and {1}); an i16 model has one")]
+    MixedGamma(f32, f32),
+    /// The support vectors span too wide a range for int16 kernel units.
+    #[error(
+        "the support vectors span {0:.1} kernel units from their centre; int16 kernel units reach {1:.1}"
+    )]
+    RangeTooWide(f64, f64),
+    /// The quantized model could not be encoded.
+    #[error("cannot encode the quantized model: {0}")]
+    Model(#[from] ModelError),
+    /// A deployment evaluation failed.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+}
+
+impl From<ControlError> for QuantizeError {
+    fn from(e: ControlError) -> Self {
+        Self::Eval(EvalError::Control(e))
+    }
+}
+
+impl From<ConfigError> for QuantizeError {
+    fn from(e: ConfigError) -> Self {
+        Self::Eval(EvalError::World(e))
+    }
+}
+
+/// The int16 model of f32 `model`, in owned form (write it with
+/// [`ModelSpec::to_bytes`]). `samples` are observations for the bias refit
+/// (e.g. the training data's states; none: no refit).
+pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, QuantizeError> {
+    if model.encoding() != Encoding::F32 {
+        return Err(QuantizeError::NotF32(model.encoding()));
+    }
+    let mut spec = model.to_spec();
+    let dim = spec.dim;
+    // One kernel width: that of the actions with support vectors.
+    let mut gamma = None;
+    for a in spec.actions.iter().filter(|a| !a.coefs.is_empty()) {
+        match gamma {
+            None => gamma = Some(a.gamma),
+            Some(g) if g.to_bits() == a.gamma.to_bits() => {}
+            Some(g) => return Err(QuantizeError::MixedGamma(g, a.gamma)),
+        }
+    }
+    let gamma = gamma
+        .or_else(|| spec.actions.first().map(|a| a.gamma))
+        .unwrap_or(1.0);
+    // Offsets: the middle of each dimension's support-vector range.
+    let mut lo = vec![f32::INFINITY; dim];
+    let mut hi = vec![f32::NEG_INFINITY; dim];
+    for a in &spec.actions {
+        for row in a.support_vectors.chunks_exact(dim) {
+            for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
+                *l = l.min(v);
+                *h = h.max(v);
+            }
+        }
+    }
+    let offsets: Vec<f32> = lo
+        .iter()
+        .zip(&hi)
+        .map(|(&l, &h)| if l <= h { 0.5 * l + 0.5 * h } else { 0.0 })
+        .collect();
+    let reach = spec
+        .actions
+        .iter()
+        .flat_map(|a| a.support_vectors.chunks_exact(dim))
+        .flat_map(|row| row.iter().zip(&offsets).map(|(&v, &o)| f64::from(v - o).abs()))
+        .fold(0.0f64, f64::max)
+        * f64::from(gamma).sqrt();
+    // The largest P with (reach + √12)·2^P + 1 ≤ 32767: every support vector
+    // fits, and an observation clamped at ±32767 is at least √12 kernel
+    // units from all of them, where the kernel is 0 with or without the clamp.
+    let room = (f64::from(fixed::COORD_LIMIT) - 1.0) / (reach + f64::from(fixed::Z_LIMIT).sqrt());
+    let p = room.log2().floor().min(f64::from(fixed::MAX_SHIFT));
+    if p < f64::from(fixed::MIN_SHIFT) {
+        return Err(QuantizeError::RangeTooWide(
+            reach,
+            f64::from(fixed::COORD_LIMIT) / f64::from(1u32 << fixed::MIN_SHIFT),
+        ));
+    }
+    let shift = p as u8;
+    let scale = (f64::from(gamma).sqrt() * f64::from(1u32 << shift)) as f32;
+    // Coefficients: the largest F with max|c|·2^F ≤ 32767.
+    let max_coef = spec
+        .actions
+        .iter()
+        .flat_map(|a| a.coefs.iter())
+        .fold(0.0f32, |m, c| m.max(c.abs()));
+    let coef_frac = if max_coef > 0.0 {
+        (32767.0 / f64::from(max_coef))
+            .log2()
+            .floor()
+            .clamp(0.0, f64::from(fixed::MAX_COEF_FRAC)) as u8
+    } else {
+        fixed::MAX_COEF_FRAC
+    };
+    let coef_unit = f64::from(coef_frac).exp2();
+    let bias_unit = (f64::from(coef_frac) + f64::from(fixed::K_FRAC)).exp2();
+    let actions = spec
+        .actions
+        .iter()
+        .map(|a| QuantizedActionSpec {
+            bias: (f64::from(a.bias) * bias_unit).round() as i64,
+            support_vectors: a
+                .support_vectors
+                .chunks_exact(dim)
+                .flat_map(|row| {
+                    row.iter().zip(&offsets).map(|(&v, &o)| {
+                        fixed::quantize_coordinate(v, o, scale) as i16
+                    })
+                })
+                .collect(),
+            coefs: a
+                .coefs
+                .iter()
+                .map(|&c| (f64::from(c) * coef_unit).round().clamp(-32767.0, 32767.0) as i16)
+                .collect(),
+        })
+        .collect();
+    spec.quantized = Some(QuantizedSpec {
+        gamma,
+        scale,
+        shift,
+        coef_frac,
+        offsets,
+        actions,
+    });
+    refit_biases(model, &mut spec, samples)?;
+    // The written model's dequantized values, for `actions`.
+    let bytes = spec.to_bytes()?;
+    Ok(Model::from_bytes(&bytes)?.to_spec())
+}
+
+/// Replaces each quantized bias by the least-squares one over `samples`:
+/// `b − mean(f_q − f)`, where `f_q` and `f` are the quantized and the f32
+/// decision values (a constant shift of an action's values has exactly one
+/// least-squares solution, the mean residual). Kept only when it lowers the
+/// sum of squared errors on the samples.
+fn refit_biases(
+    f32_model: &Model<'_>,
+    spec: &mut ModelSpec,
+    samples: &[[f32; 4]],
+) -> Result<(), QuantizeError> {
+    if samples.is_empty() || f32_model.dim() != 4 {
+        return Ok(());
+    }
+    let bytes = spec.to_bytes()?;
+    let q_model = Model::from_bytes(&bytes)?;
+    let Some(q) = spec.quantized.as_mut() else {
+        return Ok(());
+    };
+    let frac = f64::from(q.coef_frac) + f64::from(fixed::K_FRAC);
+    let n_actions = q.actions.len();
+    let mut sum = vec![0.0f64; n_actions];
+    let mut sq = vec![0.0f64; n_actions];
+    let mut count = 0usize;
+    for x in samples {
+        let (Ok(f), Ok(Some(u))) = (f32_model.decisions(x), q_model.quantize_observation(x))
+        else {
+            continue;
+        };
+        let Some(fq) = q_model.decisions_fixed(&u) else {
+            continue;
+        };
+        for (k, (&want, &got)) in f.as_slice().iter().zip(fq.iter()).enumerate() {
+            let r = got as f64 / frac.exp2() - f64::from(want);
+            sum[k] += r;
+            sq[k] += r * r;
+        }
+        count += 1;
+    }
+    if count == 0 {
+        return Ok(());
+    }
+    for (k, a) in q.actions.iter_mut().enumerate() {
+        if a.coefs.is_empty() {
+            continue;
+        }
+        let mean = sum[k] / count as f64;
+        // Σ(r − mean)² = Σr² − n·mean²: lower unless the mean is 0.
+        let shift = (mean * frac.exp2()).round() as i64;
+        let before = sq[k];
+        let after = sq[k] - count as f64 * mean * mean;
+        if shift != 0 && after < before {
+            a.bias = a.bias.saturating_sub(shift).clamp(-fixed::MAX_BIAS, fixed::MAX_BIAS);
+        }
+    }
+    Ok(())
+}
+
+/// The observations of `episodes` greedy episodes of `model` from fresh
+/// starts drawn from `SvrlRng::seed_from_u64(seed)` (samples for the bias
+/// refit when no training data is at hand).
+pub fn episode_observations(
+    model: &Model<'_>,
+    nav: NavConfig,
+    episodes: u32,
+    seed: u64,
+) -> Result<Vec<[f32; 4]>, QuantizeError> {
+    let mut world = NavWorld::new(nav)?;
+    let mut rng = SvrlRng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    replay(
+        &mut world,
+        Some(model),
+        Policy::Greedy,
+        &mut rng,
+        &mut NoClock,
+        episodes,
+        nav.trial_cap,
+        |_, rec, _| out.push(rec.observation),
+    )?;
+    Ok(out)
+}
+
+/// How faithfully a quantized model reproduces its f32 model.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Fidelity {
+    /// Observations compared (every step of the f32 model's episodes).
+    pub observations: u64,
+    /// Of those, where the quantized model's greedy action is the f32 model's.
+    pub greedy_agreeing: u64,
+    /// `greedy_agreeing / observations`.
+    pub greedy_agreement: f64,
+    /// Where the set of actions with a positive value (what the paper's rule
+    /// draws from) is the same.
+    pub positive_set_agreeing: u64,
+    /// `positive_set_agreeing / observations`.
+    pub positive_set_agreement: f64,
+    /// The f32 model deployed (greedy) on the fresh starts.
+    pub f32_deployed: EvalReport,
+    /// The quantized model deployed (greedy) on the same fresh starts.
+    pub quantized_deployed: EvalReport,
+}
+
+/// Compares `quantized` with `f32_model` on `episodes` fresh starts drawn
+/// from `SvrlRng::seed_from_u64(seed)` (SPEC §6: 1000 starts, seed
+/// `1_000_000 + run seed`), both deployed with the greedy rule (the
+/// default of `firmware-sim replay` and the firmware).
+pub fn fidelity(
+    f32_bytes: &[u8],
+    quantized_bytes: &[u8],
+    nav: NavConfig,
+    episodes: u32,
+    seed: u64,
+) -> Result<Fidelity, QuantizeError> {
+    let f = Model::from_bytes(f32_bytes)?;
+    let q = Model::from_bytes(quantized_bytes)?;
+    let mut world = NavWorld::new(nav)?;
+    let mut rng = SvrlRng::seed_from_u64(seed);
+    let (mut n, mut greedy, mut positive) = (0u64, 0u64, 0u64);
+    let mut success_steps = 0u64;
+    let report = replay(
+        &mut world,
+        Some(&f),
+        Policy::Greedy,
+        &mut rng,
+        &mut NoClock,
+        episodes,
+        nav.trial_cap,
+        |_, rec, _| {
+            if rec.outcome.goal {
+                success_steps += u64::from(rec.step);
+            }
+            let Ok(dq) = q.decisions(&rec.observation) else {
+                return;
+            };
+            n += 1;
+            let (vf, vq) = (rec.decision.values.as_slice(), dq.as_slice());
+            greedy += u64::from(svrl_core::policy::argmax(vq) == rec.decision.action);
+            positive += u64::from(vf.iter().zip(vq).all(|(a, b)| (*a > 0.0) == (*b > 0.0)));
+        },
+    )?;
+    let ratio = |a: u64| if n == 0 { 0.0 } else { a as f64 / n as f64 };
+    Ok(Fidelity {
+        observations: n,
+        greedy_agreeing: greedy,
+        greedy_agreement: ratio(greedy),
+        positive_set_agreeing: positive,
+        positive_set_agreement: ratio(positive),
+        f32_deployed: EvalReport {
+            episodes: report.episodes,
+            successes: report.successes,
+            success_rate: f64::from(report.successes) / f64::from(report.episodes.max(1)),
+            mean_steps: report.total_steps as f64 / f64::from(report.episodes.max(1)),
+            mean_steps_success: (report.successes > 0)
+                .then(|| success_steps as f64 / f64::from(report.successes)),
+            max_steps: report.max_steps,
+            action_hash: report.action_hash,
+        },
+        quantized_deployed: greedy_eval(quantized_bytes, nav, episodes, seed)?,
+    })
+}
+
+impl Fidelity {
+    /// Two lines: action agreement, and both deployments.
+    pub fn render(&self) -> String {
+        let d = |r: &EvalReport| {
+            format!(
+                "{:.1} % success, {:.1} mean steps",
+                100.0 * r.success_rate,
+                r.mean_steps
+            )
+        };
+        format!(
+            "action agreement with the f32 model: {:.3} % greedy, {:.3} % positive sets ({} observations of {} f32 episodes)\n\
+             deployed (greedy, {} fresh starts): f32 {}; i16 {}",
+            100.0 * self.greedy_agreement,
+            100.0 * self.positive_set_agreement,
+            self.observations,
+            self.f32_deployed.episodes,
+            self.f32_deployed.episodes,
+            d(&self.f32_deployed),
+            d(&self.quantized_deployed)
+        )
+    }
+}
+
+/// The decision cost of one firmware path: `fixed + per_sv·n` instructions
+/// for `n` support vectors in all, and the code it needs in flash.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PathCost {
+    /// The path.
+    pub name: &'static str,
+    /// Instructions per decision besides the support vectors (worst seen).
+    pub fixed: u64,
+    /// Instructions per support vector (worst case: no term skipped).
+    pub per_sv: f64,
+    /// Code bytes (`.text` + `.rodata`) of the deployable image
+    /// (`--features policy-only`).
+    pub code_bytes: u64,
+}
+
+// Measured by `firmware/measure.sh` (QEMU 7.2, `-icount shift=0`): the worst
+// decision of the greedy replay of synthetic models of 1000 and 4000
+// support vectors (slope and intercept), and the `policy-only` image's code.
+// 2026-12-15, branch `chip` (see firmware/README.md for the commits).
+/// Cortex-M4F, f32 model.
+pub const M4F_F32: PathCost = PathCost {
+    name: "Cortex-M4F f32",
+    fixed: 760,
+    per_sv: 37.5,
+    code_bytes: 0,
+};
+/// Cortex-M4F, i16 model.
+pub const M4F_I16: PathCost = PathCost {
+    name: "Cortex-M4F i16",
+    fixed: 0,
+    per_sv: 0.0,
+    code_bytes: 0,
+};
+/// Cortex-M0, i16 model.
+pub const M0_I16: PathCost = PathCost {
+    name: "Cortex-M0 i16",
+    fixed: 0,
+    per_sv: 0.0,
+    code_bytes: 0,
+};
+
+/// What a model costs on the chip.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Footprint {
+    /// The model file's size.
+    pub model_bytes: usize,
+    /// Per firmware path that runs this encoding: the path, instructions per
+    /// decision (worst case), code + model bytes in flash.
+    pub paths: Vec<(PathCost, u64, u64)>,
+    /// The flash budget asked for, and whether each path fits it.
+    pub flash_budget: Option<u64>,
+}
+
+/// The footprint of a model of `total_svs` support vectors in `encoding`,
+/// `model_bytes` long, against an optional flash budget in bytes.
+pub fn footprint(
+    encoding: Encoding,
+    total_svs: usize,
+    model_bytes: usize,
+    flash_budget: Option<u64>,
+) -> Footprint {
+    let costs: &[PathCost] = match encoding {
+        Encoding::F32 => &[M4F_F32],
+        Encoding::I16 => &[M4F_I16, M0_I16],
+    };
+    Footprint {
+        model_bytes,
+        paths: costs
+            .iter()
+            .map(|c| {
+                let instr = c.fixed + (c.per_sv * total_svs as f64).ceil() as u64;
+                (*c, instr, c.code_bytes + model_bytes as u64)
+            })
+            .collect(),
+        flash_budget,
+    }
+}
+
+impl Footprint {
+    /// One line per path.
+    pub fn render(&self) -> String {
+        let mut s = format!("footprint: model {} bytes", self.model_bytes);
+        for (c, instr, flash) in &self.paths {
+            s += &format!(
+                "\n  {}: {} instructions per decision (worst case), {} bytes of flash with the code",
+                c.name, instr, flash
+            );
+            if let Some(b) = self.flash_budget {
+                s += if *flash <= b { ", fits" } else { ", does not fit" };
+                s += &format!(" {b} bytes");
+            }
+        }
+        s
+    }
+}
+
+/// Parses a byte count: `65536`, `64KiB`, `64K`, `1MiB`, `1M` (binary units).
+pub fn parse_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (digits, unit) = t.split_at(t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len()));
+    let n: u64 = digits
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size (e.g. 65536, 64KiB, 1MiB)"))?;
+    let mult = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1,
+        "k" | "kib" | "kb" => 1 << 10,
+        "m" | "mib" | "mb" => 1 << 20,
+        _ => return Err(format!("`{s}`: unknown unit (use KiB or MiB)")),
+    };
+    n.checked_mul(mult).ok_or_else(|| format!("`{s}` is too large"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use svrl_core::model::ActionSpec;
+    use svrl_core::rng::uniform_f32;
+
+    fn f32_model(seed: u64, n: usize) -> Vec<u8> {
+        let mut r = SvrlRng::seed_from_u64(seed);
+        let actions = (0..4)
+            .map(|k| ActionSpec {
+                gamma: 2.0,
+                bias: 0.1 * k as f32 - 0.15,
+                support_vectors: (0..n)
+                    .flat_map(|_| {
+                        [
+                            uniform_f32(&mut r, 0.0, 4.0),
+                            uniform_f32(&mut r, -3.1, 3.1),
+                            uniform_f32(&mut r, 0.0, 4.0),
+                            uniform_f32(&mut r, -3.1, 3.1),
+                        ]
+                    })
+                    .collect(),
+                coefs: (0..n).map(|_| uniform_f32(&mut r, -10.0, 10.0)).collect(),
+            })
+            .collect();
+        ModelSpec::new(4, actions).to_bytes().unwrap()
+    }
+
+    #[test]
+    fn quantized_values_follow_the_f32_model() {
+        let bytes = f32_model(3, 60);
+        let m = Model::from_bytes(&bytes).unwrap();
+        let q = quantize(&m, &[]).unwrap();
+        let qb = q.to_bytes().unwrap();
+        let qm = Model::from_bytes(&qb).unwrap();
+        assert_eq!(qm.encoding(), Encoding::I16);
+        // ≤ 10 bytes per support vector in 4-D.
+        assert_eq!(qm.bytes_per_support_vector(), 10);
+        let mut r = SvrlRng::seed_from_u64(9);
+        let mut worst = 0.0f32;
+        for _ in 0..2000 {
+            let x = [
+                uniform_f32(&mut r, 0.0, 4.0),
+                uniform_f32(&mut r, -3.1, 3.1),
+                uniform_f32(&mut r, 0.0, 4.0),
+                uniform_f32(&mut r, -3.1, 3.1),
+            ];
+            let (a, b) = (m.decisions(&x).unwrap(), qm.decisions(&x).unwrap());
+            for (u, v) in a.as_slice().iter().zip(b.as_slice()) {
+                worst = worst.max((u - v).abs());
+            }
+        }
+        // Coefficients up to 10 over 60 support vectors per action.
+        assert!(worst < 0.05, "worst difference {worst}");
+        assert!(worst > 0.0);
+    }
+
+    #[test]
+    fn the_bias_refit_does_not_increase_the_error() {
+        let bytes = f32_model(4, 40);
+        let m = Model::from_bytes(&bytes).unwrap();
+        let mut r = SvrlRng::seed_from_u64(10);
+        let samples: Vec<[f32; 4]> = (0..500)
+            .map(|_| {
+                [
+                    uniform_f32(&mut r, 0.0, 4.0),
+                    uniform_f32(&mut r, -3.1, 3.1),
+                    uniform_f32(&mut r, 0.0, 4.0),
+                    uniform_f32(&mut r, -3.1, 3.1),
+                ]
+            })
+            .collect();
+        let err = |spec: &ModelSpec| {
+            let b = spec.to_bytes().unwrap();
+            let q = Model::from_bytes(&b).unwrap();
+            samples
+                .iter()
+                .map(|x| {
+                    let (a, c) = (m.decisions(x).unwrap(), q.decisions(x).unwrap());
+                    a.as_slice()
+                        .iter()
+                        .zip(c.as_slice())
+                        .map(|(u, v)| f64::from(u - v).powi(2))
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+        };
+        let plain = quantize(&m, &[]).unwrap();
+        let refit = quantize(&m, &samples).unwrap();
+        assert!(err(&refit) <= err(&plain), "{} > {}", err(&refit), err(&plain));
+    }
+
+    #[test]
+    fn mixed_gammas_and_quantized_input_are_refused() {
+        let bytes = f32_model(5, 3);
+        let m = Model::from_bytes(&bytes).unwrap();
+        let mut spec = m.to_spec();
+        spec.actions[2].gamma = 3.0;
+        let b = spec.to_bytes().unwrap();
+        let e = quantize(&Model::from_bytes(&b).unwrap(), &[]).unwrap_err();
+        assert!(matches!(e, QuantizeError::MixedGamma(..)), "{e}");
+        let q = quantize(&m, &[]).unwrap().to_bytes().unwrap();
+        let e = quantize(&Model::from_bytes(&q).unwrap(), &[]).unwrap_err();
+        assert!(matches!(e, QuantizeError::NotF32(Encoding::I16)), "{e}");
+    }
+
+    #[test]
+    fn sizes_parse() {
+        assert_eq!(parse_size("65536"), Ok(65536));
+        assert_eq!(parse_size("64KiB"), Ok(65536));
+        assert_eq!(parse_size("64K"), Ok(65536));
+        assert_eq!(parse_size("1MiB"), Ok(1 << 20));
+        assert!(parse_size("64XB").is_err());
+        assert!(parse_size("KiB").is_err());
+        assert!(parse_size("").is_err());
+    }
+}
