@@ -1,8 +1,12 @@
 //! Build script of svrl-firmware.
 //!
-//! * Puts `memory.x` where the linker finds it (cortex-m-rt's `link.x`
-//!   includes it). `SVRL_FLASH_KIB` overrides the FLASH length, for models
-//!   that do not fit the default 256 KiB budget.
+//! * Puts the board's memory layout where the linker finds it as
+//!   `memory.x` (cortex-m-rt's `link.x` includes it): `memory-mps2.x` (MPS2-AN386,
+//!   Cortex-M4F) for `thumbv7em-none-eabihf`, `memory-microbit.x` (nRF51,
+//!   Cortex-M0) for `thumbv6m-none-eabi`, and sets `cfg(svrl_board =
+//!   "mps2")` or `cfg(svrl_board = "microbit")` for the board's timer.
+//!   `SVRL_FLASH_KIB` overrides the FLASH length, for models that do not fit
+//!   the default 256 KiB budget.
 //! * Chooses the model embedded in flash: `SVRL_MODEL` (a path; a relative
 //!   path is taken from this crate's directory, `firmware/`), default
 //!   [`DEFAULT_MODEL`]. Its absolute path is passed to the crate as
@@ -27,15 +31,23 @@ fn main() {
     let manifest = PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
 
-    // Linker script.
-    println!("cargo:rerun-if-changed=memory.x");
+    // Linker script and board.
+    println!("cargo::rustc-check-cfg=cfg(svrl_board, values(\"mps2\", \"microbit\"))");
+    let target = env::var("TARGET").unwrap_or_default();
+    let (layout, board) = if target.starts_with("thumbv6m") {
+        ("memory-microbit.x", "microbit")
+    } else {
+        ("memory-mps2.x", "mps2")
+    };
+    println!("cargo:rustc-cfg=svrl_board=\"{board}\"");
+    println!("cargo:rerun-if-changed={layout}");
     println!("cargo:rerun-if-env-changed=SVRL_FLASH_KIB");
-    let mut memory = fs::read_to_string(manifest.join("memory.x")).expect("read memory.x");
+    let mut memory = fs::read_to_string(manifest.join(layout)).expect("read the memory layout");
     if let Some(kib) = env_parse::<u32>("SVRL_FLASH_KIB") {
         let default = "LENGTH = 256K";
         assert!(
             memory.contains(default),
-            "memory.x no longer contains `{default}`; update build.rs"
+            "{layout} no longer contains `{default}`; update build.rs"
         );
         memory = memory.replacen(default, &format!("LENGTH = {kib}K"), 1);
     }

@@ -130,28 +130,46 @@ fn limits(p: u8) -> (u32, u32, u32) {
 /// observation in kernel units (`u.len() = dim`), `p` the model's exponent.
 pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
     let (limit, shift, half) = limits(p);
-    let mut acc = bias;
     if let Ok(u4) = <&[i32; 4]>::try_from(u) {
-        for row in rows.chunks_exact(5) {
-            let Ok(&[v0, v1, v2, v3, c]) = <&[i16; 5]>::try_from(row) else {
-                continue;
-            };
-            let v = [v0, v1, v2, v3].map(i32::from);
-            let Some(z) = argument(u4, v.into_iter(), limit) else {
-                continue;
-            };
-            acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
+        let (rows, _) = rows.as_chunks::<5>();
+        return bias + sum_4(rows, u4, limit, shift, half);
+    }
+    let mut acc = bias;
+    for row in rows.chunks_exact(u.len() + 1) {
+        let Some((&c, v)) = row.split_last() else {
+            continue;
+        };
+        let Some(z) = argument(u, v.iter().map(|&x| i32::from(x)), limit) else {
+            continue;
+        };
+        acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
+    }
+    acc
+}
+
+/// `Σ c_i·K_i` over dimension-4 rows (the navigation task), written out so
+/// that the observation stays in registers.
+#[inline(never)]
+fn sum_4(rows: &[[i16; 5]], u: &[i32; 4], limit: u32, shift: u32, half: u32) -> i64 {
+    let [u0, u1, u2, u3] = *u;
+    let mut acc = 0i64;
+    for &[v0, v1, v2, v3, c] in rows {
+        let sq = |a: i32, v: i16| {
+            let d = a.wrapping_sub(i32::from(v));
+            d.wrapping_mul(d) as u32
+        };
+        // Each square is below 2^32; an overflowing sum means K = 0.
+        let Some(z) = sq(u0, v0)
+            .checked_add(sq(u1, v1))
+            .and_then(|z| z.checked_add(sq(u2, v2)))
+            .and_then(|z| z.checked_add(sq(u3, v3)))
+        else {
+            continue;
+        };
+        if z >= limit {
+            continue;
         }
-    } else {
-        for row in rows.chunks_exact(u.len() + 1) {
-            let Some((&c, v)) = row.split_last() else {
-                continue;
-            };
-            let Some(z) = argument(u, v.iter().map(|&x| i32::from(x)), limit) else {
-                continue;
-            };
-            acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
-        }
+        acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
     }
     acc
 }

@@ -839,6 +839,16 @@ impl<'a> ActionSvm<'a> {
     pub fn n_sv(&self) -> usize {
         self.n_sv
     }
+    /// A version-2 f32 action's lane-major rows as f32 (see
+    /// [`kernel::decision_lane_major`]), when they sit at a 4-byte boundary
+    /// of a little-endian target.
+    pub fn lane_major_rows(&self) -> Option<&'a [f32]> {
+        match self.data {
+            Data::F32Rows(bytes) => aligned_f32(bytes),
+            _ => None,
+        }
+    }
+
     /// The stored data bytes of this action (layout depends on version and
     /// encoding; see the module docs).
     pub fn data_bytes(&self) -> &'a [u8] {

@@ -1,7 +1,9 @@
-//! svrl-firmware: the svrl policy running from flash on a Cortex-M4F.
+//! svrl-firmware: the svrl policy running from flash on a Cortex-M4F or a
+//! Cortex-M0.
 //!
 //! Built for `thumbv7em-none-eabihf` and run under QEMU's `mps2-an386`
-//! (see `firmware/README.md`). The program:
+//! (Cortex-M4F), or for `thumbv6m-none-eabi` and run under QEMU's
+//! `microbit` (nRF51, Cortex-M0); see `firmware/README.md`. The program:
 //!
 //! 1. loads the model embedded in flash (`include_bytes!` of the file chosen
 //!    by `build.rs`, `SVRL_MODEL`, default `models/default.bin`) zero-copy
@@ -10,7 +12,8 @@
 //!    `EPISODES` episodes with [`control::replay`] from a fresh
 //!    `NavWorld::new(NavConfig::default())` and a fresh
 //!    `SvrlRng::seed_from_u64(SEED)`, the trial cap of `NavConfig::default()`,
-//!    timing every decision on the FPGAIO counter ([`FpgaCounter`]);
+//!    timing every decision on the board's counter ([`FpgaCounter`] on the
+//!    MPS2, [`Timer0`] on the nRF51);
 //! 3. prints over semihosting, integers only, one line per policy that the
 //!    host's replay must reproduce exactly
 //!    (`policy=… episodes=… successes=… total_steps=… max_steps=… action_hash=…`),
@@ -84,19 +87,36 @@ const POLICIES: [(&str, Policy); 2] = [
     ("paper", Policy::Paper { epsilon: 0.3 }),
 ];
 
-/// Instructions per FPGAIO counter tick under `qemu -icount shift=0,sleep=off`
-/// (1 instruction = 1 ns of virtual time, counter at 25 MHz).
-const INSTR_PER_TICK: u64 = 40;
+/// Instructions per counter tick under `qemu -icount shift=0,sleep=off`
+/// (1 instruction = 1 ns of virtual time) as a fraction: the MPS2 FPGAIO
+/// counter runs at 25 MHz (40 per tick), the nRF51 TIMER0 at 16 MHz (62.5).
+#[cfg(svrl_board = "mps2")]
+const INSTR_PER_TICK: (u64, u64) = (40, 1);
+#[cfg(svrl_board = "microbit")]
+const INSTR_PER_TICK: (u64, u64) = (125, 2);
+
+/// Instructions in `ticks` counter ticks (see [`INSTR_PER_TICK`]).
+fn instructions(ticks: u64) -> u64 {
+    ticks.saturating_mul(INSTR_PER_TICK.0) / INSTR_PER_TICK.1
+}
+
+/// The decision timer of this board.
+#[cfg(svrl_board = "mps2")]
+type BoardClock = FpgaCounter;
+#[cfg(svrl_board = "microbit")]
+type BoardClock = Timer0;
 
 /// The MPS2 FPGAIO free-running 32-bit counter (25 MHz), extended to 64 bits.
 ///
 /// Under `-icount shift=0,sleep=off` one tick is exactly 40 instructions; without
 /// `-icount` the counter follows host time and the cost figures mean nothing.
+#[cfg(svrl_board = "mps2")]
 struct FpgaCounter {
     last: u32,
     wraps: u32,
 }
 
+#[cfg(svrl_board = "mps2")]
 impl FpgaCounter {
     /// Address of the FPGAIO `COUNTER` register on MPS2 AN385/AN386.
     const COUNTER: usize = 0x4002_8018;
@@ -115,7 +135,66 @@ impl FpgaCounter {
     }
 }
 
+#[cfg(svrl_board = "mps2")]
 impl Clock for FpgaCounter {
+    #[inline]
+    fn now(&mut self) -> u64 {
+        let v = Self::read();
+        if v < self.last {
+            self.wraps = self.wraps.wrapping_add(1);
+        }
+        self.last = v;
+        (u64::from(self.wraps) << 32) | u64::from(v)
+    }
+}
+
+/// The nRF51's TIMER0 as a free-running 32-bit counter at 16 MHz (prescaler
+/// 0), extended to 64 bits. Under `-icount shift=0,sleep=off` one tick is
+/// exactly 62.5 instructions.
+#[cfg(svrl_board = "microbit")]
+struct Timer0 {
+    last: u32,
+    wraps: u32,
+}
+
+#[cfg(svrl_board = "microbit")]
+impl Timer0 {
+    const BASE: usize = 0x4000_8000;
+    const TASKS_START: usize = 0x000;
+    const TASKS_CLEAR: usize = 0x00c;
+    const TASKS_CAPTURE0: usize = 0x040;
+    const MODE: usize = 0x504;
+    const BITMODE: usize = 0x508;
+    const PRESCALER: usize = 0x510;
+    const CC0: usize = 0x540;
+
+    fn write(offset: usize, v: u32) {
+        // SAFETY: an aligned register of the nRF51 TIMER0 peripheral; these
+        // writes only configure, clear, start or capture that timer.
+        unsafe { ptr::write_volatile((Self::BASE + offset) as *mut u32, v) }
+    }
+
+    fn read() -> u32 {
+        Self::write(Self::TASKS_CAPTURE0, 1);
+        // SAFETY: an aligned, always-readable register of TIMER0.
+        unsafe { ptr::read_volatile((Self::BASE + Self::CC0) as *const u32) }
+    }
+
+    fn new() -> Self {
+        Self::write(Self::MODE, 0); // timer
+        Self::write(Self::BITMODE, 3); // 32 bit
+        Self::write(Self::PRESCALER, 0); // 16 MHz
+        Self::write(Self::TASKS_CLEAR, 1);
+        Self::write(Self::TASKS_START, 1);
+        Self {
+            last: Self::read(),
+            wraps: 0,
+        }
+    }
+}
+
+#[cfg(svrl_board = "microbit")]
+impl Clock for Timer0 {
     #[inline]
     fn now(&mut self) -> u64 {
         let v = Self::read();
@@ -145,7 +224,7 @@ impl Stats {
 
 /// Mean ticks, in thousandths, between two back-to-back [`Clock::now`]
 /// calls: the timing overhead included in every `decision_ticks`.
-fn clock_overhead_milliticks(clock: &mut FpgaCounter) -> u64 {
+fn clock_overhead_milliticks(clock: &mut BoardClock) -> u64 {
     const N: u64 = 4096;
     let mut sum = 0u64;
     for _ in 0..N {
@@ -243,20 +322,25 @@ fn replay_all(model: &Model<'_>) -> bool {
     let episodes = core::hint::black_box(config::EPISODES);
     let nav = NavConfig::default();
     say!(
-        "svrl-firmware model_bytes={} support_vectors={} actions={} seed={} episodes={} cap={}",
+        "svrl-firmware model_bytes={} encoding={} support_vectors={} actions={} seed={} episodes={} cap={}",
         MODEL_LEN,
+        model.encoding(),
         model.total_support_vectors(),
         model.n_actions(),
         seed,
         episodes,
         nav.trial_cap
     );
-    let mut clock = FpgaCounter::new();
+    let mut clock = BoardClock::new();
     say!(
-        "clock overhead_milliticks={} instr_per_tick={}",
+        "clock overhead_milliticks={} instr_per_tick={}/{}",
         clock_overhead_milliticks(&mut clock),
-        INSTR_PER_TICK
+        INSTR_PER_TICK.0,
+        INSTR_PER_TICK.1
     );
+    if !kernel_self_test(model, seed) {
+        return false;
+    }
     for (name, policy) in POLICIES {
         let mut world = match NavWorld::new(nav) {
             Ok(w) => w,
@@ -293,9 +377,7 @@ fn replay_all(model: &Model<'_>) -> bool {
             r.max_steps,
             r.action_hash
         );
-        let mean_instr = stats
-            .ticks
-            .saturating_mul(INSTR_PER_TICK)
+        let mean_instr = instructions(stats.ticks)
             .checked_div(stats.decisions)
             .unwrap_or(0);
         say!(
@@ -305,10 +387,52 @@ fn replay_all(model: &Model<'_>) -> bool {
             stats.ticks,
             stats.max_ticks,
             mean_instr,
-            stats.max_ticks.saturating_mul(INSTR_PER_TICK)
+            instructions(stats.max_ticks)
         );
     }
     report_ram_and_finish()
+}
+
+/// Number of observations of [`kernel_self_test`].
+const SELF_TEST_OBSERVATIONS: u32 = 256;
+
+/// On the Cortex-M4F, the lane-major f32 decision function runs a Thumb-2
+/// routine; this compares it, bit for bit, with the portable code of
+/// `svrl_core::kernel` for every action on [`SELF_TEST_OBSERVATIONS`]
+/// observations drawn from the task's ranges, and prints `selftest …`.
+/// `false` (after printing) on any difference. Other encodings and targets
+/// run the portable code only and skip the test.
+fn kernel_self_test(model: &Model<'_>, seed: u64) -> bool {
+    use core::f32::consts::PI;
+    use svrl_core::rng::uniform_f32;
+    let mut rng = SvrlRng::seed_from_u64(seed ^ 0x5e1f);
+    let (mut checked, mut mismatches) = (0u32, 0u32);
+    if cfg!(target_abi = "eabihf") {
+        for _ in 0..SELF_TEST_OBSERVATIONS {
+            let x = [
+                uniform_f32(&mut rng, 0.0, 4.0),
+                uniform_f32(&mut rng, -PI, PI),
+                uniform_f32(&mut rng, 0.0, 4.0),
+                uniform_f32(&mut rng, -PI, PI),
+            ];
+            for a in model.actions() {
+                let Some(rows) = a.lane_major_rows() else {
+                    continue;
+                };
+                let (g, b) = (a.gamma(), a.bias());
+                let chip = svrl_core::kernel::decision_lane_major(rows, a.n_sv(), g, b, &x);
+                let portable = svrl_core::kernel::decision_lane_major_portable(rows, g, b, &x);
+                checked += 1;
+                mismatches += u32::from(chip.to_bits() != portable.to_bits());
+            }
+        }
+    }
+    say!(
+        "selftest kernel decisions={} mismatches={}",
+        checked,
+        mismatches
+    );
+    mismatches == 0
 }
 
 /// The `policy-only` build: no world simulation (no trigonometry), only
@@ -324,7 +448,7 @@ fn run_policy_only(model: &Model<'_>) -> bool {
     let seed = core::hint::black_box(config::SEED);
     let n = core::hint::black_box(config::EPISODES).saturating_mul(100);
     let mut rng = SvrlRng::seed_from_u64(seed);
-    let mut clock = FpgaCounter::new();
+    let mut clock = BoardClock::new();
     let mut hash = ActionHash::new();
     let mut stats = Stats::default();
     for i in 0..n {
@@ -354,12 +478,10 @@ fn run_policy_only(model: &Model<'_>) -> bool {
         "policy-only decisions={} action_hash={:016x} instr_mean={} instr_max={}",
         stats.decisions,
         hash.value(),
-        stats
-            .ticks
-            .saturating_mul(INSTR_PER_TICK)
+        instructions(stats.ticks)
             .checked_div(stats.decisions)
             .unwrap_or(0),
-        stats.max_ticks.saturating_mul(INSTR_PER_TICK)
+        instructions(stats.max_ticks)
     );
     report_ram_and_finish()
 }
