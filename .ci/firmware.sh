@@ -1,27 +1,36 @@
 #!/usr/bin/env bash
-# Firmware check (issue 7): builds svrl-firmware for the Cortex-M4F, proves at
-# link time that no panic is reachable in it, runs it under QEMU (mps2-an386)
-# and checks that each policy's replay hash equals the host's, bit for bit.
+# Firmware check: builds svrl-firmware for the Cortex-M4F, proves at link
+# time that no panic is reachable in it, and checks host/chip parity, bit for
+# bit, on three paths:
+#
+#   1. Cortex-M4F (thumbv7em-none-eabihf, QEMU mps2-an386), f32 model;
+#   2. Cortex-M4F, int16 (quantized) model;
+#   3. Cortex-M0 (thumbv6m-none-eabi, QEMU microbit = nRF51822), int16 model,
+#      whose decision path must call no soft-float routine.
+#
+# Each run's `policy=… action_hash=…` lines must equal the host's
+# (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
+# run's on-chip comparison of its Thumb-2 kernel with the portable one must
+# find no difference.
 #
 # Usage: bash .ci/firmware.sh   (from anywhere; installs what is missing)
-# Env:   SVRL_MODEL (default firmware/models/default.bin), SVRL_SEED (1),
-#        SVRL_EPISODES (20): the same values go to the firmware build and to
-#        the host reference. SVRL_FIRMWARE_M0=1 also builds the whole
-#        firmware for thumbv6m-none-eabi (Cortex-M0, soft float), runs it on
-#        mps2-an385 (a Cortex-M3 executes ARMv6-M code; QEMU has no M0 board)
-#        and checks its hashes too (adds ~3 minutes).
+# Env:   SVRL_MODEL (default firmware/models/default.bin, f32),
+#        SVRL_MODEL_I16 (default firmware/models/default-i16.bin),
+#        SVRL_SEED (1), SVRL_EPISODES (20): the same values go to the
+#        firmware builds and to the host reference.
 # Ends with a `PASS`/`FAIL` line and `firmware: N passed, M failed`;
 # exits non-zero on any failure.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 FW="$ROOT/firmware"
-TARGET=thumbv7em-none-eabihf
 WORK=$(mktemp -d -t svrl-firmware-ci.XXXXXX)
-export SVRL_MODEL=${SVRL_MODEL:-$FW/models/default.bin}
+MODEL_F32=${SVRL_MODEL:-$FW/models/default.bin}
+MODEL_I16=${SVRL_MODEL_I16:-$FW/models/default-i16.bin}
 export SVRL_SEED=${SVRL_SEED:-1}
 export SVRL_EPISODES=${SVRL_EPISODES:-20}
-case "$SVRL_MODEL" in /*) ;; *) SVRL_MODEL="$PWD/$SVRL_MODEL" ;; esac
+case "$MODEL_F32" in /*) ;; *) MODEL_F32="$PWD/$MODEL_F32" ;; esac
+case "$MODEL_I16" in /*) ;; *) MODEL_I16="$PWD/$MODEL_I16" ;; esac
 
 passed=0
 failed=0
@@ -29,7 +38,7 @@ pass() { echo "ok: $*"; passed=$((passed + 1)); }
 fail() { echo "FAILED: $*"; failed=$((failed + 1)); }
 finish() {
     if [ "$failed" -eq 0 ]; then
-        echo "PASS: firmware runs on the emulated Cortex-M4 and matches the host bit for bit"
+        echo "PASS: firmware runs on the emulated Cortex-M4F and Cortex-M0 and matches the host bit for bit"
     else
         echo "FAIL: firmware check ($failed failed; logs in $WORK)"
     fi
@@ -38,7 +47,7 @@ finish() {
 }
 
 # --- 1. Tools ---------------------------------------------------------------
-for t in "$TARGET" thumbv6m-none-eabi; do
+for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
     if ! rustup target list --installed | grep -qx "$t"; then
         rustup target add "$t"
     fi
@@ -50,113 +59,123 @@ if ! command -v qemu-system-arm >/dev/null; then
     apt-get install -y -qq --no-install-recommends qemu-system-arm >/dev/null
 fi
 qemu-system-arm --version | head -n 1
+echo "models: f32 $MODEL_F32, i16 $MODEL_I16; seed=$SVRL_SEED episodes=$SVRL_EPISODES"
 
-# --- 2. Build ---------------------------------------------------------------
-echo "model=$SVRL_MODEL seed=$SVRL_SEED episodes=$SVRL_EPISODES"
-if (cd "$FW" && cargo build --release --locked); then
-    pass "firmware release build"
-else
-    fail "firmware release build"
-    finish
-    exit 1
-fi
-ELF="$FW/target/$TARGET/release/svrl-firmware"
+# --- 2. Builds ----------------------------------------------------------------
+# build NAME TARGET MODEL [cargo args]: builds into its own target directory
+# and copies the ELF to $WORK/NAME.elf.
+build() {
+    local name=$1 target=$2 model=$3
+    shift 3
+    if (cd "$FW" && SVRL_MODEL="$model" cargo build --release --locked --target "$target" \
+            --target-dir "$FW/target/ci-$name" "$@") >"$WORK/build-$name.log" 2>&1; then
+        cp "$FW/target/ci-$name/$target/release/svrl-firmware" "$WORK/$name.elf"
+        pass "build $name ($target)"
+    else
+        tail -n 30 "$WORK/build-$name.log"
+        fail "build $name ($target)"
+        return 1
+    fi
+}
+build m4f-f32 thumbv7em-none-eabihf "$MODEL_F32" || { finish; exit 1; }
+build m4f-i16 thumbv7em-none-eabihf "$MODEL_I16" || true
+build m0-i16 thumbv6m-none-eabi "$MODEL_I16" || true
 if command -v llvm-size >/dev/null; then
-    llvm-size -A "$ELF" | grep -E '^\.(vector_table|text|rodata|svrl_model|data|bss|uninit) '
+    for name in m4f-f32 m4f-i16 m0-i16; do
+        [ -f "$WORK/$name.elf" ] || continue
+        echo "$name:"
+        llvm-size -A "$WORK/$name.elf" | grep -E '^\.(vector_table|text|rodata|svrl_model|data|bss|uninit) '
+    done
 fi
 
 # Link-time panic freedom: the panic handler of this build calls a symbol
 # that exists nowhere, so it links only if no panic is reachable.
-if (cd "$FW" && cargo build --release --locked --features panic-never \
-        --target-dir "$FW/target/panic-never") >"$WORK/panic-never.log" 2>&1; then
-    pass "panic-never build links: no reachable panic in the firmware"
-else
-    grep -E 'undefined symbol|referenced by' "$WORK/panic-never.log" | head -n 20 || true
-    fail "panic-never build: a panic is reachable (see $WORK/panic-never.log)"
-fi
-
-# svrl-core must also build for the smallest Cortex-M (ARMv6-M, no FPU).
-if (cd "$FW" && cargo build --release --locked -p svrl-core --target thumbv6m-none-eabi) \
-        >"$WORK/thumbv6m.log" 2>&1; then
-    pass "svrl-core builds for thumbv6m-none-eabi (Cortex-M0)"
-else
-    tail -n 30 "$WORK/thumbv6m.log"
-    fail "svrl-core build for thumbv6m-none-eabi"
-fi
-
-# --- 3. Run on the emulated Cortex-M4 -------------------------------------
-# -icount shift=0,sleep=off: 1 instruction = 1 ns of virtual time and no
-# host-time warps, so the decision-cost figures are instruction counts and
-# the run is deterministic (identical counts from run to run).
-set +e
-timeout 120 qemu-system-arm -machine mps2-an386 -nographic \
-    -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
-    -kernel "$ELF" >"$WORK/firmware.out" 2>&1
-status=$?
-set -e
-cat "$WORK/firmware.out"
-if [ "$status" -eq 0 ] && grep -qx 'done' "$WORK/firmware.out"; then
-    pass "firmware ran under QEMU and exited with success"
-else
-    fail "firmware under QEMU: exit status $status (124 = timeout)"
-fi
-
-# --- 4. Host reference --------------------------------------------------------
-# The same svrl-core replay on the host, printing the firmware's line format.
-# To compare with firmware-sim instead, replace this function's body with a
-# call printing `policy=NAME ... action_hash=HEX` lines (or the hashes) from
-# `firmware-sim replay --json`.
-# The host side is firmware-sim itself (svrl-core only, the same `replay`):
-# its text report ends with the firmware's own `policy=...` line.
-host_reference() {
-    local policy
-    for policy in greedy paper; do
-        cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
-            replay --model "$SVRL_MODEL" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
-            --policy "$policy" | grep "^policy=$policy "
-    done
-}
-if host_reference >"$WORK/host.out" 2>"$WORK/host.err"; then
-    echo "host reference:"
-    cat "$WORK/host.out"
-else
-    cat "$WORK/host.err"
-    fail "host reference replay"
-fi
-
-# --- 5. Compare -----------------------------------------------------------------
-hash_of() { # file policy -> action_hash
-    sed -n "s/^policy=$2 .*action_hash=\([0-9a-f]\{16\}\)$/\1/p" "$1" | head -n 1
-}
-for policy in greedy paper; do
-    fw=$(hash_of "$WORK/firmware.out" "$policy")
-    host=$(hash_of "$WORK/host.out" "$policy")
-    fw_line=$(grep "^policy=$policy " "$WORK/firmware.out" || true)
-    host_line=$(grep "^policy=$policy " "$WORK/host.out" || true)
-    if [ -n "$fw" ] && [ "$fw" = "$host" ] && [ "$fw_line" = "$host_line" ]; then
-        pass "parity $policy: action_hash=$fw on chip and host"
+for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+    if (cd "$FW" && SVRL_MODEL="$MODEL_I16" cargo build --release --locked --features panic-never \
+            --target "$t" --target-dir "$FW/target/panic-never") >"$WORK/panic-never-$t.log" 2>&1; then
+        pass "panic-never build links for $t: no reachable panic in the firmware"
     else
-        fail "parity $policy: chip '${fw_line:-none}' vs host '${host_line:-none}'"
+        grep -E 'undefined symbol|referenced by' "$WORK/panic-never-$t.log" | head -n 20 || true
+        fail "panic-never build for $t: a panic is reachable (see $WORK/panic-never-$t.log)"
     fi
 done
 
-# --- 6. Optional: the whole firmware on ARMv6-M (soft float) -----------------
-if [ "${SVRL_FIRMWARE_M0:-0}" = 1 ]; then
-    M0_ELF="$FW/target/thumbv6m-none-eabi/release/svrl-firmware"
-    set +e
-    (cd "$FW" && cargo build --release --locked --target thumbv6m-none-eabi) &&
-        timeout 600 qemu-system-arm -machine mps2-an385 -nographic \
-            -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
-            -kernel "$M0_ELF" >"$WORK/firmware-m0.out" 2>&1
-    status=$?
-    set -e
-    cat "$WORK/firmware-m0.out" 2>/dev/null || true
-    if [ "$status" -eq 0 ] && diff <(grep '^policy=' "$WORK/firmware-m0.out") \
-            <(grep '^policy=' "$WORK/host.out") >/dev/null; then
-        pass "thumbv6m firmware on mps2-an385 matches the host bit for bit"
+# The Cortex-M0's int16 decision path is integer only: no soft-float call in
+# the fixed-point kernel's functions (their disassembly, from the symbols).
+if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
+    llvm-objdump -d --no-show-raw-insn "$WORK/m0-i16.elf" >"$WORK/m0-i16.dis"
+    awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16).*>:$/ {p=1; print; next}
+         /^[0-9a-f]+ <.*>:$/ {p=0} p' "$WORK/m0-i16.dis" >"$WORK/m0-i16-kernel.dis"
+    fns=$(grep -c '>:$' "$WORK/m0-i16-kernel.dis" || true)
+    if [ "$fns" -gt 0 ] && ! grep -qE 'bl.*__aeabi_[fd]' "$WORK/m0-i16-kernel.dis"; then
+        pass "Cortex-M0 int16 decision path: $fns functions, no __aeabi_f*/__aeabi_d* call"
     else
-        fail "thumbv6m firmware on mps2-an385 (status $status)"
+        grep -E 'bl.*__aeabi_[fd]' "$WORK/m0-i16-kernel.dis" | head -n 5 || true
+        fail "Cortex-M0 int16 decision path: soft-float calls or no kernel functions found ($fns)"
     fi
 fi
+
+# --- 3. Host reference ----------------------------------------------------------
+# The host side is firmware-sim itself (svrl-core only, the same `replay`):
+# its text report ends with the firmware's own `policy=...` line.
+host_reference() { # model -> policy lines
+    local policy
+    for policy in greedy paper; do
+        cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
+            replay --model "$1" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
+            --policy "$policy" | grep "^policy=$policy "
+    done
+}
+for m in f32 i16; do
+    model=$MODEL_F32
+    [ "$m" = i16 ] && model=$MODEL_I16
+    if host_reference "$model" >"$WORK/host-$m.out" 2>"$WORK/host-$m.err"; then
+        echo "host reference ($m):"
+        cat "$WORK/host-$m.out"
+    else
+        cat "$WORK/host-$m.err"
+        fail "host reference replay ($m)"
+    fi
+done
+
+# --- 4. Run on the emulated chips and compare ------------------------------------
+# -icount shift=0,sleep=off: 1 instruction = 1 ns of virtual time and no
+# host-time warps, so the decision-cost figures are instruction counts and
+# the runs are deterministic (identical counts from run to run).
+run_and_compare() { # name machine host-file
+    local name=$1 machine=$2 host=$3 status policy
+    [ -f "$WORK/$name.elf" ] || return 0
+    set +e
+    timeout 300 qemu-system-arm -machine "$machine" -nographic \
+        -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+        -kernel "$WORK/$name.elf" >"$WORK/$name.out" 2>&1
+    status=$?
+    set -e
+    echo "$name on $machine:"
+    cat "$WORK/$name.out"
+    if [ "$status" -eq 0 ] && grep -qx 'done' "$WORK/$name.out"; then
+        pass "$name ran under QEMU ($machine) and exited with success"
+    else
+        fail "$name under QEMU ($machine): exit status $status (124 = timeout)"
+    fi
+    for policy in greedy paper; do
+        local fw_line host_line
+        fw_line=$(grep "^policy=$policy " "$WORK/$name.out" || true)
+        host_line=$(grep "^policy=$policy " "$host" || true)
+        if [ -n "$fw_line" ] && [ "$fw_line" = "$host_line" ]; then
+            pass "parity $name $policy: ${fw_line##* } on chip and host"
+        else
+            fail "parity $name $policy: chip '${fw_line:-none}' vs host '${host_line:-none}'"
+        fi
+    done
+}
+run_and_compare m4f-f32 mps2-an386 "$WORK/host-f32.out"
+if grep -q '^selftest kernel decisions=[1-9][0-9]* mismatches=0$' "$WORK/m4f-f32.out"; then
+    pass "Cortex-M4F f32 kernel routine equals the portable kernel on the chip"
+else
+    fail "Cortex-M4F f32 kernel self-test: $(grep '^selftest' "$WORK/m4f-f32.out" || echo 'no line')"
+fi
+run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
+run_and_compare m0-i16 microbit "$WORK/host-i16.out"
 
 finish
