@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 use svrl_core::Model;
-use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
+use svrl_core::model::{ActionSpec, ModelSpec};
 
 const DIM: usize = 4;
 const GAMMA: f32 = 2.0;
@@ -65,11 +65,7 @@ fn action(rng: &mut Pcg32, n_sv: usize) -> ActionSpec {
 }
 
 fn model_bytes(rng: &mut Pcg32, actions: usize, per_action: usize) -> Vec<u8> {
-    let spec = ModelSpec {
-        dim: DIM,
-        params: TrainParams::default(),
-        actions: (0..actions).map(|_| action(rng, per_action)).collect(),
-    };
+    let spec = ModelSpec::new(DIM, (0..actions).map(|_| action(rng, per_action)).collect());
     spec.to_bytes().expect("a valid model")
 }
 

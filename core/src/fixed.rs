@@ -251,14 +251,26 @@ mod tests {
     fn tables_are_the_rounded_exponentials() {
         let q15 = |v: f64| (v * 32768.0).round() as u32;
         for (a, &t) in EXP_INT.iter().enumerate() {
-            let want = if a < 12 { (65536.0 * (-(a as f64)).exp()).round() as u32 } else { 0 };
+            let want = if a < 12 {
+                (65536.0 * (-(a as f64)).exp()).round() as u32
+            } else {
+                0
+            };
             assert_eq!(t, want, "EXP_INT[{a}]");
         }
         for (b, &t) in EXP_MID.iter().enumerate() {
-            assert_eq!(u32::from(t), q15((-(b as f64) / 64.0).exp()), "EXP_MID[{b}]");
+            assert_eq!(
+                u32::from(t),
+                q15((-(b as f64) / 64.0).exp()),
+                "EXP_MID[{b}]"
+            );
         }
         for (c, &t) in EXP_LOW.iter().enumerate() {
-            assert_eq!(u32::from(t), q15((-(c as f64) / 4096.0).exp()), "EXP_LOW[{c}]");
+            assert_eq!(
+                u32::from(t),
+                q15((-(c as f64) / 4096.0).exp()),
+                "EXP_LOW[{c}]"
+            );
         }
     }
 
@@ -286,7 +298,11 @@ mod tests {
             let raw = (r as i64) >> (i % 63);
             let frac = (i % 60) as u32;
             let want = (raw as f32) * (2.0f32).powi(-(frac as i32));
-            assert_eq!(fixed_to_f32(raw, frac).to_bits(), want.to_bits(), "{raw} {frac}");
+            assert_eq!(
+                fixed_to_f32(raw, frac).to_bits(),
+                want.to_bits(),
+                "{raw} {frac}"
+            );
         }
         assert_eq!(fixed_to_f32(0, 5), 0.0);
         assert_eq!(fixed_to_f32(-1, 0), -1.0);
@@ -330,7 +346,11 @@ mod tests {
                         .sum();
                     let real = z as f64 / f64::from(1u32 << (2 * p));
                     let s = 2 * u32::from(p) - 12;
-                    let k = if real >= 12.0 { 0 } else { exp_q16(((z + ((1 << s) >> 1)) >> s) as u32) };
+                    let k = if real >= 12.0 {
+                        0
+                    } else {
+                        exp_q16(((z + ((1 << s) >> 1)) >> s) as u32)
+                    };
                     want += i64::from(row[dim]) * i64::from(k);
                 }
                 assert_eq!(a, want, "dim {dim} p {p}");

@@ -98,7 +98,11 @@ pub fn validate_observation(x: &[f32], dim: usize) -> Result<(), ObservationErro
 #[inline(always)]
 pub fn exp_neg(x: f32) -> f32 {
     let xc = if x > 0.0 { 0.0 } else { x };
-    let xc = if xc < EXP_UNDERFLOW { EXP_UNDERFLOW } else { xc };
+    let xc = if xc < EXP_UNDERFLOW {
+        EXP_UNDERFLOW
+    } else {
+        xc
+    };
     let out = exp_neg_in_range(xc);
     if x < EXP_UNDERFLOW { 0.0 } else { out }
 }
@@ -547,13 +551,7 @@ core::arch::global_asm!(
 
 /// [`decision_lane_major`] over little-endian bytes at any alignment (a
 /// model file that does not sit at a 4-byte boundary in memory).
-pub fn decision_lane_major_bytes(
-    rows: &[u8],
-    n: usize,
-    gamma: f32,
-    bias: f32,
-    x: &[f32],
-) -> f32 {
+pub fn decision_lane_major_bytes(rows: &[u8], n: usize, gamma: f32, bias: f32, x: &[f32]) -> f32 {
     let mut lanes = [0.0f32; LANES];
     let row_bytes = (x.len() + 1) * 4;
     let mut rest = rows;
@@ -721,9 +719,10 @@ mod tests {
                     decision_lane_major_bytes(&shifted[1..], n, gamma, bias, x).to_bits(),
                     want
                 );
-                skipped_some |= sv
-                    .chunks_exact(dim)
-                    .any(|s| -(gamma * s.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f32>()) < EXP_UNDERFLOW);
+                skipped_some |= sv.chunks_exact(dim).any(|s| {
+                    -(gamma * s.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f32>())
+                        < EXP_UNDERFLOW
+                });
                 checked += 1;
             }
         }

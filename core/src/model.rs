@@ -17,7 +17,7 @@
 //! `f32` as 4 bytes LE, unsigned integers as varints (LEB128), signed ones
 //! zigzag-encoded, a string or byte string as a varint length and the bytes,
 //! an `Option` as a tag byte 0/1 and the value. The reader decodes it field
-//! by field ([`Cursor`]), so each field has its own error and no generic
+//! by field (a small cursor), so each field has its own error and no generic
 //! deserializer is linked into the firmware.
 //!
 //! # Version 2 (written by this crate)
@@ -446,7 +446,8 @@ impl Default for TrainParams {
 
 impl TrainParams {
     /// The names of [`TrainParams::named`], in order.
-    pub const NAMES: [&'static str; 7] = ["sigma_value", "sigma_gen", "c", "epsilon", "d_th", "l", "m"];
+    pub const NAMES: [&'static str; 7] =
+        ["sigma_value", "sigma_gen", "c", "epsilon", "d_th", "l", "m"];
 
     /// The method parameters as `(name, value)` pairs, in the order version
     /// 1 stores them (`seed`, `trials` and `transitions` are provenance
@@ -583,11 +584,8 @@ impl<'a> Names<'a> {
     /// The names in order.
     pub fn iter(&self) -> impl Iterator<Item = &'a str> + 'a {
         let mut c = Cursor { rest: self.bytes };
-        (0..self.count).map_while(move |_| {
-            c.bytes()
-                .ok()
-                .and_then(|b| core::str::from_utf8(b).ok())
-        })
+        (0..self.count)
+            .map_while(move |_| c.bytes().ok().and_then(|b| core::str::from_utf8(b).ok()))
     }
 
     /// Name `i`, if there is one.
@@ -923,7 +921,9 @@ impl<'a> ActionSvm<'a> {
         match self.data {
             Data::F32Split { sv, coef } => kernel::decision(sv, coef, self.gamma, self.bias, x),
             Data::F32Rows(bytes) => match aligned_f32(bytes) {
-                Some(rows) => kernel::decision_lane_major(rows, self.n_sv, self.gamma, self.bias, x),
+                Some(rows) => {
+                    kernel::decision_lane_major(rows, self.n_sv, self.gamma, self.bias, x)
+                }
                 None => {
                     kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x)
                 }
@@ -1163,8 +1163,16 @@ impl<'a> Model<'a> {
         } else {
             None
         };
-        let trials = if c.option_tag()? { Some(c.u32()?) } else { None };
-        let transitions = if c.option_tag()? { Some(c.u32()?) } else { None };
+        let trials = if c.option_tag()? {
+            Some(c.u32()?)
+        } else {
+            None
+        };
+        let transitions = if c.option_tag()? {
+            Some(c.u32()?)
+        } else {
+            None
+        };
         let quantization = match encoding {
             Encoding::F32 => None,
             Encoding::I16 => Some(read_quantization(c, dim)?),
@@ -1478,10 +1486,8 @@ fn check_f32_action<'b>(
     // magnitude sum here) can grow a partial sum by a factor (1 + 2^-24), in
     // all at most e^x with x = (n + 8)·2^-24, and e^x ≤ 1 + 2x for x ≤ 1.
     // Computed in f32 only: the M4F has no double-precision FPU.
-    let magnitude = coefs
-        .map(|c| libm::fabsf(le(c)))
-        .fold(0.0f32, |s, v| s + v)
-        + libm::fabsf(a.bias);
+    let magnitude =
+        coefs.map(|c| libm::fabsf(le(c))).fold(0.0f32, |s, v| s + v) + libm::fabsf(a.bias);
     let x = (a.n_sv as f32 + 8.0) * (f32::EPSILON / 2.0);
     let growth = 1.0 + 2.0 * x;
     let bound = magnitude * growth * growth;
@@ -1576,11 +1582,7 @@ mod writer {
         pub fn paper(p: &TrainParams) -> Self {
             Self {
                 method: PAPER_METHOD.to_string(),
-                params: p
-                    .named()
-                    .iter()
-                    .map(|&(n, v)| (n.to_string(), v))
-                    .collect(),
+                params: p.named().iter().map(|&(n, v)| (n.to_string(), v)).collect(),
                 seed: Some(p.seed),
                 trials: Some(p.trials),
                 transitions: Some(p.transitions),
@@ -1699,7 +1701,9 @@ mod writer {
                     p.push(q.shift);
                     p.push(q.coef_frac);
                     if q.offsets.len() != self.dim {
-                        return Err(ModelError::BadDimension { dim: q.offsets.len() });
+                        return Err(ModelError::BadDimension {
+                            dim: q.offsets.len(),
+                        });
                     }
                     for o in &q.offsets {
                         p.extend_from_slice(&o.to_le_bytes());
@@ -1856,9 +1860,7 @@ mod writer {
                             support_vectors: a
                                 .sv_values()
                                 .enumerate()
-                                .map(|(i, v)| {
-                                    q.offset(i % dim) + v / q.scale
-                                })
+                                .map(|(i, v)| q.offset(i % dim) + v / q.scale)
                                 .collect(),
                             coefs: a.coefs().map(|c| c * coef_scale).collect(),
                         }

@@ -7,7 +7,10 @@
 //!
 //! Exhaustive loops cover every length, every position and every byte value
 //! of small models; proptest covers arbitrary bytes and random edits (with the
-//! CRC fixed up, so the postcard decoder behind it is exercised).
+//! CRC fixed up, so the decoder behind it is exercised). The valid files are
+//! written by the crate (format version 2); the hand-encoded inconsistent
+//! bodies are version 1, which still loads with every check (version 2's own
+//! fields are covered by `format_v2.rs`).
 
 mod common;
 
@@ -163,7 +166,7 @@ fn wrong_magic_is_bad_magic() {
 #[test]
 fn wrong_version_is_unsupported() {
     let file = seeds().remove(0);
-    for version in [0u16, 2, 3, 0x0100, u16::MAX] {
+    for version in [0u16, 3, 4, 0x0100, u16::MAX] {
         let f = wrap_with(MAGIC, version, 0, payload(&file));
         assert_eq!(
             Model::from_bytes(&f),
@@ -212,7 +215,7 @@ fn raw_action(n: usize) -> RawAction {
 }
 
 fn load_body(dim: u8, params: &TrainParams, actions: &[RawAction]) -> Result<(), ModelError> {
-    let f = wrap(&encode_body(dim, params, actions));
+    let f = wrap_v1(&encode_body(dim, params, actions));
     Model::from_bytes(&f).map(|_| ())
 }
 
@@ -237,8 +240,8 @@ fn dimension_mismatch_is_support_vector_length() {
             expected: 32
         })
     );
-    // The dimension byte of a valid file changed: 4 → 3 and 4 → 5.
-    let file = nav_spec(22, 3).to_bytes().unwrap();
+    // The dimension byte of a valid version-1 file changed: 4 → 3 and 4 → 5.
+    let file = wrap_v1(&encode_spec_v1(&nav_spec(22, 3), &p));
     let model = Model::from_bytes(&file).unwrap();
     let first = model
         .actions()
@@ -311,10 +314,9 @@ fn coefficient_length_mismatch() {
 
 #[test]
 fn non_finite_values_are_rejected() {
-    let spec = ModelSpec {
-        dim: 4,
-        params: TrainParams::default(),
-        actions: vec![
+    let spec = ModelSpec::new(
+        4,
+        vec![
             ActionSpec {
                 gamma: 1.25,
                 bias: 0.5,
@@ -328,7 +330,7 @@ fn non_finite_values_are_rejected() {
                 coefs: vec![5.0, -6.0],
             },
         ],
-    };
+    );
     let file = spec.to_bytes().unwrap();
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -f32::NAN] {
         // A support vector component, a coefficient, a bias, a gamma.
@@ -409,7 +411,7 @@ fn action_count_out_of_range_is_bad_action_count() {
             push_varint(&mut body, count as u64);
         }
         assert_eq!(
-            Model::from_bytes(&wrap(&body)),
+            Model::from_bytes(&wrap_v1(&body)),
             Err(ModelError::BadActionCount { count }),
             "count {count}"
         );
@@ -456,7 +458,7 @@ fn malformed_encodings_are_malformed() {
     long.extend_from_slice(&[0; 16]);
     cases.push(long);
     for c in cases {
-        assert_eq!(Model::from_bytes(&wrap(&c)), Err(ModelError::Malformed));
+        assert_eq!(Model::from_bytes(&wrap_v1(&c)), Err(ModelError::Malformed));
     }
 }
 
@@ -478,7 +480,7 @@ fn huge_coefficients_cannot_overflow_a_decision_value() {
             sv: le_bytes(&vec![0.5; 4 * n]),
             coef: le_bytes(&coefs),
         };
-        let f = wrap(&encode_body(4, &TrainParams::default(), &[a]));
+        let f = wrap_v1(&encode_body(4, &TrainParams::default(), &[a]));
         match Model::from_bytes(&f) {
             Err(e) => assert_eq!(e, ModelError::DecisionOverflow { action: 0 }),
             Ok(m) => panic!("loaded: {:?}", m.decisions(&[0.5; 4])),
@@ -492,7 +494,7 @@ fn huge_coefficients_cannot_overflow_a_decision_value() {
         sv: le_bytes(&[0.5; 4]),
         coef: le_bytes(&[-f32::MAX]),
     };
-    let f = wrap(&encode_body(
+    let f = wrap_v1(&encode_body(
         4,
         &TrainParams::default(),
         &[raw_action(0), a],
@@ -509,7 +511,7 @@ fn huge_coefficients_cannot_overflow_a_decision_value() {
         sv: le_bytes(&[0.5; 8]),
         coef: le_bytes(&[1.5e38, 1.5e38]),
     };
-    let f = wrap(&encode_body(4, &TrainParams::default(), &[a]));
+    let f = wrap_v1(&encode_body(4, &TrainParams::default(), &[a]));
     let m = check_any(&f).expect("loads");
     assert_eq!(m.decisions(&[0.5; 4]).unwrap().as_slice(), [3.0e38]);
     // Large but safe values load and evaluate to finite values.
@@ -520,7 +522,7 @@ fn huge_coefficients_cannot_overflow_a_decision_value() {
         sv: le_bytes(&[0.5; 8]),
         coef: le_bytes(&[1.0e37, -1.0e37]),
     };
-    let f = wrap(&encode_body(4, &TrainParams::default(), &[a]));
+    let f = wrap_v1(&encode_body(4, &TrainParams::default(), &[a]));
     let m = check_any(&f).expect("loads");
     assert_eq!(m.decisions(&[0.5; 4]).unwrap().as_slice(), [1.0e37]);
 }

@@ -4,7 +4,8 @@
 //!   bit-equal to evaluating the spec, `to_spec()` gives the spec back bit for
 //!   bit) and the writer's bytes equal an independent hand encoding of the
 //!   documented layout;
-//! * golden bytes pin the exact wire format of a small hand-built model;
+//! * golden bytes pin the exact wire format of a small hand-built model in
+//!   version 2, and a version-1 file of pinned bytes still loads;
 //! * a support vector costs exactly `4·(dim + 1)` bytes, and the file size
 //!   follows the documented layout exactly;
 //! * decision values follow the documented summation order bit for bit and
@@ -16,7 +17,7 @@ mod common;
 
 use common::*;
 use svrl_core::kernel::{self, LANES};
-use svrl_core::model::{ActionSpec, HEADER_LEN, ModelSpec};
+use svrl_core::model::{ActionSpec, Encoding, HEADER_LEN, ModelSpec, ProvenanceSpec};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::{MAX_ACTIONS, MAX_DIM, Model, ModelError, TrainParams};
 
@@ -105,7 +106,9 @@ fn round_trip_is_lossless_and_decisions_bit_equal() {
         let model = Model::from_bytes(&bytes).unwrap();
         assert_eq!(model.dim(), dim);
         assert_eq!(model.n_actions(), n_actions);
-        assert_eq!(*model.params(), spec.params);
+        assert_eq!(ProvenanceSpec::from(model.provenance()), spec.provenance);
+        assert_eq!(model.version(), 2);
+        assert_eq!(model.encoding(), Encoding::F32);
         assert_eq!(
             model.total_support_vectors(),
             spec.actions.iter().map(|a| a.coefs.len()).sum::<usize>()
@@ -130,8 +133,13 @@ fn round_trip_is_lossless_and_decisions_bit_equal() {
                 assert_eq!(svm.n_sv(), a.coefs.len());
                 assert_eq!(svm.gamma().to_bits(), a.gamma.to_bits());
                 assert_eq!(svm.bias().to_bits(), a.bias.to_bits());
-                assert_eq!(svm.sv_bytes(), le_bytes(&a.support_vectors));
-                assert_eq!(svm.coef_bytes(), le_bytes(&a.coefs));
+                let bits =
+                    |v: &mut dyn Iterator<Item = f32>| v.map(f32::to_bits).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&mut svm.sv_values()),
+                    bits(&mut a.support_vectors.iter().copied())
+                );
+                assert_eq!(bits(&mut svm.coefs()), bits(&mut a.coefs.iter().copied()));
             }
             assert_eq!(model.decision(n_actions, &x).unwrap(), None);
         }
@@ -140,20 +148,21 @@ fn round_trip_is_lossless_and_decisions_bit_equal() {
 
 #[test]
 fn round_trip_keeps_signed_zero_and_extreme_finite_values() {
-    let spec = ModelSpec {
-        dim: 2,
-        params: TrainParams {
-            seed: u64::MAX,
-            l: u32::MAX,
-            ..TrainParams::default()
-        },
-        actions: vec![ActionSpec {
+    let params = TrainParams {
+        seed: u64::MAX,
+        l: u32::MAX,
+        ..TrainParams::default()
+    };
+    let spec = ModelSpec::new(
+        2,
+        vec![ActionSpec {
             gamma: f32::MIN_POSITIVE,
             bias: -0.0,
             support_vectors: vec![-0.0, f32::MAX, f32::MIN, 1.0e-45],
             coefs: vec![-0.0, 1.0e-45],
         }],
-    };
+    )
+    .with_provenance(ProvenanceSpec::paper(&params));
     let bytes = spec.to_bytes().unwrap();
     let model = Model::from_bytes(&bytes).unwrap();
     assert_spec_bits_eq(&model.to_spec(), &spec);
@@ -171,43 +180,76 @@ fn writer_bytes_equal_independent_hand_encoding() {
     }
 }
 
-/// Two actions in 2-D: action 0 with 2 SVs, action 1 with 1 SV.
-fn golden_spec() -> ModelSpec {
-    ModelSpec {
-        dim: 2,
-        params: TrainParams {
-            sigma_value: 0.5,
-            sigma_gen: 1.0,
-            c: 10.0,
-            epsilon: 0.25,
-            d_th: 0.125,
-            l: 300,
-            m: 30,
-            seed: 42,
-            trials: 200,
-            transitions: 1234,
+/// The two actions of the golden models, in 2-D: action 0 with 2 SVs,
+/// action 1 with 1 SV.
+fn golden_actions() -> Vec<ActionSpec> {
+    vec![
+        ActionSpec {
+            gamma: 0.5,
+            bias: -0.25,
+            support_vectors: vec![1.0, -1.0, 0.5, 2.0],
+            coefs: vec![1.5, -2.0],
         },
-        actions: vec![
-            ActionSpec {
-                gamma: 0.5,
-                bias: -0.25,
-                support_vectors: vec![1.0, -1.0, 0.5, 2.0],
-                coefs: vec![1.5, -2.0],
-            },
-            ActionSpec {
-                gamma: 2.0,
-                bias: 0.125,
-                support_vectors: vec![0.0, 0.25],
-                coefs: vec![0.75],
-            },
-        ],
-    }
+        ActionSpec {
+            gamma: 2.0,
+            bias: 0.125,
+            support_vectors: vec![0.0, 0.25],
+            coefs: vec![0.75],
+        },
+    ]
+}
+
+/// The version-2 golden model: world, names, a one-parameter provenance
+/// with an unknown trial count.
+fn golden_spec() -> ModelSpec {
+    let mut spec = ModelSpec::new(2, golden_actions()).with_provenance(ProvenanceSpec {
+        method: "paper".into(),
+        params: vec![("c".into(), 10.0)],
+        seed: Some(42),
+        trials: None,
+        transitions: Some(1234),
+    });
+    spec.world = "grid".into();
+    spec.observation_names = vec!["x".into(), "y".into()];
+    spec.action_names = vec!["go".into(), "stay".into()];
+    spec
 }
 
 /// The exact bytes of [`golden_spec`], derived by hand from the documented
 /// layout (CRC-32 computed with zlib). Any format change breaks this test.
 #[rustfmt::skip]
-const GOLDEN: [u8; 104] = [
+const GOLDEN: [u8; 112] = [
+    // header: magic, version 2, flags 0, payload length 96, CRC-32
+    b'S', b'V', b'R', b'L', 0x02, 0x00, 0x00, 0x00, 0x60, 0x00, 0x00, 0x00,
+    0xc9, 0x06, 0x2b, 0x88,
+    // dim 2, 2 actions, encoding 0 (f32)
+    0x02, 0x02, 0x00,
+    // world "grid"
+    0x04, b'g', b'r', b'i', b'd',
+    // 2 observation names "x", "y"; 2 action names "go", "stay"
+    0x02, 0x01, b'x', 0x01, b'y',
+    0x02, 0x02, b'g', b'o', 0x04, b's', b't', b'a', b'y',
+    // method "paper", 1 parameter: "c" = 10.0
+    0x05, b'p', b'a', b'p', b'e', b'r', 0x01, 0x01, b'c', 0x00, 0x00, 0x20, 0x41,
+    // seed Some(42), trials None, transitions Some(1234)
+    0x01, 0x2a, 0x00, 0x01, 0xd2, 0x09,
+    // action 0: gamma 0.5, bias -0.25, n_sv 2
+    0x00, 0x00, 0x00, 0x3f, 0x00, 0x00, 0x80, 0xbe, 0x02,
+    // action 1: gamma 2.0, bias 0.125, n_sv 1
+    0x00, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0x3e, 0x01,
+    // padding to file offset 76 (a multiple of 4)
+    0x00,
+    // action 0 rows (lane 0, lane 1): (1.0, -1.0; 1.5), (0.5, 2.0; -2.0)
+    0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0xbf, 0x00, 0x00, 0xc0, 0x3f,
+    0x00, 0x00, 0x00, 0x3f, 0x00, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0xc0,
+    // action 1 row: (0.0, 0.25; 0.75)
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3e, 0x00, 0x00, 0x40, 0x3f,
+];
+
+/// A version-1 file of the same two actions, as version 1 wrote it
+/// (pinned bytes: it must keep loading).
+#[rustfmt::skip]
+const GOLDEN_V1: [u8; 104] = [
     // header: magic, version 1, flags 0, payload length 88, CRC-32
     b'S', b'V', b'R', b'L', 0x01, 0x00, 0x00, 0x00, 0x58, 0x00, 0x00, 0x00,
     0xa2, 0xf2, 0xc2, 0x6e,
@@ -235,6 +277,15 @@ const GOLDEN: [u8; 104] = [
     0x04, 0x00, 0x00, 0x40, 0x3f,
 ];
 
+/// The golden decision values at (0.5, -0.5), from the formula in f64.
+fn check_golden_decisions(model: &Model<'_>) {
+    let d = model.decisions(&[0.5f32, -0.5]).unwrap();
+    let want0 = 1.5 * (-0.5f64 * 0.5).exp() - 2.0 * (-0.5f64 * 6.25).exp() - 0.25;
+    let want1 = 0.75 * (-2.0f64 * 0.8125).exp() + 0.125;
+    assert!((f64::from(d.as_slice()[0]) - want0).abs() < 1e-6, "{d:?}");
+    assert!((f64::from(d.as_slice()[1]) - want1).abs() < 1e-6, "{d:?}");
+}
+
 #[test]
 fn golden_bytes_are_pinned() {
     let spec = golden_spec();
@@ -242,41 +293,111 @@ fn golden_bytes_are_pinned() {
     assert_eq!(bytes, GOLDEN);
     let model = Model::from_bytes(&GOLDEN).unwrap();
     assert_eq!(model.to_spec(), spec);
-    // The decision values of the golden model, against the formula in f64.
-    let x = [0.5f32, -0.5];
-    let d = model.decisions(&x).unwrap();
-    let want0 = 1.5 * (-0.5f64 * 0.5).exp() - 2.0 * (-0.5f64 * 6.25).exp() - 0.25;
-    let want1 = 0.75 * (-2.0f64 * 0.8125).exp() + 0.125;
-    assert!((f64::from(d.as_slice()[0]) - want0).abs() < 1e-6, "{d:?}");
-    assert!((f64::from(d.as_slice()[1]) - want1).abs() < 1e-6, "{d:?}");
+    assert_eq!(model.world(), "grid");
+    assert_eq!(
+        model.observation_names().iter().collect::<Vec<_>>(),
+        ["x", "y"]
+    );
+    assert_eq!(model.action_names().get(1), Some("stay"));
+    assert_eq!(model.observation_names().position("y"), Some(1));
+    let p = model.provenance();
+    assert_eq!(p.method(), "paper");
+    assert_eq!(p.params().collect::<Vec<_>>(), [("c", 10.0)]);
+    assert_eq!(p.param("c"), Some(10.0));
+    assert_eq!(
+        (p.seed(), p.trials(), p.transitions()),
+        (Some(42), None, Some(1234))
+    );
+    check_golden_decisions(&model);
 }
 
-/// Size of a model file by the documented layout.
-fn layout_size(dim: usize, n_svs: &[usize], params: &TrainParams) -> usize {
-    let mut p = Vec::new();
-    encode_params(&mut p, params);
-    let mut size = HEADER_LEN + 1 + p.len() + varint_len(n_svs.len() as u64);
-    for &n in n_svs {
-        let sv = 4 * dim * n;
-        let coef = 4 * n;
-        size += 4
-            + 4
-            + varint_len(n as u64)
-            + varint_len(sv as u64)
-            + sv
-            + varint_len(coef as u64)
-            + coef;
+#[test]
+fn version_1_still_loads_as_a_navigation_f32_model() {
+    let model = Model::from_bytes(&GOLDEN_V1).unwrap();
+    assert_eq!(model.version(), 1);
+    assert_eq!(model.encoding(), Encoding::F32);
+    assert_eq!(model.world(), "navigation");
+    assert!(model.observation_names().is_empty() && model.action_names().is_empty());
+    let p = model.provenance();
+    assert_eq!(p.method(), "paper");
+    assert_eq!(
+        p.params().collect::<Vec<_>>(),
+        [
+            ("sigma_value", 0.5),
+            ("sigma_gen", 1.0),
+            ("c", 10.0),
+            ("epsilon", 0.25),
+            ("d_th", 0.125),
+            ("l", 300.0),
+            ("m", 30.0)
+        ]
+    );
+    assert_eq!(
+        (p.seed(), p.trials(), p.transitions()),
+        (Some(42), Some(200), Some(1234))
+    );
+    assert_eq!(model.to_spec().actions, golden_actions());
+    check_golden_decisions(&model);
+    // Rewritten in version 2: the same decisions, bit for bit.
+    let v2 = model.to_spec().to_bytes().unwrap();
+    let m2 = Model::from_bytes(&v2).unwrap();
+    let mut r = rng(3);
+    for _ in 0..200 {
+        let x = random_obs(&mut r, 2);
+        assert_eq!(model.decisions(&x), m2.decisions(&x));
     }
-    size
+}
+
+#[test]
+fn the_committed_version_1_model_loads() {
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../docs/results/svm-seed1.bin"
+    ))
+    .unwrap();
+    assert_eq!(
+        &bytes[4..6],
+        &[1, 0],
+        "docs/results/svm-seed1.bin is a version-1 file"
+    );
+    let model = Model::from_bytes(&bytes).unwrap();
+    assert_eq!(
+        (model.dim(), model.n_actions(), model.world()),
+        (4, 4, "navigation")
+    );
+    assert!(model.total_support_vectors() > 0);
+}
+
+/// Size of a version-2 f32 model file by the documented layout.
+fn layout_size(spec: &ModelSpec) -> usize {
+    let s = |t: &str| varint_len(t.len() as u64) + t.len();
+    let names = |v: &[String]| varint_len(v.len() as u64) + v.iter().map(|n| s(n)).sum::<usize>();
+    let p = &spec.provenance;
+    let opt = |v: Option<u64>| v.map_or(1, |v| 1 + varint_len(v));
+    let mut head = 3
+        + s(&spec.world)
+        + names(&spec.observation_names)
+        + names(&spec.action_names)
+        + s(&p.method)
+        + varint_len(p.params.len() as u64)
+        + p.params.iter().map(|(n, _)| s(n) + 4).sum::<usize>()
+        + opt(p.seed)
+        + opt(p.trials.map(u64::from))
+        + opt(p.transitions.map(u64::from));
+    for a in &spec.actions {
+        head += 8 + varint_len(a.coefs.len() as u64);
+    }
+    let head = (HEADER_LEN + head).div_ceil(4) * 4;
+    head + spec
+        .actions
+        .iter()
+        .map(|a| 4 * (spec.dim + 1) * a.coefs.len())
+        .sum::<usize>()
 }
 
 fn model_with_svs(dim: usize, n: usize, seed: u64) -> ModelSpec {
     let mut r = rng(seed);
-    ModelSpec {
-        dim,
-        params: TrainParams::default(),
-        actions: vec![random_action(&mut r, dim, n)],
-    }
+    ModelSpec::new(dim, vec![random_action(&mut r, dim, n)])
 }
 
 #[test]
@@ -284,10 +405,10 @@ fn a_support_vector_costs_four_times_dim_plus_one_bytes() {
     let mut compared = 0;
     for n in [0usize, 1, 2, 3, 10, 100, 1000, 2000] {
         for (dim, per_sv) in [(4usize, 20usize), (2, 12), (16, 68), (1, 8)] {
-            // Only the widths of the length prefixes (varints of n_sv and of
-            // the two byte lengths) may differ between n and n + 1; compare
-            // where they do not.
-            let widths = |n: usize| [n, 4 * dim * n, 4 * n].map(|v| varint_len(v as u64));
+            // Only the width of n_sv's varint (and with it the padding
+            // before the data) may differ between n and n + 1; compare where
+            // it does not.
+            let widths = |n: usize| [n].map(|v| varint_len(v as u64));
             if widths(n) != widths(n + 1) {
                 continue;
             }
@@ -312,14 +433,10 @@ fn file_size_follows_the_documented_layout() {
     {
         let spec = model_with_svs(4, n, n as u64);
         let len = spec.to_bytes().unwrap().len();
-        assert_eq!(len, layout_size(4, &[n], &spec.params), "n {n}");
+        assert_eq!(len, layout_size(&spec), "n {n}");
     }
     let spec = nav_spec(5, 200);
-    let ns: Vec<usize> = spec.actions.iter().map(|a| a.coefs.len()).collect();
-    assert_eq!(
-        spec.to_bytes().unwrap().len(),
-        layout_size(4, &ns, &spec.params)
-    );
+    assert_eq!(spec.to_bytes().unwrap().len(), layout_size(&spec));
 }
 
 fn check_against_f64(spec: &ModelSpec, r: &mut svrl_core::SvrlRng, n_obs: usize) -> f64 {
@@ -475,7 +592,7 @@ fn writer_refuses_what_the_reader_refuses() {
         Err(ModelError::NonFinite { action: Some(3) })
     );
     assert_eq!(
-        with(&|s| s.params.c = f32::NEG_INFINITY),
+        with(&|s| s.provenance.params[2].1 = f32::NEG_INFINITY),
         Err(ModelError::NonFinite { action: None })
     );
 }
@@ -494,7 +611,7 @@ fn loads_zero_copy_at_any_alignment() {
         assert_eq!(m.decisions(&x).unwrap(), want, "offset {offset}");
         // The support vectors are borrowed from the input, not copied.
         let a = m.actions().iter().find(|a| a.n_sv() > 0).unwrap();
-        let sv = a.sv_bytes().as_ptr_range();
+        let sv = a.data_bytes().as_ptr_range();
         let input = file.as_ptr_range();
         assert!(input.start <= sv.start && sv.end <= input.end);
     }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use svrl_core::NavConfig;
-use svrl_core::TrainParams;
 use svrl_core::model::{ActionSpec, ModelSpec};
 use svrl_core::world::NavWorld;
 
@@ -70,13 +69,9 @@ fn small_model() -> Vec<u8> {
 }
 
 fn spec_bytes(dim: usize, actions: Vec<ActionSpec>) -> Vec<u8> {
-    ModelSpec {
-        dim,
-        params: TrainParams::default(),
-        actions,
-    }
-    .to_bytes()
-    .expect("valid model")
+    ModelSpec::new(dim, actions)
+        .to_bytes()
+        .expect("valid model")
 }
 
 /// A hand-written controller: near the obstacle, turn until it is beside the
@@ -648,9 +643,9 @@ fn wrong_magic() {
 #[test]
 fn wrong_version() {
     let mut b = small_model();
-    b[4..6].copy_from_slice(&2u16.to_le_bytes());
+    b[4..6].copy_from_slice(&3u16.to_le_bytes());
     let e = model_error(&b);
-    assert!(e.contains("version 2"), "{e}");
+    assert!(e.contains("version 3"), "{e}");
 }
 
 #[test]

@@ -113,8 +113,7 @@ fn fit_on_the_log_of_a_learning_run_gives_the_same_decision_functions() {
     assert_eq!(a.n_actions(), b.n_actions());
     for (x, y) in a.actions().iter().zip(b.actions()) {
         assert!(x.n_sv() > 0);
-        assert_eq!(x.sv_bytes(), y.sv_bytes());
-        assert_eq!(x.coef_bytes(), y.coef_bytes());
+        assert_eq!(x.data_bytes(), y.data_bytes());
         assert_eq!(x.bias().to_bits(), y.bias().to_bits());
         assert_eq!(x.gamma().to_bits(), y.gamma().to_bits());
     }

@@ -82,7 +82,9 @@ fn finish_model(
         return Ok((f32_bytes.to_vec(), None));
     };
     let model = Model::from_bytes(f32_bytes).map_err(QuantizeError::from)?;
-    let q = quantize::quantize(&model, samples)?.to_bytes().map_err(QuantizeError::from)?;
+    let q = quantize::quantize(&model, samples)?
+        .to_bytes()
+        .map_err(QuantizeError::from)?;
     let nav = svrl_core::NavConfig::default();
     let f = quantize::fidelity(f32_bytes, &q, nav, FIDELITY_EPISODES, 1_000_000 + seed)?;
     Ok((q, Some(f)))
@@ -296,7 +298,13 @@ pub fn learn(args: &LearnArgs) -> Result<LearnSummary, CommandError> {
             args.out.display()
         )));
     };
-    let samples: Vec<[f32; 4]> = out.learner.data().transitions().iter().map(|t| t.s).collect();
+    let samples: Vec<[f32; 4]> = out
+        .learner
+        .data()
+        .transitions()
+        .iter()
+        .map(|t| t.s)
+        .collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
     let svs = out.learner.gens().iter().map(|g| g.coefs.len()).collect();

@@ -103,7 +103,11 @@ pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, Qu
         .actions
         .iter()
         .flat_map(|a| a.support_vectors.chunks_exact(dim))
-        .flat_map(|row| row.iter().zip(&offsets).map(|(&v, &o)| f64::from(v - o).abs()))
+        .flat_map(|row| {
+            row.iter()
+                .zip(&offsets)
+                .map(|(&v, &o)| f64::from(v - o).abs())
+        })
         .fold(0.0f64, f64::max)
         * f64::from(gamma).sqrt();
     // The largest P with (reach + √12)·2^P + 1 ≤ 32767: every support vector
@@ -144,9 +148,9 @@ pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, Qu
                 .support_vectors
                 .chunks_exact(dim)
                 .flat_map(|row| {
-                    row.iter().zip(&offsets).map(|(&v, &o)| {
-                        fixed::quantize_coordinate(v, o, scale) as i16
-                    })
+                    row.iter()
+                        .zip(&offsets)
+                        .map(|(&v, &o)| fixed::quantize_coordinate(v, o, scale) as i16)
                 })
                 .collect(),
             coefs: a
@@ -194,8 +198,7 @@ fn refit_biases(
     let mut sq = vec![0.0f64; n_actions];
     let mut count = 0usize;
     for x in samples {
-        let (Ok(f), Ok(Some(u))) = (f32_model.decisions(x), q_model.quantize_observation(x))
-        else {
+        let (Ok(f), Ok(Some(u))) = (f32_model.decisions(x), q_model.quantize_observation(x)) else {
             continue;
         };
         let Some(fq) = q_model.decisions_fixed(&u) else {
@@ -221,7 +224,10 @@ fn refit_biases(
         let before = sq[k];
         let after = sq[k] - count as f64 * mean * mean;
         if shift != 0 && after < before {
-            a.bias = a.bias.saturating_sub(shift).clamp(-fixed::MAX_BIAS, fixed::MAX_BIAS);
+            a.bias = a
+                .bias
+                .saturating_sub(shift)
+                .clamp(-fixed::MAX_BIAS, fixed::MAX_BIAS);
         }
     }
     Ok(())
@@ -443,7 +449,11 @@ impl Footprint {
                 c.name, instr, flash
             );
             if let Some(b) = self.flash_budget {
-                s += if *flash <= b { ", fits" } else { ", does not fit" };
+                s += if *flash <= b {
+                    ", fits"
+                } else {
+                    ", does not fit"
+                };
                 s += &format!(" {b} bytes");
             }
         }
@@ -464,7 +474,8 @@ pub fn parse_size(s: &str) -> Result<u64, String> {
         "m" | "mib" | "mb" => 1 << 20,
         _ => return Err(format!("`{s}`: unknown unit (use KiB or MiB)")),
     };
-    n.checked_mul(mult).ok_or_else(|| format!("`{s}` is too large"))
+    n.checked_mul(mult)
+        .ok_or_else(|| format!("`{s}` is too large"))
 }
 
 #[cfg(test)]
@@ -556,7 +567,12 @@ mod tests {
         };
         let plain = quantize(&m, &[]).unwrap();
         let refit = quantize(&m, &samples).unwrap();
-        assert!(err(&refit) <= err(&plain), "{} > {}", err(&refit), err(&plain));
+        assert!(
+            err(&refit) <= err(&plain),
+            "{} > {}",
+            err(&refit),
+            err(&plain)
+        );
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use svrl_core::control::{ControlLoop, NoClock};
 use svrl_core::kernel::OBSERVATION_LIMIT;
-use svrl_core::model::{ActionSpec, ModelSpec, crc32};
+use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec, crc32};
 use svrl_core::policy::{self, Policy};
 use svrl_core::{Model, NavConfig, NavWorld, ObservationError, SvrlRng, TrainParams};
 
@@ -45,11 +45,10 @@ pub fn seed_models() -> Vec<Vec<u8>> {
                 }
             })
             .collect();
-        specs.push(ModelSpec {
-            dim,
-            params: TrainParams::default(),
-            actions,
-        });
+        specs.push(
+            ModelSpec::new(dim, actions)
+                .with_provenance(ProvenanceSpec::paper(&TrainParams::default())),
+        );
     }
     specs
         .iter()

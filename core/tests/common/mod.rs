@@ -1,12 +1,16 @@
-//! Helpers shared by the integration tests: random model specs, an
-//! independent hand-written encoder of the model payload (postcard rules
-//! spelled out byte by byte), and a header builder that fixes up length and
-//! CRC around any payload so that content checks behind the CRC are reached.
+//! Helpers shared by the integration tests: random model specs, independent
+//! hand-written encoders of the version-1 and version-2 payloads (the
+//! encoding rules spelled out byte by byte), and a header builder that fixes
+//! up length and CRC around any payload so that content checks behind the
+//! CRC are reached.
 #![allow(dead_code)]
 
 use rand::{Rng, SeedableRng};
 use svrl_core::SvrlRng;
-use svrl_core::model::{ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, crc32};
+use svrl_core::kernel::lane_major_position;
+use svrl_core::model::{
+    ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, ProvenanceSpec, crc32,
+};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::{Model, TrainParams};
 
@@ -39,16 +43,13 @@ pub fn random_spec(
             random_action(r, dim, n)
         })
         .collect();
-    ModelSpec {
-        dim,
-        params: TrainParams {
-            seed: r.next_u64(),
-            trials: below(r, 1000),
-            transitions: below(r, 100_000),
-            ..TrainParams::default()
-        },
-        actions,
-    }
+    let params = TrainParams {
+        seed: r.next_u64(),
+        trials: below(r, 1000),
+        transitions: below(r, 100_000),
+        ..TrainParams::default()
+    };
+    ModelSpec::new(dim, actions).with_provenance(ProvenanceSpec::paper(&params))
 }
 
 /// A navigation-sized model (dim 4, 4 actions, 0..max_sv SVs each).
@@ -59,19 +60,16 @@ pub fn nav_spec(seed: u64, max_sv: u32) -> ModelSpec {
 
 /// A model whose actions have no support vectors: decision `k` is `biases[k]`.
 pub fn constant_spec(dim: usize, biases: &[f32]) -> ModelSpec {
-    ModelSpec {
-        dim,
-        params: TrainParams::default(),
-        actions: biases
-            .iter()
-            .map(|&bias| ActionSpec {
-                gamma: 1.0,
-                bias,
-                support_vectors: Vec::new(),
-                coefs: Vec::new(),
-            })
-            .collect(),
-    }
+    let actions = biases
+        .iter()
+        .map(|&bias| ActionSpec {
+            gamma: 1.0,
+            bias,
+            support_vectors: Vec::new(),
+            coefs: Vec::new(),
+        })
+        .collect();
+    ModelSpec::new(dim, actions)
 }
 
 /// A random observation with components in [−3, 3].
@@ -79,9 +77,21 @@ pub fn random_obs(r: &mut SvrlRng, dim: usize) -> Vec<f32> {
     (0..dim).map(|_| uniform_f32(r, -3.0, 3.0)).collect()
 }
 
-/// The 16-byte header + `payload`, with correct length and CRC.
+/// The 16-byte header of format version 2 + `payload`, with correct length
+/// and CRC.
 pub fn wrap(payload: &[u8]) -> Vec<u8> {
     wrap_with(MAGIC, FORMAT_VERSION, 0, payload)
+}
+
+/// The 16-byte header of format version 1 + `payload`, with correct length
+/// and CRC.
+pub fn wrap_v1(payload: &[u8]) -> Vec<u8> {
+    wrap_with(MAGIC, 1, 0, payload)
+}
+
+/// The format version in `file`'s header.
+pub fn version_of(file: &[u8]) -> u16 {
+    u16::from_le_bytes([file[4], file[5]])
 }
 
 /// A file with the given header fields and correct length and CRC.
@@ -101,11 +111,12 @@ pub fn payload(file: &[u8]) -> &[u8] {
     &file[HEADER_LEN..]
 }
 
-/// Applies `f` to the payload of `file` and rebuilds header and CRC around it.
+/// Applies `f` to the payload of `file` and rebuilds header (same version)
+/// and CRC around it.
 pub fn mutate_payload(file: &[u8], f: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
     let mut p = payload(file).to_vec();
     f(&mut p);
-    wrap(&p)
+    wrap_with(MAGIC, version_of(file), 0, &p)
 }
 
 /// Replaces the first occurrence of the 4 bytes of `from` in the payload of
@@ -201,10 +212,98 @@ pub fn encode_body(dim: u8, params: &TrainParams, actions: &[RawAction]) -> Vec<
     out
 }
 
-/// The hand-encoded payload of a spec (must equal the writer's payload).
-pub fn encode_spec(spec: &ModelSpec) -> Vec<u8> {
+/// The hand-encoded version-1 payload of a spec's actions with `params`.
+pub fn encode_spec_v1(spec: &ModelSpec, params: &TrainParams) -> Vec<u8> {
     let raw: Vec<RawAction> = spec.actions.iter().map(RawAction::from_spec).collect();
-    encode_body(u8::try_from(spec.dim).unwrap(), &spec.params, &raw)
+    encode_body(u8::try_from(spec.dim).unwrap(), params, &raw)
+}
+
+fn push_str(out: &mut Vec<u8>, s: &str) {
+    push_varint(out, s.len() as u64);
+    out.extend_from_slice(s.as_bytes());
+}
+
+fn push_opt(out: &mut Vec<u8>, v: Option<u64>) {
+    match v {
+        None => out.push(0),
+        Some(v) => {
+            out.push(1);
+            push_varint(out, v);
+        }
+    }
+}
+
+fn pad4(out: &mut Vec<u8>) {
+    while !out.len().is_multiple_of(4) {
+        out.push(0);
+    }
+}
+
+/// The hand-encoded version-2 payload of a spec (must equal the writer's):
+/// the field order of the format documentation, byte by byte.
+pub fn encode_spec(spec: &ModelSpec) -> Vec<u8> {
+    let q = spec.quantized.as_ref();
+    let n_actions = q.map_or(spec.actions.len(), |q| q.actions.len());
+    let mut out = vec![spec.dim as u8, n_actions as u8, u8::from(q.is_some())];
+    push_str(&mut out, &spec.world);
+    for names in [&spec.observation_names, &spec.action_names] {
+        push_varint(&mut out, names.len() as u64);
+        for n in names {
+            push_str(&mut out, n);
+        }
+    }
+    let p = &spec.provenance;
+    push_str(&mut out, &p.method);
+    push_varint(&mut out, p.params.len() as u64);
+    for (n, v) in &p.params {
+        push_str(&mut out, n);
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    push_opt(&mut out, p.seed);
+    push_opt(&mut out, p.trials.map(u64::from));
+    push_opt(&mut out, p.transitions.map(u64::from));
+    let mut blocks: Vec<Vec<u8>> = Vec::new();
+    match q {
+        None => {
+            for a in &spec.actions {
+                out.extend_from_slice(&a.gamma.to_le_bytes());
+                out.extend_from_slice(&a.bias.to_le_bytes());
+                let n = a.coefs.len();
+                push_varint(&mut out, n as u64);
+                let d = spec.dim;
+                let mut rows = vec![0f32; n * (d + 1)];
+                for i in 0..n {
+                    let at = lane_major_position(n, i) * (d + 1);
+                    rows[at..at + d].copy_from_slice(&a.support_vectors[i * d..(i + 1) * d]);
+                    rows[at + d] = a.coefs[i];
+                }
+                blocks.push(le_bytes(&rows));
+            }
+        }
+        Some(q) => {
+            out.extend_from_slice(&q.gamma.to_le_bytes());
+            out.extend_from_slice(&q.scale.to_le_bytes());
+            out.push(q.shift);
+            out.push(q.coef_frac);
+            out.extend_from_slice(&le_bytes(&q.offsets));
+            for a in &q.actions {
+                push_varint(&mut out, a.coefs.len() as u64);
+                let mut b = a.bias.to_le_bytes().to_vec();
+                for (row, c) in a.support_vectors.chunks_exact(spec.dim).zip(&a.coefs) {
+                    for v in row.iter().chain([c]) {
+                        b.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+                blocks.push(b);
+            }
+        }
+    }
+    pad4(&mut out);
+    for b in blocks {
+        out.extend_from_slice(&b);
+        pad4(&mut out);
+    }
+    out
 }
 
 /// Checks what a loaded model must guarantee for an arbitrary observation:
