@@ -16,7 +16,7 @@ mod common;
 
 use common::*;
 use proptest::prelude::*;
-use svrl_core::model::{ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec};
+use svrl_core::model::{ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, NameField};
 use svrl_core::{MAX_ACTIONS, MAX_DIM, Model, ModelError, TrainParams};
 
 /// A few valid files of different shapes.
@@ -564,6 +564,36 @@ fn every_model_error_displays_distinctly() {
         ModelError::BadGamma { action: 3 },
         ModelError::DecisionOverflow { action: 3 },
         ModelError::TooLarge,
+        ModelError::UnknownEncoding { code: 7 },
+        ModelError::NameNotUtf8 {
+            field: NameField::World,
+            index: 0,
+        },
+        ModelError::NameNotUtf8 {
+            field: NameField::Observation,
+            index: 2,
+        },
+        ModelError::NameLength {
+            field: NameField::Action,
+            index: 1,
+            len: 40,
+        },
+        ModelError::NameCharacter {
+            field: NameField::Method,
+            index: 0,
+        },
+        ModelError::NameCharacter {
+            field: NameField::Parameter,
+            index: 3,
+        },
+        ModelError::NameCount {
+            field: NameField::Observation,
+            found: 3,
+            expected: 4,
+        },
+        ModelError::NonZeroPadding,
+        ModelError::BadQuantization,
+        ModelError::BiasRange { action: 2 },
     ];
     let texts: Vec<String> = all.iter().map(|e| e.to_string()).collect();
     for (e, t) in all.iter().zip(&texts) {
@@ -579,6 +609,10 @@ fn every_model_error_displays_distinctly() {
     // Numbers in the variants appear in the text.
     assert!(texts[0].contains('3'));
     assert!(texts[10].contains("24") && texts[10].contains("32"));
+    // Every ModelError is a small Copy value.
+    fn is_copy<T: Copy>() {}
+    is_copy::<ModelError>();
+    assert!(std::mem::size_of::<ModelError>() <= 32);
 }
 
 /// Edits applied to a valid payload before the CRC is fixed up.

@@ -1,9 +1,10 @@
 //! Arbitrary input as (model bytes, observations).
 //!
-//! Byte 0–1: little-endian u16; its low 15 bits give the length of the model
+//! Byte 0–1: little-endian u16; its low 14 bits give the length of the model
 //! part, its top bit asks for the header (length and CRC) to be rebuilt
-//! around that part, so that random payloads reach the postcard decoder.
-//! The rest is observations (see `check_file`).
+//! around that part, so that random payloads reach the decoder, bit 14 then
+//! chooses format version 1 instead of 2. The rest is observations (see
+//! `check_file`).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -14,11 +15,12 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let word = u16::from_le_bytes(*head);
-    let len = usize::from(word & 0x7fff).min(rest.len());
+    let len = usize::from(word & 0x3fff).min(rest.len());
     let (model, obs) = rest.split_at(len);
     if word & 0x8000 != 0 {
         // Treat the model part as a payload behind a valid header.
-        check_file(&wrap(model), obs);
+        let version = if word & 0x4000 != 0 { 1 } else { 2 };
+        check_file(&wrap(version, model), obs);
     } else {
         check_file(model, obs);
     }

@@ -29,7 +29,9 @@ fuzz_target!(|data: &[u8]| {
     let Some((&pick, mut rest)) = data.split_first() else {
         return;
     };
-    let mut p = seeds[usize::from(pick) % seeds.len()][16..].to_vec();
+    let seed = &seeds[usize::from(pick) % seeds.len()];
+    let version = u16::from_le_bytes([seed[4], seed[5]]);
+    let mut p = seed[16..].to_vec();
     while let Some((edit, tail)) = rest.split_first_chunk::<4>() {
         rest = tail;
         let [op, lo, hi, arg] = *edit;
@@ -76,5 +78,5 @@ fuzz_target!(|data: &[u8]| {
             _ => {}
         }
     }
-    check_file(&wrap(&p), rest);
+    check_file(&wrap(version, &p), rest);
 });

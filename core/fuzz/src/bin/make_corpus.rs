@@ -1,6 +1,7 @@
 //! Writes the seed corpus of `model_load` (valid models, as raw files and as
 //! payloads behind the header-rebuild flag) to `corpus/model_load/`, and of
-//! `model_mutate` (one no-op input per seed) to `corpus/model_mutate/`.
+//! `model_mutate` (one no-op input per seed) to `corpus/model_mutate/`,
+//! after running every seed through `check_file`.
 
 use std::fs;
 
@@ -13,7 +14,10 @@ fn main() -> std::io::Result<()> {
         .flat_map(|v| v.to_le_bytes())
         .collect();
     for (i, file) in seeds.iter().enumerate() {
-        for (flag, part) in [(0u16, &file[..]), (0x8000, &file[16..])] {
+        // Each seed passes the targets' checks as it is.
+        svrl_core_fuzz::check_file(file, &obs);
+        let rebuild = if file[4] == 1 { 0xc000 } else { 0x8000 };
+        for (flag, part) in [(0u16, &file[..]), (rebuild, &file[16..])] {
             let mut input = (part.len() as u16 | flag).to_le_bytes().to_vec();
             input.extend_from_slice(part);
             input.push(4);
