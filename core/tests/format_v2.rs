@@ -208,7 +208,7 @@ fn padding_must_be_zero() {
         // no parameters; three absent options; two (gamma, bias, n_sv = 0).
         let unpadded = 3 + (1 + len) + 2 + (1 + 7) + 1 + 3 + 2 * 9;
         assert_eq!(p.len(), (HEADER + unpadded).div_ceil(4) * 4 - HEADER);
-        if (HEADER + unpadded) % 4 == 0 {
+        if (HEADER + unpadded).is_multiple_of(4) {
             continue;
         }
         padded += 1;
@@ -317,9 +317,9 @@ fn quantized_decisions_are_the_fixed_point_sums_at_any_alignment() {
     let u = m.quantize_observation(&x).unwrap().unwrap();
     let fixed = m.decisions_fixed(&u).unwrap();
     let d = m.decisions(&x).unwrap();
-    for k in 0..2 {
-        let want = svrl_core::fixed::fixed_to_f32(fixed[k], 27);
-        assert_eq!(d.as_slice()[k].to_bits(), want.to_bits());
+    for (&f, &v) in fixed.iter().zip(d.as_slice()) {
+        let want = svrl_core::fixed::fixed_to_f32(f, 27);
+        assert_eq!(v.to_bits(), want.to_bits());
     }
     assert_eq!(m.decisions_quantized(&u), Some(d));
     // An f32 model has no integer path.
