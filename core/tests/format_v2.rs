@@ -337,7 +337,8 @@ fn quantized_decisions_are_the_fixed_point_sums_at_any_alignment() {
 
 #[test]
 fn invalid_quantizations_are_rejected() {
-    let cases: [(&str, fn(&mut QuantizedSpec), ModelError); 7] = [
+    type Case = (&'static str, fn(&mut QuantizedSpec), ModelError);
+    let cases: [Case; 7] = [
         (
             "gamma 0",
             |q| q.gamma = 0.0,
