@@ -44,8 +44,8 @@
 //!   4-D).
 //!
 //! Names (world, observations, actions, method, parameters) are 1 to
-//! [`NAME_MAX`] bytes of UTF-8 without control characters, commas or double
-//! quotes (so that they can be CSV column names).
+//! [`NAME_MAX`] bytes of UTF-8 without ASCII control characters, commas or
+//! double quotes (so that they can be CSV column names).
 //!
 //! # Version 1 (still read)
 //!
@@ -552,7 +552,11 @@ fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelErr
         });
     }
     let s = core::str::from_utf8(b).map_err(|_| ModelError::NameNotUtf8 { field, index })?;
-    if s.chars().any(|c| c.is_control() || c == ',' || c == '"') {
+    // ASCII control characters, comma and double quote are single bytes
+    // that occur in no other character's UTF-8 encoding.
+    if b.iter()
+        .any(|&c| c < 0x20 || c == 0x7f || c == b',' || c == b'"')
+    {
         return Err(ModelError::NameCharacter { field, index });
     }
     Ok(s)
@@ -1108,7 +1112,7 @@ impl<'a> Model<'a> {
                 dim: dim as u8,
                 data: Data::F32Split { sv, coef },
             };
-            check_f32_action(k, &svm, sv.chunks_exact(4), coef.chunks_exact(4))?;
+            check_f32_action(k, &svm, [sv, coef], coef, 0, 1)?;
             actions
                 .push(svm)
                 .map_err(|_| ModelError::BadActionCount { count })?;
@@ -1232,9 +1236,7 @@ impl<'a> Model<'a> {
                 data,
             };
             if encoding == Encoding::F32 {
-                let values = bytes.chunks_exact(4);
-                let coefs = bytes.chunks_exact(4).skip(dim).step_by(dim + 1);
-                check_f32_action(k, &svm, values, coefs)?;
+                check_f32_action(k, &svm, [bytes, &[]], bytes, dim, dim + 1)?;
             }
             actions
                 .push(svm)
@@ -1462,19 +1464,24 @@ fn read_quantization<'a>(c: &mut Cursor<'a>, dim: usize) -> Result<Quantization<
     })
 }
 
-/// The content checks of an f32 action: every value finite, `gamma > 0`,
-/// no decision value can overflow.
-fn check_f32_action<'b>(
+/// The content checks of an f32 action: every value of the `values` bytes
+/// (LE f32) finite, `gamma > 0`, no decision value can overflow; the
+/// coefficients are the `coefs` values `first, first + stride, …`.
+fn check_f32_action(
     k: usize,
     a: &ActionSvm<'_>,
-    mut values: impl Iterator<Item = &'b [u8]>,
-    coefs: impl Iterator<Item = &'b [u8]> + Clone,
+    values: [&[u8]; 2],
+    coefs: &[u8],
+    first: usize,
+    stride: usize,
 ) -> Result<(), ModelError> {
     let le = |b: &[u8]| <[u8; 4]>::try_from(b).map_or(0.0, f32::from_le_bytes);
+    let coefs = coefs.chunks_exact(4).skip(first).step_by(stride.max(1));
     let finite = a.bias.is_finite()
         && a.gamma.is_finite()
-        && values.all(|v| le(v).is_finite())
-        && coefs.clone().all(|v| le(v).is_finite());
+        && values
+            .iter()
+            .all(|v| v.chunks_exact(4).all(|b| le(b).is_finite()));
     if !finite {
         return Err(ModelError::NonFinite { action: Some(k) });
     }

@@ -267,6 +267,11 @@ pub struct Fidelity {
     pub greedy_agreeing: u64,
     /// `greedy_agreeing / observations`.
     pub greedy_agreement: f64,
+    /// Distinct observations among them (a greedy episode that loops
+    /// repeats a few observations up to the trial cap).
+    pub distinct_observations: u64,
+    /// Distinct observations where the greedy actions agree.
+    pub distinct_greedy_agreeing: u64,
     /// Where the set of actions with a positive value (what the paper's rule
     /// draws from) is the same.
     pub positive_set_agreeing: u64,
@@ -294,6 +299,7 @@ pub fn fidelity(
     let mut world = NavWorld::new(nav)?;
     let mut rng = SvrlRng::seed_from_u64(seed);
     let (mut n, mut greedy, mut positive) = (0u64, 0u64, 0u64);
+    let mut seen = std::collections::HashMap::<[u32; 4], bool>::new();
     let mut success_steps = 0u64;
     let report = replay(
         &mut world,
@@ -312,7 +318,9 @@ pub fn fidelity(
             };
             n += 1;
             let (vf, vq) = (rec.decision.values.as_slice(), dq.as_slice());
-            greedy += u64::from(svrl_core::policy::argmax(vq) == rec.decision.action);
+            let same = svrl_core::policy::argmax(vq) == rec.decision.action;
+            greedy += u64::from(same);
+            seen.insert(rec.observation.map(f32::to_bits), same);
             positive += u64::from(vf.iter().zip(vq).all(|(a, b)| (*a > 0.0) == (*b > 0.0)));
         },
     )?;
@@ -321,6 +329,8 @@ pub fn fidelity(
         observations: n,
         greedy_agreeing: greedy,
         greedy_agreement: ratio(greedy),
+        distinct_observations: seen.len() as u64,
+        distinct_greedy_agreeing: seen.values().filter(|&&same| same).count() as u64,
         positive_set_agreeing: positive,
         positive_set_agreement: ratio(positive),
         f32_deployed: EvalReport {
@@ -347,13 +357,20 @@ impl Fidelity {
                 r.mean_steps
             )
         };
+        let distinct = if self.distinct_observations == 0 {
+            0.0
+        } else {
+            self.distinct_greedy_agreeing as f64 / self.distinct_observations as f64
+        };
         format!(
-            "action agreement with the f32 model: {:.3} % greedy, {:.3} % positive sets ({} observations of {} f32 episodes)\n\
+            "action agreement with the f32 model: {:.3} % greedy, {:.3} % positive sets ({} observations of {} f32 episodes); {:.3} % greedy over the {} distinct observations\n\
              deployed (greedy, {} fresh starts): f32 {}; i16 {}",
             100.0 * self.greedy_agreement,
             100.0 * self.positive_set_agreement,
             self.observations,
             self.f32_deployed.episodes,
+            100.0 * distinct,
+            self.distinct_observations,
             self.f32_deployed.episodes,
             d(&self.f32_deployed),
             d(&self.quantized_deployed)
