@@ -7,11 +7,13 @@
 //!
 //! * [`world`] — the paper's point-robot navigation task (f32, `libm`) behind
 //!   the small [`world::World`] trait.
-//! * [`model`] — the versioned, CRC-checked postcard model file, loaded
+//! * [`model`] — the versioned, CRC-checked model file (format 2: world,
+//!   names, provenance, f32 or int16 data; format 1 still read), loaded
 //!   **zero-copy** from a byte slice (flash) by [`model::Model::from_bytes`];
 //!   the writer (feature `alloc`) lives beside the reader so they cannot drift.
 //! * [`kernel`] — the RBF decision function `f_k(x) = Σ coef_i·exp(−γ‖x − sv_i‖²) + b`
 //!   evaluated over the borrowed bytes, with one portable `exp`.
+//! * [`fixed`] — the float-free fixed-point kernel of int16 models.
 //! * [`policy`] — action selection: the paper's ε-random-among-positives rule
 //!   and a deterministic greedy mode.
 //! * [`control`] — the fixed-step `observe → decide → act` loop shared by the

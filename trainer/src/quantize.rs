@@ -393,30 +393,40 @@ pub struct PathCost {
     pub code_bytes: u64,
 }
 
-// Measured by `firmware/measure.sh` (QEMU 7.2, `-icount shift=0`): the worst
-// decision of the greedy replay of synthetic models of 1000 and 4000
-// support vectors (slope and intercept), and the `policy-only` image's code.
-// 2026-12-15, branch `chip` (see firmware/README.md for the commits).
+// Measured by `firmware/measure.sh` (QEMU 7.2, `-icount shift=0,sleep=off`,
+// 20 episodes per policy), 2026-12-15, commit 4115534 (firmware/README.md):
+// the worst decision, as `fixed + per_sv·n` fitted to the synthetic f32
+// models of 1000 and 4000 SVs (Cortex-M4F f32) and to the trained 444- and
+// 2325-SV models (int16; each bound is at or above both measurements); the
+// f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
+// Code: `.text` + `.rodata` of the `policy-only` image for that target.
 /// Cortex-M4F, f32 model.
 pub const M4F_F32: PathCost = PathCost {
     name: "Cortex-M4F f32",
-    fixed: 760,
-    per_sv: 37.5,
-    code_bytes: 0,
+    fixed: 947,
+    per_sv: 37.2,
+    code_bytes: 20_848,
+};
+/// Cortex-M0, f32 model (soft float).
+pub const M0_F32: PathCost = PathCost {
+    name: "Cortex-M0 f32 (soft float)",
+    fixed: 0,
+    per_sv: 4145.0,
+    code_bytes: 23_932,
 };
 /// Cortex-M4F, i16 model.
 pub const M4F_I16: PathCost = PathCost {
     name: "Cortex-M4F i16",
-    fixed: 0,
-    per_sv: 0.0,
-    code_bytes: 0,
+    fixed: 1446,
+    per_sv: 35.4,
+    code_bytes: 20_848,
 };
 /// Cortex-M0, i16 model.
 pub const M0_I16: PathCost = PathCost {
     name: "Cortex-M0 i16",
-    fixed: 0,
-    per_sv: 0.0,
-    code_bytes: 0,
+    fixed: 5400,
+    per_sv: 58.5,
+    code_bytes: 23_932,
 };
 
 /// What a model costs on the chip.
@@ -440,7 +450,7 @@ pub fn footprint(
     flash_budget: Option<u64>,
 ) -> Footprint {
     let costs: &[PathCost] = match encoding {
-        Encoding::F32 => &[M4F_F32],
+        Encoding::F32 => &[M4F_F32, M0_F32],
         Encoding::I16 => &[M4F_I16, M0_I16],
     };
     Footprint {
@@ -604,6 +614,34 @@ mod tests {
         let q = quantize(&m, &[]).unwrap().to_bytes().unwrap();
         let e = quantize(&Model::from_bytes(&q).unwrap(), &[]).unwrap_err();
         assert!(matches!(e, QuantizeError::NotF32(Encoding::I16)), "{e}");
+    }
+
+    #[test]
+    fn footprints_bound_the_measured_worst_decisions() {
+        // (encoding, SVs, worst instructions measured, path index)
+        for (enc, n, worst, path) in [
+            (Encoding::F32, 444, 17_400, 0),
+            (Encoding::F32, 2325, 87_000, 0),
+            (Encoding::F32, 4000, 149_000, 0),
+            (Encoding::F32, 444, 1_840_125, 1),
+            (Encoding::I16, 444, 17_120, 0),
+            (Encoding::I16, 2325, 83_560, 0),
+            (Encoding::I16, 444, 31_312, 1),
+            (Encoding::I16, 2325, 141_250, 1),
+        ] {
+            let f = footprint(enc, n, 1000, Some(64 << 10));
+            let (_, instr, flash) = f.paths[path];
+            assert!(instr >= worst, "{enc} {n}: {instr} < {worst}");
+            assert!(
+                instr <= worst + worst / 50,
+                "{enc} {n}: {instr} far above {worst}"
+            );
+            assert!(flash > 1000);
+        }
+        let f = footprint(Encoding::I16, 2325, 23_436, Some(64 << 10));
+        assert!(f.render().contains("fits 65536"));
+        let f = footprint(Encoding::F32, 4476, 89_600, Some(64 << 10));
+        assert!(f.render().contains("does not fit"));
     }
 
     #[test]
