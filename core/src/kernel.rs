@@ -4,10 +4,19 @@
 //! `f(x) = Σ_i coef_i · exp(−γ‖x − sv_i‖²) + b`, with `coef_i = α_i y_i`.
 //!
 //! Support vectors and coefficients are little-endian f32 bytes borrowed from
-//! the model file (no alignment needed). The sum is taken in a fixed order —
-//! support vector `i` goes to lane `i mod LANES`, the lanes are combined by a
-//! fixed pairwise tree, then `b` is added — so the result is the same bits on
-//! a Cortex-M0 and on a laptop whose compiler vectorises the lanes.
+//! the model file. The sum is taken in a fixed order — support vector `i`
+//! goes to lane `i mod LANES`, each lane adds its terms in index order, the
+//! lanes are combined by a fixed pairwise tree, then `b` is added — and a
+//! term whose kernel value underflows to 0 is skipped, which is exact
+//! ([`add_term`]). So every evaluation gives the same bits:
+//!
+//! * [`decision`]: version-1 data (row-major support vectors, separate
+//!   coefficients, any alignment) — the reference;
+//! * [`decision_lane_major`]: format-2 data, rows `(sv, coef)` stored lane by
+//!   lane; in dimension 4 a Thumb-2 routine on the Cortex-M4F, one lane at a
+//!   time on the other Arm targets (a soft-float Cortex-M0 gains most from
+//!   skipping), all eight lanes at once on the hosts (vectorised);
+//! * [`decision_lane_major_bytes`]: the same data at any alignment.
 
 use core::fmt;
 
@@ -320,11 +329,52 @@ fn decision_4(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
     unsafe { svrl_decision_dim4(rows.as_ptr(), rows.len(), x, gamma, bias) }
 }
 
-/// The dimension-4 lane-major decision value, portable code.
-#[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+/// The dimension-4 lane-major decision value on other 32-bit Arm cores (the
+/// Cortex-M0: soft float, where skipping an underflowing term saves a whole
+/// software `exp`): one lane at a time.
+#[cfg(all(target_arch = "arm", not(target_abi = "eabihf")))]
 #[inline(always)]
 fn decision_4(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
     decision_4_portable(rows, gamma, bias, x)
+}
+
+/// The dimension-4 lane-major decision value on other targets (the hosts):
+/// all eight lanes at once, block by block (block `b` is row `b` of every
+/// lane), with the branch-free [`exp_neg`], so that the compiler can keep the
+/// lanes in vector registers. Each lane sees its terms in the same order,
+/// and a term whose kernel value underflows adds `coef · 0 = ±0`, which
+/// leaves the lane's bits unchanged (see [`add_term`]): the same bits as the
+/// skipping evaluation.
+#[cfg(not(target_arch = "arm"))]
+#[inline(always)]
+fn decision_4(rows: &[[f32; 5]], gamma: f32, bias: f32, x: &[f32; 4]) -> f32 {
+    const ZERO_ROW: [f32; 5] = [0.0; 5];
+    let (q, r) = (rows.len() / LANES, rows.len() % LANES);
+    let mut starts = [0usize; LANES];
+    let mut at = 0;
+    for (j, s) in starts.iter_mut().enumerate() {
+        *s = at;
+        at += q + usize::from(j < r);
+    }
+    let row = |i: usize| rows.get(i).unwrap_or(&ZERO_ROW);
+    let mut lanes = [0.0f32; LANES];
+    for b in 0..q {
+        let mut d2 = [0.0f32; LANES];
+        let mut c = [0.0f32; LANES];
+        for ((d, cc), &s) in d2.iter_mut().zip(c.iter_mut()).zip(&starts) {
+            let &[s0, s1, s2, s3, coef] = row(s + b);
+            *d = dist2_4(&[s0, s1, s2, s3], x);
+            *cc = coef;
+        }
+        for ((lane, d), cc) in lanes.iter_mut().zip(d2).zip(c) {
+            *lane += cc * exp_neg(-(gamma * d));
+        }
+    }
+    for (lane, &s) in lanes.iter_mut().zip(&starts).take(r) {
+        let &[s0, s1, s2, s3, coef] = row(s + q);
+        add_term(lane, coef, gamma, dist2_4(&[s0, s1, s2, s3], x));
+    }
+    combine(lanes, bias)
 }
 
 #[inline(always)]
@@ -715,6 +765,13 @@ mod tests {
                 let want = decision_every_term(&svb, &coefb, gamma, bias, x).to_bits();
                 assert_eq!(decision(&svb, &coefb, gamma, bias, x).to_bits(), want);
                 assert_eq!(decision_lane_major(&lm, n, gamma, bias, x).to_bits(), want);
+                if let Ok(x4) = <&[f32; 4]>::try_from(x) {
+                    // The lane-at-a-time code of the Arm targets, too.
+                    assert_eq!(
+                        decision_lane_major_portable(&lm, gamma, bias, x4).to_bits(),
+                        want
+                    );
+                }
                 assert_eq!(
                     decision_lane_major_bytes(&shifted[1..], n, gamma, bias, x).to_bits(),
                     want
