@@ -8,7 +8,7 @@
 //! goes to lane `i mod LANES`, each lane adds its terms in index order, the
 //! lanes are combined by a fixed pairwise tree, then `b` is added — and a
 //! term whose kernel value underflows to 0 is skipped, which is exact
-//! ([`add_term`]). So every evaluation gives the same bits:
+//! (the proof is at `add_term`). So every evaluation gives the same bits:
 //!
 //! * [`decision`]: version-1 data (row-major support vectors, separate
 //!   coefficients, any alignment) — the reference;
