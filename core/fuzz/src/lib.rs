@@ -111,7 +111,7 @@ pub fn seed_models() -> Vec<Vec<u8>> {
                 .map(|k| QuantizedActionSpec {
                     bias: (k as i64 - 1) * 1_000_000,
                     support_vectors: (0..n_sv * dim)
-                        .map(|i| ((i * 7919 + k * 104_729) % 60_000) as i16 - 30_000)
+                        .map(|i| (((i * 7919 + k * 104_729) % 60_000) as i32 - 30_000) as i16)
                         .collect(),
                     coefs: (0..n_sv)
                         .map(|i| ((i * 4001) % 60_000) as i16 - 30_000)
