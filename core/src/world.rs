@@ -325,6 +325,10 @@ pub struct NavWorld {
 }
 
 impl NavWorld {
+    /// Short names of the observation's components, in order (the column
+    /// names of transition logs and traces, and of the model file).
+    pub const OBSERVATION_NAMES: [&'static str; 4] = ["d1", "th1", "d2", "th2"];
+
     /// A world with the given constants, the robot at the first start
     /// position (call [`World::reset`] before an episode).
     pub fn new(config: NavConfig) -> Result<Self, ConfigError> {

@@ -71,23 +71,23 @@ fn fit_on_the_log_of_a_learning_run_gives_the_same_decision_functions() {
         Model::from_bytes(&a).unwrap(),
         Model::from_bytes(&b).unwrap(),
     );
-    // The recorded parameters are the run's, but for the trial count, which
-    // a log does not hold (`fit` records 0).
-    let (pa, pb) = (a.params(), b.params());
-    assert_eq!(pb.trials, 0);
-    assert_eq!(pa.trials, 20);
+    // The recorded parameters are the run's; the trial count and seed, which
+    // a log does not hold, are recorded as unknown by `fit`.
+    let (pa, pb) = (a.provenance(), b.provenance());
+    assert_eq!(pa.trials(), Some(20));
+    assert_eq!(pa.seed(), Some(1));
+    assert_eq!(pb.trials(), None);
+    assert_eq!(pb.seed(), None);
+    assert_eq!(pa.method(), pb.method());
     assert_eq!(
-        svrl_core::TrainParams {
-            trials: pa.trials,
-            ..*pb
-        },
-        *pa
+        pa.params().collect::<Vec<_>>(),
+        pb.params().collect::<Vec<_>>()
     );
+    assert_eq!(pa.transitions(), pb.transitions());
     assert_eq!(a.n_actions(), b.n_actions());
     for (x, y) in a.actions().iter().zip(b.actions()) {
         assert!(x.n_sv() > 0);
-        assert_eq!(x.sv_bytes(), y.sv_bytes());
-        assert_eq!(x.coef_bytes(), y.coef_bytes());
+        assert_eq!(x.data_bytes(), y.data_bytes());
         assert_eq!(x.bias().to_bits(), y.bias().to_bits());
         assert_eq!(x.gamma().to_bits(), y.gamma().to_bits());
     }

@@ -14,6 +14,7 @@
 //!   and the transition every learner learns from.
 //! * [`trial_record`]: the per-trial record every learner reports.
 //! * [`io`]: atomic file output.
+//! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
 //! modules: it parses and resolves flags into the validated configurations
@@ -24,6 +25,7 @@
 pub mod experiment;
 pub mod io;
 pub mod method;
+pub mod quantize;
 mod simd;
 pub mod svm;
 pub mod task;

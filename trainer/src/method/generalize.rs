@@ -11,7 +11,8 @@
 //! gets the constant decision ±1 (SPEC §3).
 
 use rayon::prelude::*;
-use svrl_core::model::{ActionSpec, ModelSpec, TrainParams};
+use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec, TrainParams};
+use svrl_core::world::{NavAction, NavWorld};
 
 use super::dataset::Dataset;
 use super::fit_log::FitProblem;
@@ -123,21 +124,28 @@ pub fn generalize(
 }
 
 /// The deployable model file's contents for trained `g_k`: each in f32,
-/// with the training parameters `params`.
+/// the navigation world, its observation and action names, and the paper
+/// mode's parameters (`trials` 0, as `fit` records it, means no trials were
+/// run: seed and trials are then unknown).
 pub fn model_spec(gens: &[SvmModel], params: TrainParams) -> ModelSpec {
-    ModelSpec {
-        dim: OBS_DIM,
-        params,
-        actions: gens
-            .iter()
-            .map(|g| ActionSpec {
-                gamma: g.gamma as f32,
-                bias: g.bias as f32,
-                support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
-                coefs: g.coef.iter().map(|&x| x as f32).collect(),
-            })
-            .collect(),
+    let actions = gens
+        .iter()
+        .map(|g| ActionSpec {
+            gamma: g.gamma as f32,
+            bias: g.bias as f32,
+            support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
+            coefs: g.coef.iter().map(|&x| x as f32).collect(),
+        })
+        .collect();
+    let mut provenance = ProvenanceSpec::paper(&params);
+    if params.trials == 0 {
+        provenance.seed = None;
+        provenance.trials = None;
     }
+    let mut spec = ModelSpec::new(OBS_DIM, actions).with_provenance(provenance);
+    spec.observation_names = NavWorld::OBSERVATION_NAMES.map(String::from).to_vec();
+    spec.action_names = NavAction::ALL.map(|a| a.name().to_string()).to_vec();
+    spec
 }
 
 #[cfg(test)]

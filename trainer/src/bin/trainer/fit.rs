@@ -8,9 +8,11 @@ use anyhow::bail;
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::task::N_ACTIONS;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
+use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
 /// `trainer fit`.
@@ -26,6 +28,10 @@ pub struct FitArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Write the model quantized (`i16`), and print its fidelity against the
+    /// f32 model.
+    #[arg(long, value_name = "FORMAT")]
+    pub quantize: Option<QuantizeFormat>,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`; the keys of a learning run's
     /// other parameters are accepted and not used); flags override it.
@@ -55,6 +61,8 @@ struct FitSummary {
     model_bytes: usize,
     /// Where the model was written.
     model: PathBuf,
+    /// With `--quantize`: the quantized model against the f32 one.
+    fidelity: Option<Fidelity>,
 }
 
 /// Runs `trainer fit`.
@@ -73,7 +81,9 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
             args.transitions.display()
         );
     };
-    write_atomic(&args.out, bytes)?;
+    let samples: Vec<_> = learner.data().transitions().iter().map(|t| t.s).collect();
+    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    write_atomic(&args.out, &bytes)?;
     let s = FitSummary {
         rows: rows.len(),
         transitions: learner.data().len(),
@@ -81,6 +91,7 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         support_vectors_per_action: learner.support_vectors(),
         model_bytes: bytes.len(),
         model: args.out.clone(),
+        fidelity,
     };
     if args.json {
         return terminal::print_json(&s);
@@ -94,5 +105,8 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         s.model.display(),
         s.model_bytes
     );
+    if let Some(f) = s.fidelity {
+        println!("{}", f.render());
+    }
     Ok(())
 }

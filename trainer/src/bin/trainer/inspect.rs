@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use crate::terminal;
 use anyhow::Context;
 use serde::Serialize;
-use svrl_core::model::{FORMAT_VERSION, HEADER_LEN, Model, crc32};
-use svrl_core::world::NavAction;
+use svrl_core::model::{HEADER_LEN, Model, Names, crc32};
+use svrl_trainer::quantize::{self, Footprint};
 
 /// `trainer inspect`.
 #[derive(Debug, Clone, clap::Args)]
@@ -17,6 +17,10 @@ pub struct InspectArgs {
     /// Print as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// A flash budget to check the model (and the firmware's code) against,
+    /// e.g. `64KiB`.
+    #[arg(long, value_name = "SIZE", value_parser = quantize::parse_size)]
+    pub flash: Option<u64>,
 }
 
 /// What `trainer inspect` reports.
@@ -38,8 +42,19 @@ struct InspectReport {
     gamma_per_action: Vec<f32>,
     /// Bytes per support vector in the file format.
     bytes_per_support_vector: usize,
-    /// Training parameters recorded in the file.
+    /// `"f32"` or `"i16"`.
+    encoding: &'static str,
+    /// The world the model was trained on.
+    world: String,
+    /// Observation names (empty if the file has none).
+    observation_names: Vec<String>,
+    /// Action names (empty if the file has none).
+    action_names: Vec<String>,
+    /// How the model was made: method, its parameters, and seed, trials and
+    /// transitions (`null` when unknown).
     params: serde_json::Value,
+    /// What the model costs on the chip.
+    footprint: Footprint,
 }
 
 /// An f32 as the shortest decimal that reads back to it (0.3, not 0.30000001192092896).
@@ -58,22 +73,36 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
     let model =
         Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
-    let p = model.params();
+    let p = model.provenance();
+    let mut params = serde_json::Map::new();
+    params.insert("method".into(), p.method().into());
+    for (name, value) in p.params() {
+        params.insert(name.into(), short(value));
+    }
+    params.insert("seed".into(), p.seed().into());
+    params.insert("trials".into(), p.trials().into());
+    params.insert("transitions".into(), p.transitions().into());
+    let names = |n: Names<'_>| n.iter().map(String::from).collect();
     let report = InspectReport {
         bytes: bytes.len(),
-        format_version: FORMAT_VERSION,
+        format_version: model.version(),
         crc32: format!("{:#010x} (ok)", crc32(&bytes[HEADER_LEN..])),
         dim: model.dim(),
         support_vectors_per_action: model.actions().iter().map(|a| a.n_sv()).collect(),
         bias_per_action: model.actions().iter().map(|a| a.bias()).collect(),
         gamma_per_action: model.actions().iter().map(|a| a.gamma()).collect(),
-        bytes_per_support_vector: size_of::<f32>() * (model.dim() + 1),
-        params: serde_json::json!({
-            "sigma_value": short(p.sigma_value), "sigma_gen": short(p.sigma_gen),
-            "c": short(p.c), "epsilon": short(p.epsilon), "d_th": short(p.d_th),
-            "l": p.l, "m": p.m,
-            "seed": p.seed, "trials": p.trials, "transitions": p.transitions,
-        }),
+        bytes_per_support_vector: model.bytes_per_support_vector(),
+        encoding: model.encoding().name(),
+        world: model.world().to_string(),
+        observation_names: names(model.observation_names()),
+        action_names: names(model.action_names()),
+        params: serde_json::Value::Object(params),
+        footprint: quantize::footprint(
+            model.encoding(),
+            model.total_support_vectors(),
+            bytes.len(),
+            args.flash,
+        ),
     };
     if args.json {
         terminal::print_json(&report)
@@ -86,14 +115,24 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
 impl InspectReport {
     /// The human-readable report.
     fn render(&self) -> String {
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "(none)".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
         let mut s = format!(
-            "svrl model, format version {}, {} bytes, CRC-32 {}\n\
-             observation dimension {}, {} actions, {} bytes per support vector\n\
+            "svrl model, format version {}, {} encoding, {} bytes, CRC-32 {}\n\
+             world {}, observation dimension {} ({}), {} actions, {} bytes per support vector\n\
              parameters: {}\n",
             self.format_version,
+            self.encoding,
             self.bytes,
             self.crc32,
+            self.world,
             self.dim,
+            list(&self.observation_names),
             self.support_vectors_per_action.len(),
             self.bytes_per_support_vector,
             self.params
@@ -105,12 +144,13 @@ impl InspectReport {
             .zip(&self.gamma_per_action)
             .enumerate()
         {
-            let name = NavAction::from_index(k).map_or("action", NavAction::name);
+            let name = self.action_names.get(k).map_or("unnamed", String::as_str);
             s += &format!("  action {k} ({name}): {n} support vectors, bias {b}, gamma {g}\n");
         }
         s += &format!(
-            "  total: {} support vectors",
-            self.support_vectors_per_action.iter().sum::<usize>()
+            "  total: {} support vectors\n{}",
+            self.support_vectors_per_action.iter().sum::<usize>(),
+            self.footprint.render()
         );
         s
     }

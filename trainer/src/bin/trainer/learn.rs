@@ -9,9 +9,11 @@ use serde::Serialize;
 use svrl_core::world::NavAction;
 use svrl_trainer::io::{write_atomic, write_atomic_with};
 use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
+use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
 /// `trainer learn`.
@@ -33,6 +35,10 @@ pub struct LearnArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Write the model quantized (`i16`), and print its fidelity against the
+    /// f32 model.
+    #[arg(long, value_name = "FORMAT")]
+    pub quantize: Option<QuantizeFormat>,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
@@ -70,6 +76,8 @@ struct LearnSummary {
     model: PathBuf,
     /// Wall time of the whole run in seconds.
     wall_time_s: f64,
+    /// With `--quantize`: the quantized model against the f32 one.
+    fidelity: Option<Fidelity>,
 }
 
 /// Runs `trainer learn`.
@@ -106,8 +114,16 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             args.out.display()
         );
     };
-    write_atomic(&args.out, bytes)?;
-    let summary = summarize(
+    let samples: Vec<_> = out
+        .learner
+        .data()
+        .transitions()
+        .iter()
+        .map(|t| t.s)
+        .collect();
+    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    write_atomic(&args.out, &bytes)?;
+    let mut summary = summarize(
         &out.records,
         params.seed,
         out.learner.support_vectors(),
@@ -116,6 +132,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         &args.out,
         wall,
     );
+    summary.fidelity = fidelity;
     if args.json {
         terminal::print_json(&summary)
     } else {
@@ -151,6 +168,7 @@ fn summarize(
         model_bytes,
         model: model.to_path_buf(),
         wall_time_s: wall,
+        fidelity: None,
     }
 }
 
@@ -160,13 +178,16 @@ impl LearnSummary {
         let first = self
             .first_success_trial
             .map_or("never".to_string(), |t| t.to_string());
+        let fidelity = self
+            .fidelity
+            .map_or(String::new(), |f| format!("\n{}", f.render()));
         format!(
             "trials {} (seed {}), first success at trial {first}, {} successes\n\
              mean steps over the last 50 trials: {:.1}\n\
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
-             wall time: {:.1} s",
+             wall time: {:.1} s{fidelity}",
             self.trials,
             self.seed,
             self.successes,

@@ -14,6 +14,7 @@ mod flags;
 mod inspect;
 mod learn;
 mod plot_policy;
+mod quantize;
 mod svm_tools;
 mod terminal;
 
@@ -38,6 +39,8 @@ enum Command {
     Fit(fit::FitArgs),
     /// Check a model file and show what is in it.
     Inspect(inspect::InspectArgs),
+    /// Quantize an f32 model to int16 and measure its fidelity.
+    Quantize(quantize::QuantizeArgs),
     /// Reproduce the paper's learning-curve experiment (Fig. 5), with baselines.
     Experiment(experiment::ExperimentArgs),
     /// Draw where each action's g_k > 0 over the arena (the paper's Fig. 7).
@@ -53,6 +56,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(args) => learn::run(&args),
         Command::Fit(args) => fit::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Quantize(args) => quantize::run(&args),
         Command::Experiment(args) => experiment::run(&args),
         Command::PlotPolicy(args) => plot_policy::run(&args),
         Command::SvmTrain(args) => svm_tools::train_cmd(&args),

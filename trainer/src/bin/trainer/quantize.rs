@@ -1,0 +1,95 @@
+//! `trainer quantize`, and the `--quantize` flag of `learn` and `fit`: an
+//! f32 model turned into its int16 encoding, with the fidelity of the
+//! result against the f32 model measured on fresh starts.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use svrl_core::{Model, NavConfig};
+use svrl_trainer::io::write_atomic;
+use svrl_trainer::quantize::{self, Fidelity};
+use svrl_trainer::task::Obs;
+
+use crate::terminal;
+
+/// Encodings `--quantize` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum QuantizeFormat {
+    /// int16 support vectors and coefficients, the float-free kernel.
+    I16,
+}
+
+/// Fresh starts of the deployment comparison (SPEC §6).
+const FIDELITY_EPISODES: u32 = 1000;
+/// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
+const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
+/// Greedy episodes whose observations refit the biases in `trainer quantize`.
+const SAMPLE_EPISODES: u32 = 100;
+/// Offset of their seed from the model's seed (apart from the comparison's).
+const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
+
+/// The model to write: `f32_bytes` as learned, or quantized (with its
+/// fidelity against the f32 model on fresh starts seeded `1_000_000 +
+/// seed`; `samples` for the bias refit).
+pub fn finish_model(
+    f32_bytes: &[u8],
+    format: Option<QuantizeFormat>,
+    samples: &[Obs],
+    seed: u64,
+) -> anyhow::Result<(Vec<u8>, Option<Fidelity>)> {
+    let Some(QuantizeFormat::I16) = format else {
+        return Ok((f32_bytes.to_vec(), None));
+    };
+    let model = Model::from_bytes(f32_bytes)?;
+    let q = quantize::quantize(&model, samples)?.to_bytes()?;
+    let f = quantize::fidelity(
+        f32_bytes,
+        &q,
+        NavConfig::default(),
+        FIDELITY_EPISODES,
+        FIDELITY_SEED_OFFSET.wrapping_add(seed),
+    )?;
+    Ok((q, Some(f)))
+}
+
+/// `trainer quantize`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct QuantizeArgs {
+    /// The f32 model file.
+    pub model: PathBuf,
+    /// Where to write the quantized model (atomically).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Print the fidelity as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `trainer quantize`: quantizes (the bias refit on the observations
+/// of 100 greedy episodes of the f32 model, seeded `2_000_000 + seed`),
+/// writes the model and measures its fidelity on 1000 other fresh starts
+/// (seeded `1_000_000 + seed`, SPEC §6), `seed` the model's learning seed
+/// (0 if unknown).
+pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
+    let path = &args.model;
+    let bytes =
+        std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
+    let model =
+        Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
+    let seed = model.provenance().seed().unwrap_or(0);
+    let samples = quantize::episode_observations(
+        &model,
+        NavConfig::default(),
+        SAMPLE_EPISODES,
+        SAMPLE_SEED_OFFSET.wrapping_add(seed),
+    )?;
+    let (q, fidelity) = finish_model(&bytes, Some(QuantizeFormat::I16), &samples, seed)?;
+    let fidelity = fidelity.context("no fidelity measured")?;
+    write_atomic(&args.out, &q)?;
+    if args.json {
+        terminal::print_json(&fidelity)
+    } else {
+        println!("wrote {}\n{}", args.out.display(), fidelity.render());
+        Ok(())
+    }
+}
