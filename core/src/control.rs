@@ -129,6 +129,30 @@ pub struct EpisodeSummary {
 }
 
 /// A fixed-step controller over world `W`.
+///
+/// [`ControlLoop::tick`] is one control period (what a timer interrupt would
+/// run): observe, decide, act.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use svrl_core::control::{ControlLoop, NoClock};
+/// use svrl_core::{Model, NavConfig, NavWorld, Policy, SvrlRng};
+///
+/// static MODEL: &[u8] =
+///     include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/nav-model.bin"));
+/// let model = Model::from_bytes(MODEL)?;
+/// let mut world = NavWorld::new(NavConfig::default())?;
+/// let mut rng = SvrlRng::seed_from_u64(1);
+/// let policy = Policy::paper(0.3)?;
+///
+/// let mut lp = ControlLoop::start(&mut world, &mut rng, 3000);
+/// while let Some(rec) = lp.tick(Some(&model), policy, &mut rng, &mut NoClock)? {
+///     assert!(rec.decision.action < 4);
+/// }
+/// let summary = lp.summary();
+/// assert!(summary.success || summary.steps == 3000);
+/// # Ok::<(), Box<dyn core::error::Error>>(())
+/// ```
 #[derive(Debug)]
 pub struct ControlLoop<'w, W: World> {
     world: &'w mut W,
@@ -217,6 +241,30 @@ impl<'w, W: World> ControlLoop<'w, W> {
 }
 
 /// Runs one episode to its end, calling `on_step` after every tick.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use svrl_core::control::{self, NoClock};
+/// use svrl_core::{Model, NavConfig, NavWorld, Policy, SvrlRng};
+///
+/// static MODEL: &[u8] =
+///     include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/nav-model.bin"));
+/// let model = Model::from_bytes(MODEL)?;
+/// let mut world = NavWorld::new(NavConfig::default())?;
+/// let mut rng = SvrlRng::seed_from_u64(1);
+/// let mut actions = 0;
+/// let summary = control::run_episode(
+///     &mut world,
+///     Some(&model),
+///     Policy::paper(0.3)?,
+///     &mut rng,
+///     &mut NoClock,
+///     3000,
+///     |_rec, _world| actions += 1,
+/// )?;
+/// assert_eq!(summary.steps, actions);
+/// # Ok::<(), Box<dyn core::error::Error>>(())
+/// ```
 pub fn run_episode<W, R, C, F>(
     world: &mut W,
     model: Option<&Model<'_>>,
@@ -280,6 +328,40 @@ impl ReplayReport {
 /// each start state from it, the policy its random choices), hashing every
 /// action. This is the replay protocol shared by firmware and `firmware-sim`:
 /// the same model, seed and episode count give the same report everywhere.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use svrl_core::control::{self, NoClock};
+/// use svrl_core::{Model, NavConfig, NavWorld, Policy, SvrlRng};
+///
+/// static MODEL: &[u8] =
+///     include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/nav-model.bin"));
+/// let model = Model::from_bytes(MODEL)?;
+/// let run = || {
+///     let mut world = NavWorld::new(NavConfig::default())?;
+///     let mut rng = SvrlRng::seed_from_u64(1);
+///     let policy = Policy::paper(0.3)?;
+///     let (episodes, cap) = (3, 3000);
+///     let report = control::replay(
+///         &mut world,
+///         Some(&model),
+///         policy,
+///         &mut rng,
+///         &mut NoClock,
+///         episodes,
+///         cap,
+///         |_episode, _rec, _world| {},
+///     )?;
+///     Ok::<_, Box<dyn core::error::Error>>(report)
+/// };
+/// let report = run()?;
+/// assert_eq!(report.episodes, 3);
+/// // What `firmware-sim replay --model nav-model.bin --policy paper --episodes 3`
+/// // prints as `action_hash`, and a chip running the same replay prints too.
+/// assert_eq!(report, run()?);
+/// println!("action_hash={:016x}", report.action_hash);
+/// # Ok::<(), Box<dyn core::error::Error>>(())
+/// ```
 #[allow(clippy::too_many_arguments)]
 pub fn replay<W, R, C, F>(
     world: &mut W,

@@ -57,3 +57,8 @@ pub use model::{Model, ModelError, TrainParams};
 pub use policy::{Decision, Policy, PolicyError};
 pub use rng::SvrlRng;
 pub use world::{NavConfig, NavWorld, StepOutcome, World};
+
+/// The crate README's code blocks, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -389,8 +389,23 @@ impl<'a> Model<'a> {
     /// Loads a model from its file bytes without copying or allocating.
     ///
     /// ```
-    /// # use svrl_core::{Model, ModelError};
+    /// use svrl_core::{Model, ModelError};
+    ///
+    /// // In firmware, the file sits in flash: `include_bytes!` of a model
+    /// // written by `trainer learn` (here the crate's example model).
+    /// static MODEL: &[u8] =
+    ///     include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/nav-model.bin"));
+    /// let model = Model::from_bytes(MODEL)?;
+    /// assert_eq!((model.dim(), model.n_actions()), (4, 4));
+    /// let g = model.decisions(&[1.2, 0.3, 0.7, -1.1])?;
+    /// assert_eq!(g.as_slice().len(), 4);
+    ///
+    /// // Every check happens here, once: a damaged file is an error, never a panic.
     /// assert_eq!(Model::from_bytes(b"SVRL"), Err(ModelError::TooShort { len: 4 }));
+    /// let mut corrupt = MODEL.to_vec();
+    /// corrupt[100] ^= 1;
+    /// assert!(matches!(Model::from_bytes(&corrupt), Err(ModelError::CrcMismatch { .. })));
+    /// # Ok::<(), Box<dyn core::error::Error>>(())
     /// ```
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, ModelError> {
         let (header, payload) = bytes

@@ -82,6 +82,34 @@ pub struct Decision {
 /// is used (they must agree; the control loop checks). The observation is
 /// validated even when the choice ends up random, so a broken sensor never
 /// yields an action silently.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use svrl_core::policy::{self, Policy};
+/// use svrl_core::{Model, ObservationError, SvrlRng};
+///
+/// static MODEL: &[u8] =
+///     include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/nav-model.bin"));
+/// let model = Model::from_bytes(MODEL)?;
+/// let x = [1.2_f32, 0.3, 0.7, -1.1]; // (d1, θ1, d2, θ2) from the sensors
+/// let mut rng = SvrlRng::seed_from_u64(1);
+///
+/// // Greedy: the largest g_k, no random draw.
+/// let d = policy::select(Policy::Greedy, Some(&model), 4, &x, &mut rng)?;
+/// assert_eq!(d.action, policy::argmax(d.values.as_slice()));
+///
+/// // The paper's rule: ε-random, else uniform among the actions with g_k > 0.
+/// let d = policy::select(Policy::paper(0.3)?, Some(&model), 4, &x, &mut rng)?;
+/// assert!(d.random || d.values.as_slice()[d.action] > 0.0);
+///
+/// // A broken sensor gives an error, not an action.
+/// let bad = [f32::NAN, 0.3, 0.7, -1.1];
+/// assert_eq!(
+///     policy::select(Policy::Greedy, Some(&model), 4, &bad, &mut rng),
+///     Err(ObservationError::NotFinite { index: 0 })
+/// );
+/// # Ok::<(), Box<dyn core::error::Error>>(())
+/// ```
 pub fn select<R: Rng + ?Sized>(
     policy: Policy,
     model: Option<&Model<'_>>,
