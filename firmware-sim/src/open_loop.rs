@@ -23,6 +23,7 @@ use std::path::Path;
 use anyhow::Context;
 use rand::SeedableRng;
 use serde::Serialize;
+use svrl_core::control::ActionHash;
 use svrl_core::kernel::ObservationError;
 use svrl_core::policy;
 use svrl_core::world::World;
@@ -134,12 +135,23 @@ struct JsonOut<'a> {
     policy: &'static str,
     epsilon: Option<f32>,
     seed: u64,
+    action_hash: String,
     rows: &'a [RowDecision],
 }
 
+/// FNV-1a 64 over the rows' actions in file order ([`ActionHash`], 16 hex
+/// digits): what a chip deciding on the same observations prints.
+pub fn action_hash(rows: &[RowDecision]) -> String {
+    let mut h = ActionHash::new();
+    for r in rows {
+        h.push(r.action);
+    }
+    format!("{:016x}", h.value())
+}
+
 /// Writes the JSON form: one object with `model`, `policy`, `epsilon`,
-/// `seed` and `rows` (each with `row`, `line`, `observation`, `values`,
-/// `action`, `random`).
+/// `seed`, `action_hash` (see [`action_hash`]) and `rows` (each with `row`,
+/// `line`, `observation`, `values`, `action`, `random`).
 pub fn write_json<W: Write>(
     w: &mut W,
     model_path: &Path,
@@ -154,6 +166,7 @@ pub fn write_json<W: Write>(
             Policy::Greedy => None,
         },
         seed: opts.seed,
+        action_hash: action_hash(rows),
         rows,
     };
     serde_json::to_writer(&mut *w, &out)?;

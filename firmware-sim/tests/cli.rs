@@ -526,6 +526,11 @@ fn open_loop_prints_decisions_per_row() {
     assert_eq!(rows[2]["row"], 3);
     assert_eq!(rows[2]["line"], 5);
     assert_eq!(rows[0]["values"].as_array().unwrap().len(), 4);
+    let mut hash = svrl_core::control::ActionHash::new();
+    for r in rows {
+        hash.push(r["action"].as_u64().unwrap() as usize);
+    }
+    assert_eq!(v["action_hash"], format!("{:016x}", hash.value()));
     // Paper: reproducible for a seed.
     let paper = |seed: &str| {
         ok(&run(&[

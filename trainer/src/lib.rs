@@ -18,6 +18,7 @@ pub mod commands;
 pub mod data;
 pub mod evaluate;
 pub mod experiment;
+pub mod export;
 pub mod generalize;
 pub mod io;
 pub mod kernels;

@@ -27,6 +27,8 @@ enum Command {
     Fit(FitArgs),
     /// Check a model file and show what is in it.
     Inspect(InspectArgs),
+    /// Write a model as C source: the file as a byte array, or CMSIS-DSP SVMs.
+    Export(svrl_trainer::export::ExportArgs),
     /// Reproduce the paper's learning-curve experiment (Fig. 5), with baselines.
     Experiment(ExperimentArgs),
     /// Draw where each action's g_k > 0 over the arena (the paper's Fig. 7).
@@ -76,6 +78,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 print_json(&r)?;
             } else {
                 println!("{}", r.render());
+            }
+        }
+        Command::Export(args) => {
+            for f in svrl_trainer::export::run(&args)? {
+                println!("wrote {}", f.display());
             }
         }
         Command::Experiment(args) => {
