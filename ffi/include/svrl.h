@@ -31,7 +31,8 @@
  *    handlers may call svrl_decide on it at once, as long as nobody reloads it
  *    meanwhile. An svrl_rng is advanced by the paper's rule: one per thread,
  *    or serialise its use.
- *  - Stack: svrl_decide uses a few hundred bytes (no recursion).
+ *  - Stack: no recursion; budget 2.5 KiB on a Cortex-M (the Cortex-M4F test
+ *    image in ffi/cortex-m4 peaks at 2.1 KiB, its own frames included).
  *  - Outputs do not overlap inputs or each other.
  */
 

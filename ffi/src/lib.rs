@@ -215,12 +215,6 @@ const _: () = assert!(align_of::<Loaded>() <= align_of::<SvrlModel>());
 const _: () = assert!(size_of::<Seeded>() <= size_of::<SvrlRng>());
 const _: () = assert!(align_of::<Seeded>() <= align_of::<SvrlRng>());
 
-/// Bytes of [`SvrlModel`] the library uses on this target (the rest is
-/// headroom for later versions).
-pub const fn model_storage_used() -> usize {
-    size_of::<Loaded>()
-}
-
 fn aligned<T>(p: *const T, align: usize) -> bool {
     (p as usize).is_multiple_of(align)
 }
@@ -709,8 +703,14 @@ mod tests {
     }
 
     #[test]
-    fn storage_fits_with_headroom() {
-        assert!(model_storage_used() <= size_of::<SvrlModel>());
+    fn storage_sizes_are_the_documented_ones() {
+        // The header's figures: SVRL_MODEL_WORDS words of size_t (512 bytes
+        // on 32-bit targets, 1024 on 64-bit ones), 24 bytes of generator.
+        assert_eq!(
+            size_of::<SvrlModel>(),
+            SVRL_MODEL_WORDS * size_of::<usize>()
+        );
         assert_eq!(size_of::<SvrlRng>(), 24);
+        assert_eq!(align_of::<SvrlRng>(), align_of::<u64>());
     }
 }
