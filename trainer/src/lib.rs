@@ -14,6 +14,7 @@
 //!   and the transition every learner learns from.
 //! * [`trial_record`]: the per-trial record every learner reports.
 //! * [`io`]: atomic file output.
+//! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
@@ -23,6 +24,7 @@
 #![warn(missing_docs)]
 
 pub mod experiment;
+pub mod export;
 pub mod io;
 pub mod method;
 pub mod quantize;

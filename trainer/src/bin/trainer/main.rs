@@ -9,6 +9,7 @@
 //! Nothing here is part of the library.
 
 mod experiment;
+mod export;
 mod fit;
 mod flags;
 mod inspect;
@@ -39,6 +40,8 @@ enum Command {
     Fit(fit::FitArgs),
     /// Check a model file and show what is in it.
     Inspect(inspect::InspectArgs),
+    /// Write a model as C source: the file as a byte array, or CMSIS-DSP SVMs.
+    Export(export::ExportArgs),
     /// Quantize an f32 model to int16 and measure its fidelity.
     Quantize(quantize::QuantizeArgs),
     /// Reproduce the paper's learning-curve experiment (Fig. 5), with baselines.
@@ -56,6 +59,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(args) => learn::run(&args),
         Command::Fit(args) => fit::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Export(args) => export::run(&args),
         Command::Quantize(args) => quantize::run(&args),
         Command::Experiment(args) => experiment::run(&args),
         Command::PlotPolicy(args) => plot_policy::run(&args),
