@@ -42,6 +42,9 @@ pub enum ControlError {
     Observation(ObservationError),
     /// The world rejected the action.
     World(WorldError),
+    /// The model was trained on another world (its recorded world name is
+    /// not this world's).
+    WrongWorld,
     /// The model's dimension or action count does not match the world's.
     ModelMismatch {
         /// Model observation dimension.
@@ -60,6 +63,7 @@ impl fmt::Display for ControlError {
         match self {
             Self::Observation(e) => e.fmt(f),
             Self::World(e) => e.fmt(f),
+            Self::WrongWorld => f.write_str("the model was trained on another world"),
             Self::ModelMismatch {
                 model_dim,
                 world_dim,
@@ -87,14 +91,18 @@ impl From<WorldError> for ControlError {
     }
 }
 
-/// Checks that `model` fits world `W`.
-pub fn check_model<W: World>(model: &Model<'_>) -> Result<(), ControlError> {
-    if model.dim() != W::OBS_DIM || model.n_actions() != W::N_ACTIONS {
+/// Checks that `model` fits `world`: trained on a world of the same name,
+/// with the same observation dimension and action count.
+pub fn check_model<W: World>(world: &W, model: &Model<'_>) -> Result<(), ControlError> {
+    if model.world() != world.name() {
+        return Err(ControlError::WrongWorld);
+    }
+    if model.dim() != world.obs_dim() || model.n_actions() != world.n_actions() {
         return Err(ControlError::ModelMismatch {
             model_dim: model.dim(),
-            world_dim: W::OBS_DIM,
+            world_dim: world.obs_dim(),
             model_actions: model.n_actions(),
-            world_actions: W::N_ACTIONS,
+            world_actions: world.n_actions(),
         });
     }
     Ok(())
@@ -145,7 +153,7 @@ pub struct EpisodeSummary {
 /// let mut rng = SvrlRng::seed_from_u64(1);
 /// let policy = Policy::paper(0.3)?;
 ///
-/// let mut lp = ControlLoop::start(&mut world, &mut rng, 3000);
+/// let mut lp = ControlLoop::start(&mut world, &mut rng, 3000)?;
 /// while let Some(rec) = lp.tick(Some(&model), policy, &mut rng, &mut NoClock)? {
 ///     assert!(rec.decision.action < 4);
 /// }
@@ -165,9 +173,13 @@ pub struct ControlLoop<'w, W: World> {
 impl<'w, W: World> ControlLoop<'w, W> {
     /// Starts an episode: resets the world (drawing a start state from `rng`).
     /// The episode ends at the goal or after `cap` steps.
-    pub fn start<R: Rng + ?Sized>(world: &'w mut W, rng: &mut R, cap: u32) -> Self {
-        let obs = world.reset(rng);
-        Self {
+    pub fn start<R: Rng + ?Sized>(
+        world: &'w mut W,
+        rng: &mut R,
+        cap: u32,
+    ) -> Result<Self, ControlError> {
+        let obs = world.reset(rng)?;
+        Ok(Self {
             world,
             obs,
             cap,
@@ -178,7 +190,7 @@ impl<'w, W: World> ControlLoop<'w, W> {
                 collisions: 0,
             },
             done: cap == 0,
-        }
+        })
     }
 
     /// The current observation.
@@ -213,11 +225,11 @@ impl<'w, W: World> ControlLoop<'w, W> {
             return Ok(None);
         }
         if let Some(m) = model {
-            check_model::<W>(m)?;
+            check_model(&*self.world, m)?;
         }
         let s = self.obs;
         let t0 = clock.now();
-        let decision = policy::select(policy, model, W::N_ACTIONS, s.as_ref(), rng)?;
+        let decision = policy::select(policy, model, self.world.n_actions(), s.as_ref(), rng)?;
         let decision_ticks = clock.now().wrapping_sub(t0);
         let outcome = self.world.step(decision.action, rng)?;
         self.obs = outcome.observation;
@@ -280,7 +292,7 @@ where
     C: Clock + ?Sized,
     F: FnMut(&StepRecord<W::Obs>, &W),
 {
-    let mut lp = ControlLoop::start(world, rng, cap);
+    let mut lp = ControlLoop::start(world, rng, cap)?;
     while let Some(rec) = lp.tick(model, policy, rng, clock)? {
         on_step(&rec, lp.world());
     }

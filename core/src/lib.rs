@@ -7,6 +7,8 @@
 //!
 //! * [`world`] — the paper's point-robot navigation task (f32, `libm`) behind
 //!   the small [`world::World`] trait.
+//! * [`mountain_car`] — Mountain Car (Moore 1990), the field's standard
+//!   sparse-reward goal-reaching task.
 //! * [`model`] — the versioned, CRC-checked model file (format 2: world,
 //!   names, provenance, f32 or int16 data; format 1 still read), loaded
 //!   **zero-copy** from a byte slice (flash) by [`model::Model::from_bytes`];
@@ -45,6 +47,7 @@ pub mod control;
 pub mod fixed;
 pub mod kernel;
 pub mod model;
+pub mod mountain_car;
 pub mod policy;
 pub mod rng;
 pub mod world;
@@ -57,9 +60,10 @@ pub const MAX_DIM: usize = 16;
 pub use control::{ActionHash, ControlError, EpisodeSummary, ReplayReport, ReportLine, StepRecord};
 pub use kernel::ObservationError;
 pub use model::{Model, ModelError, TrainParams};
+pub use mountain_car::MountainCar;
 pub use policy::{Decision, Policy, PolicyError};
 pub use rng::SvrlRng;
-pub use world::{NavConfig, NavWorld, StepOutcome, World};
+pub use world::{Bounds, NavConfig, NavWorld, Observation, StepOutcome, World};
 
 /// The crate README's code blocks, compiled and run as doc tests.
 #[cfg(doctest)]

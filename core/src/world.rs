@@ -12,20 +12,43 @@ use core::fmt;
 
 use rand::Rng;
 
+use crate::MAX_DIM;
 use crate::rng::{uniform_f32, unit_f32};
 
 /// A task the control loop can drive.
+///
+/// The observation dimension and the action count are properties of the
+/// value, not of the type, so that a world whose shape is only known at run
+/// time (an external simulator on the host) is a `World` too.
 pub trait World {
-    /// What the agent observes: a fixed-size float vector.
+    /// What the agent observes: a fixed-size float vector of
+    /// [`World::obs_dim`] components.
     type Obs: AsRef<[f32]> + Copy + fmt::Debug + PartialEq;
 
-    /// Dimension of [`World::Obs`].
-    const OBS_DIM: usize;
-    /// Number of discrete actions; actions are `0..N_ACTIONS`.
-    const N_ACTIONS: usize;
+    /// The world's name, as recorded in a model file (e.g. `"navigation"`).
+    fn name(&self) -> &str;
+
+    /// Dimension of [`World::Obs`] (at most [`crate::MAX_DIM`]).
+    fn obs_dim(&self) -> usize;
+
+    /// Number of discrete actions; actions are `0..n_actions()`.
+    fn n_actions(&self) -> usize;
+
+    /// Short name of observation component `i` (`None` past the dimension).
+    fn observation_name(&self, i: usize) -> Option<&str>;
+
+    /// Short name of action `k` (`None` past the action count).
+    fn action_name(&self, k: usize) -> Option<&str>;
+
+    /// The range component `i` of an observation lies in, if the world
+    /// declares one (baselines lay their grids over it).
+    fn observation_bounds(&self, i: usize) -> Option<Bounds>;
+
+    /// Steps after which a trial that has not reached the goal ends.
+    fn trial_cap(&self) -> u32;
 
     /// Puts the agent at a fresh start state and returns what it observes.
-    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Self::Obs;
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Self::Obs, WorldError>;
 
     /// The current observation.
     fn observe(&self) -> Self::Obs;
@@ -40,6 +63,94 @@ pub trait World {
 
     /// Whether an observation is a goal state (a function of the observation).
     fn is_goal(&self, obs: &Self::Obs) -> bool;
+}
+
+/// The range of one observation component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// Lower end.
+    pub low: f32,
+    /// Upper end.
+    pub high: f32,
+    /// The component is an angle, periodic with period `high − low`.
+    pub periodic: bool,
+}
+
+/// An observation of run-time dimension: up to [`MAX_DIM`] components
+/// stored inline (`Copy`, no allocation). Components past the dimension
+/// are zero and take no part in comparisons. [`Default`] is the empty one.
+#[derive(Clone, Copy, Default)]
+pub struct Observation {
+    values: [f32; MAX_DIM],
+    len: u8,
+}
+
+impl Observation {
+    /// The observation with these components, or `None` if there are more
+    /// than [`MAX_DIM`].
+    pub fn from_slice(values: &[f32]) -> Option<Self> {
+        let mut o = Self {
+            values: [0.0; MAX_DIM],
+            len: u8::try_from(values.len()).ok()?,
+        };
+        o.values.get_mut(..values.len())?.copy_from_slice(values);
+        Some(o)
+    }
+
+    /// The components.
+    pub fn as_slice(&self) -> &[f32] {
+        self.values.get(..usize::from(self.len)).unwrap_or(&[])
+    }
+
+    /// The components, mutably.
+    pub fn as_mut_slice(&mut self) -> &mut [f32] {
+        self.values
+            .get_mut(..usize::from(self.len))
+            .unwrap_or(&mut [])
+    }
+}
+
+impl<const N: usize> From<[f32; N]> for Observation {
+    /// The array's components (an array longer than [`MAX_DIM`] is cut to
+    /// its first [`MAX_DIM`]).
+    fn from(a: [f32; N]) -> Self {
+        let n = N.min(MAX_DIM);
+        Self::from_slice(a.get(..n).unwrap_or(&[])).unwrap_or(Self {
+            values: [0.0; MAX_DIM],
+            len: 0,
+        })
+    }
+}
+
+impl AsRef<[f32]> for Observation {
+    fn as_ref(&self) -> &[f32] {
+        self.as_slice()
+    }
+}
+
+impl core::ops::Deref for Observation {
+    type Target = [f32];
+    fn deref(&self) -> &[f32] {
+        self.as_slice()
+    }
+}
+
+impl core::ops::DerefMut for Observation {
+    fn deref_mut(&mut self) -> &mut [f32] {
+        self.as_mut_slice()
+    }
+}
+
+impl PartialEq for Observation {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl fmt::Debug for Observation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.as_slice().fmt(f)
+    }
 }
 
 /// The result of one [`World::step`].
@@ -66,6 +177,9 @@ pub enum WorldError {
         /// The number of actions of the task.
         n_actions: usize,
     },
+    /// A world outside this program (an external simulator) failed; the
+    /// host that drives it keeps the details beside this error.
+    External,
 }
 
 impl fmt::Display for WorldError {
@@ -75,6 +189,7 @@ impl fmt::Display for WorldError {
                 f,
                 "action {action} is not valid: the task has actions 0..{n_actions}"
             ),
+            Self::External => f.write_str("the external world failed"),
         }
     }
 }
@@ -420,14 +535,65 @@ fn polar(pose: Pose, target: [f32; 2]) -> (f32, f32) {
     (d, wrap_angle(bearing - pose.heading))
 }
 
+impl NavWorld {
+    /// The world's name in model files.
+    pub const NAME: &'static str = crate::model::NAVIGATION;
+    /// Observation dimension.
+    pub const OBS_DIM: usize = 4;
+    /// Number of actions.
+    pub const N_ACTIONS: usize = 4;
+}
+
 impl World for NavWorld {
     type Obs = [f32; 4];
-    const OBS_DIM: usize = 4;
-    const N_ACTIONS: usize = 4;
 
-    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> [f32; 4] {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn obs_dim(&self) -> usize {
+        Self::OBS_DIM
+    }
+
+    fn n_actions(&self) -> usize {
+        Self::N_ACTIONS
+    }
+
+    fn observation_name(&self, i: usize) -> Option<&str> {
+        Self::OBSERVATION_NAMES.get(i).copied()
+    }
+
+    fn action_name(&self, k: usize) -> Option<&str> {
+        NavAction::from_index(k).map(NavAction::name)
+    }
+
+    /// Distances within the arena's diagonal, angles in (−π, π] (periodic).
+    fn observation_bounds(&self, i: usize) -> Option<Bounds> {
+        let c = &self.config;
+        let side = c.arena_max - c.arena_min;
+        let diag = libm::sqrtf(2.0 * side * side);
+        match i {
+            0 | 2 => Some(Bounds {
+                low: 0.0,
+                high: diag,
+                periodic: false,
+            }),
+            1 | 3 => Some(Bounds {
+                low: -PI,
+                high: PI,
+                periodic: true,
+            }),
+            _ => None,
+        }
+    }
+
+    fn trial_cap(&self) -> u32 {
+        self.config.trial_cap
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<[f32; 4], WorldError> {
         self.draw_start(rng);
-        self.observe()
+        Ok(self.observe())
     }
 
     fn observe(&self) -> [f32; 4] {

@@ -118,7 +118,7 @@ fn run_everything(bytes: &[u8], decisions: usize) -> (u64, bool) {
     }
     if dim == 4 && model.n_actions() == 4 {
         let mut world = NavWorld::new(NavConfig::default()).unwrap_or_else(|_| unreachable!());
-        let mut lp = ControlLoop::start(&mut world, &mut r, 200);
+        let mut lp = ControlLoop::start(&mut world, &mut r, 200).unwrap_or_else(|_| unreachable!());
         for _ in 0..50 {
             match lp.tick(Some(&model), p, &mut r, &mut NoClock) {
                 Ok(Some(rec)) => sum = sum.wrapping_add(rec.decision.action as u64),

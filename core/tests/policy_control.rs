@@ -303,7 +303,7 @@ fn control_loop_stops_at_the_goal() {
     let mut w = near_goal_world(0.45);
     let mut r = rng(54);
     let mut clock = Ticker(0);
-    let mut lp = ControlLoop::start(&mut w, &mut r, 100);
+    let mut lp = ControlLoop::start(&mut w, &mut r, 100).unwrap();
     let mut prev = *lp.observation();
     let mut steps = 0;
     while let Some(rec) = lp
@@ -354,7 +354,7 @@ fn control_loop_stops_at_the_cap() {
         assert!(!s.success);
     }
     // Cap 0: over before it starts.
-    let mut lp = ControlLoop::start(&mut w, &mut r, 0);
+    let mut lp = ControlLoop::start(&mut w, &mut r, 0).unwrap();
     assert!(lp.is_done());
     assert_eq!(
         lp.tick(None, Policy::Greedy, &mut r, &mut NoClock),
@@ -529,9 +529,12 @@ fn model_that_does_not_fit_the_world_is_a_mismatch() {
             world_actions: 4,
         };
         assert!(!want.to_string().is_empty());
-        assert_eq!(check_model::<NavWorld>(&m), Err(want));
+        assert_eq!(
+            check_model(&NavWorld::new(NavConfig::default()).unwrap(), &m),
+            Err(want)
+        );
         let mut w = NavWorld::new(NavConfig::default()).unwrap();
-        let mut lp = ControlLoop::start(&mut w, &mut r, 10);
+        let mut lp = ControlLoop::start(&mut w, &mut r, 10).unwrap();
         let before = *lp.observation();
         assert_eq!(
             lp.tick(Some(&m), Policy::Greedy, &mut r, &mut NoClock),
@@ -566,7 +569,10 @@ fn model_that_does_not_fit_the_world_is_a_mismatch() {
         );
     }
     let ok = nav_spec(59, 3).to_bytes().unwrap();
-    assert_eq!(check_model::<NavWorld>(&load(&ok)), Ok(()));
+    assert_eq!(
+        check_model(&NavWorld::new(NavConfig::default()).unwrap(), &load(&ok)),
+        Ok(())
+    );
 }
 
 /// A world with a broken sensor: its observations are NaN after `good` steps.
@@ -577,12 +583,32 @@ struct BrokenSensor {
 
 impl World for BrokenSensor {
     type Obs = [f32; 4];
-    const OBS_DIM: usize = 4;
-    const N_ACTIONS: usize = 4;
 
-    fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> [f32; 4] {
+    fn name(&self) -> &str {
+        svrl_core::model::NAVIGATION
+    }
+    fn obs_dim(&self) -> usize {
+        4
+    }
+    fn n_actions(&self) -> usize {
+        4
+    }
+    fn observation_name(&self, _i: usize) -> Option<&str> {
+        None
+    }
+    fn action_name(&self, _k: usize) -> Option<&str> {
+        None
+    }
+    fn observation_bounds(&self, _i: usize) -> Option<svrl_core::Bounds> {
+        None
+    }
+    fn trial_cap(&self) -> u32 {
+        100
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> Result<[f32; 4], WorldError> {
         self.steps = 0;
-        self.observe()
+        Ok(self.observe())
     }
 
     fn observe(&self) -> [f32; 4] {

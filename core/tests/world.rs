@@ -444,7 +444,7 @@ fn starts_are_drawn_from_the_start_line() {
     let n = 20_000;
     let (mut sum_x, mut sum_abs_h, mut min_x, mut max_x) = (0.0f64, 0.0f64, 1.0f32, -1.0f32);
     for _ in 0..n {
-        let obs = w.reset(&mut r);
+        let obs = w.reset(&mut r).unwrap();
         let p = w.pose();
         assert_eq!(p.y, -0.7);
         assert!((-0.5..0.5).contains(&p.x), "{p:?}");
@@ -463,7 +463,7 @@ fn starts_are_drawn_from_the_start_line() {
     // Fixed heading.
     let mut w = world_with(|c| c.start_heading = StartHeading::Fixed(1.25));
     for _ in 0..100 {
-        w.reset(&mut r);
+        w.reset(&mut r).unwrap();
         assert_eq!(w.pose().heading, 1.25);
     }
     // Same seed, same starts.

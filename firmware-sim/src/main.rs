@@ -40,7 +40,7 @@ use svrl_core::world::StartHeading;
 use svrl_core::{NavConfig, Policy};
 
 /// An observation of the navigation world, `(d1, θ1, d2, θ2)`.
-pub type Obs = <svrl_core::NavWorld as svrl_core::World>::Obs;
+pub type Obs = [f32; svrl_core::NavWorld::OBS_DIM];
 
 /// ε of the paper's rule when `--policy paper` is given without `--epsilon`
 /// (the paper's, as the firmware replays it).

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use svrl_core::control::check_model;
-use svrl_core::{Model, NavWorld};
+use svrl_core::{Model, NavConfig, NavWorld};
 
 /// Reads the model file into one buffer. The error names the file.
 pub fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
@@ -20,7 +20,8 @@ pub fn load<'a>(path: &Path, bytes: &'a [u8]) -> anyhow::Result<Model<'a>> {
     let model = Model::from_bytes(bytes)
         .map_err(anyhow::Error::from)
         .with_context(|| format!("{}: invalid model file", path.display()))?;
-    check_model::<NavWorld>(&model)
+    let world = NavWorld::new(NavConfig::default())?;
+    check_model(&world, &model)
         .map_err(anyhow::Error::from)
         .with_context(|| format!("{}: model does not fit the navigation task", path.display()))?;
     Ok(model)

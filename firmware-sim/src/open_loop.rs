@@ -26,7 +26,6 @@ use serde::Serialize;
 use svrl_core::control::ActionHash;
 use svrl_core::kernel::ObservationError;
 use svrl_core::policy;
-use svrl_core::world::World;
 use svrl_core::{Model, NavWorld, Policy, SvrlRng};
 
 use crate::observations::{self, COLUMNS};

@@ -111,7 +111,7 @@ fn teacher_model() -> Vec<u8> {
             coefs: Vec::new(),
         })
         .collect();
-    let mut obs = world.reset(&mut rng);
+    let mut obs = world.reset(&mut rng).unwrap();
     let mut steps = 0;
     for _ in 0..3000 {
         let best = teacher(&obs);
@@ -127,7 +127,7 @@ fn teacher_model() -> Vec<u8> {
         obs = out.observation;
         steps += 1;
         if out.goal || steps > 200 {
-            obs = world.reset(&mut rng);
+            obs = world.reset(&mut rng).unwrap();
             steps = 0;
         }
     }

@@ -302,7 +302,14 @@ fn run() -> bool {
             return false;
         }
     };
-    if let Err(e) = control::check_model::<NavWorld>(&model) {
+    let world = match NavWorld::new(NavConfig::default()) {
+        Ok(w) => w,
+        Err(e) => {
+            say!("error: world: {}", e);
+            return false;
+        }
+    };
+    if let Err(e) = control::check_model(&world, &model) {
         report_control_error("check", &e);
         return false;
     }

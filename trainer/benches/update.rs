@@ -49,7 +49,9 @@ use svrl_trainer::method::transition_csv::read_csv;
 use svrl_trainer::method::{Chain, LearnParams, Learner, Retrain, Transition, ValidParams};
 use svrl_trainer::svm::Points;
 use svrl_trainer::svm::libsvm_format::{format_data, read_model};
-use svrl_trainer::task::{N_ACTIONS, OBS_DIM as DIM};
+use svrl_trainer::task::TaskInfo;
+const N_ACTIONS: usize = 4;
+const DIM: usize = 4;
 
 use support::{best, loadavg, run_libsvm};
 
@@ -86,7 +88,7 @@ type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
 /// The update from scratch: a fresh learner, collection, retraining.
 fn update(params: &ValidParams, ts: &[Transition]) -> Result<(Learner, Retrain), BoxError> {
-    let mut learner = Learner::new(params.clone())?;
+    let mut learner = Learner::new(params.clone(), TaskInfo::navigation())?;
     learner.collect(ts.iter().copied());
     let r = learner.retrain(params.seed, 75, Chain::Leave)?;
     Ok((learner, r))
@@ -96,7 +98,7 @@ fn update(params: &ValidParams, ts: &[Transition]) -> Result<(Learner, Retrain),
 /// and retrained, its solutions the warm start of the next retraining (not
 /// timed).
 fn prepared(params: &ValidParams, before: &[Transition]) -> Result<Learner, BoxError> {
-    let mut learner = Learner::new(params.clone())?;
+    let mut learner = Learner::new(params.clone(), TaskInfo::navigation())?;
     learner.collect(before.iter().copied());
     learner.retrain(params.seed, 74, Chain::Extend)?;
     Ok(learner)
@@ -240,7 +242,13 @@ fn main() -> Result<(), BoxError> {
         let flat: Vec<f64> = p
             .points
             .iter()
-            .flat_map(|&c| data.transitions()[ids[c]].s.map(f64::from))
+            .flat_map(|&c| {
+                data.transitions()[ids[c]]
+                    .s
+                    .iter()
+                    .map(|&v| f64::from(v))
+                    .collect::<Vec<_>>()
+            })
             .collect();
         let pts = Points::new(DIM, flat)?;
         let labels: Vec<f64> = p.labels.iter().map(|&y| f64::from(y)).collect();

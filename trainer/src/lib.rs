@@ -34,3 +34,4 @@ pub mod task;
 #[cfg(test)]
 mod test_support;
 pub mod trial_record;
+pub mod world;

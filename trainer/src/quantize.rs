@@ -343,7 +343,12 @@ pub fn fidelity(
             max_steps: report.max_steps,
             action_hash: report.action_hash,
         },
-        quantized_deployed: greedy_eval(quantized_bytes, nav, episodes, seed)?,
+        quantized_deployed: greedy_eval(
+            quantized_bytes,
+            &crate::world::WorldSpec::Navigation(nav),
+            episodes,
+            seed,
+        )?,
     })
 }
 

@@ -6,6 +6,7 @@ use proptest::prelude::*;
 use svrl_core::Model;
 use svrl_trainer::method::transition_csv::{CSV_HEADER, parse_csv, write_csv};
 use svrl_trainer::method::{LearnParams, Transition, fit};
+use svrl_trainer::task::TaskInfo;
 
 use crate::util::params;
 
@@ -29,7 +30,12 @@ proptest! {
                                         prop::array::uniform4(-1e6f32..1e6), any::<bool>()), 0..20)
     ) {
         let ts: Vec<Transition> = v.into_iter()
-            .map(|(s, action, s2, goal)| Transition { s, action, s2, goal })
+            .map(|(s, action, s2, goal)| Transition {
+                s: s.into(),
+                action,
+                s2: s2.into(),
+                goal,
+            })
             .collect();
         let mut buf = Vec::new();
         write_csv(&mut buf, &ts).unwrap();
@@ -46,9 +52,9 @@ proptest! {
 
 fn t(s: [f32; 4], action: usize, s2: [f32; 4], goal: bool) -> Transition {
     Transition {
-        s,
+        s: s.into(),
         action,
-        s2,
+        s2: s2.into(),
         goal,
     }
 }
@@ -66,6 +72,7 @@ fn check_model(bytes: &[u8]) -> Model<'_> {
 fn a_single_transition_gives_a_constant_model() {
     let (l, _) = fit(
         &params(),
+        TaskInfo::navigation(),
         &[t([0.2, 0.1, 0.9, 0.3], 0, [0.05, 0.0, 0.9, 0.3], true)],
     )
     .unwrap();
@@ -93,7 +100,7 @@ fn one_class_only_and_duplicates_finish_without_nan() {
             )
         })
         .collect();
-    let (l, _) = fit(&params(), &rows).unwrap();
+    let (l, _) = fit(&params(), TaskInfo::navigation(), &rows).unwrap();
     let m = check_model(l.model_bytes().unwrap());
     assert_eq!(m.total_support_vectors(), 0);
     // Exact duplicates (with d_th = 0 they are all kept): the kernel matrix is
@@ -115,14 +122,14 @@ fn one_class_only_and_duplicates_finish_without_nan() {
             )
         })
         .collect();
-    let (l, retrainings) = fit(&p, &dup).unwrap();
+    let (l, retrainings) = fit(&p, TaskInfo::navigation(), &dup).unwrap();
     assert_eq!(retrainings, 21, "one per goal row, one for the last row");
     check_model(l.model_bytes().unwrap());
 }
 
 #[test]
 fn an_empty_log_gives_no_model() {
-    let (l, retrainings) = fit(&params(), &[]).unwrap();
+    let (l, retrainings) = fit(&params(), TaskInfo::navigation(), &[]).unwrap();
     assert!(l.model_bytes().is_none());
     assert_eq!(retrainings, 0);
 }

@@ -9,7 +9,8 @@ use svrl_trainer::method::transition_csv::read_csv;
 use svrl_trainer::method::value::estimate;
 use svrl_trainer::method::warm_start::WarmStart;
 use svrl_trainer::method::{Chain, Dataset, KernelCache, Learner, Transition, ValidParams, fit};
-use svrl_trainer::task::N_ACTIONS;
+use svrl_trainer::task::TaskInfo;
+const N_ACTIONS: usize = 4;
 
 use crate::util::{params, splitmix64};
 
@@ -22,13 +23,13 @@ fn fixture() -> Vec<Transition> {
 fn grown_and_rearranged_caches_give_the_model_from_scratch() {
     let ts = &fixture()[..1500];
     let p = params();
-    let mut scratch = Learner::new(p.clone()).expect("learner");
+    let mut scratch = Learner::new(p.clone(), TaskInfo::navigation()).expect("learner");
     scratch.collect(ts.iter().copied());
     scratch.retrain(p.seed, 0, Chain::Leave).expect("retrain");
     // Growth in uneven steps, each followed by a retraining (which
     // rearranges the columns by its value indices) that leaves no warm
     // start, so every one is cold.
-    let mut grown = Learner::new(p.clone()).expect("learner");
+    let mut grown = Learner::new(p.clone(), TaskInfo::navigation()).expect("learner");
     for cut in [40, 41, 300, 302, 900, 1200, 1500] {
         let done = grown.data().len();
         grown.collect(ts[done.min(cut)..cut].iter().copied());
@@ -48,6 +49,7 @@ fn the_column_layout_does_not_change_the_values() {
         data.offer(*t, p.d_th);
     }
     let mut cache = KernelCache::new(
+        4,
         N_ACTIONS,
         ValidParams::gamma(p.sigma_value),
         ValidParams::gamma(p.sigma_gen),
@@ -108,7 +110,7 @@ fn trials_with_dropped_goals(ts: &[Transition]) -> Vec<Vec<Transition>> {
 fn fit_replays_the_warm_start_chain_of_learning() {
     let ts = &fixture()[..1200];
     let p = params();
-    let mut learner = Learner::new(p.clone()).expect("learner");
+    let mut learner = Learner::new(p.clone(), TaskInfo::navigation()).expect("learner");
     let (mut retrainings, mut left) = (0, 0);
     for trial in trials_with_dropped_goals(ts) {
         let before = learner.warm_start().clone();
@@ -126,7 +128,8 @@ fn fit_replays_the_warm_start_chain_of_learning() {
         }
     }
     assert!(left >= 3, "dropped goal transitions exercised: {left}");
-    let (refit, replayed) = fit(&p, learner.data().transitions()).expect("fit");
+    let (refit, replayed) =
+        fit(&p, TaskInfo::navigation(), learner.data().transitions()).expect("fit");
     assert_eq!(refit.data().len(), learner.data().len());
     assert_eq!(
         refit.model_bytes(),
@@ -138,7 +141,7 @@ fn fit_replays_the_warm_start_chain_of_learning() {
     assert!(replayed < retrainings, "{replayed} vs {retrainings}");
     // The chain does change bits: one cold retraining on the same data
     // gives another model (equal within the solver's tolerance).
-    let mut cold = Learner::new(p.clone()).expect("learner");
+    let mut cold = Learner::new(p.clone(), TaskInfo::navigation()).expect("learner");
     cold.collect(learner.data().transitions().iter().copied());
     cold.retrain(p.seed, 0, Chain::Leave).expect("retrain");
     assert_ne!(cold.model_bytes(), learner.model_bytes());

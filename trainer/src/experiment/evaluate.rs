@@ -17,10 +17,11 @@
 
 use rand::SeedableRng;
 use svrl_core::control::{ActionHash, NoClock, ReplayReport, replay};
-use svrl_core::world::{ConfigError, NavConfig, NavWorld, World, WorldError};
+use svrl_core::world::{ConfigError, World, WorldError};
 use svrl_core::{ControlError, Model, ModelError, Policy, SvrlRng};
 
 use crate::task::Obs;
+use crate::world::WorldSpec;
 
 /// Outcome of a greedy evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -78,24 +79,27 @@ pub enum EvalError {
 }
 
 /// Runs the model in `model_bytes` greedily for `episodes` episodes on
-/// [`NavWorld`] with `nav` (cap `nav.trial_cap`), drawing start states from
+/// the world `spec` (cap: its trial cap), drawing start states from
 /// `SvrlRng::seed_from_u64(seed)`.
 ///
 /// ```no_run
 /// # use svrl_trainer::experiment::evaluate::{greedy_eval, EvalError};
+/// # use svrl_trainer::world::WorldSpec;
 /// let bytes = std::fs::read("model.bin").unwrap();
-/// let report = greedy_eval(&bytes, svrl_core::NavConfig::default(), 100, 7)?;
+/// let nav = WorldSpec::Navigation(svrl_core::NavConfig::default());
+/// let report = greedy_eval(&bytes, &nav, 100, 7)?;
 /// println!("{:.0} % in {:.1} steps", 100.0 * report.success_rate, report.mean_steps);
 /// # Ok::<(), EvalError>(())
 /// ```
 pub fn greedy_eval(
     model_bytes: &[u8],
-    nav: NavConfig,
+    spec: &WorldSpec,
     episodes: u32,
     seed: u64,
 ) -> Result<EvalReport, EvalError> {
     let model = Model::from_bytes(model_bytes)?;
-    let mut world = NavWorld::new(nav)?;
+    let mut world = spec.build()?;
+    let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut success_steps = 0u64;
     let report = replay(
@@ -105,7 +109,7 @@ pub fn greedy_eval(
         &mut rng,
         &mut NoClock,
         episodes,
-        nav.trial_cap,
+        cap,
         |_, rec, _| {
             if rec.outcome.goal {
                 success_steps += u64::from(rec.step);
@@ -120,21 +124,22 @@ pub fn greedy_eval(
 /// draw from the generator, so that start states match the model's
 /// evaluation with the same seed.
 pub fn eval_policy(
-    nav: NavConfig,
+    spec: &WorldSpec,
     episodes: u32,
     seed: u64,
     mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
 ) -> Result<EvalReport, EvalError> {
-    let mut world = NavWorld::new(nav)?;
+    let mut world = spec.build()?;
+    let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut hash = ActionHash::new();
     let mut report = ReplayReport::start(&hash);
     let mut success_steps = 0u64;
     for _ in 0..episodes {
-        let mut s = world.reset(&mut rng);
+        let mut s = world.reset(&mut rng)?;
         let mut steps = 0u32;
         let mut success = false;
-        while steps < nav.trial_cap {
+        while steps < cap {
             let a = act(&s, &mut rng);
             hash.push(a);
             let out = world.step(a, &mut rng)?;
@@ -157,10 +162,12 @@ pub fn eval_policy(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use svrl_core::{NavConfig, NavWorld};
 
     #[test]
     fn bad_bytes_are_a_model_error() {
-        let e = greedy_eval(b"SVRL", NavConfig::default(), 1, 0).unwrap_err();
+        let nav = WorldSpec::Navigation(NavConfig::default());
+        let e = greedy_eval(b"SVRL", &nav, 1, 0).unwrap_err();
         assert!(matches!(e, EvalError::Model(_)), "{e}");
     }
 
@@ -171,7 +178,7 @@ mod tests {
             ..NavConfig::default()
         };
         // Always turning left never reaches the goal.
-        let r = eval_policy(nav, 5, 1, |_, _| 2).unwrap();
+        let r = eval_policy(&WorldSpec::Navigation(nav), 5, 1, |_, _| 2).unwrap();
         assert_eq!((r.episodes, r.successes, r.max_steps), (5, 0, 20));
         assert_eq!(r.mean_steps, 20.0);
         assert_eq!(r.success_rate, 0.0);
@@ -200,8 +207,10 @@ mod tests {
             |_, _, _| (),
         )
         .unwrap();
-        let mine =
-            eval_policy(nav, 10, 9, |_, rng| svrl_core::rng::below(rng, 4) as usize).unwrap();
+        let mine = eval_policy(&WorldSpec::Navigation(nav), 10, 9, |_, rng| {
+            svrl_core::rng::below(rng, 4) as usize
+        })
+        .unwrap();
         assert_eq!(mine.action_hash, r.action_hash);
         assert_eq!(mine.successes, r.successes);
         assert_eq!(mine.max_steps, r.max_steps);

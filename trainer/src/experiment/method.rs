@@ -7,8 +7,7 @@
 //!
 //! [`Learner`]: crate::method::Learner
 
-use svrl_core::NavConfig;
-
+use super::baselines::tiles::task_dims;
 use super::baselines::{
     self, Agent, BaselineError, QGrid, QGridParams, RandomAgent, RandomParams, TileSarsa,
     TileSarsaParams,
@@ -16,6 +15,7 @@ use super::baselines::{
 use super::evaluate::{self, EvalError, EvalReport};
 use crate::method::{self, LearnError, ValidParams};
 use crate::trial_record::TrialRecord;
+use crate::world::WorldSpec;
 
 /// A learning method the experiment can run: the paper's
 /// ([`crate::method`]) or a baseline ([`baselines::qlearn_grid`],
@@ -180,29 +180,35 @@ impl MethodSpec {
         }
     }
 
-    /// One run from scratch: `trials` trials on [`svrl_core::NavWorld`]
-    /// with `nav`, everything drawn from `seed`, `on_trial` after each; then
-    /// the greedy evaluation `eval` of the final policy. `nav` and `trials`
-    /// are the experiment's; the paper's method reads the same from its
-    /// parameters, which are the experiment's.
+    /// One run from scratch: `trials` trials on the world `spec`,
+    /// everything drawn from `seed`, `on_trial` after each; then the greedy
+    /// evaluation `eval` of the final policy. `spec` and `trials` are the
+    /// experiment's; the paper's method reads the same from its parameters,
+    /// which are the experiment's.
     pub fn run(
         &self,
-        nav: NavConfig,
+        spec: &WorldSpec,
         trials: u32,
         seed: u64,
         eval: GreedyEval,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<RunOutcome, RunError> {
+        let task = spec.task().map_err(LearnError::from)?;
+        let n = task.n_actions();
+        let dims = |d_max| task_dims(&task, d_max).ok_or(BaselineError::NoBounds);
         match self {
-            MethodSpec::Svm(p) => run_svm(&p.with_seed(seed), nav, eval, on_trial),
+            MethodSpec::Svm(p) => run_svm(&p.with_seed(seed), spec, eval, on_trial),
             MethodSpec::QlearnGrid(p) => {
-                run_agent(QGrid::new(p.clone()), nav, trials, seed, eval, on_trial)
+                let agent = QGrid::for_task(p.clone(), &dims(p.d_max)?, n);
+                run_agent(agent, spec, trials, seed, eval, on_trial)
             }
             MethodSpec::TileSarsa(p) => {
-                run_agent(TileSarsa::new(p.clone()), nav, trials, seed, eval, on_trial)
+                let agent = TileSarsa::for_task(p.clone(), &dims(p.d_max)?, n);
+                run_agent(agent, spec, trials, seed, eval, on_trial)
             }
             MethodSpec::Random(p) => {
-                run_agent(RandomAgent::new(*p), nav, trials, seed, eval, on_trial)
+                let agent = RandomAgent::for_task(*p, n);
+                run_agent(agent, spec, trials, seed, eval, on_trial)
             }
         }
     }
@@ -213,7 +219,7 @@ impl MethodSpec {
 /// exactly as a deployed controller runs it.
 fn run_svm(
     params: &ValidParams,
-    nav: NavConfig,
+    spec: &WorldSpec,
     eval: GreedyEval,
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
@@ -221,7 +227,7 @@ fn run_svm(
     let model = out.model_bytes().map(<[u8]>::to_vec);
     let greedy = model
         .as_deref()
-        .map(|bytes| evaluate::greedy_eval(bytes, nav, eval.episodes, eval.seed))
+        .map(|bytes| evaluate::greedy_eval(bytes, spec, eval.episodes, eval.seed))
         .transpose()?;
     Ok(RunOutcome {
         records: out.records,
@@ -234,15 +240,17 @@ fn run_svm(
 /// under the same protocol.
 fn run_agent(
     mut agent: impl Agent,
-    nav: NavConfig,
+    spec: &WorldSpec,
     trials: u32,
     seed: u64,
     eval: GreedyEval,
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
-    let records = baselines::run_agent(&mut agent, nav, trials, seed, on_trial)?;
-    let greedy =
-        evaluate::eval_policy(nav, eval.episodes, eval.seed, |s, rng| agent.greedy(s, rng))?;
+    let mut world = spec.build().map_err(BaselineError::from)?;
+    let records = baselines::run_agent(&mut agent, &mut world, trials, seed, on_trial)?;
+    let greedy = evaluate::eval_policy(spec, eval.episodes, eval.seed, |s, rng| {
+        agent.greedy(s, rng)
+    })?;
     Ok(RunOutcome {
         records,
         greedy: Some(greedy),

@@ -20,7 +20,6 @@ use svrl_core::{Model, ModelError, ObservationError};
 
 use super::stats::CurvePoint;
 use crate::io::{WriteError, write_atomic, write_atomic_with};
-use crate::task::{N_ACTIONS, OBS_DIM};
 
 /// The embedded font (DejaVu Sans 2.37).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -55,8 +54,8 @@ pub enum PlotError {
     /// The model does not fit the navigation task.
     #[error(
         "the model has dimension {dim} and {actions} actions; the navigation task needs {} and {}",
-        OBS_DIM,
-        N_ACTIONS
+        NavWorld::OBS_DIM,
+        NavWorld::N_ACTIONS
     )]
     ModelShape {
         /// Its observation dimension.
@@ -370,7 +369,7 @@ pub fn policy_map(
     heading: f32,
     resolution: usize,
 ) -> Result<PolicyMap, PlotError> {
-    if model.dim() != OBS_DIM || model.n_actions() != N_ACTIONS {
+    if model.dim() != NavWorld::OBS_DIM || model.n_actions() != NavWorld::N_ACTIONS {
         return Err(PlotError::ModelShape {
             dim: model.dim(),
             actions: model.n_actions(),

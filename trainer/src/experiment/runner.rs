@@ -106,7 +106,7 @@ fn run_one(
     };
     let outcome = spec
         .run(
-            config.params().nav_config(),
+            &config.params().world_spec(),
             config.params().trials,
             seed,
             eval,

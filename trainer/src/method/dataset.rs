@@ -11,8 +11,9 @@ use crate::task::Obs;
 pub use crate::task::Transition;
 
 fn dist2(a: &Obs, b: &Obs) -> f64 {
-    a.iter()
-        .zip(b)
+    a.as_slice()
+        .iter()
+        .zip(b.as_slice())
         .map(|(x, y)| {
             let d = f64::from(*x) - f64::from(*y);
             d * d
@@ -89,9 +90,9 @@ mod tests {
 
     fn t(s: [f32; 4], a: usize, s2: [f32; 4], goal: bool) -> Transition {
         Transition {
-            s,
+            s: s.into(),
             action: a,
-            s2,
+            s2: s2.into(),
             goal,
         }
     }

@@ -12,7 +12,6 @@
 
 use rayon::prelude::*;
 use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec, TrainParams};
-use svrl_core::world::{NavAction, NavWorld};
 
 use super::dataset::Dataset;
 use super::fit_log::FitProblem;
@@ -20,7 +19,7 @@ use super::kernel_cache::KernelCache;
 use super::value::Values;
 use super::warm_start::WarmStart;
 use crate::svm::{SvmError, SvmModel, SvmParams, solve, solve_subset};
-use crate::task::OBS_DIM;
+use crate::task::TaskInfo;
 
 /// The generalization label of one transition (`None`: left out).
 pub fn label(v: Option<u32>, v2: Option<i32>) -> Option<i8> {
@@ -53,6 +52,7 @@ pub fn generalize(
     log: Option<&mut Vec<FitProblem>>,
 ) -> Result<Generalized, SvmError> {
     let all = data.transitions();
+    let dim = cache.dim();
     let problems: Vec<FitProblem> = (0..data.n_actions())
         .map(|k| {
             let mut points = Vec::new();
@@ -78,7 +78,7 @@ pub fn generalize(
             let ids = data.of_action(k);
             let (local, labels) = (&p.points, &p.labels);
             if labels.is_empty() {
-                return Ok((SvmModel::constant(OBS_DIM, svm.gamma, -1.0), None));
+                return Ok((SvmModel::constant(dim, svm.gamma, -1.0), None));
             }
             let prev = WarmStart::extended(warm.gen_.get(k).and_then(Option::as_ref), ids.len());
             let start: Option<Vec<f64>> = prev.map(|a| local.iter().map(|&c| a[c]).collect());
@@ -98,7 +98,7 @@ pub fn generalize(
             for (&c, &a) in local.iter().zip(&sol.alpha) {
                 alpha[c] = a;
             }
-            let mut support_vectors = Vec::with_capacity(sol.n_sv * OBS_DIM);
+            let mut support_vectors = Vec::with_capacity(sol.n_sv * dim);
             let mut coef = Vec::with_capacity(sol.n_sv);
             for ((&c, &a), &y) in local.iter().zip(&sol.alpha).zip(labels) {
                 if a > 0.0 {
@@ -107,7 +107,7 @@ pub fn generalize(
                 }
             }
             let gen_ = SvmModel {
-                dim: OBS_DIM,
+                dim,
                 gamma: svm.gamma,
                 support_vectors,
                 coef,
@@ -124,10 +124,10 @@ pub fn generalize(
 }
 
 /// The deployable model file's contents for trained `g_k`: each in f32,
-/// the navigation world, its observation and action names, and the paper
+/// the task's world, its observation and action names, and the paper
 /// mode's parameters (`trials` 0, as `fit` records it, means no trials were
 /// run: seed and trials are then unknown).
-pub fn model_spec(gens: &[SvmModel], params: TrainParams) -> ModelSpec {
+pub fn model_spec(gens: &[SvmModel], params: TrainParams, task: &TaskInfo) -> ModelSpec {
     let actions = gens
         .iter()
         .map(|g| ActionSpec {
@@ -142,9 +142,10 @@ pub fn model_spec(gens: &[SvmModel], params: TrainParams) -> ModelSpec {
         provenance.seed = None;
         provenance.trials = None;
     }
-    let mut spec = ModelSpec::new(OBS_DIM, actions).with_provenance(provenance);
-    spec.observation_names = NavWorld::OBSERVATION_NAMES.map(String::from).to_vec();
-    spec.action_names = NavAction::ALL.map(|a| a.name().to_string()).to_vec();
+    let mut spec = ModelSpec::new(task.dim(), actions).with_provenance(provenance);
+    spec.world = task.world.clone();
+    spec.observation_names = task.observation_names.clone();
+    spec.action_names = task.action_names.clone();
     spec
 }
 

@@ -32,21 +32,23 @@ use rayon::prelude::*;
 use super::dataset::Dataset;
 use crate::simd::{Isa, best_isa};
 use crate::svm::{KernelMatrix, Points, SvmError, rbf_row_with, with_headroom};
-use crate::task::{OBS_DIM as DIM, Obs};
+use crate::task::Obs;
+use svrl_core::MAX_DIM;
 
-fn to_f64(x: &Obs) -> [f64; DIM] {
-    x.map(f64::from)
+fn to_f64(x: &Obs) -> Vec<f64> {
+    x.iter().map(|&v| f64::from(v)).collect()
 }
 
-/// Appends `K_v(x, p)` as f32 for every point `x` of `xs` (flat, `DIM` per
+/// Appends `K_v(x, p)` as f32 for every point `x` of `xs` (flat, `dim` per
 /// point) to `col`: the vectorised kernel row (bitwise the same as
 /// `svm::rbf(x, p)` per entry), in blocks so the f64 scratch stays small.
-fn extend_column(isa: Isa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], gamma: f64) {
+fn extend_column(isa: Isa, col: &mut Vec<f32>, p: &[f64], xs: &[f64], gamma: f64) {
     const BLOCK: usize = 512;
+    let dim = p.len();
     let mut buf = [0.0f64; BLOCK];
-    for xb in xs.chunks(BLOCK * DIM) {
-        let out = &mut buf[..xb.len() / DIM];
-        rbf_row_with(isa, p, xb, DIM, gamma, out);
+    for xb in xs.chunks(BLOCK * dim) {
+        let out = &mut buf[..xb.len() / dim];
+        rbf_row_with(isa, p, xb, dim, gamma, out);
         col.extend(out.iter().map(|&k| k as f32));
     }
 }
@@ -54,14 +56,15 @@ fn extend_column(isa: Isa, col: &mut Vec<f32>, p: &[f64; DIM], xs: &[f64], gamma
 /// Grown-on-demand kernels for one data set.
 #[derive(Debug, Clone)]
 pub struct KernelCache {
+    dim: usize,
     gamma_value: f64,
     gamma_gen: f64,
     value: Vec<KernelMatrix>,
     gen_: Vec<KernelMatrix>,
-    /// Distinct evaluation points, in first-seen order.
-    points: Vec<[f64; DIM]>,
-    /// Point id by the exact bits of the f32 observation.
-    ids: HashMap<[u32; DIM], usize>,
+    /// Distinct evaluation points, in first-seen order (flat, `dim` each).
+    points: Vec<f64>,
+    /// Point id by the exact bits of the f32 observation (zero-padded).
+    ids: HashMap<[u32; MAX_DIM], usize>,
     /// Per transition: ids of its `s` and `s'`.
     point_of: Vec<(usize, usize)>,
     /// Point id at each position of the evaluation columns.
@@ -74,10 +77,17 @@ pub struct KernelCache {
 }
 
 impl KernelCache {
-    /// An empty cache for `n_actions` actions.
-    pub fn new(n_actions: usize, gamma_value: f64, gamma_gen: f64) -> Result<Self, SvmError> {
-        let empty = Points::empty(DIM)?;
+    /// An empty cache for observations of dimension `dim` and `n_actions`
+    /// actions.
+    pub fn new(
+        dim: usize,
+        n_actions: usize,
+        gamma_value: f64,
+        gamma_gen: f64,
+    ) -> Result<Self, SvmError> {
+        let empty = Points::empty(dim)?;
         Ok(Self {
+            dim,
             gamma_value,
             gamma_gen,
             value: (0..n_actions)
@@ -105,22 +115,28 @@ impl KernelCache {
         }
         let gamma = self.gamma_value;
         let isa = best_isa();
-        let old_points = self.points.len();
+        let dim = self.dim;
+        let old_points = self.n_points();
         for t in &all[old..] {
             let a = self.intern(&t.s);
             let b = self.intern(&t.s2);
             self.point_of.push((a, b));
         }
         // New points take the next positions, in id order.
-        self.order.extend(old_points..self.points.len());
-        let new_x = &self.points[old_points..];
-        let by_position: Vec<[f64; DIM]> = self.order.iter().map(|&id| self.points[id]).collect();
+        self.order.extend(old_points..self.n_points());
+        let new_x = &self.points[old_points * dim..];
+        let by_position: Vec<f64> = self
+            .order
+            .iter()
+            .flat_map(|&id| &self.points[id * dim..(id + 1) * dim])
+            .copied()
+            .collect();
         let points = &by_position;
         for k in 0..data.n_actions() {
             let ids = data.of_action(k);
             let old_cols = ids.partition_point(|&i| i < old);
             let new_ids = &ids[old_cols..];
-            let mut new_pts = Points::empty(DIM)?;
+            let mut new_pts = Points::empty(dim)?;
             for &i in new_ids {
                 new_pts.push(&to_f64(&all[i].s))?;
             }
@@ -130,15 +146,15 @@ impl KernelCache {
             // The old columns get the new evaluation points.
             eval.par_iter_mut().enumerate().for_each(|(c, col)| {
                 let p = to_f64(&all[ids[c]].s);
-                extend_column(isa, col, &p, new_x.as_flattened(), gamma);
+                extend_column(isa, col, &p, new_x, gamma);
             });
             // The new columns get every evaluation point.
             let new_cols: Vec<Vec<f32>> = new_ids
                 .par_iter()
                 .map(|&i| {
                     let p = to_f64(&all[i].s);
-                    let mut col = Vec::with_capacity(with_headroom(points.len()));
-                    extend_column(isa, &mut col, &p, points.as_flattened(), gamma);
+                    let mut col = Vec::with_capacity(with_headroom(points.len() / dim));
+                    extend_column(isa, &mut col, &p, points, gamma);
                     col
                 })
                 .collect();
@@ -178,12 +194,12 @@ impl KernelCache {
     /// is indexed by point id; ids beyond it count as `None`.
     pub fn reorder(&mut self, key: &[Option<u32>]) {
         let rank = |id: usize| key.get(id).copied().flatten().map_or(u64::MAX, u64::from);
-        let mut order: Vec<usize> = (0..self.points.len()).collect();
+        let mut order: Vec<usize> = (0..self.n_points()).collect();
         order.sort_by(|&a, &b| rank(b).cmp(&rank(a)).then(a.cmp(&b)));
         if order == self.order {
             return;
         }
-        let mut position = vec![0usize; self.points.len()];
+        let mut position = vec![0usize; self.n_points()];
         for (p, &id) in self.order.iter().enumerate() {
             position[id] = p;
         }
@@ -206,7 +222,7 @@ impl KernelCache {
     /// while the value indices, and so the best order, change little from
     /// one retraining to the next (the new points wait at the end).
     pub fn refresh_order(&mut self, key: &[Option<u32>]) {
-        let n = self.points.len();
+        let n = self.n_points();
         if self.ordered_points == 0 || n >= self.ordered_points + self.ordered_points / 10 {
             self.reorder(key);
             self.ordered_points = n;
@@ -215,7 +231,12 @@ impl KernelCache {
 
     /// Number of distinct evaluation points.
     pub fn n_points(&self) -> usize {
-        self.points.len()
+        self.points.len() / self.dim.max(1)
+    }
+
+    /// Observation dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
     }
 
     /// Ids of the evaluation points of transition `i`'s `s` and `s'`.
@@ -224,11 +245,14 @@ impl KernelCache {
     }
 
     fn intern(&mut self, x: &Obs) -> usize {
-        let key = x.map(f32::to_bits);
-        let next = self.points.len();
+        let mut key = [0u32; MAX_DIM];
+        for (k, v) in key.iter_mut().zip(x.iter()) {
+            *k = v.to_bits();
+        }
+        let next = self.n_points();
         let id = *self.ids.entry(key).or_insert(next);
         if id == next {
-            self.points.push(to_f64(x));
+            self.points.extend(x.iter().map(|&v| f64::from(v)));
         }
         id
     }

@@ -31,7 +31,7 @@ use super::params::ValidParams;
 use super::value;
 use super::warm_start::WarmStart;
 use crate::svm::{SvmError, SvmModel};
-use crate::task::N_ACTIONS;
+use crate::task::TaskInfo;
 
 /// Why learning stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -91,6 +91,7 @@ pub enum Chain {
 #[derive(Debug, Clone)]
 pub struct Learner {
     params: ValidParams,
+    task: TaskInfo,
     data: Dataset,
     cache: KernelCache,
     gens: Vec<SvmModel>,
@@ -99,16 +100,18 @@ pub struct Learner {
 }
 
 impl Learner {
-    /// An empty learner.
-    pub fn new(params: ValidParams) -> Result<Self, LearnError> {
+    /// An empty learner for `task` (its dimension, actions and names).
+    pub fn new(params: ValidParams, task: TaskInfo) -> Result<Self, LearnError> {
         let cache = KernelCache::new(
-            N_ACTIONS,
+            task.dim(),
+            task.n_actions(),
             ValidParams::gamma(params.sigma_value),
             ValidParams::gamma(params.sigma_gen),
         )?;
         Ok(Self {
             params,
-            data: Dataset::new(N_ACTIONS),
+            data: Dataset::new(task.n_actions()),
+            task,
             cache,
             gens: Vec::new(),
             model: None,
@@ -119,6 +122,11 @@ impl Learner {
     /// The parameters.
     pub fn params(&self) -> &ValidParams {
         &self.params
+    }
+
+    /// The task learned.
+    pub fn task(&self) -> &TaskInfo {
+        &self.task
     }
 
     /// The collected data.
@@ -228,7 +236,7 @@ impl Learner {
         self.cache.refresh_order(&values.v_points);
         let t3 = Instant::now();
         let tp = self.params.train_params(seed, trials, self.data.len());
-        let bytes = generalize::model_spec(&gens, tp).to_bytes()?;
+        let bytes = generalize::model_spec(&gens, tp, &self.task).to_bytes()?;
         self.gens = gens;
         self.model = Some(bytes);
         let support_vectors = self.support_vectors();

@@ -10,12 +10,13 @@
 use rand::SeedableRng;
 use svrl_core::control::{NoClock, run_episode};
 use svrl_core::model::Model;
-use svrl_core::world::NavWorld;
+use svrl_core::world::World;
 use svrl_core::{Policy, SvrlRng};
 
 use super::dataset::Transition;
 use super::learner::{LearnError, Learner};
 use super::params::ValidParams;
+use crate::task::{TaskInfo, obs};
 use crate::trial_record::TrialRecord;
 
 /// The result of a learning run.
@@ -34,14 +35,25 @@ impl RunOutput {
     }
 }
 
-/// Runs `params.trials` trials of learning from scratch with `params.seed`,
-/// calling `on_trial` after each.
+/// Runs `params.trials` trials of learning from scratch with `params.seed`
+/// in the world of `params` ([`ValidParams::world_spec`]), calling
+/// `on_trial` after each.
 pub fn run(
+    params: &ValidParams,
+    on_trial: impl FnMut(&TrialRecord),
+) -> Result<RunOutput, LearnError> {
+    let mut world = params.world_spec().build()?;
+    run_in(&mut world, params, on_trial)
+}
+
+/// [`run`] in `world` (any [`World`]; the trial cap is `params.trial_cap`):
+/// the dimension, actions and names of the model come from the world.
+pub fn run_in<W: World>(
+    world: &mut W,
     params: &ValidParams,
     mut on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutput, LearnError> {
-    let mut learner = Learner::new(params.clone())?;
-    let mut world = NavWorld::new(params.nav_config())?;
+    let mut learner = Learner::new(params.clone(), TaskInfo::of(&*world))?;
     let mut rng = SvrlRng::seed_from_u64(params.seed);
     let policy = Policy::paper(params.epsilon)?;
     let mut records = Vec::with_capacity(params.trials as usize);
@@ -52,7 +64,7 @@ pub fn run(
         let summary = {
             let model = learner.model_bytes().map(Model::from_bytes).transpose()?;
             run_episode(
-                &mut world,
+                &mut *world,
                 model.as_ref(),
                 policy,
                 &mut rng,
@@ -61,9 +73,9 @@ pub fn run(
                 |rec, _| {
                     trial_steps.push((
                         Transition {
-                            s: rec.observation,
+                            s: obs(rec.observation.as_ref()),
                             action: rec.decision.action,
-                            s2: rec.outcome.observation,
+                            s2: obs(rec.outcome.observation.as_ref()),
                             goal: rec.outcome.goal,
                         },
                         rec.outcome.reset,
@@ -107,12 +119,14 @@ pub fn run(
 /// then a retraining if anything was collected, extending the warm-start
 /// chain if the goal row was kept. If the log holds no transition there is
 /// nothing to train and [`Learner::model_bytes`] stays `None`. Returns the
-/// learner and the number of retrainings.
+/// learner and the number of retrainings. `task` names the world,
+/// observations and actions of the log (its dimension and action count).
 pub fn fit(
     params: &ValidParams,
+    task: TaskInfo,
     transitions: &[Transition],
 ) -> Result<(Learner, usize), LearnError> {
-    let mut learner = Learner::new(params.clone())?;
+    let mut learner = Learner::new(params.clone(), task)?;
     let mut retrainings = 0;
     for trial in transitions.split_inclusive(|t| t.goal) {
         if learner

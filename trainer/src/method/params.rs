@@ -13,6 +13,16 @@ use svrl_core::model::TrainParams;
 use svrl_core::world::{NavConfig, StartHeading};
 
 use crate::svm::SvmParams;
+use crate::task::WorldKind;
+use crate::world::WorldSpec;
+
+/// Mountain Car's default duplicate threshold d_th (position and velocity
+/// units).
+pub const MC_D_TH: f64 = 0.01;
+/// Mountain Car's default σ_v.
+pub const MC_SIGMA_VALUE: f64 = 0.05;
+/// Mountain Car's default σ_g.
+pub const MC_SIGMA_GEN: f64 = 0.08;
 
 /// How the start heading is drawn (SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -55,6 +65,8 @@ impl std::fmt::Display for HeadingChoice {
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnParams {
+    /// The world learned in (navigation).
+    pub world: WorldKind,
     /// Trials of learning (200).
     pub trials: u32,
     /// Seed of the run (1).
@@ -86,6 +98,7 @@ pub struct LearnParams {
 impl Default for LearnParams {
     fn default() -> Self {
         Self {
+            world: WorldKind::Navigation,
             trials: 200,
             seed: 1,
             l: 300,
@@ -156,6 +169,40 @@ fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamErr
 }
 
 impl LearnParams {
+    /// The defaults for `world`: the SPEC's for navigation; for Mountain
+    /// Car the method's parameters in that task's units (see the README's
+    /// Mountain Car section for why these values).
+    pub fn for_world(world: WorldKind) -> Self {
+        match world {
+            WorldKind::Navigation => Self::default(),
+            WorldKind::MountainCar => Self {
+                world,
+                trials: 100,
+                l: 300,
+                d_th: MC_D_TH,
+                sigma_value: MC_SIGMA_VALUE,
+                sigma_gen: MC_SIGMA_GEN,
+                trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
+                ..Self::default()
+            },
+        }
+    }
+
+    /// Parameters from TOML text over `base`: keys in the text replace
+    /// those of `base`, the rest keep `base`'s values.
+    pub fn from_toml_str_over(text: &str, base: &LearnParams) -> Result<Self, ParamError> {
+        // Parsed once alone for the errors (they name line and column).
+        Self::from_toml_str(text)?;
+        let parse = |e: &dyn std::fmt::Display| ParamError::Parse {
+            path: "<string>".into(),
+            message: e.to_string(),
+        };
+        let over: toml::Table = toml::from_str(text).map_err(|e| parse(&e))?;
+        let mut merged = toml::Table::try_from(base).map_err(|e| parse(&e))?;
+        merged.extend(over);
+        merged.try_into().map_err(|e: toml::de::Error| parse(&e))
+    }
+
     /// Reads parameters from a TOML file; keys not in the file keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self, ParamError> {
         let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
@@ -229,6 +276,16 @@ impl LearnParams {
 
 impl ValidParams {
     /// The world these parameters describe.
+    pub fn world_spec(&self) -> WorldSpec {
+        match self.world {
+            WorldKind::Navigation => WorldSpec::Navigation(self.nav_config()),
+            WorldKind::MountainCar => WorldSpec::MountainCar {
+                trial_cap: self.trial_cap,
+            },
+        }
+    }
+
+    /// The navigation world these parameters describe.
     pub fn nav_config(&self) -> NavConfig {
         NavConfig {
             step: self.step,

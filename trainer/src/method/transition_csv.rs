@@ -15,14 +15,14 @@ pub const CSV_HEADER: &str = "s_d1,s_th1,s_d2,s_th2,action,t_d1,t_th1,t_d2,t_th2
 pub fn write_csv(w: &mut dyn Write, transitions: &[Transition]) -> std::io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;
     for t in transitions {
-        let [a, b, c, d] = t.s;
-        let [e, f, g, h] = t.s2;
-        writeln!(
-            w,
-            "{a},{b},{c},{d},{},{e},{f},{g},{h},{}",
-            t.action,
-            u8::from(t.goal)
-        )?;
+        for v in t.s.iter() {
+            write!(w, "{v},")?;
+        }
+        write!(w, "{}", t.action)?;
+        for v in t.s2.iter() {
+            write!(w, ",{v}")?;
+        }
+        writeln!(w, ",{}", u8::from(t.goal))?;
     }
     Ok(())
 }
@@ -97,9 +97,9 @@ fn parse_row(text: &str, n_actions: usize) -> Result<Transition, (&'static str, 
         other => return Err(("goal", format!("`{other}` is not 0 or 1"))),
     };
     Ok(Transition {
-        s,
+        s: s.into(),
         action,
-        s2,
+        s2: s2.into(),
         goal,
     })
 }
@@ -156,9 +156,9 @@ mod tests {
 
     fn t(s: [f32; 4], a: usize, s2: [f32; 4], goal: bool) -> Transition {
         Transition {
-            s,
+            s: s.into(),
             action: a,
-            s2,
+            s2: s2.into(),
             goal,
         }
     }

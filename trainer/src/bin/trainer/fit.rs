@@ -9,7 +9,7 @@ use serde::Serialize;
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::quantize::Fidelity;
-use svrl_trainer::task::N_ACTIONS;
+use svrl_trainer::task::TaskInfo;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
 use crate::quantize::{QuantizeFormat, finish_model};
@@ -73,8 +73,9 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         }
         args.method.apply(p);
     })?;
-    let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
-    let (learner, retrainings) = method::fit(&params, &rows)?;
+    let task = TaskInfo::navigation();
+    let rows = transition_csv::read_csv(&args.transitions, task.n_actions())?;
+    let (learner, retrainings) = method::fit(&params, task, &rows)?;
     let Some(bytes) = learner.model_bytes() else {
         bail!(
             "{} holds no transition: no model written",

@@ -41,7 +41,14 @@ pub fn finish_model(
         return Ok((f32_bytes.to_vec(), None));
     };
     let model = Model::from_bytes(f32_bytes)?;
-    let q = quantize::quantize(&model, samples)?.to_bytes()?;
+    let samples = samples
+        .iter()
+        .map(|s| <[f32; 4]>::try_from(s.as_slice()))
+        .collect::<Result<Vec<_>, _>>()
+        .ok()
+        .filter(|_| model.world() == svrl_core::model::NAVIGATION)
+        .context("quantization is implemented for the navigation task only")?;
+    let q = quantize::quantize(&model, &samples)?.to_bytes()?;
     let f = quantize::fidelity(
         f32_bytes,
         &q,
@@ -83,6 +90,7 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
         SAMPLE_EPISODES,
         SAMPLE_SEED_OFFSET.wrapping_add(seed),
     )?;
+    let samples: Vec<Obs> = samples.iter().map(|&s| s.into()).collect();
     let (q, fidelity) = finish_model(&bytes, Some(QuantizeFormat::I16), &samples, seed)?;
     let fidelity = fidelity.context("no fidelity measured")?;
     write_atomic(&args.out, &q)?;

@@ -7,7 +7,7 @@
 //! * [`random`] — the uniformly random policy.
 //!
 //! Every baseline is an [`Agent`]; [`run_agent`] drives it through trials of
-//! [`NavWorld`] exactly as the SVM method's learning loop drives its policy:
+//! any [`World`] exactly as the SVM method's learning loop drives its policy:
 //! one [`SvrlRng`] per run, seeded with the run's seed, from which the world
 //! draws start states and the agent its random choices (through
 //! [`svrl_core::rng::unit_f32`] and [`svrl_core::rng::below`] only, so runs
@@ -31,11 +31,11 @@ pub mod tile_sarsa;
 pub mod tiles;
 
 use rand::SeedableRng;
-use svrl_core::SvrlRng;
 use svrl_core::rng::{below, unit_f32};
-use svrl_core::world::{ConfigError, NavConfig, NavWorld, World, WorldError};
+use svrl_core::world::{ConfigError, World, WorldError};
+use svrl_core::{MAX_ACTIONS, SvrlRng};
 
-use crate::task::{N_ACTIONS, Obs, Transition};
+use crate::task::{Obs, Transition, obs};
 use crate::trial_record::TrialRecord;
 
 pub use qlearn_grid::{QGrid, QGridParams};
@@ -103,37 +103,43 @@ pub enum BaselineError {
     /// The world's parameters are invalid.
     #[error("invalid world parameters: {0}")]
     World(#[from] ConfigError),
+    /// The baseline lays a grid over the observation, and the world does
+    /// not declare the range of every component.
+    #[error(
+        "the world does not declare the range of every observation component (the grid baselines need them)"
+    )]
+    NoBounds,
     /// The world rejected an action (an agent bug).
     #[error("world step failed: {0}")]
     Step(#[from] WorldError),
 }
 
-/// Runs `trials` trials of `agent` on a fresh [`NavWorld`] with `nav`,
-/// drawing everything from `SvrlRng::seed_from_u64(seed)`, calling
+/// Runs `trials` trials of `agent` on `world` (cap: the world's trial
+/// cap), drawing everything from `SvrlRng::seed_from_u64(seed)`, calling
 /// `on_trial` after each; returns one record per trial.
-pub fn run_agent(
+pub fn run_agent<W: World>(
     agent: &mut dyn Agent,
-    nav: NavConfig,
+    world: &mut W,
     trials: u32,
     seed: u64,
     mut on_trial: impl FnMut(&TrialRecord),
 ) -> Result<Vec<TrialRecord>, BaselineError> {
-    let mut world = NavWorld::new(nav)?;
     let mut rng = SvrlRng::seed_from_u64(seed);
-    let cap = nav.trial_cap;
+    let cap = world.trial_cap();
     let mut records = Vec::with_capacity(trials as usize);
     for trial in 1..=trials {
-        let mut s = world.reset(&mut rng);
+        let mut s = obs(world.reset(&mut rng)?.as_ref());
         let mut a = agent.start(&s, &mut rng);
         let mut steps = 0u32;
         let mut success = false;
         loop {
             let out = world.step(a, &mut rng)?;
             steps += 1;
+            let s2 = obs(out.observation.as_ref());
             let t = Transition {
                 s,
                 action: a,
-                s2: out.observation,
+                s2,
                 goal: out.goal,
             };
             let next = agent.learn(&t, &mut rng);
@@ -144,7 +150,7 @@ pub fn run_agent(
             if steps >= cap {
                 break;
             }
-            s = out.observation;
+            s = s2;
             // A non-terminal `learn` always returns an action; 0 keeps a
             // misbehaving agent from stalling the harness.
             a = next.unwrap_or(0);
@@ -178,7 +184,7 @@ pub fn epsilon_greedy(q: &[f64], epsilon: f32, rng: &mut SvrlRng) -> usize {
 /// [`below`] draw, only when there is a tie).
 pub fn argmax_random(q: &[f64], rng: &mut SvrlRng) -> usize {
     let best = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let mut ties = [0usize; N_ACTIONS];
+    let mut ties = [0usize; MAX_ACTIONS];
     let mut n = 0;
     for (k, &v) in q.iter().enumerate() {
         if v == best && n < ties.len() {
@@ -213,7 +219,7 @@ pub(crate) mod testing {
     /// Observation of chain position `i`: the centre of grid cell `i` along
     /// `d1` (6 cells over `[0, 5.7]`).
     fn obs(i: usize) -> Obs {
-        [(i as f32 + 0.5) * 0.95, 0.5, 2.0, -0.5]
+        [(i as f32 + 0.5) * 0.95, 0.5, 2.0, -0.5].into()
     }
 
     /// A chain of 6 positions: action 0 moves towards the goal (which lies
@@ -244,7 +250,11 @@ pub(crate) mod testing {
                 let t = Transition {
                     s: obs(i),
                     action: a,
-                    s2: if goal { [0.05, 0.5, 2.0, -0.5] } else { obs(j) },
+                    s2: if goal {
+                        [0.05, 0.5, 2.0, -0.5].into()
+                    } else {
+                        obs(j)
+                    },
                     goal,
                 };
                 match agent.learn(&t, &mut rng) {
@@ -297,20 +307,23 @@ mod tests {
 
     #[test]
     fn random_agent_records_every_trial() {
+        use svrl_core::NavConfig;
         let nav = NavConfig {
             trial_cap: 50,
             ..NavConfig::default()
         };
         let mut agent = RandomAgent::new(RandomParams::default());
         let mut seen = 0;
-        let recs = run_agent(&mut agent, nav, 7, 3, |_| seen += 1).unwrap();
+        let mut world = svrl_core::NavWorld::new(nav).unwrap();
+        let recs = run_agent(&mut agent, &mut world, 7, 3, |_| seen += 1).unwrap();
         assert_eq!(seen, 7);
         assert_eq!(recs.len(), 7);
         for (i, r) in recs.iter().enumerate() {
             assert_eq!(r.trial, i as u32 + 1);
             assert!(r.steps <= 50 && (r.success || r.steps == 50));
         }
-        let again = run_agent(&mut agent, nav, 7, 3, |_| ()).unwrap();
+        let mut world = svrl_core::NavWorld::new(nav).unwrap();
+        let again = run_agent(&mut agent, &mut world, 7, 3, |_| ()).unwrap();
         assert_eq!(recs, again);
     }
 }

@@ -8,14 +8,15 @@
 //! `Q(s,a) ← Q(s,a) + α (r + γ max_b Q(s',b) − Q(s,a))` (no bootstrap at the
 //! goal), then the next action is ε-greedy on the updated table, ties broken
 //! uniformly at random. The state is the cell of a uniform grid of
-//! [`QGridParams::bins`] cells per dimension over `d1 ∈ [0, d_max]`,
-//! `θ1 ∈ (−π, π]`, `d2 ∈ [0, d_max]`, `θ2 ∈ (−π, π]` ([`super::tiles::Grid`]).
+//! [`QGridParams::bins`] cells per dimension over the observation box
+//! ([`super::tiles::Grid`]); for the navigation task `d1 ∈ [0, d_max]`,
+//! `θ1 ∈ (−π, π]`, `d2 ∈ [0, d_max]`, `θ2 ∈ (−π, π]`.
 
-use svrl_core::SvrlRng;
+use svrl_core::{MAX_ACTIONS, SvrlRng};
 
-use super::tiles::{Grid, nav_dims};
+use super::tiles::{Dim, Grid, nav_dims};
 use super::{Agent, Reward, argmax_first, epsilon_greedy};
-use crate::task::{N_ACTIONS, Obs, Transition};
+use crate::task::{Obs, Transition};
 
 /// Parameters of [`QGrid`]. [`Default`] gives the values used in the
 /// experiment.
@@ -23,8 +24,9 @@ use crate::task::{N_ACTIONS, Obs, Transition};
 pub struct QGridParams {
     /// Cells per observation dimension (6, so 6⁴ = 1296 states).
     pub bins: usize,
-    /// Upper end of the distance ranges (5.7 ≈ 4√2, the arena's diagonal,
-    /// the largest distance two points of the arena can have).
+    /// Navigation only: upper end of the distance ranges (5.7 ≈ 4√2, the
+    /// arena's diagonal, the largest distance two points of the arena can
+    /// have); other worlds use the ranges they declare.
     pub d_max: f32,
     /// Step size α (0.1).
     pub alpha: f64,
@@ -58,18 +60,29 @@ impl Default for QGridParams {
 pub struct QGrid {
     params: QGridParams,
     grid: Grid,
-    q: Vec<[f64; N_ACTIONS]>,
+    n_actions: usize,
+    /// `q[cell · n_actions + a]`.
+    q: Vec<f64>,
     visited: Vec<bool>,
     n_visited: usize,
 }
 
 impl QGrid {
-    /// A fresh table (every entry `q_init`).
+    /// A fresh table (every entry `q_init`) for the navigation task.
     pub fn new(params: QGridParams) -> Self {
-        let grid = Grid::new(&nav_dims(params.d_max), params.bins);
+        let dims = nav_dims(params.d_max);
+        Self::for_task(params, &dims, 4)
+    }
+
+    /// A fresh table over the observation box `dims` for `n_actions`
+    /// actions (at most [`MAX_ACTIONS`]).
+    pub fn for_task(params: QGridParams, dims: &[Dim], n_actions: usize) -> Self {
+        let n_actions = n_actions.clamp(1, MAX_ACTIONS);
+        let grid = Grid::new(dims, params.bins);
         let n = grid.len();
         Self {
-            q: vec![[params.q_init; N_ACTIONS]; n],
+            n_actions,
+            q: vec![params.q_init; n * n_actions],
             visited: vec![false; n],
             n_visited: 0,
             grid,
@@ -83,14 +96,18 @@ impl QGrid {
     }
 
     /// The action values at observation `s`.
-    pub fn values(&self, s: &Obs) -> [f64; N_ACTIONS] {
-        self.q[self.grid.index(s)]
+    pub fn values(&self, s: &Obs) -> &[f64] {
+        self.row(self.grid.index(s))
+    }
+
+    fn row(&self, cell: usize) -> &[f64] {
+        &self.q[cell * self.n_actions..(cell + 1) * self.n_actions]
     }
 }
 
 impl Agent for QGrid {
     fn start(&mut self, s: &Obs, rng: &mut SvrlRng) -> usize {
-        epsilon_greedy(&self.values(s), self.params.epsilon, rng)
+        epsilon_greedy(self.values(s), self.params.epsilon, rng)
     }
 
     fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
@@ -101,20 +118,25 @@ impl Agent for QGrid {
         let target = if t.goal {
             r
         } else {
-            let next = self.q[j].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let next = self
+                .row(j)
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
             r + p.gamma * next
         };
-        let q = &mut self.q[i][t.action];
+        let q = &mut self.q[i * self.n_actions + t.action];
         *q += p.alpha * (target - *q);
         if !self.visited[i] {
             self.visited[i] = true;
             self.n_visited += 1;
         }
-        (!t.goal).then(|| epsilon_greedy(&self.q[j], p.epsilon, rng))
+        let epsilon = p.epsilon;
+        (!t.goal).then(|| epsilon_greedy(self.row(j), epsilon, rng))
     }
 
     fn greedy(&mut self, s: &Obs, _rng: &mut SvrlRng) -> usize {
-        argmax_first(&self.values(s))
+        argmax_first(self.values(s))
     }
 
     /// Grid cells visited so far (of `bins⁴`).
@@ -140,9 +162,9 @@ mod tests {
         let mut agent = QGrid::new(QGridParams::default());
         assert_eq!(agent.size(), 0);
         let e = Transition {
-            s: [1.0, 0.0, 1.0, 0.0],
+            s: [1.0, 0.0, 1.0, 0.0].into(),
             action: 2,
-            s2: [0.05, 0.0, 1.0, 0.0],
+            s2: [0.05, 0.0, 1.0, 0.0].into(),
             goal: true,
         };
         let mut rng = <SvrlRng as rand::SeedableRng>::seed_from_u64(1);

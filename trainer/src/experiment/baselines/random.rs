@@ -1,5 +1,5 @@
 //! The uniformly random policy: every action, while "learning" and when
-//! deployed, is one [`below`]`(rng, 4)` draw. It learns nothing; its curve is
+//! deployed, is one [`below`]`(rng, n_actions)` draw. It learns nothing; its curve is
 //! the floor every learner should beat (and what the SVM method does before
 //! its first success).
 
@@ -7,39 +7,48 @@ use svrl_core::SvrlRng;
 use svrl_core::rng::below;
 
 use super::Agent;
-use crate::task::{N_ACTIONS, Obs, Transition};
+use crate::task::{Obs, Transition};
 
 /// Parameters of [`RandomAgent`]: none.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct RandomParams {}
 
 /// The uniformly random policy (no memory).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RandomAgent;
-
-impl RandomAgent {
-    /// The policy.
-    pub fn new(_params: RandomParams) -> Self {
-        RandomAgent
-    }
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RandomAgent {
+    n_actions: u32,
 }
 
-fn random_action(rng: &mut SvrlRng) -> usize {
-    below(rng, N_ACTIONS as u32) as usize
+impl RandomAgent {
+    /// The policy of the navigation task (4 actions).
+    pub fn new(params: RandomParams) -> Self {
+        Self::for_task(params, 4)
+    }
+
+    /// The policy over `n_actions` actions.
+    pub fn for_task(_params: RandomParams, n_actions: usize) -> Self {
+        Self {
+            n_actions: u32::try_from(n_actions).unwrap_or(u32::MAX),
+        }
+    }
+
+    fn action(&self, rng: &mut SvrlRng) -> usize {
+        below(rng, self.n_actions) as usize
+    }
 }
 
 impl Agent for RandomAgent {
     fn start(&mut self, _s: &Obs, rng: &mut SvrlRng) -> usize {
-        random_action(rng)
+        self.action(rng)
     }
 
     fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
-        (!t.goal).then(|| random_action(rng))
+        (!t.goal).then(|| self.action(rng))
     }
 
     /// The random policy has no greedy form: it stays random.
     fn greedy(&mut self, _s: &Obs, rng: &mut SvrlRng) -> usize {
-        random_action(rng)
+        self.action(rng)
     }
 
     fn size(&self) -> usize {

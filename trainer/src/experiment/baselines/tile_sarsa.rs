@@ -16,11 +16,11 @@
 //! [`TileSarsaParams::trace_min`] is dropped (it would change a weight by
 //! less than `α · trace_min · |δ|`), which keeps each step's work bounded.
 
-use svrl_core::SvrlRng;
+use svrl_core::{MAX_ACTIONS, SvrlRng};
 
-use super::tiles::{TileCoder, nav_dims};
+use super::tiles::{Dim, TileCoder, nav_dims};
 use super::{Agent, Reward, argmax_first, epsilon_greedy};
-use crate::task::{N_ACTIONS, Obs, Transition};
+use crate::task::{Obs, Transition};
 
 /// Parameters of [`TileSarsa`]. [`Default`] gives the values used in the
 /// experiment.
@@ -31,7 +31,8 @@ pub struct TileSarsaParams {
     pub tilings: usize,
     /// Tiles per dimension in each tiling (6).
     pub tiles: usize,
-    /// Upper end of the distance ranges (5.7 ≈ 4√2, the arena's diagonal).
+    /// Navigation only: upper end of the distance ranges (5.7 ≈ 4√2, the
+    /// arena's diagonal); other worlds use the ranges they declare.
     pub d_max: f32,
     /// Step size per weight, α = 0.1 / tilings (0.0125): S&B's rule so that
     /// one update moves `q(s, a)` by 0.1 of the error.
@@ -68,6 +69,7 @@ impl Default for TileSarsaParams {
 /// A linear Sarsa(λ) learner on tile-coded features.
 #[derive(Debug, Clone)]
 pub struct TileSarsa {
+    n_actions: usize,
     params: TileSarsaParams,
     coder: TileCoder,
     n_features: usize,
@@ -85,12 +87,21 @@ pub struct TileSarsa {
 }
 
 impl TileSarsa {
-    /// A fresh learner (all weights 0).
+    /// A fresh learner (all weights 0) for the navigation task.
     pub fn new(params: TileSarsaParams) -> Self {
-        let coder = TileCoder::new(&nav_dims(params.d_max), params.tiles, params.tilings);
+        let dims = nav_dims(params.d_max);
+        Self::for_task(params, &dims, 4)
+    }
+
+    /// A fresh learner over the observation box `dims` for `n_actions`
+    /// actions (at most [`MAX_ACTIONS`]).
+    pub fn for_task(params: TileSarsaParams, dims: &[Dim], n_actions: usize) -> Self {
+        let n_actions = n_actions.clamp(1, MAX_ACTIONS);
+        let coder = TileCoder::new(dims, params.tiles, params.tilings);
         let n_features = coder.n_features();
-        let n = n_features * N_ACTIONS;
+        let n = n_features * n_actions;
         Self {
+            n_actions,
             params,
             coder,
             n_features,
@@ -109,15 +120,24 @@ impl TileSarsa {
         &self.params
     }
 
-    fn q_of(&self, feats: &[usize]) -> [f64; N_ACTIONS] {
+    /// The action values for active features `feats` (the first
+    /// `n_actions` entries).
+    fn q_of(&self, feats: &[usize]) -> [f64; MAX_ACTIONS] {
         core::array::from_fn(|a| {
+            if a >= self.n_actions {
+                return 0.0;
+            }
             let base = a * self.n_features;
             feats.iter().map(|&i| self.w[base + i]).sum()
         })
     }
 
     /// The action values at observation `s`.
-    pub fn values(&self, s: &Obs) -> [f64; N_ACTIONS] {
+    pub fn values(&self, s: &Obs) -> Vec<f64> {
+        self.q_at(s)[..self.n_actions].to_vec()
+    }
+
+    fn q_at(&self, s: &Obs) -> [f64; MAX_ACTIONS] {
         let mut feats = Vec::with_capacity(self.coder.n_tilings());
         self.coder.active(s, &mut feats);
         self.q_of(&feats)
@@ -159,7 +179,8 @@ impl TileSarsa {
 impl Agent for TileSarsa {
     fn start(&mut self, s: &Obs, rng: &mut SvrlRng) -> usize {
         self.clear_traces();
-        epsilon_greedy(&self.values(s), self.params.epsilon, rng)
+        let q = self.q_at(s);
+        epsilon_greedy(&q[..self.n_actions], self.params.epsilon, rng)
     }
 
     fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
@@ -185,14 +206,14 @@ impl Agent for TileSarsa {
         self.coder.active(&t.s2, &mut feats2);
         let q2 = self.q_of(&feats2);
         self.feats2 = feats2;
-        let a2 = epsilon_greedy(&q2, self.params.epsilon, rng);
+        let a2 = epsilon_greedy(&q2[..self.n_actions], self.params.epsilon, rng);
         delta += self.params.gamma * q2[a2];
         self.apply(delta, true);
         Some(a2)
     }
 
     fn greedy(&mut self, s: &Obs, _rng: &mut SvrlRng) -> usize {
-        argmax_first(&self.values(s))
+        argmax_first(&self.q_at(s)[..self.n_actions])
     }
 
     /// Weights changed so far (of `tilings · tiles-per-tiling · 4`).
@@ -216,12 +237,12 @@ mod tests {
     fn a_goal_update_moves_q_by_alpha_times_tilings() {
         let mut agent = TileSarsa::new(TileSarsaParams::default());
         let mut rng = <SvrlRng as rand::SeedableRng>::seed_from_u64(2);
-        let s = [1.0, 0.2, 1.5, -1.0];
+        let s: Obs = [1.0, 0.2, 1.5, -1.0].into();
         agent.start(&s, &mut rng);
         let e = Transition {
             s,
             action: 1,
-            s2: [0.05, 0.0, 0.8, 0.0],
+            s2: [0.05, 0.0, 0.8, 0.0].into(),
             goal: true,
         };
         assert_eq!(agent.learn(&e, &mut rng), None);

@@ -42,6 +42,25 @@ pub fn nav_dims(d_max: f32) -> [Dim; 4] {
     [dist, angle, dist, angle]
 }
 
+/// The observation box of `task` for the baselines' grids: for the
+/// navigation task [`nav_dims`]`(d_max)`; for any other task the ranges
+/// the world declares (`None` if it declares none for some component).
+pub fn task_dims(task: &crate::task::TaskInfo, d_max: f32) -> Option<Vec<Dim>> {
+    if task.world == svrl_core::model::NAVIGATION {
+        return Some(nav_dims(d_max).to_vec());
+    }
+    (0..task.dim())
+        .map(|i| {
+            let b = task.bounds.get(i).copied().flatten()?;
+            Some(Dim {
+                lo: b.low,
+                hi: b.high,
+                wrap: b.periodic,
+            })
+        })
+        .collect()
+}
+
 /// Position of `x` in units of `cells` per range: in `[0, cells]` for a
 /// clipped dimension, in `[0, cells)` for a periodic one.
 fn scaled(dim: &Dim, x: f32, cells: usize) -> f64 {

@@ -1,0 +1,152 @@
+//! The worlds the trainer can run: the built-in ones of svrl-core behind one
+//! type, so the learning loop, the baselines and the evaluations are written
+//! once for any of them.
+//!
+//! [`WorldSpec`] is a world's description (kind and constants, what an
+//! experiment or a parameter set carries); [`WorldSpec::build`] makes the
+//! [`AnyWorld`], which implements [`World`] with the run-time sized
+//! [`Observation`] and forwards every call to the world inside, so each
+//! world's dynamics, and its random draws, are exactly its own.
+
+use rand::Rng;
+use svrl_core::mountain_car::MountainCar;
+use svrl_core::world::{
+    Bounds, ConfigError, NavConfig, NavWorld, Observation, StepOutcome, World, WorldError,
+};
+
+use crate::task::{TaskInfo, WorldKind};
+
+/// A built-in world with its constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorldSpec {
+    /// The navigation task (SPEC §1).
+    Navigation(NavConfig),
+    /// Mountain Car, trials capped at `trial_cap` steps.
+    MountainCar {
+        /// Trial cap in steps.
+        trial_cap: u32,
+    },
+}
+
+impl WorldSpec {
+    /// Which world this is.
+    pub fn kind(&self) -> WorldKind {
+        match self {
+            Self::Navigation(_) => WorldKind::Navigation,
+            Self::MountainCar { .. } => WorldKind::MountainCar,
+        }
+    }
+
+    /// The trial cap.
+    pub fn trial_cap(&self) -> u32 {
+        match self {
+            Self::Navigation(c) => c.trial_cap,
+            Self::MountainCar { trial_cap } => *trial_cap,
+        }
+    }
+
+    /// The world, at its first start state.
+    pub fn build(&self) -> Result<AnyWorld, ConfigError> {
+        Ok(match self {
+            Self::Navigation(c) => AnyWorld::Navigation(NavWorld::new(*c)?),
+            Self::MountainCar { trial_cap } => {
+                if *trial_cap == 0 {
+                    return Err(ConfigError::NotPositive { field: "trial_cap" });
+                }
+                AnyWorld::MountainCar(MountainCar::new(*trial_cap))
+            }
+        })
+    }
+
+    /// The task of this world (dimension, actions, names, bounds).
+    pub fn task(&self) -> Result<TaskInfo, ConfigError> {
+        Ok(TaskInfo::of(&self.build()?))
+    }
+}
+
+/// One of the built-in worlds.
+#[derive(Debug, Clone)]
+pub enum AnyWorld {
+    /// The navigation task.
+    Navigation(NavWorld),
+    /// Mountain Car.
+    MountainCar(MountainCar),
+}
+
+/// Calls `$body` with `$w` bound to the world inside.
+macro_rules! each {
+    ($self:expr, $w:ident => $body:expr) => {
+        match $self {
+            AnyWorld::Navigation($w) => $body,
+            AnyWorld::MountainCar($w) => $body,
+        }
+    };
+}
+
+fn widen<O: AsRef<[f32]>>(o: StepOutcome<O>) -> StepOutcome<Observation> {
+    StepOutcome {
+        observation: crate::task::obs(o.observation.as_ref()),
+        goal: o.goal,
+        collided: o.collided,
+        reset: o.reset,
+    }
+}
+
+impl World for AnyWorld {
+    type Obs = Observation;
+
+    fn name(&self) -> &str {
+        each!(self, w => w.name())
+    }
+
+    fn obs_dim(&self) -> usize {
+        each!(self, w => w.obs_dim())
+    }
+
+    fn n_actions(&self) -> usize {
+        each!(self, w => w.n_actions())
+    }
+
+    fn observation_name(&self, i: usize) -> Option<&str> {
+        each!(self, w => w.observation_name(i))
+    }
+
+    fn action_name(&self, k: usize) -> Option<&str> {
+        each!(self, w => w.action_name(k))
+    }
+
+    fn observation_bounds(&self, i: usize) -> Option<Bounds> {
+        each!(self, w => w.observation_bounds(i))
+    }
+
+    fn trial_cap(&self) -> u32 {
+        each!(self, w => w.trial_cap())
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Observation, WorldError> {
+        each!(self, w => w.reset(rng).map(|o| crate::task::obs(o.as_ref())))
+    }
+
+    fn observe(&self) -> Observation {
+        each!(self, w => crate::task::obs(w.observe().as_ref()))
+    }
+
+    fn step<R: Rng + ?Sized>(
+        &mut self,
+        action: usize,
+        rng: &mut R,
+    ) -> Result<StepOutcome<Observation>, WorldError> {
+        each!(self, w => w.step(action, rng).map(widen))
+    }
+
+    fn is_goal(&self, obs: &Observation) -> bool {
+        match self {
+            AnyWorld::Navigation(w) => {
+                <[f32; 4]>::try_from(obs.as_slice()).is_ok_and(|o| w.is_goal(&o))
+            }
+            AnyWorld::MountainCar(w) => {
+                <[f32; 2]>::try_from(obs.as_slice()).is_ok_and(|o| w.is_goal(&o))
+            }
+        }
+    }
+}
