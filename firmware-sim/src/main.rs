@@ -2,7 +2,8 @@
 //! firmware does, on the host.
 //!
 //! ```text
-//! firmware-sim replay --model model.bin [--episodes 100] [--seed 1]
+//! firmware-sim replay --model model.bin [--world navigation|mountain-car]
+//!     [--episodes 100] [--seed 1]
 //!     [--policy greedy|paper] [--epsilon 0.3] [--hz 50] [--trace trace.csv]
 //!     [--trial-cap 3000] [--step 0.1] [--heading random|north] [--json]
 //! firmware-sim replay --model model.bin --observations obs.csv
@@ -10,13 +11,16 @@
 //! ```
 //!
 //! The model file is read into one byte buffer and loaded zero-copy with
-//! [`svrl_core::Model::from_bytes`], then checked against the navigation world
-//! with [`svrl_core::control::check_model`], as on the chip.
+//! [`svrl_core::Model::from_bytes`], then checked against the world (by
+//! default the one the model records; `--world` names it, and a model of
+//! another world is refused) with [`svrl_core::control::check_model`], as on
+//! the chip.
 //!
 //! * Closed loop (no `--observations`, [`replay`]): the episodes run through
 //!   [`svrl_core::control::replay`] with one `SvrlRng::seed_from_u64(seed)`,
-//!   `NavWorld::new(NavConfig::default())` and the default trial cap, so the
-//!   reported `action_hash` equals the firmware's bit for bit.
+//!   the world with its default constants (`NavWorld::new(NavConfig::default())`,
+//!   `MountainCar::default()`) and the default trial cap, so the reported
+//!   `action_hash` equals the firmware's bit for bit.
 //! * Open loop (`--observations`, [`open_loop`]): the decision values and the
 //!   action for each recorded observation.
 //!
@@ -41,6 +45,32 @@ use svrl_core::{NavConfig, Policy};
 
 /// An observation of the navigation world, `(d1, θ1, d2, θ2)`.
 pub type Obs = [f32; svrl_core::NavWorld::OBS_DIM];
+
+/// A built-in world (`--world`): its name is the one model files record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WorldName {
+    /// The paper's point-robot navigation.
+    Navigation,
+    /// Mountain Car.
+    MountainCar,
+}
+
+impl WorldName {
+    /// The name in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Navigation => svrl_core::model::NAVIGATION,
+            Self::MountainCar => svrl_core::mountain_car::MOUNTAIN_CAR,
+        }
+    }
+
+    /// The built-in world a model file names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Navigation, Self::MountainCar]
+            .into_iter()
+            .find(|w| w.name() == name)
+    }
+}
 
 /// ε of the paper's rule when `--policy paper` is given without `--epsilon`
 /// (the paper's, as the firmware replays it).
@@ -84,6 +114,11 @@ struct ReplayArgs {
     #[arg(long, value_name = "FILE")]
     model: PathBuf,
 
+    /// The world to replay in [default: the world the model records]; a
+    /// model trained on another world is refused.
+    #[arg(long, value_enum)]
+    world: Option<WorldName>,
+
     /// Open loop: CSV of observations with a header naming the columns
     /// `d1,th1,d2,th2` (any order; other columns are ignored, so a
     /// `--trace` file can be fed back).
@@ -124,13 +159,10 @@ struct ReplayArgs {
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
 
-    /// Steps after which an episode fails (default: the SPEC's trial cap).
-    #[arg(
-        long,
-        default_value_t = NavConfig::default().trial_cap,
-        value_parser = clap::value_parser!(u32).range(1..)
-    )]
-    trial_cap: u32,
+    /// Steps after which an episode fails [default: the world's: 3000 for
+    /// navigation (the SPEC's), 10000 for Mountain Car].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    trial_cap: Option<u32>,
 
     /// Length of an advance/retreat (default: the SPEC's step).
     #[arg(long, default_value_t = NavConfig::default().step, value_parser = parse_step)]
@@ -202,7 +234,7 @@ impl ReplayArgs {
     /// The world's constants: the SPEC's defaults with the flags applied.
     fn nav_config(&self) -> NavConfig {
         NavConfig {
-            trial_cap: self.trial_cap,
+            trial_cap: self.trial_cap.unwrap_or(NavConfig::default().trial_cap),
             step: self.step,
             start_heading: match self.heading {
                 HeadingKind::Random => StartHeading::Random,
@@ -218,12 +250,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => {
             let policy = args.policy()?;
             let bytes = model_file::read(&args.model)?;
-            let model = model_file::load(&args.model, &bytes)?;
+            let (model, world) = model_file::load(&args.model, &bytes, args.world)?;
             let stdout = &mut std::io::stdout().lock();
             if let Some(obs_path) = &args.observations {
                 let opts = open_loop::Options {
                     policy,
                     seed: args.seed,
+                    world,
                 };
                 let out = open_loop::run(&model, obs_path, &opts)?;
                 if args.json {
@@ -237,7 +270,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     seed: args.seed,
                     policy,
                     hz: args.hz,
+                    world,
                     nav: args.nav_config(),
+                    mc_trial_cap: args
+                        .trial_cap
+                        .unwrap_or(svrl_core::MountainCar::DEFAULT_TRIAL_CAP),
                     trace: args.trace.clone(),
                 };
                 let report = replay::run(&model, &args.model, bytes.len(), &opts)?;

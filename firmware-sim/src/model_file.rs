@@ -1,12 +1,14 @@
 //! Reading and loading the model file as the firmware does: the whole file
 //! in ONE byte buffer, loaded zero-copy by [`Model::from_bytes`] and checked
-//! against the navigation world by [`check_model`].
+//! against its world by [`check_model`].
 
 use std::path::Path;
 
 use anyhow::Context;
 use svrl_core::control::check_model;
-use svrl_core::{Model, NavConfig, NavWorld};
+use svrl_core::{Model, MountainCar, NavConfig, NavWorld};
+
+use crate::WorldName;
 
 /// Reads the model file into one buffer. The error names the file.
 pub fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
@@ -14,15 +16,36 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
 }
 
 /// Loads `bytes` (read from `path`) zero-copy and checks that the model fits
-/// [`NavWorld`]. The error names the file and the check that failed (the
-/// [`svrl_core::ModelError`] or [`svrl_core::ControlError`] message).
-pub fn load<'a>(path: &Path, bytes: &'a [u8]) -> anyhow::Result<Model<'a>> {
+/// `world` (by default the world it records). The error names the file and
+/// the check that failed (the [`svrl_core::ModelError`] or
+/// [`svrl_core::ControlError`] message, or the two worlds' names).
+pub fn load<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+    world: Option<WorldName>,
+) -> anyhow::Result<(Model<'a>, WorldName)> {
+    let name = path.display();
     let model = Model::from_bytes(bytes)
         .map_err(anyhow::Error::from)
-        .with_context(|| format!("{}: invalid model file", path.display()))?;
-    let world = NavWorld::new(NavConfig::default())?;
-    check_model(&world, &model)
-        .map_err(anyhow::Error::from)
-        .with_context(|| format!("{}: model does not fit the navigation task", path.display()))?;
-    Ok(model)
+        .with_context(|| format!("{name}: invalid model file"))?;
+    let recorded = WorldName::from_name(model.world());
+    let world = match (world, recorded) {
+        (Some(w), _) if w.name() != model.world() => anyhow::bail!(
+            "{name}: the model was trained on world `{}`, not `{}`",
+            model.world(),
+            w.name()
+        ),
+        (Some(w), _) | (None, Some(w)) => w,
+        (None, None) => anyhow::bail!(
+            "{name}: the model was trained on world `{}`, which firmware-sim does not have",
+            model.world()
+        ),
+    };
+    let fits = match world {
+        WorldName::Navigation => check_model(&NavWorld::new(NavConfig::default())?, &model),
+        WorldName::MountainCar => check_model(&MountainCar::default(), &model),
+    };
+    fits.map_err(anyhow::Error::from)
+        .with_context(|| format!("{name}: model does not fit the {} task", world.name()))?;
+    Ok((model, world))
 }

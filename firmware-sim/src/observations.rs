@@ -3,11 +3,13 @@
 //! Format:
 //!
 //! * The first non-blank line is a header of comma-separated column names.
-//!   It must name each of [`COLUMNS`] (`d1,th1,d2,th2`) exactly once, in any
-//!   order; **other columns are ignored**, so a `--trace` file (which has
+//!   It must name each observation component exactly once, in any order,
+//!   by the names the model records (for a model without names, the
+//!   world's: [`COLUMNS`] `d1,th1,d2,th2` for navigation); **other columns
+//!   are ignored**, so a `--trace` file (which has
 //!   `episode,step,d1,th1,d2,th2,…`) is a valid observation file.
 //! * Every other non-blank line is a row with exactly as many fields as the
-//!   header. The four observation fields are parsed as f32 (Rust syntax:
+//!   header. The observation fields are parsed as f32 (Rust syntax:
 //!   plain decimal or exponent notation; `NaN`/`inf` parse, and are then
 //!   rejected by the model's observation check, not here). The ignored
 //!   fields are not parsed.
@@ -19,33 +21,37 @@
 
 use thiserror::Error;
 
-use crate::Obs;
-
-/// The observation columns, in observation order `(d1, θ1, d2, θ2)`.
+/// The navigation world's observation columns, in observation order
+/// `(d1, θ1, d2, θ2)`.
 pub const COLUMNS: [&str; 4] = ["d1", "th1", "d2", "th2"];
 
 /// One parsed observation row.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ObservationRow {
     /// 1-based line number in the file.
     pub line: usize,
-    /// `(d1, θ1, d2, θ2)`.
-    pub values: Obs,
+    /// The observation, in the model's component order.
+    pub values: Vec<f32>,
 }
 
 /// Why an observation file was rejected.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum CsvError {
     /// The file has no header line.
-    #[error("the file is empty (expected a header with the columns d1,th1,d2,th2)")]
-    Empty,
+    #[error("the file is empty (expected a header with the columns {expected})")]
+    Empty {
+        /// The observation columns, comma-separated.
+        expected: String,
+    },
     /// The header does not name a required column.
-    #[error("line {line}: the header has no column `{column}` (it needs d1,th1,d2,th2)")]
+    #[error("line {line}: the header has no column `{column}` (it needs {expected})")]
     MissingColumn {
         /// Line of the header.
         line: usize,
         /// The missing column.
-        column: &'static str,
+        column: String,
+        /// The observation columns, comma-separated.
+        expected: String,
     },
     /// The header names a required column twice.
     #[error("line {line}: the header names column `{column}` twice")]
@@ -53,7 +59,7 @@ pub enum CsvError {
         /// Line of the header.
         line: usize,
         /// The repeated column.
-        column: &'static str,
+        column: String,
     },
     /// A row has the wrong number of fields.
     #[error("line {line}: {found} fields, the header has {expected}")]
@@ -71,7 +77,7 @@ pub enum CsvError {
         /// Line of the row.
         line: usize,
         /// Column name.
-        column: &'static str,
+        column: String,
         /// 1-based column position.
         index: usize,
         /// The field's text.
@@ -82,26 +88,36 @@ pub enum CsvError {
     NoRows,
 }
 
-/// Parses an observation file's text.
-pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
+/// Parses an observation file's text; `columns` are the observation
+/// components' names, in order.
+pub fn parse<S: AsRef<str>>(text: &str, columns: &[S]) -> Result<Vec<ObservationRow>, CsvError> {
+    let expected = columns
+        .iter()
+        .map(AsRef::as_ref)
+        .collect::<Vec<_>>()
+        .join(",");
     let mut lines = text
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
         .filter(|(_, l)| !l.trim().is_empty());
-    let (header_line, header) = lines.next().ok_or(CsvError::Empty)?;
+    let (header_line, header) = lines.next().ok_or_else(|| CsvError::Empty {
+        expected: expected.clone(),
+    })?;
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let mut positions = [0usize; 4];
-    for (slot, column) in positions.iter_mut().zip(COLUMNS) {
+    let mut positions = vec![0usize; columns.len()];
+    for (slot, column) in positions.iter_mut().zip(columns) {
+        let column = column.as_ref();
         let mut found = names.iter().enumerate().filter(|(_, n)| **n == column);
-        let (pos, _) = found.next().ok_or(CsvError::MissingColumn {
+        let (pos, _) = found.next().ok_or_else(|| CsvError::MissingColumn {
             line: header_line,
-            column,
+            column: column.to_string(),
+            expected: expected.clone(),
         })?;
         if found.next().is_some() {
             return Err(CsvError::DuplicateColumn {
                 line: header_line,
-                column,
+                column: column.to_string(),
             });
         }
         *slot = pos;
@@ -116,13 +132,13 @@ pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
                 expected: names.len(),
             });
         }
-        let mut values = [0.0f32; 4];
-        for ((value, &pos), column) in values.iter_mut().zip(&positions).zip(COLUMNS) {
+        let mut values = vec![0.0f32; columns.len()];
+        for ((value, &pos), column) in values.iter_mut().zip(&positions).zip(columns) {
             // `pos < names.len() == fields.len()`.
             let field = fields.get(pos).copied().unwrap_or_default();
             *value = field.parse().map_err(|_| CsvError::BadNumber {
                 line,
-                column,
+                column: column.as_ref().to_string(),
                 index: pos + 1,
                 text: field.to_string(),
             })?;
@@ -139,6 +155,10 @@ pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
+        super::parse(text, &COLUMNS)
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
@@ -162,11 +182,11 @@ mod tests {
             vec![
                 ObservationRow {
                     line: 2,
-                    values: [1.5, 0.25, 0.7, -3.0]
+                    values: vec![1.5, 0.25, 0.7, -3.0]
                 },
                 ObservationRow {
                     line: 3,
-                    values: [2.0, 0.1, 3.0, 0.0]
+                    values: vec![2.0, 0.1, 3.0, 0.0]
                 },
             ]
         );
@@ -182,12 +202,17 @@ mod tests {
         assert_eq!(rows[0].values, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(rows[1].line, 6);
         assert_eq!(rows[1].values, [5.0, 6.0, 7.0, 8.0]);
+        let mc = super::parse(
+            "step,velocity,position\n1,0.01,-0.5\n",
+            &["position", "velocity"],
+        );
+        assert_eq!(mc.unwrap()[0].values, [-0.5, 0.01]);
     }
 
     #[test]
     fn non_finite_text_parses_for_the_model_to_reject() {
         let rows = parse("d1,th1,d2,th2\nNaN,inf,-inf,1e39\n").unwrap();
-        let v = rows[0].values;
+        let v = &rows[0].values;
         assert!(v[0].is_nan());
         assert_eq!(v[1], f32::INFINITY);
         assert_eq!(v[2], f32::NEG_INFINITY);
@@ -196,21 +221,25 @@ mod tests {
 
     #[test]
     fn errors_name_line_and_field() {
-        assert_eq!(parse(""), Err(CsvError::Empty));
-        assert_eq!(parse("\n \n"), Err(CsvError::Empty));
+        let empty = CsvError::Empty {
+            expected: "d1,th1,d2,th2".into(),
+        };
+        assert_eq!(parse(""), Err(empty.clone()));
+        assert_eq!(parse("\n \n"), Err(empty));
         assert_eq!(parse("d1,th1,d2,th2\n"), Err(CsvError::NoRows));
         assert_eq!(
             parse("d1,th1,d2\n1,2,3\n"),
             Err(CsvError::MissingColumn {
                 line: 1,
-                column: "th2"
+                column: "th2".into(),
+                expected: "d1,th1,d2,th2".into()
             })
         );
         assert_eq!(
             parse("d1,th1,d2,th2,d1\n1,2,3,4,5\n"),
             Err(CsvError::DuplicateColumn {
                 line: 1,
-                column: "d1"
+                column: "d1".into()
             })
         );
         assert_eq!(
@@ -226,7 +255,7 @@ mod tests {
             e,
             CsvError::BadNumber {
                 line: 4,
-                column: "th1",
+                column: "th1".into(),
                 index: 2,
                 text: "abc".into()
             }

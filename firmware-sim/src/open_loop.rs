@@ -26,11 +26,10 @@ use serde::Serialize;
 use svrl_core::control::ActionHash;
 use svrl_core::kernel::ObservationError;
 use svrl_core::policy;
-use svrl_core::{Model, NavWorld, Policy, SvrlRng};
+use svrl_core::{Model, Policy, SvrlRng};
 
+use crate::WorldName;
 use crate::observations::{self, COLUMNS};
-
-use crate::Obs;
 
 /// Open-loop settings.
 #[derive(Debug, Clone, Copy)]
@@ -39,6 +38,9 @@ pub struct Options {
     pub policy: Policy,
     /// Seed of the generator (used by `paper` only).
     pub seed: u64,
+    /// The world the model runs in (its observation names name the
+    /// columns when the model records none).
+    pub world: WorldName,
 }
 
 /// The decision for one observation row.
@@ -48,8 +50,8 @@ pub struct RowDecision {
     pub row: usize,
     /// Line in the file, from 1.
     pub line: usize,
-    /// The observation `(d1, θ1, d2, θ2)`.
-    pub observation: Obs,
+    /// The observation, in the model's component order.
+    pub observation: Vec<f32>,
     /// Decision values `g_k`, in action order.
     pub values: Vec<f32>,
     /// The chosen action.
@@ -63,8 +65,24 @@ pub fn run(model: &Model<'_>, path: &Path, opts: &Options) -> anyhow::Result<Vec
     let name = path.display();
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{name}: cannot read observation file"))?;
-    let rows = observations::parse(&text).with_context(|| format!("{name}"))?;
+    let columns = columns(model, opts.world);
+    let rows = observations::parse(&text, &columns).with_context(|| format!("{name}"))?;
     decide_rows(model, &rows, opts).with_context(|| format!("{name}"))
+}
+
+/// The observation columns of `model`: the names it records, or, for a
+/// model without names, the world's.
+pub fn columns(model: &Model<'_>, world: WorldName) -> Vec<String> {
+    let names = model.observation_names();
+    if !names.is_empty() {
+        return names.iter().map(String::from).collect();
+    }
+    match world {
+        WorldName::Navigation => COLUMNS.map(String::from).to_vec(),
+        WorldName::MountainCar => svrl_core::MountainCar::OBSERVATION_NAMES
+            .map(String::from)
+            .to_vec(),
+    }
 }
 
 /// Runs the policy on parsed rows.
@@ -74,20 +92,21 @@ pub fn decide_rows(
     opts: &Options,
 ) -> anyhow::Result<Vec<RowDecision>> {
     let mut rng = SvrlRng::seed_from_u64(opts.seed);
+    let columns = columns(model, opts.world);
     let mut out = Vec::with_capacity(rows.len());
     for (i, r) in rows.iter().enumerate() {
         let row = i + 1;
         let d = policy::select(
             opts.policy,
             Some(model),
-            NavWorld::N_ACTIONS,
+            model.n_actions(),
             &r.values,
             &mut rng,
         )
         .map_err(|e| {
             let field = match e {
                 ObservationError::NotFinite { index }
-                | ObservationError::OutOfRange { index, .. } => COLUMNS
+                | ObservationError::OutOfRange { index, .. } => columns
                     .get(index)
                     .zip(r.values.get(index))
                     .map(|(c, v)| format!(", field `{c}` = {v}"))
@@ -99,7 +118,7 @@ pub fn decide_rows(
         out.push(RowDecision {
             row,
             line: r.line,
-            observation: r.values,
+            observation: r.values.clone(),
             values: d.values.as_slice().to_vec(),
             action: d.action,
             random: d.random,

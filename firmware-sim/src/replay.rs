@@ -1,12 +1,14 @@
 //! Closed loop: the firmware's replay protocol on the host, and its report.
 //!
-//! [`run`] builds `NavWorld::new(nav)` (by default `NavConfig::default()`)
-//! and ONE `SvrlRng::seed_from_u64(seed)`, and runs the episodes
-//! consecutively through [`svrl_core::control::replay`] with the trial cap
-//! `nav.trial_cap`, timing each decision on an [`InstantClock`]
-//! (nanoseconds). This is exactly what the firmware does, so with the default
-//! world the `action_hash` (and episodes, successes, total and max steps)
-//! equal the firmware's bit for bit for the same model, policy and seed.
+//! [`run`] builds the world of [`Options::world`] (navigation:
+//! `NavWorld::new(nav)`, by default `NavConfig::default()`; Mountain Car:
+//! `MountainCar::new(trial_cap)`) and ONE `SvrlRng::seed_from_u64(seed)`,
+//! and runs the episodes consecutively through
+//! [`svrl_core::control::replay`] with the trial cap, timing each decision
+//! on an [`InstantClock`] (nanoseconds). This is exactly what the firmware
+//! does, so with the default world the `action_hash` (and episodes,
+//! successes, total and max steps) equal the firmware's bit for bit for the
+//! same model, policy and seed.
 //!
 //! The report adds what only the host measures: decision time per step (mean
 //! and worst case, in µs), the ticks whose decision exceeds the period
@@ -19,11 +21,13 @@ use anyhow::Context;
 use rand::SeedableRng;
 use serde::Serialize;
 use svrl_core::control;
+use svrl_core::mountain_car::MountainCar;
 use svrl_core::world::StartHeading;
 use svrl_core::{Model, NavConfig, NavWorld, Policy, ReplayReport, ReportLine, SvrlRng};
 
+use crate::WorldName;
 use crate::clock::InstantClock;
-use crate::trace::TraceWriter;
+use crate::trace::{TraceState, TraceWriter};
 
 /// Closed-loop settings.
 #[derive(Debug, Clone)]
@@ -36,8 +40,12 @@ pub struct Options {
     pub policy: Policy,
     /// Control rate; a decision longer than `1/hz` s is a deadline miss.
     pub hz: f64,
-    /// The world's constants (the trial cap is `nav.trial_cap`).
+    /// The world.
+    pub world: WorldName,
+    /// The navigation world's constants (its trial cap is `nav.trial_cap`).
     pub nav: NavConfig,
+    /// Mountain Car's trial cap.
+    pub mc_trial_cap: u32,
     /// Where to write the per-step trace, if anywhere.
     pub trace: Option<PathBuf>,
 }
@@ -49,6 +57,8 @@ pub struct Report {
     pub model: String,
     /// Model file size in bytes.
     pub model_bytes: usize,
+    /// The world replayed in.
+    pub world: &'static str,
     /// Actions of the model.
     pub actions: usize,
     /// Support vectors over all actions.
@@ -73,12 +83,13 @@ pub struct Report {
     pub max_steps: u32,
     /// Steps after which an episode fails.
     pub trial_cap: u32,
-    /// Advance/retreat length of the world.
-    pub step: f32,
-    /// `random` or `north`.
-    pub heading: String,
-    /// The world is `NavConfig::default()`, so the figures are comparable
-    /// with the firmware's.
+    /// Advance/retreat length of the navigation world (`null` for another).
+    pub step: Option<f32>,
+    /// `random` or `north` (`null` for a world other than navigation).
+    pub heading: Option<String>,
+    /// The world has the firmware's constants (navigation:
+    /// `NavConfig::default()`; Mountain Car: its default trial cap), so the
+    /// figures are comparable with the firmware's.
     pub firmware_world: bool,
     /// Moves blocked by the obstacle, over all episodes.
     pub collisions: u64,
@@ -159,6 +170,16 @@ pub fn deadline_ns(hz: f64) -> f64 {
     1.0e9 / hz
 }
 
+impl Options {
+    /// The trial cap of the chosen world.
+    pub fn trial_cap(&self) -> u32 {
+        match self.world {
+            WorldName::Navigation => self.nav.trial_cap,
+            WorldName::MountainCar => self.mc_trial_cap,
+        }
+    }
+}
+
 /// Runs the closed-loop replay and gathers the report.
 pub fn run(
     model: &Model<'_>,
@@ -166,11 +187,33 @@ pub fn run(
     model_bytes: usize,
     opts: &Options,
 ) -> anyhow::Result<Report> {
-    let mut world = NavWorld::new(opts.nav).context("invalid world configuration")?;
+    match opts.world {
+        WorldName::Navigation => {
+            let world = NavWorld::new(opts.nav).context("invalid world configuration")?;
+            run_in(world, model, model_path, model_bytes, opts)
+        }
+        WorldName::MountainCar => run_in(
+            MountainCar::new(opts.mc_trial_cap),
+            model,
+            model_path,
+            model_bytes,
+            opts,
+        ),
+    }
+}
+
+/// [`run`] in `world`.
+fn run_in<W: TraceState>(
+    mut world: W,
+    model: &Model<'_>,
+    model_path: &Path,
+    model_bytes: usize,
+    opts: &Options,
+) -> anyhow::Result<Report> {
     let mut rng = SvrlRng::seed_from_u64(opts.seed);
     let mut clock = InstantClock::new();
     let mut trace = match &opts.trace {
-        Some(p) => Some(TraceWriter::create(p, model.n_actions())?),
+        Some(p) => Some(TraceWriter::create(p, &world, model.n_actions())?),
         None => None,
     };
     let deadline = deadline_ns(opts.hz);
@@ -183,7 +226,7 @@ pub fn run(
         &mut rng,
         &mut clock,
         opts.episodes,
-        opts.nav.trial_cap,
+        opts.trial_cap(),
         |episode, rec, w| {
             at = (episode, rec.step);
             stats.add(
@@ -229,6 +272,7 @@ pub fn build_report(
     Report {
         model: model_path.display().to_string(),
         model_bytes,
+        world: opts.world.name(),
         actions: model.n_actions(),
         support_vectors: model.total_support_vectors(),
         policy: opts.policy.name(),
@@ -243,14 +287,17 @@ pub fn build_report(
         total_steps: r.total_steps,
         mean_steps: r.total_steps as f64 / f64::from(episodes),
         max_steps: r.max_steps,
-        trial_cap: opts.nav.trial_cap,
-        step: opts.nav.step,
-        heading: match opts.nav.start_heading {
+        trial_cap: opts.trial_cap(),
+        step: (opts.world == WorldName::Navigation).then_some(opts.nav.step),
+        heading: (opts.world == WorldName::Navigation).then(|| match opts.nav.start_heading {
             StartHeading::Random => "random".to_string(),
             StartHeading::Fixed(h) if h == std::f32::consts::FRAC_PI_2 => "north".to_string(),
             StartHeading::Fixed(h) => format!("{h}"),
+        }),
+        firmware_world: match opts.world {
+            WorldName::Navigation => opts.nav == NavConfig::default(),
+            WorldName::MountainCar => opts.mc_trial_cap == MountainCar::DEFAULT_TRIAL_CAP,
         },
-        firmware_world: opts.nav == NavConfig::default(),
         collisions: stats.collisions,
         resets: stats.resets,
         decisions: stats.decisions,
@@ -291,12 +338,19 @@ pub fn write_text<W: Write>(w: &mut W, r: &Report) -> anyhow::Result<()> {
         "model            {} ({} bytes, {} actions)",
         r.model, r.model_bytes, r.actions
     )?;
+    let nav = match (r.step, &r.heading) {
+        (Some(step), Some(_)) => format!("step {step}, "),
+        _ => String::new(),
+    };
+    let heading = r
+        .heading
+        .as_ref()
+        .map_or(String::new(), |h| format!(", heading {h}"));
     writeln!(
         w,
-        "world            step {}, trial cap {}, heading {}{}",
-        r.step,
+        "world            {} ({nav}trial cap {}{heading}){}",
+        r.world,
         r.trial_cap,
-        r.heading,
         if r.firmware_world {
             " (firmware defaults)"
         } else {
@@ -346,6 +400,7 @@ mod tests {
         Report {
             model: "m.bin".into(),
             model_bytes: 1372,
+            world: "navigation",
             actions: 4,
             support_vectors: 64,
             policy: "paper",
@@ -358,8 +413,8 @@ mod tests {
             mean_steps: 702.25,
             max_steps: 2490,
             trial_cap: 3000,
-            step: 0.1,
-            heading: "random".into(),
+            step: Some(0.1),
+            heading: Some("random".into()),
             firmware_world: true,
             collisions: 3,
             resets: 2,

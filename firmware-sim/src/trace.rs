@@ -1,15 +1,21 @@
 //! The per-step trace of a closed-loop replay (`--trace trace.csv`).
 //!
-//! Columns: `episode,step,d1,th1,d2,th2,g0,…,g{n-1},action,random,x,y,heading,goal,collided,reset`.
+//! Columns: `episode,step,<observation names>,g0,…,g{n-1},action,random,<state>,goal,collided,reset`;
+//! for the navigation world
+//! `episode,step,d1,th1,d2,th2,g0,…,g{n-1},action,random,x,y,heading,goal,collided,reset`
+//! (the state is the robot's pose), for Mountain Car
+//! `episode,step,position,velocity,g0,g1,g2,action,random,goal,collided,reset`
+//! (the observation is the whole state).
 //!
 //! * `episode` counts from 0 (the index [`svrl_core::control::replay`]
 //!   passes), `step` from 1 within the episode ([`StepRecord::step`]).
-//! * `d1..th2` is the observation the decision was made on (before the
-//!   action); `g0..` its decision values; `action` the chosen action;
-//!   `random` 1 if it was drawn at random.
-//! * `x,y,heading` is the robot's pose **after** the action, with the
-//!   outcome flags `goal`, `collided`, `reset` (0/1) of that action (after a
-//!   reset, the pose is the new start).
+//! * the observation columns hold the observation the decision was made on
+//!   (before the action); `g0..` its decision values; `action` the chosen
+//!   action; `random` 1 if it was drawn at random.
+//! * the state columns ([`TraceState`]; `x,y,heading` of the navigation
+//!   robot) hold the state **after** the action, with the outcome flags
+//!   `goal`, `collided`, `reset` (0/1) of that action (after a reset, the
+//!   pose is the new start).
 //!
 //! Floats are in Rust's shortest round-trip form. The file is written to a
 //! temporary file in the destination's directory and renamed over the
@@ -22,10 +28,36 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use svrl_core::StepRecord;
-use svrl_core::world::NavWorld;
+use svrl_core::mountain_car::MountainCar;
+use svrl_core::world::{NavWorld, World};
 use tempfile::NamedTempFile;
 
-use crate::Obs;
+/// A world whose state after each step the trace records beside the
+/// observation.
+pub trait TraceState: World {
+    /// Names of the state columns.
+    fn state_columns(&self) -> &'static [&'static str];
+    /// Appends `,v` for each state column.
+    fn write_state(&self, line: &mut String);
+}
+
+impl TraceState for NavWorld {
+    fn state_columns(&self) -> &'static [&'static str] {
+        &["x", "y", "heading"]
+    }
+    fn write_state(&self, line: &mut String) {
+        let p = self.pose();
+        let _ = write!(line, ",{},{},{}", p.x, p.y, p.heading);
+    }
+}
+
+impl TraceState for MountainCar {
+    /// None: the observation is the state.
+    fn state_columns(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn write_state(&self, _line: &mut String) {}
+}
 
 /// Streams trace rows into a temporary file; [`TraceWriter::finish`] puts
 /// it in place.
@@ -39,18 +71,25 @@ pub struct TraceWriter {
 }
 
 /// The header line for a model with `n_actions` actions (without newline).
-pub fn header(n_actions: usize) -> String {
-    let mut h = String::from("episode,step,d1,th1,d2,th2");
+pub fn header<W: TraceState>(world: &W, n_actions: usize) -> String {
+    let mut h = String::from("episode,step");
+    for i in 0..world.obs_dim() {
+        let _ = write!(h, ",{}", world.observation_name(i).unwrap_or("?"));
+    }
     for k in 0..n_actions {
         let _ = write!(h, ",g{k}");
     }
-    h.push_str(",action,random,x,y,heading,goal,collided,reset");
+    h.push_str(",action,random");
+    for c in world.state_columns() {
+        let _ = write!(h, ",{c}");
+    }
+    h.push_str(",goal,collided,reset");
     h
 }
 
 impl TraceWriter {
     /// Creates the temporary file next to `path` and writes the header.
-    pub fn create(path: &Path, n_actions: usize) -> anyhow::Result<Self> {
+    pub fn create<W: TraceState>(path: &Path, world: &W, n_actions: usize) -> anyhow::Result<Self> {
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
@@ -63,7 +102,7 @@ impl TraceWriter {
             error: None,
             line: String::with_capacity(256),
         };
-        let h = header(n_actions);
+        let h = header(world, n_actions);
         w.write_line(&h);
         Ok(w)
     }
@@ -82,7 +121,7 @@ impl TraceWriter {
     }
 
     /// Appends the row of one step.
-    pub fn step(&mut self, episode: u32, rec: &StepRecord<Obs>, world: &NavWorld) {
+    pub fn step<W: TraceState>(&mut self, episode: u32, rec: &StepRecord<W::Obs>, world: &W) {
         if self.error.is_some() {
             return;
         }
@@ -123,22 +162,30 @@ impl TraceWriter {
 }
 
 /// Formats one row (without newline) into `line`.
-pub fn format_row(line: &mut String, episode: u32, rec: &StepRecord<Obs>, world: &NavWorld) {
-    let [d1, th1, d2, th2] = rec.observation;
-    let _ = write!(line, "{episode},{},{d1},{th1},{d2},{th2}", rec.step);
+pub fn format_row<W: TraceState>(
+    line: &mut String,
+    episode: u32,
+    rec: &StepRecord<W::Obs>,
+    world: &W,
+) {
+    let _ = write!(line, "{episode},{}", rec.step);
+    for v in rec.observation.as_ref() {
+        let _ = write!(line, ",{v}");
+    }
     for v in rec.decision.values.as_slice() {
         let _ = write!(line, ",{v}");
     }
-    let pose = world.pose();
+    let _ = write!(
+        line,
+        ",{},{}",
+        rec.decision.action,
+        u8::from(rec.decision.random)
+    );
+    world.write_state(line);
     let o = &rec.outcome;
     let _ = write!(
         line,
-        ",{},{},{},{},{},{},{},{}",
-        rec.decision.action,
-        u8::from(rec.decision.random),
-        pose.x,
-        pose.y,
-        pose.heading,
+        ",{},{},{}",
         u8::from(o.goal),
         u8::from(o.collided),
         u8::from(o.reset),
@@ -148,25 +195,34 @@ pub fn format_row(line: &mut String, episode: u32, rec: &StepRecord<Obs>, world:
 #[cfg(test)]
 mod tests {
     use super::*;
+    use svrl_core::NavConfig;
+
+    fn nav() -> NavWorld {
+        NavWorld::new(NavConfig::default()).unwrap()
+    }
 
     #[test]
     fn header_has_one_column_per_action() {
         assert_eq!(
-            header(2),
+            header(&nav(), 2),
             "episode,step,d1,th1,d2,th2,g0,g1,action,random,x,y,heading,goal,collided,reset"
         );
-        assert_eq!(header(4).split(',').count(), 6 + 4 + 8);
+        assert_eq!(header(&nav(), 4).split(',').count(), 6 + 4 + 8);
+        assert_eq!(
+            header(&MountainCar::default(), 3),
+            "episode,step,position,velocity,g0,g1,g2,action,random,goal,collided,reset"
+        );
     }
 
     #[test]
     fn nothing_appears_until_finish() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
-        let w = TraceWriter::create(&path, 4).unwrap();
+        let w = TraceWriter::create(&path, &nav(), 4).unwrap();
         assert!(!path.exists());
         w.finish().unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert_eq!(text, format!("{}\n", header(4)));
+        assert_eq!(text, format!("{}\n", header(&nav(), 4)));
         // Only the trace is left in the directory (the temp file was renamed).
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }

@@ -18,11 +18,11 @@ use crate::world::WorldSpec;
 
 /// Mountain Car's default duplicate threshold d_th (position and velocity
 /// units).
-pub const MC_D_TH: f64 = 0.01;
+pub const MC_D_TH: f64 = 0.02;
 /// Mountain Car's default σ_v.
-pub const MC_SIGMA_VALUE: f64 = 0.05;
+pub const MC_SIGMA_VALUE: f64 = 0.03;
 /// Mountain Car's default σ_g.
-pub const MC_SIGMA_GEN: f64 = 0.08;
+pub const MC_SIGMA_GEN: f64 = 0.05;
 
 /// How the start heading is drawn (SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -205,11 +205,25 @@ impl LearnParams {
 
     /// Reads parameters from a TOML file; keys not in the file keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self, ParamError> {
+        Self::from_toml_file_for(path, None)
+    }
+
+    /// Reads parameters from a TOML file over the defaults of `world`
+    /// ([`LearnParams::for_world`]); without `world`, over the defaults of
+    /// the file's own `world` key (navigation if it has none). Keys not in
+    /// the file keep those defaults; `world` overrides the file's key.
+    pub fn from_toml_file_for(path: &Path, world: Option<WorldKind>) -> Result<Self, ParamError> {
         let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
             path: path.display().to_string(),
             source,
         })?;
-        Self::from_toml_str(&text).map_err(|e| match e {
+        let parsed = Self::from_toml_str(&text).and_then(|p| {
+            let world = world.unwrap_or(p.world);
+            let mut p = Self::from_toml_str_over(&text, &Self::for_world(world))?;
+            p.world = world;
+            Ok(p)
+        });
+        parsed.map_err(|e| match e {
             ParamError::Parse { message, .. } => ParamError::Parse {
                 path: path.display().to_string(),
                 message,

@@ -10,6 +10,8 @@ use svrl_trainer::experiment::{
     self, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, Method, MethodResult, Progress,
 };
 
+use svrl_trainer::task::WorldKind;
+
 use crate::flags::{choice, defaults, help, resolve};
 use crate::terminal;
 
@@ -23,6 +25,10 @@ pub struct ExperimentArgs {
     pub trials: Option<u32>,
     #[arg(long, help = help("Seed of the first run (`seed` of the config)", defaults().seed))]
     pub seed: Option<u64>,
+    /// The world [default: navigation, or the config's `world`]; its
+    /// parameter defaults apply under the config.
+    #[arg(long, value_parser = choice::<WorldKind>())]
+    pub world: Option<WorldKind>,
     /// Method to run; repeat for several (they share one figure).
     #[arg(long = "method", value_parser = choice::<Method>(), default_values_t = [Method::Svm])]
     pub methods: Vec<Method>,
@@ -70,7 +76,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let params = resolve(args.config.as_deref(), |p| {
+    let params = resolve(args.config.as_deref(), args.world, |p| {
         if let Some(t) = args.trials {
             p.trials = t;
         }

@@ -67,7 +67,7 @@ struct FitSummary {
 
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
-    let params = resolve(args.config.as_deref(), |p| {
+    let params = resolve(args.config.as_deref(), None, |p| {
         if let Some(seed) = args.seed {
             p.seed = seed;
         }

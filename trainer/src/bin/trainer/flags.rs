@@ -13,6 +13,7 @@ use std::path::Path;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use svrl_trainer::experiment::Method;
 use svrl_trainer::method::{HeadingChoice, LearnParams, ParamError, ValidParams};
+use svrl_trainer::task::WorldKind;
 
 /// The parameters' defaults (the SPEC), the one source of every default
 /// shown in the help.
@@ -25,15 +26,17 @@ pub fn help(text: &str, default: impl Display) -> String {
     format!("{text} [default: {default}]")
 }
 
-/// Defaults ← the TOML file `config` (if any) ← `apply` (the flags),
+/// Defaults of the world (`world`, else the config's `world` key, else
+/// navigation) ← the TOML file `config` (if any) ← `apply` (the flags),
 /// validated.
 pub fn resolve(
     config: Option<&Path>,
+    world: Option<WorldKind>,
     apply: impl FnOnce(&mut LearnParams),
 ) -> Result<ValidParams, ParamError> {
     let mut p = match config {
-        Some(path) => LearnParams::from_toml_file(path)?,
-        None => defaults(),
+        Some(path) => LearnParams::from_toml_file_for(path, world)?,
+        None => LearnParams::for_world(world.unwrap_or_default()),
     };
     apply(&mut p);
     p.validate()
@@ -144,6 +147,18 @@ impl Choice for HeadingChoice {
     }
 }
 
+impl Choice for WorldKind {
+    fn all() -> &'static [Self] {
+        &WorldKind::ALL
+    }
+    fn name(self) -> &'static str {
+        WorldKind::name(self)
+    }
+    fn description(self) -> &'static str {
+        WorldKind::description(self)
+    }
+}
+
 impl Choice for Method {
     fn all() -> &'static [Self] {
         &Method::ALL
@@ -175,6 +190,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_world_brings_its_defaults_under_the_config_and_the_flags() {
+        let mc = LearnParams::for_world(WorldKind::MountainCar);
+        let p = resolve(None, Some(WorldKind::MountainCar), |_| ()).unwrap();
+        assert_eq!(*p, mc);
+        let dir = tempfile::tempdir().unwrap();
+        let config = dir.path().join("learn.toml");
+        std::fs::write(&config, "world = \"mountain-car\"\nm = 5\n").unwrap();
+        let p = resolve(Some(&config), None, |p| p.l = 9).unwrap();
+        assert_eq!((p.world, p.m, p.l), (WorldKind::MountainCar, 5, 9));
+        assert_eq!((p.sigma_value, p.trial_cap), (mc.sigma_value, mc.trial_cap));
+        let p = resolve(Some(&config), Some(WorldKind::Navigation), |_| ()).unwrap();
+        assert_eq!((p.world, p.sigma_value), (WorldKind::Navigation, 0.3));
+    }
+
+    #[test]
     fn flags_override_the_config_and_the_config_the_defaults() {
         let dir = tempfile::tempdir().unwrap();
         let config = dir.path().join("learn.toml");
@@ -183,9 +213,9 @@ mod tests {
             m: Some(7),
             ..MethodFlags::default()
         };
-        let p = resolve(Some(&config), |p| flags.apply(p)).unwrap();
+        let p = resolve(Some(&config), None, |p| flags.apply(p)).unwrap();
         assert_eq!((p.m, p.epsilon, p.l), (7, 0.1, defaults().l));
-        let e = resolve(None, |p| p.m = 0).unwrap_err().to_string();
+        let e = resolve(None, None, |p| p.m = 0).unwrap_err().to_string();
         assert!(e.contains("`m`"), "{e}");
     }
 }

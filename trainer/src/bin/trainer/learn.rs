@@ -6,13 +6,14 @@ use std::time::Instant;
 
 use anyhow::bail;
 use serde::Serialize;
-use svrl_core::world::NavAction;
 use svrl_trainer::io::{write_atomic, write_atomic_with};
 use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
-use crate::flags::{MethodFlags, RunFlags, resolve};
+use svrl_trainer::task::WorldKind;
+
+use crate::flags::{MethodFlags, RunFlags, choice, resolve};
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
@@ -39,6 +40,10 @@ pub struct LearnArgs {
     /// f32 model.
     #[arg(long, value_name = "FORMAT")]
     pub quantize: Option<QuantizeFormat>,
+    /// The world to learn in [default: navigation, or the config's
+    /// `world`]; its parameter defaults apply under the config and flags.
+    #[arg(long, value_parser = choice::<WorldKind>())]
+    pub world: Option<WorldKind>,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
@@ -78,11 +83,14 @@ struct LearnSummary {
     wall_time_s: f64,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
+    /// The world's action names (for the text summary).
+    #[serde(skip)]
+    action_names: Vec<String>,
 }
 
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
-    let params = resolve(args.config.as_deref(), |p| {
+    let params = resolve(args.config.as_deref(), args.world, |p| {
         args.run.apply(p);
         args.method.apply(p);
     })?;
@@ -133,6 +141,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         wall,
     );
     summary.fidelity = fidelity;
+    summary.action_names = out.learner.task().action_names.clone();
     if args.json {
         terminal::print_json(&summary)
     } else {
@@ -169,6 +178,7 @@ fn summarize(
         model: model.to_path_buf(),
         wall_time_s: wall,
         fidelity: None,
+        action_names: Vec::new(),
     }
 }
 
@@ -196,8 +206,8 @@ impl LearnSummary {
             self.support_vectors,
             self.support_vectors_per_action
                 .iter()
-                .zip(NavAction::ALL)
-                .map(|(n, a)| format!("{} {n}", a.name()))
+                .zip(&self.action_names)
+                .map(|(n, a)| format!("{a} {n}"))
                 .collect::<Vec<_>>()
                 .join(", "),
             self.model.display(),
