@@ -6,7 +6,9 @@
 #   1. Cortex-M4F (thumbv7em-none-eabihf, QEMU mps2-an386), f32 model;
 #   2. Cortex-M4F, int16 (quantized) model;
 #   3. Cortex-M0 (thumbv6m-none-eabi, QEMU microbit = nRF51822), int16 model,
-#      whose decision path must call no soft-float routine.
+#      whose decision path must call no soft-float routine;
+#   4. Cortex-M4F, f32 model of the Mountain Car world (the firmware replays
+#      in the world the model records).
 #
 # Each run's `policy=… action_hash=…` lines must equal the host's
 # (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
@@ -16,8 +18,10 @@
 # Usage: bash .ci/firmware.sh   (from anywhere; installs what is missing)
 # Env:   SVRL_MODEL (default firmware/models/default.bin, f32),
 #        SVRL_MODEL_I16 (default firmware/models/default-i16.bin),
-#        SVRL_SEED (1), SVRL_EPISODES (20): the same values go to the
-#        firmware builds and to the host reference.
+#        SVRL_MODEL_MC (default firmware/models/mountain-car.bin),
+#        SVRL_SEED (1), SVRL_EPISODES (20; SVRL_EPISODES_MC, 5, for the
+#        Mountain Car model, whose trials are capped at 10000 steps): the
+#        same values go to the firmware builds and to the host reference.
 # Ends with a `PASS`/`FAIL` line and `firmware: N passed, M failed`;
 # exits non-zero on any failure.
 set -euo pipefail
@@ -27,10 +31,13 @@ FW="$ROOT/firmware"
 WORK=$(mktemp -d -t svrl-firmware-ci.XXXXXX)
 MODEL_F32=${SVRL_MODEL:-$FW/models/default.bin}
 MODEL_I16=${SVRL_MODEL_I16:-$FW/models/default-i16.bin}
+MODEL_MC=${SVRL_MODEL_MC:-$FW/models/mountain-car.bin}
+EPISODES_MC=${SVRL_EPISODES_MC:-5}
 export SVRL_SEED=${SVRL_SEED:-1}
 export SVRL_EPISODES=${SVRL_EPISODES:-20}
 case "$MODEL_F32" in /*) ;; *) MODEL_F32="$PWD/$MODEL_F32" ;; esac
 case "$MODEL_I16" in /*) ;; *) MODEL_I16="$PWD/$MODEL_I16" ;; esac
+case "$MODEL_MC" in /*) ;; *) MODEL_MC="$PWD/$MODEL_MC" ;; esac
 
 passed=0
 failed=0
@@ -80,6 +87,7 @@ build() {
 build m4f-f32 thumbv7em-none-eabihf "$MODEL_F32" || { finish; exit 1; }
 build m4f-i16 thumbv7em-none-eabihf "$MODEL_I16" || true
 build m0-i16 thumbv6m-none-eabi "$MODEL_I16" || true
+SVRL_EPISODES=$EPISODES_MC build m4f-mc thumbv7em-none-eabihf "$MODEL_MC" || true
 if command -v llvm-size >/dev/null; then
     for name in m4f-f32 m4f-i16 m0-i16; do
         [ -f "$WORK/$name.elf" ] || continue
@@ -118,18 +126,19 @@ fi
 # --- 3. Host reference ----------------------------------------------------------
 # The host side is firmware-sim itself (svrl-core only, the same `replay`):
 # its text report ends with the firmware's own `policy=...` line.
-host_reference() { # model -> policy lines
+host_reference() { # model [episodes] -> policy lines
     local policy
     for policy in greedy paper; do
         cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
-            replay --model "$1" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
+            replay --model "$1" --seed "$SVRL_SEED" --episodes "${2:-$SVRL_EPISODES}" \
             --policy "$policy" | grep "^policy=$policy "
     done
 }
-for m in f32 i16; do
-    model=$MODEL_F32
+for m in f32 i16 mc; do
+    model=$MODEL_F32 episodes=$SVRL_EPISODES
     [ "$m" = i16 ] && model=$MODEL_I16
-    if host_reference "$model" >"$WORK/host-$m.out" 2>"$WORK/host-$m.err"; then
+    [ "$m" = mc ] && model=$MODEL_MC episodes=$EPISODES_MC
+    if host_reference "$model" "$episodes" >"$WORK/host-$m.out" 2>"$WORK/host-$m.err"; then
         echo "host reference ($m):"
         cat "$WORK/host-$m.out"
     else
@@ -177,5 +186,6 @@ else
 fi
 run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
 run_and_compare m0-i16 microbit "$WORK/host-i16.out"
+run_and_compare m4f-mc mps2-an386 "$WORK/host-mc.out"
 
 finish

@@ -7,11 +7,13 @@
 //!
 //! 1. loads the model embedded in flash (`include_bytes!` of the file chosen
 //!    by `build.rs`, `SVRL_MODEL`, default `models/default.bin`) zero-copy
-//!    with [`Model::from_bytes`] and checks it fits [`NavWorld`];
+//!    with [`Model::from_bytes`] and checks it fits the world it records
+//!    ([`NavWorld`] or [`MountainCar`]);
 //! 2. for each policy (greedy, then the paper's rule with ε = 0.3) replays
-//!    `EPISODES` episodes with [`control::replay`] from a fresh
-//!    `NavWorld::new(NavConfig::default())` and a fresh
-//!    `SvrlRng::seed_from_u64(SEED)`, the trial cap of `NavConfig::default()`,
+//!    `EPISODES` episodes with [`control::replay`] from a fresh world with
+//!    its default constants (`NavWorld::new(NavConfig::default())`,
+//!    `MountainCar::default()`) and a fresh
+//!    `SvrlRng::seed_from_u64(SEED)`, the world's default trial cap,
 //!    timing every decision on the board's counter ([`FpgaCounter`] on the
 //!    MPS2, [`Timer0`] on the nRF51);
 //! 3. prints over semihosting, integers only, one line per policy that the
@@ -37,7 +39,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use rand::SeedableRng;
 use svrl_core::control::{self, Clock, ControlError};
-use svrl_core::{Model, NavConfig, NavWorld, ObservationError, Policy, SvrlRng};
+use svrl_core::world::World;
+use svrl_core::{Model, MountainCar, NavConfig, NavWorld, ObservationError, Policy, SvrlRng};
 
 /// Prints one line to the host's stdout over semihosting: `hprintln!`,
 /// except in the `panic-never` build, where it writes to the semihosting
@@ -302,41 +305,62 @@ fn run() -> bool {
             return false;
         }
     };
-    let world = match NavWorld::new(NavConfig::default()) {
+    if cfg!(feature = "policy-only") {
+        let checked = NavWorld::new(NavConfig::default())
+            .map(|w| control::check_model(&w, &model));
+        return match checked {
+            Ok(Ok(())) => run_policy_only(&model),
+            Ok(Err(e)) => {
+                report_control_error("check", &e);
+                false
+            }
+            Err(e) => {
+                say!("error: world: {}", e);
+                false
+            }
+        };
+    }
+    // The world the model was trained on, with its default constants.
+    if model.world() == svrl_core::mountain_car::MOUNTAIN_CAR {
+        replay_all(&model, || Ok(MountainCar::default()))
+    } else {
+        replay_all(&model, || NavWorld::new(NavConfig::default()))
+    }
+}
+
+/// Replays every policy in [`POLICIES`], each in a fresh world from
+/// `new_world`, and prints the report, cost and RAM lines; `false` after
+/// printing an error.
+fn replay_all<W: World>(
+    model: &Model<'_>,
+    new_world: impl Fn() -> Result<W, svrl_core::world::ConfigError>,
+) -> bool {
+    let world = match new_world() {
         Ok(w) => w,
         Err(e) => {
             say!("error: world: {}", e);
             return false;
         }
     };
-    if let Err(e) = control::check_model(&world, &model) {
+    if let Err(e) = control::check_model(&world, model) {
         report_control_error("check", &e);
         return false;
     }
-    if cfg!(feature = "policy-only") {
-        run_policy_only(&model)
-    } else {
-        replay_all(&model)
-    }
-}
-
-/// Replays every policy in [`POLICIES`] and prints the report, cost and RAM
-/// lines; `false` after printing an error.
-fn replay_all(model: &Model<'_>) -> bool {
+    let cap = world.trial_cap();
     // Opaque, like settings read at run time: a constant episode count would
     // let the compiler unroll the episode loop and distort the code size.
     let seed = core::hint::black_box(config::SEED);
     let episodes = core::hint::black_box(config::EPISODES);
-    let nav = NavConfig::default();
     say!(
-        "svrl-firmware model_bytes={} encoding={} support_vectors={} actions={} seed={} episodes={} cap={}",
+        "svrl-firmware model_bytes={} encoding={} world={} support_vectors={} actions={} seed={} episodes={} cap={}",
         MODEL_LEN,
         model.encoding(),
+        model.world(),
         model.total_support_vectors(),
         model.n_actions(),
         seed,
         episodes,
-        nav.trial_cap
+        cap
     );
     let mut clock = BoardClock::new();
     say!(
@@ -349,7 +373,7 @@ fn replay_all(model: &Model<'_>) -> bool {
         return false;
     }
     for (name, policy) in POLICIES {
-        let mut world = match NavWorld::new(nav) {
+        let mut world = match new_world() {
             Ok(w) => w,
             Err(e) => {
                 say!("error: world: {}", e);
@@ -365,7 +389,7 @@ fn replay_all(model: &Model<'_>) -> bool {
             &mut rng,
             &mut clock,
             episodes,
-            nav.trial_cap,
+            cap,
             |_, rec, _| stats.add(rec.decision_ticks),
         );
         let r = match report {
@@ -399,14 +423,16 @@ const SELF_TEST_OBSERVATIONS: u32 = 256;
 /// routine; this compares it, bit for bit, with the portable code of
 /// `svrl_core::kernel` for every action on [`SELF_TEST_OBSERVATIONS`]
 /// observations drawn from the task's ranges, and prints `selftest …`.
-/// `false` (after printing) on any difference. Other encodings and targets
-/// run the portable code only and skip the test.
+/// `false` (after printing) on any difference. Other encodings, dimensions
+/// and targets run the portable code only and skip the test.
 fn kernel_self_test(model: &Model<'_>, seed: u64) -> bool {
     use core::f32::consts::PI;
     use svrl_core::rng::uniform_f32;
     let mut rng = SvrlRng::seed_from_u64(seed ^ 0x5e1f);
     let (mut checked, mut mismatches) = (0u32, 0u32);
-    if cfg!(target_abi = "eabihf") {
+    // The Thumb-2 routine is the 4-D one; other dimensions run the portable
+    // code only.
+    if cfg!(target_abi = "eabihf") && model.dim() == 4 {
         for _ in 0..SELF_TEST_OBSERVATIONS {
             let x = [
                 uniform_f32(&mut rng, 0.0, 4.0),
