@@ -31,6 +31,7 @@ pub mod method;
 pub mod output;
 pub mod plot;
 pub mod runner;
+pub mod state_map;
 pub mod stats;
 pub mod summary;
 

@@ -88,6 +88,7 @@ fn write_figures(
     out: &Path,
     curves: &[(&str, &[CurvePoint])],
     subtitle: &str,
+    paper: bool,
 ) -> Result<Vec<PathBuf>, ExperimentError> {
     let series: Vec<plot::CurveSeries<'_>> = curves
         .iter()
@@ -96,7 +97,7 @@ fn write_figures(
     let mut files = Vec::new();
     for name in ["curve.svg", "curve.png"] {
         let path = out.join(name);
-        plot::plot_curves(&series, subtitle, &path)?;
+        plot::plot_curves(&series, subtitle, paper, &path)?;
         files.push(path);
     }
     Ok(files)
@@ -180,7 +181,11 @@ pub fn replot(out: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
         .iter()
         .map(|(m, p)| (m.as_str(), p.as_slice()))
         .collect();
-    write_figures(out, &refs, &sub)
+    // The paper's reference lines belong to the navigation task only.
+    let paper = first
+        .and_then(|o| o.get("paper_reference"))
+        .is_none_or(|r| !r.is_null());
+    write_figures(out, &refs, &sub, paper)
 }
 
 /// Writes every file of an experiment's `methods` into `out` (which must
@@ -209,7 +214,8 @@ pub fn write_all(
         .collect();
     let p = &config.params();
     let sub = subtitle(config.runs(), p.trials, p.seed, p.trial_cap);
-    files.extend(write_figures(out, &curves, &sub)?);
+    let paper = p.world == crate::task::WorldKind::Navigation;
+    files.extend(write_figures(out, &curves, &sub, paper)?);
     let models: Vec<(String, &[u8])> = methods
         .iter()
         .flat_map(|m| {

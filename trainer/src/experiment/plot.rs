@@ -24,7 +24,7 @@ use crate::io::{WriteError, write_atomic, write_atomic_with};
 /// The embedded font (DejaVu Sans 2.37).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// The font family name the figures use.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Why a figure could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -72,6 +72,9 @@ pub enum PlotError {
     /// Nothing to plot.
     #[error("nothing to plot: {0}")]
     Empty(&'static str),
+    /// The slice of the observation space to map is not usable.
+    #[error("{0}")]
+    Slice(String),
 }
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
@@ -81,20 +84,20 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
 }
 
 /// Registers the embedded font with plotters (once per process).
-fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static OK: OnceLock<bool> = OnceLock::new();
     let ok =
         *OK.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok { Ok(()) } else { Err(PlotError::Font) }
 }
 
-fn is_svg(path: &Path) -> bool {
+pub(crate) fn is_svg(path: &Path) -> bool {
     path.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
 }
 
 /// Encodes an RGB buffer as PNG into `path`, atomically.
-fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32)) -> Result<(), WriteError> {
+pub(crate) fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32)) -> Result<(), WriteError> {
     write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Rgb);
@@ -138,6 +141,7 @@ macro_rules! render {
         Ok(())
     }};
 }
+pub(crate) use render;
 
 /// One method's curve in [`plot_curves`].
 #[derive(Debug, Clone, Copy)]
@@ -163,11 +167,13 @@ fn series_color(label: &str, i: usize) -> RGBColor {
 }
 
 /// Plots mean steps per trial with the interquartile band (p25–p75) of each
-/// series on a log-scale y axis, with the paper's reference (about 50 steps,
-/// converged by trial 80) as dashed lines. `.svg` or PNG by extension.
+/// series on a log-scale y axis, with (if `paper`) the paper's reference
+/// for the navigation task (about 50 steps, converged by trial 80) as dashed
+/// lines. `.svg` or PNG by extension.
 pub fn plot_curves(
     series: &[CurveSeries<'_>],
     subtitle: &str,
+    paper: bool,
     path: &Path,
 ) -> Result<(), PlotError> {
     let trials = series.iter().map(|s| s.points.len()).max().unwrap_or(0);
@@ -175,7 +181,7 @@ pub fn plot_curves(
         return Err(PlotError::Empty("no trials"));
     }
     render!(path, (1100, 700), |root: &DrawingArea<_, Shift>| {
-        draw_curves(root, series, subtitle, trials)
+        draw_curves(root, series, subtitle, trials, paper)
     })
 }
 
@@ -184,6 +190,7 @@ fn draw_curves<DB: DrawingBackend>(
     series: &[CurveSeries<'_>],
     subtitle: &str,
     trials: usize,
+    paper: bool,
 ) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
@@ -207,12 +214,13 @@ where
         .iter()
         .flat_map(|s| s.points.iter())
         .flat_map(|c| [c.mean, c.p25, c.p75]);
-    let (mut lo, mut hi) = (f64::INFINITY, PAPER_STEPS);
+    let floor = if paper { PAPER_STEPS } else { f64::MAX };
+    let (mut lo, mut hi) = (f64::INFINITY, if paper { PAPER_STEPS } else { 1.0 });
     for v in values.filter(|v| v.is_finite() && *v > 0.0) {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    let lo = 10f64.powf(lo.clamp(1.0, PAPER_STEPS).log10().floor()) * 0.9;
+    let lo = 10f64.powf(lo.clamp(1.0, floor).log10().floor()) * 0.9;
     let hi = hi * 1.4;
     let x_max = trials as f64 + 0.5;
 
@@ -263,39 +271,41 @@ where
             });
     }
 
-    let reference = RGBColor(0, 0, 0);
-    chart
-        .draw_series(DashedLineSeries::new(
-            [(0.5, PAPER_STEPS), (x_max, PAPER_STEPS)],
-            9,
-            6,
-            reference.stroke_width(1),
-        ))?
-        .label("paper (Fig. 5): ≈ 50 steps, converged by trial 80")
-        .legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], reference.stroke_width(1))
-        });
-    // Labels go where learning curves seldom are: just under the 50-step
-    // line at the first trials (every method starts far above it), and at
-    // the foot of the trial-80 line.
-    let label_font = (FAMILY, 15).into_font().color(&reference);
-    chart.draw_series(std::iter::once(Text::new(
-        "paper: ≈ 50 steps",
-        (0.5 + 0.01 * x_max, PAPER_STEPS / 1.06),
-        label_font.clone(),
-    )))?;
-    if (trials as f64) >= PAPER_TRIAL {
-        chart.draw_series(DashedLineSeries::new(
-            [(PAPER_TRIAL, lo), (PAPER_TRIAL, hi)],
-            9,
-            6,
-            reference.stroke_width(1),
-        ))?;
+    if paper {
+        let reference = RGBColor(0, 0, 0);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(0.5, PAPER_STEPS), (x_max, PAPER_STEPS)],
+                9,
+                6,
+                reference.stroke_width(1),
+            ))?
+            .label("paper (Fig. 5): ≈ 50 steps, converged by trial 80")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], reference.stroke_width(1))
+            });
+        // Labels go where learning curves seldom are: just under the 50-step
+        // line at the first trials (every method starts far above it), and at
+        // the foot of the trial-80 line.
+        let label_font = (FAMILY, 15).into_font().color(&reference);
         chart.draw_series(std::iter::once(Text::new(
-            "paper: converged by trial 80",
-            (PAPER_TRIAL + 0.006 * x_max, lo * 1.9),
-            label_font,
+            "paper: ≈ 50 steps",
+            (0.5 + 0.01 * x_max, PAPER_STEPS / 1.06),
+            label_font.clone(),
         )))?;
+        if (trials as f64) >= PAPER_TRIAL {
+            chart.draw_series(DashedLineSeries::new(
+                [(PAPER_TRIAL, lo), (PAPER_TRIAL, hi)],
+                9,
+                6,
+                reference.stroke_width(1),
+            ))?;
+            chart.draw_series(std::iter::once(Text::new(
+                "paper: converged by trial 80",
+                (PAPER_TRIAL + 0.006 * x_max, lo * 1.9),
+                label_font,
+            )))?;
+        }
     }
     chart
         .configure_series_labels()

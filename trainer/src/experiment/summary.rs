@@ -56,6 +56,8 @@ pub struct GreedyRun {
 pub struct MethodSummary {
     /// Method name.
     pub method: Method,
+    /// The world of the runs.
+    pub world: crate::task::WorldKind,
     /// Runs.
     pub runs: u32,
     /// Trials per run.
@@ -97,8 +99,9 @@ pub struct MethodSummary {
     pub threads: usize,
     /// The method's parameters.
     pub method_params: serde_json::Value,
-    /// What the paper reports for its method.
-    pub paper_reference: PaperReference,
+    /// What the paper reports for its method (navigation only; `null` for
+    /// another world).
+    pub paper_reference: Option<PaperReference>,
 }
 
 /// Everything one method produced.
@@ -174,6 +177,7 @@ pub fn summarize(
     let summary = MethodSummary {
         method,
         runs: config.runs(),
+        world: params.world,
         trials: params.trials,
         seed: params.seed,
         trial_cap: params.trial_cap,
@@ -192,7 +196,8 @@ pub fn summarize(
         run_wall_time_mean_s: runs.iter().map(|r| r.wall_s).sum::<f64>() / n,
         threads,
         method_params: spec.params_json()?,
-        paper_reference: PaperReference::default(),
+        paper_reference: (params.world == crate::task::WorldKind::Navigation)
+            .then(PaperReference::default),
     };
     Ok(MethodResult {
         summary,

@@ -1,8 +1,13 @@
-//! `trainer plot-policy`: the paper's Fig. 7 for a model file.
+//! `trainer plot-policy`: the paper's Fig. 7 for a navigation model file;
+//! for a model of any other world, where each `g_k > 0` over the state plane
+//! (2-D) or a slice through two chosen axes.
 
 use std::path::PathBuf;
 
+use anyhow::Context;
+use svrl_core::Model;
 use svrl_trainer::experiment::plot::{PolicyPlot, plot_policy_file};
+use svrl_trainer::experiment::state_map::{Slice, plot_state_map, state_map};
 
 /// `trainer plot-policy`.
 #[derive(Debug, Clone, clap::Args)]
@@ -14,16 +19,61 @@ pub struct PlotPolicyArgs {
     /// (0 = east, counter-clockwise).
     #[arg(long, default_value = "north", value_parser = parse_heading, allow_hyphen_values = true)]
     pub heading: f32,
-    /// Grid cells per side over the arena.
+    /// Grid cells per side over the arena (or the plane).
     #[arg(long, default_value_t = 200, value_parser = parse_resolution)]
     pub resolution: u32,
     /// Output file: PNG, or SVG if it ends with `.svg`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Worlds other than navigation: the observation components on the
+    /// horizontal and vertical axes, `I,J` (from 0).
+    #[arg(long, value_name = "I,J", default_value = "0,1", value_parser = parse_axes)]
+    pub axes: (usize, usize),
+    /// Worlds other than navigation: the value of every component (those
+    /// of the axes are ignored), comma-separated [default: the middle of
+    /// each range the world declares].
+    #[arg(long, value_name = "V,V,…", value_parser = parse_values, allow_hyphen_values = true)]
+    pub at: Option<Vec<f32>>,
+    /// Range of the horizontal axis, `LO:HI` [default: the world's].
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    pub x_range: Option<(f32, f32)>,
+    /// Range of the vertical axis, `LO:HI` [default: the world's].
+    #[arg(long, value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    pub y_range: Option<(f32, f32)>,
 }
 
 /// Runs `trainer plot-policy`.
 pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
+    let bytes = std::fs::read(&args.model)
+        .with_context(|| format!("cannot read {}", args.model.display()))?;
+    let model = Model::from_bytes(&bytes)
+        .with_context(|| format!("invalid model {}", args.model.display()))?;
+    if model.world() != svrl_core::model::NAVIGATION {
+        let slice = Slice {
+            x_axis: args.axes.0,
+            y_axis: args.axes.1,
+            x_range: args.x_range,
+            y_range: args.y_range,
+            at: args.at.clone(),
+            resolution: args.resolution as usize,
+        };
+        let map = state_map(&model, &slice)?;
+        let title = format!(
+            "{} — world {}, {} SVs, trained {} trials",
+            args.model
+                .file_name()
+                .map_or_else(|| "model".into(), |f| f.to_string_lossy()),
+            model.world(),
+            model.total_support_vectors(),
+            model
+                .provenance()
+                .trials()
+                .map_or_else(|| "?".to_string(), |t| t.to_string())
+        );
+        plot_state_map(&map, &title, &args.out)?;
+        println!("wrote {}", args.out.display());
+        return Ok(());
+    }
     plot_policy_file(&PolicyPlot {
         model: args.model.clone(),
         heading: args.heading,
@@ -52,6 +102,38 @@ fn parse_heading(s: &str) -> Result<f32, String> {
     }
 }
 
+fn parse_axes(s: &str) -> Result<(usize, usize), String> {
+    let err = || format!("`{s}` is not two component indices `I,J`");
+    let (a, b) = s.split_once(',').ok_or_else(err)?;
+    Ok((
+        a.trim().parse().map_err(|_| err())?,
+        b.trim().parse().map_err(|_| err())?,
+    ))
+}
+
+fn parse_values(s: &str) -> Result<Vec<f32>, String> {
+    s.split(',')
+        .map(|v| match v.trim().parse::<f32>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(format!("`{v}` is not a finite number")),
+        })
+        .collect()
+}
+
+fn parse_range(s: &str) -> Result<(f32, f32), String> {
+    let err = || format!("`{s}` is not a range `LO:HI` of finite numbers with LO < HI");
+    let (a, b) = s.split_once(':').ok_or_else(err)?;
+    let (lo, hi): (f32, f32) = (
+        a.trim().parse().map_err(|_| err())?,
+        b.trim().parse().map_err(|_| err())?,
+    );
+    if lo.is_finite() && hi.is_finite() && lo < hi {
+        Ok((lo, hi))
+    } else {
+        Err(err())
+    }
+}
+
 fn parse_resolution(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
         Ok(n) if (2..=2000).contains(&n) => Ok(n),
@@ -71,6 +153,12 @@ mod tests {
         assert!(parse_heading("up").is_err());
         assert!(parse_heading("inf").is_err());
         assert!(parse_resolution("1").is_err());
+        assert_eq!(parse_axes("0, 2"), Ok((0, 2)));
+        assert!(parse_axes("0").is_err());
+        assert_eq!(parse_values("1,-0.5"), Ok(vec![1.0, -0.5]));
+        assert!(parse_values("1,nan").is_err());
+        assert_eq!(parse_range("-1.2:0.5"), Ok((-1.2, 0.5)));
+        assert!(parse_range("1:0").is_err());
         assert_eq!(parse_resolution("200"), Ok(200));
     }
 }
