@@ -6,9 +6,22 @@
 //! transition is skipped when `D_k` already holds one with the same goal flag
 //! whose `s` and `s'` are both closer than `d_th` (Euclidean, raw observation
 //! space).
+//!
+//! The test is sub-quadratic: kept transitions are filed in a hash grid of
+//! cubic cells of side `d_th` over (up to) the first [`GRID_AXES`]
+//! components of `s`, per action and goal flag. A transition whose `s` is
+//! closer than `d_th` differs by less than `d_th` in every component, so it
+//! lies in the cell of the new `s` or a neighbouring one (3^axes cells); only
+//! those are tested, with the same exact distance test, so the kept
+//! transitions are exactly those of the test against every transition.
+
+use std::collections::HashMap;
 
 use crate::task::Obs;
 pub use crate::task::Transition;
+
+/// Components of `s` the duplicate grid is laid over.
+pub const GRID_AXES: usize = 3;
 
 fn dist2(a: &Obs, b: &Obs) -> f64 {
     a.as_slice()
@@ -21,12 +34,35 @@ fn dist2(a: &Obs, b: &Obs) -> f64 {
         .sum()
 }
 
+/// A cell of the duplicate grid: action, goal flag, cell coordinates.
+type Cell = (usize, bool, [i64; GRID_AXES]);
+
+/// The duplicate grid of one `d_th`.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Grid {
+    d_th: f64,
+    cells: HashMap<Cell, Vec<usize>>,
+}
+
+impl Grid {
+    fn coords(&self, s: &Obs) -> [i64; GRID_AXES] {
+        let mut c = [0i64; GRID_AXES];
+        for (c, &x) in c.iter_mut().zip(s.as_slice()) {
+            // Saturating (and NaN to 0): far-out values share the end cells,
+            // which only adds candidates.
+            *c = (f64::from(x) / self.d_th).floor() as i64;
+        }
+        c
+    }
+}
+
 /// The collected data `D`, split by action into `D_k`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
     n_actions: usize,
     transitions: Vec<Transition>,
     by_action: Vec<Vec<usize>>,
+    grid: Grid,
 }
 
 impl Dataset {
@@ -36,6 +72,7 @@ impl Dataset {
             n_actions,
             transitions: Vec::new(),
             by_action: vec![Vec::new(); n_actions],
+            grid: Grid::default(),
         }
     }
 
@@ -64,21 +101,69 @@ impl Dataset {
         self.transitions.is_empty()
     }
 
+    /// Files every transition in a grid for `d_th` (when `d_th` changes).
+    fn regrid(&mut self, d_th: f64) {
+        self.grid = Grid {
+            d_th,
+            cells: HashMap::new(),
+        };
+        for (i, t) in self.transitions.iter().enumerate() {
+            let key = (t.action, t.goal, self.grid.coords(&t.s));
+            self.grid.cells.entry(key).or_default().push(i);
+        }
+    }
+
     /// Applies the collection rule to `t`: returns whether it was added.
     /// Transitions with an action outside `0..n_actions` are not added.
     pub fn offer(&mut self, t: Transition, d_th: f64) -> bool {
-        let Some(list) = self.by_action.get(t.action) else {
-            return false;
-        };
-        let th2 = d_th * d_th;
-        let duplicate = list.iter().any(|&i| {
-            let c = &self.transitions[i];
-            c.goal == t.goal && dist2(&c.s, &t.s) < th2 && dist2(&c.s2, &t.s2) < th2
-        });
-        if duplicate {
+        if t.action >= self.by_action.len() {
             return false;
         }
-        self.by_action[t.action].push(self.transitions.len());
+        let th2 = d_th * d_th;
+        let side = d_th.abs();
+        // A grid needs a finite cell side > 0; otherwise (d_th 0, infinite
+        // or not a number) the rule is tested against every transition.
+        let gridded = side > 0.0 && side.is_finite();
+        if !gridded {
+            let duplicate = self.by_action[t.action].iter().any(|&i| {
+                let c = &self.transitions[i];
+                c.goal == t.goal && dist2(&c.s, &t.s) < th2 && dist2(&c.s2, &t.s2) < th2
+            });
+            if duplicate {
+                return false;
+            }
+        } else {
+            if self.grid.d_th != side {
+                self.regrid(side);
+            }
+            let centre = self.grid.coords(&t.s);
+            let axes = t.s.len().min(GRID_AXES);
+            let neighbours = 3usize.pow(axes as u32);
+            for n in 0..neighbours {
+                let mut cell = centre;
+                let mut rest = n;
+                for c in cell.iter_mut().take(axes) {
+                    *c = c.saturating_add((rest % 3) as i64 - 1);
+                    rest /= 3;
+                }
+                let Some(list) = self.grid.cells.get(&(t.action, t.goal, cell)) else {
+                    continue;
+                };
+                let duplicate = list.iter().any(|&i| {
+                    let c = &self.transitions[i];
+                    dist2(&c.s, &t.s) < th2 && dist2(&c.s2, &t.s2) < th2
+                });
+                if duplicate {
+                    return false;
+                }
+            }
+        }
+        let i = self.transitions.len();
+        if gridded {
+            let key = (t.action, t.goal, self.grid.coords(&t.s));
+            self.grid.cells.entry(key).or_default().push(i);
+        }
+        self.by_action[t.action].push(i);
         self.transitions.push(t);
         true
     }
@@ -123,5 +208,65 @@ mod tests {
         assert_eq!(d.len(), 4);
         assert_eq!(d.of_action(0), &[0, 2, 3]);
         assert_eq!(d.of_action(1), &[1]);
+    }
+
+    /// The rule tested against every transition (the definition).
+    fn naive(ts: &[Transition], n_actions: usize, d_th: f64) -> Vec<usize> {
+        let th2 = d_th * d_th;
+        let mut kept: Vec<usize> = Vec::new();
+        for (i, t) in ts.iter().enumerate() {
+            if t.action >= n_actions {
+                continue;
+            }
+            let dup = kept.iter().any(|&j| {
+                let c = &ts[j];
+                c.action == t.action
+                    && c.goal == t.goal
+                    && dist2(&c.s, &t.s) < th2
+                    && dist2(&c.s2, &t.s2) < th2
+            });
+            if !dup {
+                kept.push(i);
+            }
+        }
+        kept
+    }
+
+    #[test]
+    fn the_grid_keeps_exactly_what_the_definition_keeps() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = svrl_core::SvrlRng::seed_from_u64(7);
+        for (dim, d_th) in [
+            (1, 0.05),
+            (2, 0.1),
+            (4, 0.2),
+            (6, 0.3),
+            (4, 0.0),
+            (3, f64::INFINITY),
+        ] {
+            let ts: Vec<Transition> = (0..3000)
+                .map(|_| {
+                    let mut s = [0f32; 6];
+                    let mut s2 = [0f32; 6];
+                    for v in s.iter_mut().chain(s2.iter_mut()) {
+                        *v = rng.random_range(-1.0f32..1.0);
+                    }
+                    Transition {
+                        s: Obs::from_slice(&s[..dim]).unwrap(),
+                        action: rng.random_range(0..4),
+                        s2: Obs::from_slice(&s2[..dim]).unwrap(),
+                        goal: rng.random_range(0..10) == 0,
+                    }
+                })
+                .collect();
+            let mut d = Dataset::new(3);
+            let kept: Vec<usize> = ts
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| d.offer(**t, d_th))
+                .map(|(i, _)| i)
+                .collect();
+            assert_eq!(kept, naive(&ts, 3, d_th), "dim {dim}, d_th {d_th}");
+        }
     }
 }
