@@ -265,6 +265,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     open_loop::write_csv(stdout, &out)?;
                 }
             } else {
+                let world = world.ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "{}: the model was trained on world `{}`, which firmware-sim cannot \
+                         simulate; replay it open loop with --observations",
+                        args.model.display(),
+                        model.world()
+                    )
+                })?;
                 let opts = replay::Options {
                     episodes: args.episodes,
                     seed: args.seed,

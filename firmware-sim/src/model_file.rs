@@ -18,12 +18,14 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
 /// Loads `bytes` (read from `path`) zero-copy and checks that the model fits
 /// `world` (by default the world it records). The error names the file and
 /// the check that failed (the [`svrl_core::ModelError`] or
-/// [`svrl_core::ControlError`] message, or the two worlds' names).
+/// [`svrl_core::ControlError`] message, or the two worlds' names). The
+/// world is `None` for a model of a world firmware-sim does not simulate
+/// (a real robot's, from `trainer fit`), which only the open loop can run.
 pub fn load<'a>(
     path: &Path,
     bytes: &'a [u8],
     world: Option<WorldName>,
-) -> anyhow::Result<(Model<'a>, WorldName)> {
+) -> anyhow::Result<(Model<'a>, Option<WorldName>)> {
     let name = path.display();
     let model = Model::from_bytes(bytes)
         .map_err(anyhow::Error::from)
@@ -36,10 +38,7 @@ pub fn load<'a>(
             w.name()
         ),
         (Some(w), _) | (None, Some(w)) => w,
-        (None, None) => anyhow::bail!(
-            "{name}: the model was trained on world `{}`, which firmware-sim does not have",
-            model.world()
-        ),
+        (None, None) => return Ok((model, None)),
     };
     let fits = match world {
         WorldName::Navigation => check_model(&NavWorld::new(NavConfig::default())?, &model),
@@ -47,5 +46,5 @@ pub fn load<'a>(
     };
     fits.map_err(anyhow::Error::from)
         .with_context(|| format!("{name}: model does not fit the {} task", world.name()))?;
-    Ok((model, world))
+    Ok((model, Some(world)))
 }

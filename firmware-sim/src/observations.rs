@@ -7,7 +7,9 @@
 //!   by the names the model records (for a model without names, the
 //!   world's: [`COLUMNS`] `d1,th1,d2,th2` for navigation); **other columns
 //!   are ignored**, so a `--trace` file (which has
-//!   `episode,step,d1,th1,d2,th2,…`) is a valid observation file.
+//!   `episode,step,d1,th1,d2,th2,…`) is a valid observation file; a column
+//!   `s_<name>` stands for `<name>` when there is no `<name>` column, so a
+//!   transition log is one too (its `s` observations).
 //! * Every other non-blank line is a row with exactly as many fields as the
 //!   header. The observation fields are parsed as f32 (Rust syntax:
 //!   plain decimal or exponent notation; `NaN`/`inf` parse, and are then
@@ -108,7 +110,15 @@ pub fn parse<S: AsRef<str>>(text: &str, columns: &[S]) -> Result<Vec<Observation
     let mut positions = vec![0usize; columns.len()];
     for (slot, column) in positions.iter_mut().zip(columns) {
         let column = column.as_ref();
-        let mut found = names.iter().enumerate().filter(|(_, n)| **n == column);
+        // A transition log names the observation `s_<name>`: it is a valid
+        // observation file too (when it has no plain `<name>` column).
+        let prefixed = format!("s_{column}");
+        let wanted = if names.contains(&column) {
+            column
+        } else {
+            prefixed.as_str()
+        };
+        let mut found = names.iter().enumerate().filter(|(_, n)| **n == wanted);
         let (pos, _) = found.next().ok_or_else(|| CsvError::MissingColumn {
             line: header_line,
             column: column.to_string(),

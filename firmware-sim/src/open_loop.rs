@@ -38,9 +38,9 @@ pub struct Options {
     pub policy: Policy,
     /// Seed of the generator (used by `paper` only).
     pub seed: u64,
-    /// The world the model runs in (its observation names name the
-    /// columns when the model records none).
-    pub world: WorldName,
+    /// The world the model runs in, if built in (its observation names
+    /// name the columns when the model records none).
+    pub world: Option<WorldName>,
 }
 
 /// The decision for one observation row.
@@ -72,16 +72,17 @@ pub fn run(model: &Model<'_>, path: &Path, opts: &Options) -> anyhow::Result<Vec
 
 /// The observation columns of `model`: the names it records, or, for a
 /// model without names, the world's.
-pub fn columns(model: &Model<'_>, world: WorldName) -> Vec<String> {
+pub fn columns(model: &Model<'_>, world: Option<WorldName>) -> Vec<String> {
     let names = model.observation_names();
     if !names.is_empty() {
         return names.iter().map(String::from).collect();
     }
     match world {
-        WorldName::Navigation => COLUMNS.map(String::from).to_vec(),
-        WorldName::MountainCar => svrl_core::MountainCar::OBSERVATION_NAMES
+        Some(WorldName::Navigation) => COLUMNS.map(String::from).to_vec(),
+        Some(WorldName::MountainCar) => svrl_core::MountainCar::OBSERVATION_NAMES
             .map(String::from)
             .to_vec(),
+        None => (0..model.dim()).map(|i| format!("x{i}")).collect(),
     }
 }
 

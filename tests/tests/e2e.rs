@@ -4,6 +4,7 @@
 //! no-data-loss behaviour, the experiment and the LIBSVM tools. One test
 //! binary; a module per area.
 
+mod any_world;
 mod bad_input;
 mod experiment;
 mod learn_fit_replay;

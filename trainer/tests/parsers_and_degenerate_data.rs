@@ -38,7 +38,7 @@ proptest! {
             })
             .collect();
         let mut buf = Vec::new();
-        write_csv(&mut buf, &ts).unwrap();
+        write_csv(&mut buf, &["d1", "th1", "d2", "th2"], &ts).unwrap();
         prop_assert_eq!(parse_csv(&buf[..], "x.csv", 4).unwrap(), ts);
     }
 

@@ -1,19 +1,64 @@
-//! The transition log of SPEC §5, the exchange format with real robots: one
-//! CSV row per transition, `s`, the action index, `s'` and the goal flag.
-//! `trainer learn --transitions` writes it, `trainer fit` reads it.
+//! The transition log, the exchange format with real robots: one CSV row
+//! per transition `(s, a, s', goal)`. `trainer learn --transitions` writes
+//! it, `trainer fit` reads it.
+//!
+//! Columns are found by name in the header, in any order, with the `csv`
+//! crate: `s_<name>` for each component of `s`, `t_<name>` for the same
+//! component of `s'`, `action` (an index) and `goal` (0 or 1); other
+//! columns are ignored. The components of an observation are the `s_`
+//! columns in header order, and their names go into the model. The SPEC §5
+//! navigation header [`CSV_HEADER`] is one such log. A header whose `s_` and
+//! `t_` columns do not pair up, that lacks `action` or `goal`, names a
+//! column twice or has more than [`svrl_core::MAX_DIM`] components, and a
+//! row with a bad value (not a number, beyond f32's range, not finite, an
+//! action index past the limit, a goal flag other than 0/1) are refused
+//! with the file, line and column. A UTF-8 byte-order mark is accepted.
 
-use std::io::{BufRead, Write};
+use std::io::{Read, Write};
 use std::path::Path;
 
 use super::dataset::Transition;
+use crate::task::Obs;
 
-/// The header line of the transition CSV (SPEC §5).
+/// The header line of the navigation task's transition log (SPEC §5).
 pub const CSV_HEADER: &str = "s_d1,s_th1,s_d2,s_th2,action,t_d1,t_th1,t_d2,t_th2,goal";
 
-/// Writes transitions as SPEC §5 CSV. Floats use Rust's shortest
+/// A transition log: the observation names and the transitions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransitionLog {
+    /// Observation component names (the `s_` columns, in header order).
+    pub observation_names: Vec<String>,
+    /// The rows.
+    pub transitions: Vec<Transition>,
+}
+
+impl TransitionLog {
+    /// One more than the largest action index (0 for no row).
+    pub fn actions_seen(&self) -> usize {
+        self.transitions
+            .iter()
+            .map(|t| t.action + 1)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Writes transitions as a log with the observation names `names`
+/// (`s_<name>…,action,t_<name>…,goal`). Floats use Rust's shortest
 /// round-trip decimal form, so reading them back gives the same bits.
-pub fn write_csv(w: &mut dyn Write, transitions: &[Transition]) -> std::io::Result<()> {
-    writeln!(w, "{CSV_HEADER}")?;
+pub fn write_csv<S: AsRef<str>>(
+    w: &mut dyn Write,
+    names: &[S],
+    transitions: &[Transition],
+) -> std::io::Result<()> {
+    let cols = |prefix: &str| {
+        names
+            .iter()
+            .map(|n| format!("{prefix}{}", n.as_ref()))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    writeln!(w, "{},action,{},goal", cols("s_"), cols("t_"))?;
     for t in transitions {
         for v in t.s.iter() {
             write!(w, "{v},")?;
@@ -27,7 +72,7 @@ pub fn write_csv(w: &mut dyn Write, transitions: &[Transition]) -> std::io::Resu
     Ok(())
 }
 
-/// A transition CSV that cannot be used.
+/// A transition log that cannot be used.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CsvError {
@@ -40,114 +85,267 @@ pub enum CsvError {
         #[source]
         source: std::io::Error,
     },
-    /// The first line is not the expected header.
-    #[error("{file}:1: expected the header `{CSV_HEADER}`")]
+    /// The header is not a transition log's.
+    #[error("{file}:{line}: header{}: {problem}", column.map_or(String::new(), |c| format!(", column {c}")))]
     Header {
         /// The file.
         file: String,
+        /// 1-based line of the header.
+        line: u64,
+        /// 1-based column, when one column is at fault.
+        column: Option<usize>,
+        /// What is wrong.
+        problem: String,
     },
     /// A row is malformed.
-    #[error("{file}:{line}: field `{field}`: {problem}")]
+    #[error("{file}:{line}: column {column} `{field}`: {problem}")]
     Row {
         /// The file.
         file: String,
         /// 1-based line number.
-        line: usize,
+        line: u64,
+        /// 1-based column.
+        column: usize,
         /// The column name.
-        field: &'static str,
+        field: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The file is not CSV (unequal row lengths, bad UTF-8, …).
+    #[error("{file}:{line}: {problem}")]
+    Malformed {
+        /// The file.
+        file: String,
+        /// 1-based line number.
+        line: u64,
         /// What is wrong.
         problem: String,
     },
 }
 
-const FIELDS: [&str; 10] = [
-    "s_d1", "s_th1", "s_d2", "s_th2", "action", "t_d1", "t_th1", "t_d2", "t_th2", "goal",
-];
+/// Where each field of a transition is in a row.
+struct Layout {
+    names: Vec<String>,
+    s: Vec<usize>,
+    t: Vec<usize>,
+    action: usize,
+    goal: usize,
+    header: Vec<String>,
+}
 
-/// Parses one CSV data row.
-fn parse_row(text: &str, n_actions: usize) -> Result<Transition, (&'static str, String)> {
-    let cols: Vec<&str> = text.split(',').map(str::trim).collect();
-    if cols.len() != FIELDS.len() {
-        let field = FIELDS.get(cols.len()).copied().unwrap_or("goal");
-        return Err((
-            field,
-            format!("expected {} fields, found {}", FIELDS.len(), cols.len()),
+fn layout(header: &csv::StringRecord, file: &str, line: u64) -> Result<Layout, CsvError> {
+    let bad = |column: Option<usize>, problem: String| CsvError::Header {
+        file: file.to_string(),
+        line,
+        column,
+        problem,
+    };
+    let cols: Vec<String> = header
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let c = if i == 0 {
+                c.trim_start_matches('\u{feff}')
+            } else {
+                c
+            };
+            c.trim().to_string()
+        })
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    for (i, c) in cols.iter().enumerate() {
+        let ours = c == "action" || c == "goal" || c.starts_with("s_") || c.starts_with("t_");
+        if ours && !seen.insert(c.as_str()) {
+            return Err(bad(Some(i + 1), format!("column `{c}` is named twice")));
+        }
+    }
+    let find = |name: &str| cols.iter().position(|c| c == name);
+    let action = find("action").ok_or_else(|| bad(None, "no column `action`".into()))?;
+    let goal = find("goal").ok_or_else(|| bad(None, "no column `goal`".into()))?;
+    let mut names = Vec::new();
+    let (mut s, mut t) = (Vec::new(), Vec::new());
+    for (i, c) in cols.iter().enumerate() {
+        if let Some(name) = c.strip_prefix("s_") {
+            if name.is_empty() {
+                return Err(bad(Some(i + 1), "column `s_` has no component name".into()));
+            }
+            let partner = find(&format!("t_{name}")).ok_or_else(|| {
+                bad(
+                    Some(i + 1),
+                    format!("column `{c}` has no partner `t_{name}`"),
+                )
+            })?;
+            names.push(name.to_string());
+            s.push(i);
+            t.push(partner);
+        } else if let Some(name) = c.strip_prefix("t_")
+            && find(&format!("s_{name}")).is_none()
+        {
+            return Err(bad(
+                Some(i + 1),
+                format!("column `{c}` has no partner `s_{name}`"),
+            ));
+        }
+    }
+    if names.is_empty() {
+        return Err(bad(
+            None,
+            "no observation columns (`s_<name>` with `t_<name>`)".into(),
         ));
     }
-    let float = |i: usize| -> Result<f32, (&'static str, String)> {
-        let v: f32 = cols[i]
-            .parse()
-            .map_err(|_| (FIELDS[i], format!("`{}` is not a number", cols[i])))?;
-        if !v.is_finite() {
-            return Err((FIELDS[i], format!("`{}` is not finite", cols[i])));
-        }
-        Ok(v)
-    };
-    let s = [float(0)?, float(1)?, float(2)?, float(3)?];
-    let action: usize = cols[4]
-        .parse()
-        .map_err(|_| ("action", format!("`{}` is not an action index", cols[4])))?;
-    if action >= n_actions {
-        return Err(("action", format!("{action} is not in 0..{n_actions}")));
+    if names.len() > svrl_core::MAX_DIM {
+        return Err(bad(
+            None,
+            format!(
+                "{} observation components, more than a model can have ({})",
+                names.len(),
+                svrl_core::MAX_DIM
+            ),
+        ));
     }
-    let s2 = [float(5)?, float(6)?, float(7)?, float(8)?];
-    let goal = match cols[9] {
-        "0" => false,
-        "1" => true,
-        other => return Err(("goal", format!("`{other}` is not 0 or 1"))),
-    };
-    Ok(Transition {
-        s: s.into(),
+    Ok(Layout {
+        names,
+        s,
+        t,
         action,
-        s2: s2.into(),
         goal,
+        header: cols,
     })
 }
 
-/// Reads SPEC §5 CSV text. `file` names the source in errors. Blank lines
-/// are ignored.
-pub fn parse_csv(
-    reader: impl BufRead,
-    file: &str,
-    n_actions: usize,
-) -> Result<Vec<Transition>, CsvError> {
-    let mut out = Vec::new();
-    for (i, line) in reader.lines().enumerate() {
-        let line = line.map_err(|source| CsvError::Read {
-            file: file.to_string(),
-            source,
-        })?;
-        let text = line.trim();
-        if i == 0 {
-            if text.trim_start_matches('\u{feff}') != CSV_HEADER {
-                return Err(CsvError::Header {
-                    file: file.to_string(),
-                });
-            }
-            continue;
-        }
-        if text.is_empty() {
-            continue;
-        }
-        let t = parse_row(text, n_actions).map_err(|(field, problem)| CsvError::Row {
-            file: file.to_string(),
-            line: i + 1,
-            field,
-            problem,
-        })?;
-        out.push(t);
+/// A float field: a finite f32.
+fn float(text: &str) -> Result<f32, String> {
+    let v: f32 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if v.is_finite() {
+        return Ok(v);
     }
-    Ok(out)
+    let lower = text.to_ascii_lowercase();
+    if lower.contains("inf") || lower.contains("nan") {
+        Err(format!("`{text}` is not finite"))
+    } else {
+        Err(format!("`{text}` is out of range for f32"))
+    }
 }
 
-/// Reads a SPEC §5 CSV file.
-pub fn read_csv(path: &Path, n_actions: usize) -> Result<Vec<Transition>, CsvError> {
+/// Parses a transition log. `file` names the source in errors; action
+/// indices must be below `max_actions`.
+pub fn parse_log(
+    reader: impl Read,
+    file: &str,
+    max_actions: usize,
+) -> Result<TransitionLog, CsvError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let malformed = |e: csv::Error| {
+        let line = e.position().map_or(0, csv::Position::line);
+        let problem = match e.kind() {
+            csv::ErrorKind::UnequalLengths {
+                expected_len, len, ..
+            } => format!("{len} fields, the header has {expected_len}"),
+            csv::ErrorKind::Utf8 { .. } => "not valid UTF-8".to_string(),
+            _ => e.to_string(),
+        };
+        if let csv::ErrorKind::Io(_) = e.kind() {
+            return CsvError::Read {
+                file: file.to_string(),
+                source: std::io::Error::other(e.to_string()),
+            };
+        }
+        CsvError::Malformed {
+            file: file.to_string(),
+            line,
+            problem,
+        }
+    };
+    let mut records = rdr.records();
+    let header = match records.next() {
+        Some(h) => h.map_err(malformed)?,
+        None => {
+            return Err(CsvError::Header {
+                file: file.to_string(),
+                line: 1,
+                column: None,
+                problem: format!("the file is empty (expected a header such as `{CSV_HEADER}`)"),
+            });
+        }
+    };
+    let header_line = header.position().map_or(1, csv::Position::line);
+    let l = layout(&header, file, header_line)?;
+    let mut transitions = Vec::new();
+    for rec in records {
+        let rec = rec.map_err(malformed)?;
+        let line = rec.position().map_or(0, csv::Position::line);
+        let field = |i: usize| rec.get(i).unwrap_or("");
+        let bad = |i: usize, problem: String| CsvError::Row {
+            file: file.to_string(),
+            line,
+            column: i + 1,
+            field: l.header.get(i).cloned().unwrap_or_default(),
+            problem,
+        };
+        let obs = |cols: &[usize]| -> Result<Obs, CsvError> {
+            let mut v = [0f32; svrl_core::MAX_DIM];
+            for (slot, &i) in v.iter_mut().zip(cols) {
+                *slot = float(field(i)).map_err(|p| bad(i, p))?;
+            }
+            Ok(Obs::from_slice(&v[..cols.len()]).unwrap_or_default())
+        };
+        let s = obs(&l.s)?;
+        let a = field(l.action);
+        let action: usize = a
+            .parse()
+            .map_err(|_| bad(l.action, format!("`{a}` is not an action index")))?;
+        if action >= max_actions {
+            return Err(bad(
+                l.action,
+                format!("action {action} is not in 0..{max_actions}"),
+            ));
+        }
+        let s2 = obs(&l.t)?;
+        let goal = match field(l.goal) {
+            "0" => false,
+            "1" => true,
+            other => return Err(bad(l.goal, format!("`{other}` is not 0 or 1"))),
+        };
+        transitions.push(Transition {
+            s,
+            action,
+            s2,
+            goal,
+        });
+    }
+    Ok(TransitionLog {
+        observation_names: l.names,
+        transitions,
+    })
+}
+
+/// Reads a transition log file (see [`parse_log`]).
+pub fn read_log(path: &Path, max_actions: usize) -> Result<TransitionLog, CsvError> {
     let name = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|source| CsvError::Read {
         file: name.clone(),
         source,
     })?;
-    parse_csv(std::io::BufReader::new(f), &name, n_actions)
+    parse_log(std::io::BufReader::new(f), &name, max_actions)
+}
+
+/// [`parse_log`]'s transitions only.
+pub fn parse_csv(
+    reader: impl Read,
+    file: &str,
+    max_actions: usize,
+) -> Result<Vec<Transition>, CsvError> {
+    parse_log(reader, file, max_actions).map(|l| l.transitions)
+}
+
+/// [`read_log`]'s transitions only.
+pub fn read_csv(path: &Path, max_actions: usize) -> Result<Vec<Transition>, CsvError> {
+    read_log(path, max_actions).map(|l| l.transitions)
 }
 
 #[cfg(test)]
@@ -175,30 +373,99 @@ mod tests {
             t([0.1000001, 1e-7, 0.5, 0.0], 0, [0.05, -2.5, 0.9, 1.0], true),
         ];
         let mut buf = Vec::new();
-        write_csv(&mut buf, &ts).unwrap();
+        write_csv(&mut buf, &["d1", "th1", "d2", "th2"], &ts).unwrap();
+        assert!(buf.starts_with(CSV_HEADER.as_bytes()));
         let back = parse_csv(&buf[..], "x.csv", 4).unwrap();
         assert_eq!(back, ts);
     }
 
     #[test]
+    fn columns_are_found_by_name_in_any_order() {
+        let text = "\u{feff}note,t_b,goal,s_a,action,t_a,s_b\nx,2,1,0.5,3,0.25,1.5\n\n";
+        let log = parse_log(text.as_bytes(), "r.csv", 8).unwrap();
+        assert_eq!(log.observation_names, ["a", "b"]);
+        assert_eq!(log.transitions.len(), 1);
+        let t = &log.transitions[0];
+        assert_eq!(
+            (t.s.as_slice(), t.s2.as_slice()),
+            (&[0.5, 1.5][..], &[0.25, 2.0][..])
+        );
+        assert_eq!((t.action, t.goal), (3, true));
+        assert_eq!(log.actions_seen(), 4);
+    }
+
+    #[test]
+    fn bad_headers_name_the_column() {
+        for (header, want) in [
+            (
+                "s_a,action,goal",
+                "header, column 1: column `s_a` has no partner `t_a`",
+            ),
+            (
+                "s_a,action,t_a,t_b,goal",
+                "header, column 4: column `t_b` has no partner `s_b`",
+            ),
+            ("s_a,action,t_a", "header: no column `goal`"),
+            (
+                "s_a,s_a,action,t_a,goal",
+                "header, column 2: column `s_a` is named twice",
+            ),
+            ("x,action,goal", "header: no observation columns"),
+        ] {
+            let e = parse_log(format!("{header}\n").as_bytes(), "h.csv", 4)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(&format!("h.csv:1: {want}")), "{e}");
+        }
+        let many: Vec<String> = (0..17)
+            .flat_map(|i| [format!("s_{i}"), format!("t_{i}")])
+            .collect();
+        let e = parse_log(
+            format!("{},action,goal\n", many.join(",")).as_bytes(),
+            "h.csv",
+            4,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("17 observation components"), "{e}");
+    }
+
+    #[test]
     fn bad_rows_name_file_line_and_field() {
         let cases = [
-            ("1,2,3,4,0,1,2,3,4,0\n1,2,x,4,0,1,2,3,4,0\n", 3, "s_d2"),
-            ("1,2,3,4,7,1,2,3,4,0\n", 2, "action"),
-            ("1,2,3,4,0,1,2,3,4,2\n", 2, "goal"),
-            ("1,2,3,4,0,1,2,3\n", 2, "t_th2"),
-            ("1,2,3,4,0,1,NaN,3,4,0\n", 2, "t_th1"),
+            (
+                "1,2,3,4,0,1,2,3,4,0\n1,2,x,4,0,1,2,3,4,0\n",
+                "log.csv:3: column 3 `s_d2`: `x` is not a number",
+            ),
+            (
+                "1,2,3,4,7,1,2,3,4,0\n",
+                "log.csv:2: column 5 `action`: action 7 is not in 0..4",
+            ),
+            ("1,2,3,4,0,1,2,3,4,2\n", "log.csv:2: column 10 `goal`"),
+            (
+                "1,2,3,4,0,1,2,3\n",
+                "log.csv:2: 8 fields, the header has 10",
+            ),
+            (
+                "1,2,3,4,0,1,NaN,3,4,0\n",
+                "log.csv:2: column 7 `t_th1`: `NaN` is not finite",
+            ),
+            (
+                "1,2,3,4,0,1,1e39,3,4,0\n",
+                "log.csv:2: column 7 `t_th1`: `1e39` is out of range for f32",
+            ),
         ];
-        for (body, line, field) in cases {
+        for (body, want) in cases {
             let text = format!("{CSV_HEADER}\n{body}");
             let e = parse_csv(text.as_bytes(), "log.csv", 4)
                 .unwrap_err()
                 .to_string();
-            assert!(
-                e.starts_with(&format!("log.csv:{line}: field `{field}`")),
-                "{e}"
-            );
+            assert!(e.starts_with(want), "{e}");
         }
+        let e = parse_csv(&b"s_a,action,t_a,goal\n\xff,0,1,0\n"[..], "log.csv", 4)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("log.csv:2"), "{e}");
         let e = parse_csv("a,b\n".as_bytes(), "log.csv", 4)
             .unwrap_err()
             .to_string();

@@ -4,12 +4,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::quantize::Fidelity;
-use svrl_trainer::task::TaskInfo;
+use svrl_trainer::task::{TaskInfo, WorldKind};
+use svrl_trainer::world::WorldSpec;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
 use crate::quantize::{QuantizeFormat, finish_model};
@@ -18,10 +19,20 @@ use crate::terminal;
 /// `trainer fit`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FitArgs {
-    /// Transition log (SPEC §5 CSV), e.g. from `trainer learn --transitions`
-    /// or a real robot.
+    /// Transition log: CSV with columns `s_<name>…`, `action`,
+    /// `t_<name>…`, `goal` by name in any order (extra columns ignored),
+    /// e.g. from `trainer learn --transitions` or a real robot.
     #[arg(long, value_name = "FILE")]
     pub transitions: PathBuf,
+    /// The world name recorded in the model [default: the built-in world
+    /// whose observation names the log has (navigation: d1,th1,d2,th2;
+    /// mountain-car: position,velocity), else `custom`].
+    #[arg(long, value_name = "NAME")]
+    pub world: Option<String>,
+    /// Number of actions of the model [default: the built-in world's, else
+    /// one more than the largest action index in the log].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=svrl_core::MAX_ACTIONS as i64))]
+    pub actions: Option<u32>,
     /// Where to write the model (atomically).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -65,6 +76,54 @@ struct FitSummary {
     fidelity: Option<Fidelity>,
 }
 
+/// The task of a log: a built-in world's when its observation names are
+/// the log's (or `world` names it), else a `custom` (or `world`) task with
+/// the log's names and `actions` (or the actions seen) actions `a0…`.
+fn log_task(
+    log: &transition_csv::TransitionLog,
+    world: Option<&str>,
+    actions: Option<usize>,
+) -> anyhow::Result<TaskInfo> {
+    let builtin = WorldKind::ALL.into_iter().find_map(|k| {
+        let spec = match k {
+            WorldKind::Navigation => WorldSpec::Navigation(svrl_core::NavConfig::default()),
+            WorldKind::MountainCar => WorldSpec::MountainCar {
+                trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
+            },
+        };
+        let task = spec.task().ok()?;
+        let named = world.is_none_or(|w| w == k.name());
+        (named && task.observation_names == log.observation_names).then_some(task)
+    });
+    if let Some(mut task) = builtin {
+        if let Some(n) = actions
+            && n != task.n_actions()
+        {
+            bail!(
+                "the world `{}` has {} actions, not {n}",
+                task.world,
+                task.n_actions()
+            );
+        }
+        task.bounds.clear();
+        return Ok(task);
+    }
+    if let Some(k) = world.and_then(WorldKind::from_name) {
+        bail!(
+            "the log's observation columns ({}) are not those of the world `{}`",
+            log.observation_names.join(","),
+            k.name()
+        );
+    }
+    let n = actions.unwrap_or_else(|| log.actions_seen().max(1));
+    Ok(TaskInfo {
+        world: world.unwrap_or("custom").to_string(),
+        observation_names: log.observation_names.clone(),
+        action_names: (0..n).map(|k| format!("a{k}")).collect(),
+        bounds: Vec::new(),
+    })
+}
+
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
     let params = resolve(args.config.as_deref(), None, |p| {
@@ -73,8 +132,26 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         }
         args.method.apply(p);
     })?;
-    let task = TaskInfo::navigation();
-    let rows = transition_csv::read_csv(&args.transitions, task.n_actions())?;
+    let log = transition_csv::read_log(&args.transitions, svrl_core::MAX_ACTIONS)?;
+    let task = log_task(
+        &log,
+        args.world.as_deref(),
+        args.actions.map(|n| n as usize),
+    )
+    .with_context(|| format!("{}", args.transitions.display()))?;
+    if let Some(t) = log
+        .transitions
+        .iter()
+        .find(|t| t.action >= task.n_actions())
+    {
+        bail!(
+            "{}: action {} is not one of the {} actions of the model",
+            args.transitions.display(),
+            t.action,
+            task.n_actions()
+        );
+    }
+    let rows = log.transitions;
     let (learner, retrainings) = method::fit(&params, task, &rows)?;
     let Some(bytes) = learner.model_bytes() else {
         bail!(

@@ -113,7 +113,8 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.transitions {
         let ts = out.learner.data().transitions();
-        write_atomic_with(path, |w| transition_csv::write_csv(w, ts))?;
+        let names = &out.learner.task().observation_names;
+        write_atomic_with(path, |w| transition_csv::write_csv(w, names, ts))?;
     }
     let Some(bytes) = out.model_bytes() else {
         bail!(
