@@ -139,15 +139,13 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         args.actions.map(|n| n as usize),
     )
     .with_context(|| format!("{}", args.transitions.display()))?;
-    if let Some(t) = log
-        .transitions
-        .iter()
-        .find(|t| t.action >= task.n_actions())
-    {
+    if log.transitions.iter().any(|t| t.action >= task.n_actions()) {
+        // Read again with the model's action count: the error names the
+        // file, line and column of the first row past it.
+        transition_csv::read_log(&args.transitions, task.n_actions())?;
         bail!(
-            "{}: action {} is not one of the {} actions of the model",
+            "{}: an action index is not one of the {} actions of the model",
             args.transitions.display(),
-            t.action,
             task.n_actions()
         );
     }
