@@ -6,6 +6,8 @@
 //!   random.
 //! * [`Policy::Greedy`]: the action with the largest `g_k(x)`, ties to the
 //!   lowest index; no randomness at all (deployment).
+//! * [`Policy::EpsilonGreedy`]: with probability ε a uniformly random
+//!   action, otherwise the greedy one.
 //!
 //! Random draws happen in a fixed order (first the ε draw, then the choice),
 //! from the caller's generator, so host and chip make the same choices.
@@ -29,6 +31,12 @@ pub enum Policy {
     },
     /// The largest decision value, ties to the lowest index.
     Greedy,
+    /// With probability `epsilon` ∈ [0, 1] a uniformly random action,
+    /// otherwise the largest decision value (ties to the lowest index).
+    EpsilonGreedy {
+        /// Probability of a uniformly random action.
+        epsilon: f32,
+    },
 }
 
 /// A rejected policy parameter.
@@ -59,12 +67,13 @@ impl Policy {
     /// learning loop and of a deployed `paper` policy.
     pub const PAPER_EPSILON: f32 = 0.3;
 
-    /// The policy's name in reports and on the command line: `greedy` or
-    /// `paper`.
+    /// The policy's name in reports and on the command line: `greedy`,
+    /// `paper` or `epsilon-greedy`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Greedy => "greedy",
             Self::Paper { .. } => "paper",
+            Self::EpsilonGreedy { .. } => "epsilon-greedy",
         }
     }
 
@@ -72,6 +81,15 @@ impl Policy {
     pub fn paper(epsilon: f32) -> Result<Self, PolicyError> {
         if (0.0..=1.0).contains(&epsilon) {
             Ok(Self::Paper { epsilon })
+        } else {
+            Err(PolicyError::BadEpsilon { epsilon })
+        }
+    }
+
+    /// The ε-greedy rule with a checked ε.
+    pub fn epsilon_greedy(epsilon: f32) -> Result<Self, PolicyError> {
+        if (0.0..=1.0).contains(&epsilon) {
+            Ok(Self::EpsilonGreedy { epsilon })
         } else {
             Err(PolicyError::BadEpsilon { epsilon })
         }
@@ -146,6 +164,20 @@ pub fn select<R: Rng + ?Sized>(
             values,
             random: false,
         }),
+        Policy::EpsilonGreedy { epsilon } => {
+            if unit_f32(rng) < epsilon {
+                return Ok(Decision {
+                    action: random_action(rng, n),
+                    values,
+                    random: true,
+                });
+            }
+            Ok(Decision {
+                action: argmax(values.as_slice()),
+                values,
+                random: false,
+            })
+        }
         Policy::Paper { epsilon } => {
             if unit_f32(rng) < epsilon {
                 return Ok(Decision {
@@ -209,6 +241,9 @@ mod tests {
 
     #[test]
     fn epsilon_is_checked() {
+        assert!(Policy::epsilon_greedy(0.05).is_ok());
+        assert!(Policy::epsilon_greedy(-0.1).is_err());
+        assert!(Policy::epsilon_greedy(f32::NAN).is_err());
         assert!(Policy::paper(0.0).is_ok());
         assert!(Policy::paper(1.0).is_ok());
         assert!(Policy::paper(-0.1).is_err());

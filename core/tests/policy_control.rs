@@ -2,6 +2,8 @@
 //! replay protocol):
 //!
 //! * greedy is the argmax with ties to the lowest index and draws nothing;
+//!   ε-greedy is greedy except for an ε share of random actions, and draws
+//!   once per decision when it does not explore;
 //! * the paper's rule with ε = 0 picks uniformly among the positive actions,
 //!   uniformly among all when none is positive; ε = 1 is always random; in
 //!   between the random share is ε;
@@ -154,6 +156,36 @@ fn paper_rule_explores_with_probability_epsilon() {
     for k in 1..4 {
         assert!(near(c[k], n, 0.3 / 4.0), "{c:?}");
     }
+}
+
+#[test]
+fn epsilon_greedy_is_greedy_except_for_an_epsilon_share_of_random_actions() {
+    let n = 20_000;
+    // All decision values negative (as the svm-q mode's −advantages are):
+    // the largest still wins; the paper's rule would find no positive one.
+    let bytes = constant_spec(4, &[-0.5, -0.2, -1.0, -2.0])
+        .to_bytes()
+        .unwrap();
+    let m = load(&bytes);
+    let (c, random) = tally(Policy::epsilon_greedy(0.2).unwrap(), Some(&m), n, 48);
+    assert!(near(random, n, 0.2), "{random}");
+    assert!(near(c[1], n, 0.8 + 0.2 / 4.0), "{c:?}");
+    for k in [0, 2, 3] {
+        assert!(near(c[k], n, 0.2 / 4.0), "{c:?}");
+    }
+    // ε = 0: the greedy choice, and exactly one draw (the ε draw) per step.
+    let mut r = rng(49);
+    let mut expect = rng(49);
+    for _ in 0..100 {
+        let d = policy::select(Policy::epsilon_greedy(0.0).unwrap(), Some(&m), 4, &X, &mut r)
+            .unwrap();
+        let g = policy::select(Policy::Greedy, Some(&m), 4, &X, &mut rng(0)).unwrap();
+        assert_eq!((d.action, d.random), (g.action, false));
+        let _ = expect.next_u32();
+        assert!(same_rng(&r, &expect));
+    }
+    let (_, all) = tally(Policy::epsilon_greedy(1.0).unwrap(), Some(&m), 1000, 50);
+    assert_eq!(all, 1000);
 }
 
 #[test]

@@ -465,7 +465,7 @@ pub unsafe extern "C" fn svrl_decide(
             let mut unused = svrl_core::SvrlRng::seed_from_u64(0);
             policy::select(policy, Some(m), n, x, &mut unused)
         }
-        Policy::Paper { .. } => {
+        Policy::Paper { .. } | Policy::EpsilonGreedy { .. } => {
             if rng.is_null() {
                 return SVRL_ERR_NULL_POINTER;
             }

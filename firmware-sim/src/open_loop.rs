@@ -163,7 +163,7 @@ pub fn write_json<W: Write>(
         model: model_path.display().to_string(),
         policy: opts.policy.name(),
         epsilon: match opts.policy {
-            Policy::Paper { epsilon } => Some(epsilon),
+            Policy::Paper { epsilon } | Policy::EpsilonGreedy { epsilon } => Some(epsilon),
             Policy::Greedy => None,
         },
         seed: opts.seed,

@@ -233,7 +233,7 @@ pub fn build_report(
         support_vectors: model.total_support_vectors(),
         policy: opts.policy.name(),
         epsilon: match opts.policy {
-            Policy::Paper { epsilon } => Some(epsilon),
+            Policy::Paper { epsilon } | Policy::EpsilonGreedy { epsilon } => Some(epsilon),
             Policy::Greedy => None,
         },
         seed: opts.seed,

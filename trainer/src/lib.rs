@@ -4,6 +4,10 @@
 //! * [`method`]: the paper's method (SPEC §2): parameters, collected data,
 //!   kernel caches, value estimation, generalization, the learner and the
 //!   learning loop (`trainer learn`, `trainer fit`).
+//! * [`svm_q`]: the `svm-q` learning mode, an extension of the paper's
+//!   method (value iteration on the collected transitions, per-action
+//!   least-squares SVM regressions, the greedy deploy rule); the default
+//!   of `trainer learn`.
 //! * [`svm`]: C-SVC with the RBF kernel trained by SMO (LIBSVM's
 //!   algorithm), with precomputed, growable kernel matrices for repeated
 //!   fits, and LIBSVM's file formats.
@@ -30,6 +34,7 @@ pub mod method;
 pub mod quantize;
 mod simd;
 pub mod svm;
+pub mod svm_q;
 pub mod task;
 #[cfg(test)]
 mod test_support;

@@ -128,6 +128,19 @@ pub fn generalize(
 /// mode's parameters (`trials` 0, as `fit` records it, means no trials were
 /// run: seed and trials are then unknown).
 pub fn model_spec(gens: &[SvmModel], params: TrainParams) -> ModelSpec {
+    let mut provenance = ProvenanceSpec::paper(&params);
+    if params.trials == 0 {
+        provenance.seed = None;
+        provenance.trials = None;
+    }
+    deployable_spec(gens, provenance)
+}
+
+/// The model file's contents for per-action decision functions `gens`
+/// (each in f32) made as `provenance` says: the navigation world, its
+/// observation and action names. Every learning mode's model goes through
+/// here.
+pub fn deployable_spec(gens: &[SvmModel], provenance: ProvenanceSpec) -> ModelSpec {
     let actions = gens
         .iter()
         .map(|g| ActionSpec {
@@ -137,11 +150,6 @@ pub fn model_spec(gens: &[SvmModel], params: TrainParams) -> ModelSpec {
             coefs: g.coef.iter().map(|&x| x as f32).collect(),
         })
         .collect();
-    let mut provenance = ProvenanceSpec::paper(&params);
-    if params.trials == 0 {
-        provenance.seed = None;
-        provenance.trials = None;
-    }
     let mut spec = ModelSpec::new(OBS_DIM, actions).with_provenance(provenance);
     spec.observation_names = NavWorld::OBSERVATION_NAMES.map(String::from).to_vec();
     spec.action_names = NavAction::ALL.map(|a| a.name().to_string()).to_vec();

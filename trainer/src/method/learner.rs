@@ -40,6 +40,9 @@ pub enum LearnError {
     /// An SVM training failed.
     #[error("SVM training failed: {0}")]
     Svm(#[from] SvmError),
+    /// A least-squares SVM regression (mode `svm-q`) failed.
+    #[error("LS-SVM regression failed: {0}")]
+    LsSvm(#[from] crate::svm_q::lssvm::LsSvmError),
     /// The trained model could not be encoded.
     #[error("model encoding failed: {0}")]
     Model(#[from] ModelError),

@@ -34,4 +34,4 @@ pub use dataset::{Dataset, Transition};
 pub use kernel_cache::KernelCache;
 pub use learner::{Chain, LearnError, Learner, Retrain};
 pub use learning_loop::{RunOutput, fit, run};
-pub use params::{HeadingChoice, LearnParams, ParamError, ValidParams};
+pub use params::{HeadingChoice, LearnMethod, LearnParams, ParamError, ValidParams};

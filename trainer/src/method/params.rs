@@ -51,6 +51,49 @@ impl std::fmt::Display for HeadingChoice {
     }
 }
 
+/// Which learning mode `trainer learn` and `trainer fit` run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnMethod {
+    /// The extension ([`crate::svm_q`]): value iteration on every
+    /// collected transition, per-action least-squares SVM regressions,
+    /// deployed greedily. The default: the mode a user should deploy.
+    #[default]
+    SvmQ,
+    /// The paper's method exactly (SPEC §2, this module).
+    Paper,
+}
+
+impl LearnMethod {
+    /// Every mode, in the order the help lists them.
+    pub const ALL: [LearnMethod; 2] = [Self::SvmQ, Self::Paper];
+
+    /// The name in flags and config files (`svm-q`, `paper`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SvmQ => "svm-q",
+            Self::Paper => "paper",
+        }
+    }
+
+    /// A one-line description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::SvmQ => {
+                "The extension: value iteration on every collected transition, per-action \
+                 LS-SVM regressions, deployed greedily (docs/extension.md)"
+            }
+            Self::Paper => "The paper's method exactly (SPEC §2)",
+        }
+    }
+}
+
+impl std::fmt::Display for LearnMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Every parameter of the method and the task. [`Default`] is the SPEC.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -81,6 +124,16 @@ pub struct LearnParams {
     pub trial_cap: u32,
     /// Start heading (random, SPEC choice).
     pub start_heading: HeadingChoice,
+    /// The learning mode of `trainer learn` and `trainer fit` (`svm-q`;
+    /// `paper` for SPEC §2 exactly; the experiment names its methods
+    /// itself).
+    #[serde(skip_serializing)]
+    pub method: LearnMethod,
+    /// The parameters of mode `svm-q` (TOML table `[svm_q]`); the keys
+    /// above are the paper mode's, and the run's (`trials`, `seed`, `step`,
+    /// `trial_cap`, `start_heading`) both modes'.
+    #[serde(skip_serializing)]
+    pub svm_q: crate::svm_q::QParams,
 }
 
 impl Default for LearnParams {
@@ -99,6 +152,8 @@ impl Default for LearnParams {
             step: 0.1,
             trial_cap: 3000,
             start_heading: HeadingChoice::Random,
+            method: LearnMethod::default(),
+            svm_q: crate::svm_q::QParams::default(),
         }
     }
 }
@@ -223,6 +278,7 @@ impl LearnParams {
         if self.trials == 0 {
             return Err(bad("trials", self.trials, "must be ≥ 1"));
         }
+        self.svm_q.validate()?;
         Ok(ValidParams(self))
     }
 }
@@ -333,5 +389,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn the_svm_q_table_and_the_method_key_are_read() {
+        let p = LearnParams::from_toml_str("method = \"paper\"\n[svm_q]\nneighbors = 5\n").unwrap();
+        assert_eq!(p.method, LearnMethod::Paper);
+        assert_eq!(p.svm_q.neighbors, 5);
+        assert_eq!(LearnParams::default().method, LearnMethod::SvmQ);
+        let e = LearnParams::from_toml_str("[svm_q]\nsigma = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sigma"), "{e}");
+        rejects(|p| p.svm_q.neighbors = 0, "svm_q.neighbors");
     }
 }

@@ -65,7 +65,10 @@ const FIELDS: [&str; 10] = [
 ];
 
 /// Parses one CSV data row.
-fn parse_row(text: &str, n_actions: usize) -> Result<Transition, (&'static str, String)> {
+pub(crate) fn parse_row(
+    text: &str,
+    n_actions: usize,
+) -> Result<Transition, (&'static str, String)> {
     let cols: Vec<&str> = text.split(',').map(str::trim).collect();
     if cols.len() != FIELDS.len() {
         let field = FIELDS.get(cols.len()).copied().unwrap_or("goal");

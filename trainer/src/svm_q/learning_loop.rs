@@ -1,0 +1,138 @@
+//! The `svm-q` learning loop (`trainer learn`) and its replay on a
+//! transition log with trial and part numbers (`trainer fit`).
+//!
+//! [`run`]: trials through svrl-core's control loop with
+//! [`Policy::EpsilonGreedy`] on the f32 model that would ship (uniformly
+//! random before a model exists), the [`QLearner`]'s step after every part
+//! of a trial. [`fit`]: the same step for each part of a log, which gives
+//! the same model bytes.
+
+use rand::SeedableRng;
+use svrl_core::control::{ControlLoop, NoClock};
+use svrl_core::model::Model;
+use svrl_core::world::NavWorld;
+use svrl_core::{Policy, SvrlRng};
+
+use super::learner::QLearner;
+use super::log::LogRow;
+use crate::method::{LearnError, Transition, ValidParams};
+use crate::trial_record::TrialRecord;
+
+/// The result of an `svm-q` learning run.
+#[derive(Debug, Clone)]
+pub struct QRunOutput {
+    /// One record per trial.
+    pub records: Vec<TrialRecord>,
+    /// The learner at the end.
+    pub learner: QLearner,
+}
+
+impl QRunOutput {
+    /// The final model bytes, if the data ever held a goal transition.
+    pub fn model_bytes(&self) -> Option<&[u8]> {
+        self.learner.model_bytes()
+    }
+}
+
+/// Runs `params.trials` trials of `svm-q` learning with `params.seed`,
+/// calling `on_trial` after each.
+///
+/// A trial still running after [`super::QParams::retrain_steps`] steps has what
+/// it did so far collected and learned from (its *part* 0), and goes on
+/// with the new model; and so on every `retrain_steps` steps: a loop the
+/// model is caught in becomes data, and the next model leaves it, instead
+/// of the trial running to its cap on a model it cannot change. The rest
+/// of the trial is its last part.
+pub fn run(
+    params: &ValidParams,
+    mut on_trial: impl FnMut(&TrialRecord),
+) -> Result<QRunOutput, LearnError> {
+    let mut learner = QLearner::new(params.clone())?;
+    let mut world = NavWorld::new(params.nav_config())?;
+    let mut rng = SvrlRng::seed_from_u64(params.seed);
+    let q = params.svm_q.clone();
+    let mut records = Vec::with_capacity(params.trials as usize);
+    let mut part: Vec<Transition> = Vec::new();
+    // Without failed trials' data a part cannot be learned from before the
+    // trial has reached the goal: one part per trial.
+    let chunk = if q.collect_failures {
+        q.retrain_steps
+    } else {
+        0
+    };
+    for trial in 1..=params.trials {
+        let policy = Policy::epsilon_greedy(q.epsilon)?;
+        let mut bytes = learner.model_bytes().map(<[u8]>::to_vec);
+        let mut lp = ControlLoop::start(&mut world, &mut rng, params.trial_cap);
+        let (mut sweeps, mut ms) = (0, 0.0);
+        let mut p = 0u32;
+        loop {
+            part.clear();
+            {
+                let model = bytes.as_deref().map(Model::from_bytes).transpose()?;
+                while chunk == 0 || part.len() < chunk as usize {
+                    let Some(rec) = lp.tick(model.as_ref(), policy, &mut rng, &mut NoClock)? else {
+                        break;
+                    };
+                    part.push(Transition {
+                        s: rec.observation,
+                        action: rec.decision.action,
+                        s2: rec.outcome.observation,
+                        goal: rec.outcome.goal,
+                    });
+                }
+            }
+            let done = lp.is_done();
+            let offered: &[Transition] = if q.collect_failures || (done && lp.summary().success) {
+                &part
+            } else {
+                &[]
+            };
+            if let Some(r) =
+                learner.learn_from_trial(params.seed, trial, p, offered.iter().copied())?
+            {
+                sweeps += r.sweeps;
+                ms += r.ms;
+                bytes = learner.model_bytes().map(<[u8]>::to_vec);
+            }
+            if done {
+                break;
+            }
+            p += 1;
+        }
+        let summary = lp.summary();
+        let rec = TrialRecord {
+            trial,
+            steps: summary.steps,
+            success: summary.success,
+            transitions: learner.data().len(),
+            support_vectors: learner.support_vectors().iter().sum(),
+            stages: sweeps,
+            retrain_ms: ms,
+        };
+        on_trial(&rec);
+        records.push(rec);
+    }
+    Ok(QRunOutput { records, learner })
+}
+
+/// `trainer fit` for the mode: replays the loop on a transition log whose
+/// rows carry their trial and part numbers (in order, see
+/// [`super::log`]), one [`QLearner::learn_from_trial`] per part. On the log
+/// of a `learn` run with the same parameters and seed this gives that
+/// run's model bytes. Returns the learner and the number of retrainings.
+pub fn fit(params: &ValidParams, rows: &[LogRow]) -> Result<(QLearner, usize), LearnError> {
+    let mut learner = QLearner::new(params.clone())?;
+    let mut retrainings = 0;
+    for chunk in rows.chunk_by(|a, b| (a.trial, a.part) == (b.trial, b.part)) {
+        let (trial, part) = (chunk[0].trial, chunk[0].part);
+        if learner
+            .learn_from_trial(params.seed, trial, part, chunk.iter().map(|r| r.transition))?
+            .is_some()
+        {
+            retrainings += 1;
+        }
+    }
+    Ok((learner, retrainings))
+}
+

@@ -1,0 +1,239 @@
+//! The transition log of the `svm-q` mode: the SPEC §5 CSV with two more
+//! columns, `trial` and `part`: the trial each transition was collected in,
+//! and which of its learning updates (a trial still running after
+//! `retrain_steps` steps is learned from in parts, from 0).
+//!
+//! The mode collects failed trials too and learns within long trials, so
+//! the updates cannot be told apart by goal rows; the two numbers let
+//! `trainer fit` replay the learning loop exactly. The reader also takes
+//! the plain SPEC §5 log (a real robot's, or the paper-exact mode's),
+//! which it splits into trials at its goal rows (a trial ends with its goal
+//! row; rows after the last one are a last trial), numbered from 1, each
+//! one part.
+
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use crate::method::Transition;
+use crate::method::transition_csv::{CSV_HEADER, CsvError, parse_row};
+
+/// The extra columns, after the SPEC §5 ones.
+pub const EXTRA_COLUMNS: &str = "trial,part";
+
+/// One row of the log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogRow {
+    /// The transition.
+    pub transition: Transition,
+    /// The trial it was collected in, from 1.
+    pub trial: u32,
+    /// The learning update of that trial it was collected for, from 0.
+    pub part: u32,
+}
+
+/// Writes the rows, SPEC §5 columns first. Floats are written in Rust's
+/// shortest round-trip form, so they read back to the same bits.
+pub fn write_csv(w: &mut dyn Write, rows: &[LogRow]) -> std::io::Result<()> {
+    writeln!(w, "{CSV_HEADER},{EXTRA_COLUMNS}")?;
+    for r in rows {
+        let t = &r.transition;
+        let [a, b, c, d] = t.s;
+        let [e, f, g, h] = t.s2;
+        writeln!(
+            w,
+            "{a},{b},{c},{d},{},{e},{f},{g},{h},{},{},{}",
+            t.action,
+            u8::from(t.goal),
+            r.trial,
+            r.part
+        )?;
+    }
+    Ok(())
+}
+
+/// Reads a log with or without the extra columns (see the [module](self)
+/// doc). `(trial, part)` must not decrease from row to row. `file` names
+/// the source in errors.
+pub fn parse_csv(
+    reader: impl BufRead,
+    file: &str,
+    n_actions: usize,
+) -> Result<Vec<LogRow>, CsvError> {
+    let row_err = |line: usize, field: &'static str, problem: String| CsvError::Row {
+        file: file.to_string(),
+        line,
+        field,
+        problem,
+    };
+    let number = |line: usize, field: &'static str, text: &str| {
+        text.trim().parse::<u32>().map_err(|_| {
+            row_err(
+                line,
+                field,
+                format!("`{}` is not a number ≥ 0", text.trim()),
+            )
+        })
+    };
+    let mut out: Vec<LogRow> = Vec::new();
+    let mut extra = false;
+    let mut next_trial = 1u32;
+    for (i, line) in reader.lines().enumerate() {
+        let line = line.map_err(|source| CsvError::Read {
+            file: file.to_string(),
+            source,
+        })?;
+        let text = line.trim();
+        if i == 0 {
+            let h = text.trim_start_matches('\u{feff}');
+            extra = match h.strip_prefix(CSV_HEADER) {
+                Some("") => false,
+                Some(rest) if rest.strip_prefix(',') == Some(EXTRA_COLUMNS) => true,
+                _ => {
+                    return Err(CsvError::Header {
+                        file: file.to_string(),
+                    });
+                }
+            };
+            continue;
+        }
+        if text.is_empty() {
+            continue;
+        }
+        let n = i + 1;
+        let row = if extra {
+            let mut cols = text.rsplitn(3, ',');
+            let (Some(part), Some(trial), Some(body)) = (cols.next(), cols.next(), cols.next())
+            else {
+                return Err(row_err(n, "trial", "expected 12 fields".into()));
+            };
+            let (trial, part) = (number(n, "trial", trial)?, number(n, "part", part)?);
+            if let Some(prev) = out.last()
+                && (trial, part) < (prev.trial, prev.part)
+            {
+                return Err(row_err(
+                    n,
+                    "trial",
+                    format!(
+                        "trial {trial} part {part} after trial {} part {}: rows must be in order",
+                        prev.trial, prev.part
+                    ),
+                ));
+            }
+            let t = parse_row(body, n_actions).map_err(|(f, p)| row_err(n, f, p))?;
+            LogRow {
+                transition: t,
+                trial,
+                part,
+            }
+        } else {
+            let t = parse_row(text, n_actions).map_err(|(f, p)| row_err(n, f, p))?;
+            let r = LogRow {
+                transition: t,
+                trial: next_trial,
+                part: 0,
+            };
+            if t.goal {
+                next_trial += 1;
+            }
+            r
+        };
+        out.push(row);
+    }
+    Ok(out)
+}
+
+/// Reads a log file (see [`parse_csv`]).
+pub fn read_csv(path: &Path, n_actions: usize) -> Result<Vec<LogRow>, CsvError> {
+    let name = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|source| CsvError::Read {
+        file: name.clone(),
+        source,
+    })?;
+    parse_csv(std::io::BufReader::new(f), &name, n_actions)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(x: f32, goal: bool) -> Transition {
+        Transition {
+            s: [x, 0.25, 1.0 / 3.0, -3.1415925],
+            action: 2,
+            s2: [x + 0.1, 1e-7, 0.5, 3.1415925],
+            goal,
+        }
+    }
+
+    fn row(x: f32, goal: bool, trial: u32, part: u32) -> LogRow {
+        LogRow {
+            transition: t(x, goal),
+            trial,
+            part,
+        }
+    }
+
+    #[test]
+    fn round_trips_bit_for_bit_with_trials_and_parts() {
+        let rows = vec![
+            row(1.0, false, 1, 0),
+            row(1.1, false, 1, 1),
+            row(1.2, true, 4, 0),
+            row(0.7, false, 5, 2),
+        ];
+        let mut buf = Vec::new();
+        write_csv(&mut buf, &rows).unwrap();
+        assert_eq!(parse_csv(&buf[..], "x.csv", 4).unwrap(), rows);
+    }
+
+    #[test]
+    fn a_plain_log_is_split_at_goal_rows() {
+        let ts = [
+            t(1.0, false),
+            t(1.1, true),
+            t(0.5, false),
+            t(0.6, true),
+            t(0.2, false),
+        ];
+        let mut buf = Vec::new();
+        crate::method::transition_csv::write_csv(&mut buf, &ts).unwrap();
+        let back = parse_csv(&buf[..], "x.csv", 4).unwrap();
+        let numbers: Vec<(u32, u32)> = back.iter().map(|r| (r.trial, r.part)).collect();
+        assert_eq!(numbers, [(1, 0), (1, 0), (2, 0), (2, 0), (3, 0)]);
+        assert_eq!(back[3].transition, ts[3]);
+    }
+
+    #[test]
+    fn bad_extra_columns_name_file_line_and_field() {
+        let r = "1,2,3,4,0,1,2,3,4,0";
+        for (body, want) in [
+            (
+                format!("{r},x,0\n"),
+                "log.csv:2: field `trial`: `x` is not a number",
+            ),
+            (
+                format!("{r},1,-1\n"),
+                "log.csv:2: field `part`: `-1` is not a number",
+            ),
+            (
+                format!("{r},3,0\n{r},2,5\n"),
+                "log.csv:3: field `trial`: trial 2 part 5 after trial 3 part 0",
+            ),
+            (
+                "1,2,3,4,9,1,2,3,4,0,1,0\n".to_string(),
+                "log.csv:2: field `action`",
+            ),
+            (format!("{r}\n"), "log.csv:2: field `"),
+        ] {
+            let text = format!("{CSV_HEADER},{EXTRA_COLUMNS}\n{body}");
+            let e = parse_csv(text.as_bytes(), "log.csv", 4)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(want), "{e}");
+        }
+        let e = parse_csv(format!("{CSV_HEADER},trial\n").as_bytes(), "log.csv", 4)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("header"), "{e}");
+    }
+}

@@ -1,0 +1,279 @@
+//! The parameters of the `svm-q` mode, their defaults and validation.
+//!
+//! They live in their own TOML table (`[svm_q]` of a `--config` file) and
+//! have their own flags (`--q-…`), apart from the paper-exact mode's, so
+//! that neither mode's defaults move the other's. The world and the run
+//! (`trials`, `seed`, `step`, `trial_cap`, `start_heading`) are shared.
+//! The measurements behind the defaults are in `docs/extension.md` and
+//! `docs/results/ablation.md`.
+
+use serde::Deserialize;
+
+use crate::method::ParamError;
+
+/// What the per-action regressions are trained on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Targets {
+    /// `−min(A_k(x), cap)` with `A_k = Q_k − min_j Q_j`: how much worse
+    /// action `k` is than the best, capped. The common part `V(x)` is left
+    /// out (the greedy rule does not depend on it) and the cap keeps the
+    /// clearly bad actions from dominating the least-squares fit.
+    Advantage,
+    /// `−Q_k(x)`: the cost-to-go itself.
+    Q,
+}
+
+impl Targets {
+    /// Every choice, in the order the help lists them.
+    pub const ALL: [Targets; 2] = [Targets::Advantage, Targets::Q];
+
+    /// The name in flags and config files (`advantage`, `q`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Advantage => "advantage",
+            Self::Q => "q",
+        }
+    }
+
+    /// A one-line description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Advantage => "−min(Q_k − min_j Q_j, cap): the capped advantage",
+            Self::Q => "−Q_k: the cost-to-go itself, in steps",
+        }
+    }
+}
+
+impl std::fmt::Display for Targets {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Every parameter of the `svm-q` mode. [`Default`] is the mode's setting.
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QParams {
+    /// Duplicate threshold of the collection rule (Euclidean in raw
+    /// observation space on `s` and `s'`, same action and goal flag).
+    pub d_th: f64,
+    /// Collect the transitions of trials that did not reach the goal too.
+    pub collect_failures: bool,
+    /// Nearest samples of each action a state's value averages over.
+    pub neighbors: usize,
+    /// Kernel width σ_v of the averaging weights, in the neighbour metric.
+    pub sigma_value: f64,
+    /// Weight of an angle difference (radians) against a distance
+    /// difference in the neighbour metric.
+    pub angle_scale: f64,
+    /// Take angle differences on the circle in the neighbour metrics.
+    pub wrap_angles: bool,
+    /// Per-step discount γ of the cost-to-go, in (0, 1).
+    pub discount: f64,
+    /// η: extra cost of a move that left the observation unchanged (a
+    /// blocked move), in steps.
+    pub noop_penalty: f64,
+    /// ρ: extra cost per step at a state, times its proximity to blocked
+    /// moves, in steps.
+    pub proximity_cost: f64,
+    /// Kernel width σ_b of the proximity to blocked moves.
+    pub blocked_sigma: f64,
+    /// Weight of angle differences in the proximity metric (0: by the
+    /// distances `d1`, `d2` alone, i.e. by position).
+    pub blocked_angle_scale: f64,
+    /// Value iteration stops when no value changes by more than this.
+    pub value_tol: f64,
+    /// Value iteration sweeps per retraining at most.
+    pub max_sweeps: usize,
+    /// Regression targets.
+    pub targets: Targets,
+    /// Largest advantage fitted, in steps.
+    pub advantage_cap: f64,
+    /// Kernel width σ_g of the deployed regressions.
+    pub sigma_gen: f64,
+    /// A visited state farther than this (Euclidean, raw observation
+    /// space) from every support vector becomes one.
+    pub net_radius: f64,
+    /// Support vectors over all actions at most: the net stops growing at
+    /// this total divided by the number of actions.
+    pub max_support_vectors: usize,
+    /// Ridge λ of the least-squares fit.
+    pub ridge: f64,
+    /// Probability of a uniformly random action while learning.
+    pub epsilon: f32,
+    /// A trial still running after this many steps is learned from so far
+    /// and goes on with the new model (and so on; 0: only after trials).
+    pub retrain_steps: u32,
+}
+
+impl Default for QParams {
+    fn default() -> Self {
+        Self {
+            d_th: 0.15,
+            collect_failures: true,
+            neighbors: 12,
+            sigma_value: 0.2,
+            angle_scale: 0.5,
+            wrap_angles: true,
+            discount: 0.99,
+            noop_penalty: 30.0,
+            proximity_cost: 2.0,
+            blocked_sigma: 0.2,
+            blocked_angle_scale: 0.0,
+            value_tol: 0.05,
+            max_sweeps: 100,
+            targets: Targets::Advantage,
+            advantage_cap: 2.0,
+            sigma_gen: 0.5,
+            net_radius: 0.55,
+            max_support_vectors: 1500,
+            ridge: 1e-3,
+            epsilon: 0.25,
+            retrain_steps: 50,
+        }
+    }
+}
+
+fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamError {
+    ParamError::OutOfRange {
+        name,
+        value: value.to_string(),
+        rule,
+    }
+}
+
+impl QParams {
+    /// Checks every rule (names are the TOML keys, under `[svm_q]`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, v) in [
+            ("svm_q.sigma_value", self.sigma_value),
+            ("svm_q.sigma_gen", self.sigma_gen),
+            ("svm_q.blocked_sigma", self.blocked_sigma),
+            ("svm_q.net_radius", self.net_radius),
+            ("svm_q.value_tol", self.value_tol),
+            ("svm_q.advantage_cap", self.advantage_cap),
+            ("svm_q.ridge", self.ridge),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(bad(name, v, "must be a finite number > 0"));
+            }
+        }
+        for (name, v) in [
+            ("svm_q.d_th", self.d_th),
+            ("svm_q.angle_scale", self.angle_scale),
+            ("svm_q.blocked_angle_scale", self.blocked_angle_scale),
+            ("svm_q.noop_penalty", self.noop_penalty),
+            ("svm_q.proximity_cost", self.proximity_cost),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(bad(name, v, "must be a finite number ≥ 0"));
+            }
+        }
+        if !(self.discount > 0.0 && self.discount < 1.0) {
+            return Err(bad(
+                "svm_q.discount",
+                self.discount,
+                "must be within (0, 1)",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.epsilon) {
+            return Err(bad("svm_q.epsilon", self.epsilon, "must be within [0, 1]"));
+        }
+        if self.neighbors == 0 {
+            return Err(bad("svm_q.neighbors", self.neighbors, "must be ≥ 1"));
+        }
+        if self.max_sweeps == 0 {
+            return Err(bad("svm_q.max_sweeps", self.max_sweeps, "must be ≥ 1"));
+        }
+        if self.max_support_vectors < 4 {
+            return Err(bad(
+                "svm_q.max_support_vectors",
+                self.max_support_vectors,
+                "must be ≥ 4 (one per action)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Support vectors per action at most.
+    pub fn per_action_budget(&self, n_actions: usize) -> usize {
+        self.max_support_vectors / n_actions.max(1)
+    }
+
+    /// The parameters as the model file's provenance records them:
+    /// `(key, value)` in f32, flags as 0 or 1, [`Targets`] as its index in
+    /// [`Targets::ALL`].
+    pub fn named(&self) -> Vec<(String, f32)> {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        let targets = Targets::ALL
+            .iter()
+            .position(|&t| t == self.targets)
+            .unwrap_or(0);
+        [
+            ("d_th", self.d_th as f32),
+            ("collect_failures", flag(self.collect_failures)),
+            ("neighbors", self.neighbors as f32),
+            ("sigma_value", self.sigma_value as f32),
+            ("angle_scale", self.angle_scale as f32),
+            ("wrap_angles", flag(self.wrap_angles)),
+            ("discount", self.discount as f32),
+            ("noop_penalty", self.noop_penalty as f32),
+            ("proximity_cost", self.proximity_cost as f32),
+            ("blocked_sigma", self.blocked_sigma as f32),
+            ("blocked_angle_scale", self.blocked_angle_scale as f32),
+            ("value_tol", self.value_tol as f32),
+            ("max_sweeps", self.max_sweeps as f32),
+            ("targets", targets as f32),
+            ("advantage_cap", self.advantage_cap as f32),
+            ("sigma_gen", self.sigma_gen as f32),
+            ("net_radius", self.net_radius as f32),
+            ("max_support_vectors", self.max_support_vectors as f32),
+            ("ridge", self.ridge as f32),
+            ("epsilon", self.epsilon),
+            ("retrain_steps", self.retrain_steps as f32),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rejects(f: impl FnOnce(&mut QParams), name: &str) {
+        let mut p = QParams::default();
+        f(&mut p);
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("`{name}`")), "{e}");
+    }
+
+    #[test]
+    fn defaults_are_valid_and_every_rule_is_checked() {
+        assert!(QParams::default().validate().is_ok());
+        rejects(|p| p.sigma_value = 0.0, "svm_q.sigma_value");
+        rejects(|p| p.sigma_gen = f64::NAN, "svm_q.sigma_gen");
+        rejects(|p| p.blocked_sigma = -1.0, "svm_q.blocked_sigma");
+        rejects(|p| p.net_radius = 0.0, "svm_q.net_radius");
+        rejects(|p| p.value_tol = 0.0, "svm_q.value_tol");
+        rejects(|p| p.advantage_cap = 0.0, "svm_q.advantage_cap");
+        rejects(|p| p.ridge = 0.0, "svm_q.ridge");
+        rejects(|p| p.d_th = -0.1, "svm_q.d_th");
+        rejects(|p| p.angle_scale = -1.0, "svm_q.angle_scale");
+        rejects(
+            |p| p.blocked_angle_scale = f64::NAN,
+            "svm_q.blocked_angle_scale",
+        );
+        rejects(|p| p.noop_penalty = -1.0, "svm_q.noop_penalty");
+        rejects(|p| p.proximity_cost = -1.0, "svm_q.proximity_cost");
+        rejects(|p| p.discount = 1.0, "svm_q.discount");
+        rejects(|p| p.discount = 0.0, "svm_q.discount");
+        rejects(|p| p.epsilon = 1.5, "svm_q.epsilon");
+        rejects(|p| p.epsilon = f32::NAN, "svm_q.epsilon");
+        rejects(|p| p.neighbors = 0, "svm_q.neighbors");
+        rejects(|p| p.max_sweeps = 0, "svm_q.max_sweeps");
+        rejects(|p| p.max_support_vectors = 3, "svm_q.max_support_vectors");
+    }
+}

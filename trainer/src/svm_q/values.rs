@@ -1,0 +1,553 @@
+//! Value estimation of the `svm-q` mode: value iteration on the collected
+//! transitions, treated as a sample model of the task (kernel-based RL,
+//! Ormoneit & Sen 2002).
+//!
+//! States are the distinct observations among every `s` and `s'` of the
+//! data (*nodes*, interned by their exact bits). For a node `x` and an
+//! action `k`, `N_k(x)` are the `neighbors` samples of `D_k` whose `s` is
+//! nearest to `x` in the neighbour metric, with weights
+//! `w_j = exp(−d(x, s_j)² / (2σ_v²))`. The discounted cost-to-go of taking
+//! `k` at `x` is the weighted average of their one-step backups:
+//!
+//! ```text
+//! Q_k(x) = ρ·b(x) + Σ_{j ∈ N_k(x)} w_j (1 + η·[s'_j = s_j] + γ·V(s'_j)) / Σ w_j
+//! V(x)   = min_k Q_k(x),      V(goal) = 0
+//! ```
+//!
+//! * `η` (`noop_penalty`) is added to a sample whose observation did not
+//!   change: a blocked move. A blocked move is never part of a shortest
+//!   path, so `η` does not change which paths are shortest; it makes one
+//!   blocked sample weigh against the free ones around it, so the estimate
+//!   does not average a wall away.
+//! * `b(x) = max_j exp(−d_b(x, s_j)² / (2σ_b²))` over the blocked samples
+//!   `j` is the state's proximity to where moves were blocked, in a metric
+//!   `d_b` of its own (by default the distances `d1`, `d2` alone, so by
+//!   position); `ρ` (`proximity_cost`) makes states there dearer, so that
+//!   paths keep a margin from the obstacle instead of grazing the shell
+//!   where blocked and free moves lie side by side, which no smooth model
+//!   of the deployed kind resolves.
+//!
+//! The weights are positive and sum to one and `γ < 1`, so the operator is
+//! a contraction with one fixed point, found by Gauss–Seidel sweeps in
+//! order of increasing value, warm-started from the previous values.
+//!
+//! The neighbour metric weighs angle differences (taken on the circle) by
+//! `angle_scale` against distance differences. Neighbour lists grow with
+//! the data: after new samples arrive, each old node only checks the new
+//! ones, each new node all of them. Lists are ordered by (distance, sample
+//! index), so they do not depend on the order candidates were offered in;
+//! the per-node work is split over threads but each node's result is
+//! computed alone, so nothing depends on the thread count.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+
+use crate::method::Dataset;
+use crate::task::OBS_DIM as DIM;
+
+/// Wraps an angle difference into [−π, π].
+#[inline]
+fn wrap(d: f64) -> f64 {
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else if d < -std::f64::consts::PI {
+        d + std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
+/// A squared distance on observations whose coordinates 1 and 3 are angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Metric {
+    wrap: bool,
+    angle_scale: f64,
+}
+
+impl Metric {
+    #[inline]
+    fn dist2(&self, a: &[f64; DIM], b: &[f64; DIM]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..DIM {
+            let mut d = a[i] - b[i];
+            if i == 1 || i == 3 {
+                if self.wrap {
+                    d = wrap(d);
+                }
+                d *= self.angle_scale;
+            }
+            s += d * d;
+        }
+        s
+    }
+}
+
+/// The settings of a [`SampleModel`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelSettings {
+    /// Neighbour samples per action.
+    pub neighbors: usize,
+    /// Kernel width σ_v of the weights, in the neighbour metric.
+    pub sigma: f64,
+    /// Take angle differences on the circle.
+    pub wrap: bool,
+    /// Weight of an angle difference against a distance difference.
+    pub angle_scale: f64,
+    /// Kernel width σ_b of the proximity to blocked moves.
+    pub blocked_sigma: f64,
+    /// Weight of angle differences in the proximity metric.
+    pub blocked_angle_scale: f64,
+}
+
+/// The terms of the backup.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Costs {
+    /// Discount γ ∈ (0, 1).
+    pub discount: f64,
+    /// η: added to the backup of a blocked move.
+    pub noop: f64,
+    /// ρ: added at a state, times its proximity to blocked moves.
+    pub proximity: f64,
+}
+
+/// One neighbour sample of a node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Nbr {
+    d2: f64,
+    sample: u32,
+    w: f64,
+}
+
+/// The backups in flat form for the sweeps: per node and action a range
+/// of `(weight, successor)` entries and the sums that do not change.
+#[derive(Debug, Clone, Default)]
+struct Table {
+    /// Start of each (node, action) range in `w`/`succ`; one more entry.
+    start: Vec<u32>,
+    /// Normalised weight of each entry.
+    w: Vec<f64>,
+    /// Successor node (`u32::MAX`: the goal, value 0).
+    succ: Vec<u32>,
+    /// Per (node, action): the constant part of `Q` (the step, blocked and
+    /// proximity costs), `NAN` for an action without samples.
+    base: Vec<f64>,
+}
+
+/// The sample model: nodes, neighbour lists and values.
+#[derive(Debug, Clone)]
+pub struct SampleModel {
+    n_actions: usize,
+    k: usize,
+    gamma: f64,
+    metric: Metric,
+    near: Metric,
+    near_gamma: f64,
+    nodes: Vec<[f64; DIM]>,
+    ids: HashMap<[u32; DIM], u32>,
+    /// Per transition: node of `s`, node of `s'`.
+    ends: Vec<(u32, u32)>,
+    goal: Vec<bool>,
+    /// Per node: the `s'` of a goal transition (value 0, never iterated).
+    is_goal: Vec<bool>,
+    /// Per node and action: up to `k` neighbours, sorted.
+    nbrs: Vec<Vec<Nbr>>,
+    /// Samples that left the observation unchanged (blocked moves).
+    blocked: Vec<u32>,
+    /// Per node: proximity to blocked moves, in [0, 1].
+    prox: Vec<f64>,
+    /// Per node: the cost-to-go estimate.
+    v: Vec<f64>,
+    table: Table,
+}
+
+/// What one value iteration did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iteration {
+    /// Sweeps over the nodes.
+    pub sweeps: usize,
+    /// Largest change of a value in the last sweep.
+    pub last_change: f64,
+}
+
+impl SampleModel {
+    /// An empty model for `n_actions` actions.
+    pub fn new(n_actions: usize, s: ModelSettings) -> Self {
+        Self {
+            n_actions,
+            k: s.neighbors,
+            gamma: 1.0 / (2.0 * s.sigma * s.sigma),
+            metric: Metric {
+                wrap: s.wrap,
+                angle_scale: s.angle_scale,
+            },
+            near: Metric {
+                wrap: s.wrap,
+                angle_scale: s.blocked_angle_scale,
+            },
+            near_gamma: 1.0 / (2.0 * s.blocked_sigma * s.blocked_sigma),
+            nodes: Vec::new(),
+            ids: HashMap::new(),
+            ends: Vec::new(),
+            goal: Vec::new(),
+            is_goal: Vec::new(),
+            nbrs: Vec::new(),
+            blocked: Vec::new(),
+            prox: Vec::new(),
+            v: Vec::new(),
+            table: Table::default(),
+        }
+    }
+
+    /// Number of nodes.
+    pub fn n_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The node of transition `i`'s `s`.
+    pub fn node_of_s(&self, i: usize) -> usize {
+        self.ends[i].0 as usize
+    }
+
+    /// A node's coordinates.
+    pub fn node(&self, id: usize) -> &[f64; DIM] {
+        &self.nodes[id]
+    }
+
+    /// A node's current cost-to-go.
+    pub fn value(&self, id: usize) -> f64 {
+        self.v[id]
+    }
+
+    /// A node's proximity to blocked moves, in [0, 1].
+    pub fn proximity(&self, id: usize) -> f64 {
+        self.prox[id]
+    }
+
+    fn intern(&mut self, x: &[f32; DIM]) -> u32 {
+        let key = x.map(f32::to_bits);
+        if let Some(&id) = self.ids.get(&key) {
+            return id;
+        }
+        let id = self.nodes.len() as u32;
+        self.nodes.push(x.map(f64::from));
+        self.ids.insert(key, id);
+        self.is_goal.push(false);
+        self.nbrs
+            .extend((0..self.n_actions).map(|_| Vec::with_capacity(self.k)));
+        self.prox.push(0.0);
+        self.v.push(f64::NAN);
+        id
+    }
+
+    /// Incorporates the transitions of `data` added since the last update
+    /// (`data` must be the same data set, only grown). New nodes start at
+    /// the cost-to-go `v_init` (goal nodes at 0).
+    pub fn update(&mut self, data: &Dataset, v_init: f64) {
+        let all = data.transitions();
+        let old_t = self.ends.len();
+        if all.len() == old_t {
+            return;
+        }
+        let old_nodes = self.nodes.len();
+        for t in &all[old_t..] {
+            let a = self.intern(&t.s);
+            let b = self.intern(&t.s2);
+            self.ends.push((a, b));
+            self.goal.push(t.goal);
+            if t.goal {
+                self.is_goal[b as usize] = true;
+            }
+            if a == b {
+                self.blocked.push(self.ends.len() as u32 - 1);
+            }
+        }
+        for (v, &g) in self.v[old_nodes..]
+            .iter_mut()
+            .zip(&self.is_goal[old_nodes..])
+        {
+            *v = if g { 0.0 } else { v_init };
+        }
+        let n_actions = self.n_actions;
+        let samples: Vec<&[usize]> = (0..n_actions).map(|k| data.of_action(k)).collect();
+        let firsts: Vec<usize> = samples
+            .iter()
+            .map(|ids| ids.partition_point(|&i| i < old_t))
+            .collect();
+        let (k, gamma, metric) = (self.k, self.gamma, self.metric);
+        let (nodes, ends) = (&self.nodes, &self.ends);
+        self.nbrs
+            .par_chunks_mut(n_actions)
+            .enumerate()
+            .for_each(|(x, lists)| {
+                let p = &nodes[x];
+                for (a, list) in lists.iter_mut().enumerate() {
+                    let from = if x >= old_nodes { 0 } else { firsts[a] };
+                    for &j in &samples[a][from..] {
+                        let s = &nodes[ends[j].0 as usize];
+                        insert(list, k, metric.dist2(p, s), j as u32, gamma);
+                    }
+                }
+            });
+        // Proximity: old nodes see the new blocked samples, new nodes all.
+        let old_blocked = self.blocked.partition_point(|&j| (j as usize) < old_t);
+        let (near, ng, blocked) = (self.near, self.near_gamma, &self.blocked);
+        self.prox.par_iter_mut().enumerate().for_each(|(x, p)| {
+            let from = if x >= old_nodes { 0 } else { old_blocked };
+            for &j in &blocked[from..] {
+                let s = &nodes[ends[j as usize].0 as usize];
+                let b = libm::exp(-ng * near.dist2(&nodes[x], s));
+                if b > *p {
+                    *p = b;
+                }
+            }
+        });
+    }
+
+    /// Rebuilds the flat backup table for `c`.
+    fn build_table(&mut self, c: &Costs) {
+        let t = &mut self.table;
+        t.start.clear();
+        t.w.clear();
+        t.succ.clear();
+        t.base.clear();
+        for (slot, list) in self.nbrs.iter().enumerate() {
+            let x = slot / self.n_actions;
+            t.start.push(t.w.len() as u32);
+            let sw: f64 = list.iter().map(|e| e.w).sum();
+            if list.is_empty() || sw <= 0.0 {
+                t.base.push(f64::NAN);
+                continue;
+            }
+            let mut base = 0.0;
+            for e in list {
+                let j = e.sample as usize;
+                let (from, to) = self.ends[j];
+                let wn = e.w / sw;
+                base += wn * (1.0 + if from == to { c.noop } else { 0.0 });
+                t.w.push(wn);
+                t.succ.push(if self.goal[j] { u32::MAX } else { to });
+            }
+            t.base.push(c.proximity * self.prox[x] + base);
+        }
+        t.start.push(t.w.len() as u32);
+    }
+
+    /// `Q_k(x)` from the table and the current values (`INFINITY` for an
+    /// action without samples).
+    #[inline]
+    fn q(&self, x: usize, a: usize, discount: f64) -> f64 {
+        let t = &self.table;
+        let slot = x * self.n_actions + a;
+        let base = t.base[slot];
+        if base.is_nan() {
+            return f64::INFINITY;
+        }
+        let (lo, hi) = (t.start[slot] as usize, t.start[slot + 1] as usize);
+        let mut s = 0.0;
+        for (&w, &y) in t.w[lo..hi].iter().zip(&t.succ[lo..hi]) {
+            if y != u32::MAX {
+                s += w * self.v[y as usize];
+            }
+        }
+        base + discount * s
+    }
+
+    /// `Q_k(x)` for every action at node `x` with the current values
+    /// (`f64::INFINITY` for an action without samples). Valid after
+    /// [`SampleModel::iterate`].
+    pub fn q_all(&self, x: usize, c: &Costs) -> Vec<f64> {
+        (0..self.n_actions)
+            .map(|a| self.q(x, a, c.discount))
+            .collect()
+    }
+
+    /// Value iteration to `tol` or `max_sweeps`: Gauss–Seidel in order of
+    /// increasing value (re-sorted before every sweep; ties by node id).
+    pub fn iterate(&mut self, c: &Costs, tol: f64, max_sweeps: usize) -> Iteration {
+        self.build_table(c);
+        let mut order: Vec<u32> = (0..self.nodes.len() as u32)
+            .filter(|&x| !self.is_goal[x as usize])
+            .collect();
+        let mut it = Iteration {
+            sweeps: 0,
+            last_change: 0.0,
+        };
+        while it.sweeps < max_sweeps {
+            order.sort_by(|&a, &b| {
+                self.v[a as usize]
+                    .total_cmp(&self.v[b as usize])
+                    .then(a.cmp(&b))
+            });
+            let mut change = 0.0f64;
+            for &x in &order {
+                let x = x as usize;
+                let mut best = f64::INFINITY;
+                for a in 0..self.n_actions {
+                    let q = self.q(x, a, c.discount);
+                    if q < best {
+                        best = q;
+                    }
+                }
+                if best.is_finite() {
+                    change = change.max((best - self.v[x]).abs());
+                    self.v[x] = best;
+                }
+            }
+            it.sweeps += 1;
+            it.last_change = change;
+            if change < tol {
+                break;
+            }
+        }
+        it
+    }
+}
+
+/// Inserts sample `j` at squared distance `d2` into the sorted `list` of
+/// at most `k` entries.
+#[inline]
+fn insert(list: &mut Vec<Nbr>, k: usize, d2: f64, j: u32, gamma: f64) {
+    let before = |n: &Nbr| n.d2 < d2 || (n.d2 == d2 && n.sample < j);
+    if list.len() == k {
+        match list.last() {
+            Some(last) if before(last) => return,
+            _ => {}
+        }
+        list.pop();
+    }
+    let at = list.partition_point(before);
+    list.insert(
+        at,
+        Nbr {
+            d2,
+            sample: j,
+            w: libm::exp(-gamma * d2),
+        },
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::method::Transition;
+
+    fn t(s: [f32; 4], action: usize, s2: [f32; 4], goal: bool) -> Transition {
+        Transition {
+            s,
+            action,
+            s2,
+            goal,
+        }
+    }
+
+    fn settings() -> ModelSettings {
+        ModelSettings {
+            neighbors: 1,
+            sigma: 0.2,
+            wrap: true,
+            angle_scale: 0.5,
+            blocked_sigma: 0.1,
+            blocked_angle_scale: 0.0,
+        }
+    }
+
+    fn costs() -> Costs {
+        Costs {
+            discount: 0.9,
+            noop: 5.0,
+            proximity: 0.0,
+        }
+    }
+
+    /// A chain a → b → c → goal with one neighbour per action: the values
+    /// are the discounted step counts, a blocked move at `a` costs `1 + η`
+    /// plus `γ V(a)`.
+    #[test]
+    fn a_chain_gets_its_discounted_step_counts() {
+        let (a, b, c, g) = (
+            [3.0, 0.0, 1.0, 0.0],
+            [2.0, 0.0, 1.0, 0.0],
+            [1.0, 0.0, 1.0, 0.0],
+            [0.05, 0.0, 1.0, 0.0],
+        );
+        let mut data = Dataset::new(2);
+        for tr in [
+            t(a, 0, b, false),
+            t(b, 0, c, false),
+            t(c, 0, g, true),
+            t(a, 1, a, false),
+        ] {
+            assert!(data.offer(tr, 0.0));
+        }
+        let mut m = SampleModel::new(2, settings());
+        m.update(&data, 100.0);
+        let it = m.iterate(&costs(), 1e-12, 1000);
+        assert!(it.last_change < 1e-12);
+        let (va, vb, vc) = (m.value(0), m.value(1), m.value(2));
+        assert!((vc - 1.0).abs() < 1e-9);
+        assert!((vb - 1.9).abs() < 1e-9);
+        assert!((va - 2.71).abs() < 1e-9);
+        let q = m.q_all(0, &costs());
+        assert!((q[1] - (6.0 + 0.9 * va)).abs() < 1e-9);
+        // Proximity to the blocked sample (at a) is 1 at a.
+        assert_eq!(m.proximity(0), 1.0);
+    }
+
+    #[test]
+    fn angles_are_compared_on_the_circle() {
+        let m = Metric {
+            wrap: true,
+            angle_scale: 1.0,
+        };
+        let d = m.dist2(&[1.0, 3.1, 1.0, -3.1], &[1.0, -3.1, 1.0, 3.1]);
+        let want = 2.0 * (std::f64::consts::TAU - 6.2).powi(2);
+        assert!((d - want).abs() < 1e-12, "{d} vs {want}");
+    }
+
+    #[test]
+    fn a_model_grown_in_steps_equals_one_built_at_once() {
+        let pts: Vec<[f32; 4]> = (0..30)
+            .map(|i| {
+                let f = i as f32;
+                [
+                    1.0 + 0.03 * f,
+                    (0.7 * f).sin() * 3.0,
+                    1.0 + 0.02 * f,
+                    (0.3 * f).cos(),
+                ]
+            })
+            .collect();
+        let mut data = Dataset::new(2);
+        let mut grown = SampleModel::new(
+            2,
+            ModelSettings {
+                neighbors: 4,
+                ..settings()
+            },
+        );
+        for i in 0..29 {
+            let s2 = if i % 7 == 3 { pts[i] } else { pts[i + 1] };
+            data.offer(t(pts[i], i % 2, s2, i == 28), 0.0);
+            if i % 5 == 4 {
+                grown.update(&data, 10.0);
+            }
+        }
+        grown.update(&data, 10.0);
+        let mut whole = SampleModel::new(
+            2,
+            ModelSettings {
+                neighbors: 4,
+                ..settings()
+            },
+        );
+        whole.update(&data, 10.0);
+        assert_eq!(grown.nbrs, whole.nbrs);
+        assert_eq!(grown.prox, whole.prox);
+        grown.iterate(&costs(), 1e-12, 10_000);
+        whole.iterate(&costs(), 1e-12, 10_000);
+        for x in 0..whole.n_nodes() {
+            assert!((grown.value(x) - whole.value(x)).abs() < 1e-9);
+        }
+    }
+}
