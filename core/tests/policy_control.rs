@@ -177,8 +177,14 @@ fn epsilon_greedy_is_greedy_except_for_an_epsilon_share_of_random_actions() {
     let mut r = rng(49);
     let mut expect = rng(49);
     for _ in 0..100 {
-        let d = policy::select(Policy::epsilon_greedy(0.0).unwrap(), Some(&m), 4, &X, &mut r)
-            .unwrap();
+        let d = policy::select(
+            Policy::epsilon_greedy(0.0).unwrap(),
+            Some(&m),
+            4,
+            &X,
+            &mut r,
+        )
+        .unwrap();
         let g = policy::select(Policy::Greedy, Some(&m), 4, &X, &mut rng(0)).unwrap();
         assert_eq!((d.action, d.random), (g.action, false));
         let _ = expect.next_u32();

@@ -135,4 +135,3 @@ pub fn fit(params: &ValidParams, rows: &[LogRow]) -> Result<(QLearner, usize), L
     }
     Ok((learner, retrainings))
 }
-

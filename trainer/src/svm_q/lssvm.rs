@@ -28,8 +28,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::task::OBS_DIM as DIM;
 use crate::svm::rbf;
+use crate::task::OBS_DIM as DIM;
 
 /// A rejected or failed least-squares fit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,25 +1,29 @@
-//! `trainer fit`: value estimation and generalization from a transition
-//! log, replaying the learning loop's retrainings (one per trial of the
-//! log), the model written atomically.
+//! `trainer fit`: a model from a transition log, replaying the selected
+//! mode's learning loop on it (the paper mode: one retraining per trial of
+//! the log; `svm-q`: one step per trial and part), the model written
+//! atomically.
 
 use std::path::PathBuf;
 
 use anyhow::bail;
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, transition_csv};
 use svrl_trainer::quantize::Fidelity;
+use svrl_trainer::svm_q;
 use svrl_trainer::task::N_ACTIONS;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
 use crate::quantize::{QuantizeFormat, finish_model};
+use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
 
 /// `trainer fit`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FitArgs {
     /// Transition log (SPEC §5 CSV), e.g. from `trainer learn --transitions`
-    /// or a real robot.
+    /// or a real robot (mode `svm-q` also reads its `trial,part` columns;
+    /// a log without them is split into trials at its goal rows).
     #[arg(long, value_name = "FILE")]
     pub transitions: PathBuf,
     /// Where to write the model (atomically).
@@ -40,9 +44,15 @@ pub struct FitArgs {
     #[arg(long, allow_negative_numbers = true,
           help = help("Seed recorded in the model (that of the run that logged the transitions)", defaults().seed))]
     pub seed: Option<u64>,
-    /// The method's parameters.
+    /// The learning mode.
+    #[command(flatten)]
+    pub mode: MethodChoice,
+    /// The paper mode's parameters.
     #[command(flatten)]
     pub method: MethodFlags,
+    /// The `svm-q` mode's parameters.
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
 }
 
 /// What `trainer fit` did.
@@ -71,24 +81,56 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         if let Some(seed) = args.seed {
             p.seed = seed;
         }
+        args.mode.apply(p);
         args.method.apply(p);
+        args.svm_q.apply(p);
     })?;
-    let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
-    let (learner, retrainings) = method::fit(&params, &rows)?;
-    let Some(bytes) = learner.model_bytes() else {
+    let (rows, model, transitions, retrainings, support_vectors) = match params.method {
+        LearnMethod::Paper => {
+            let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
+            let (learner, retrainings) = method::fit(&params, &rows)?;
+            let model = learner.model_bytes().map(<[u8]>::to_vec);
+            let ts = learner.data().transitions().to_vec();
+            (
+                rows.len(),
+                model,
+                ts,
+                retrainings,
+                learner.support_vectors(),
+            )
+        }
+        LearnMethod::SvmQ => {
+            let rows = svm_q::log::read_csv(&args.transitions, N_ACTIONS)?;
+            let (learner, retrainings) = svm_q::fit(&params, &rows)?;
+            let model = learner.model_bytes().map(<[u8]>::to_vec);
+            let ts = learner.data().transitions().to_vec();
+            (
+                rows.len(),
+                model,
+                ts,
+                retrainings,
+                learner.support_vectors(),
+            )
+        }
+    };
+    let Some(bytes) = model else {
+        let what = match params.method {
+            LearnMethod::Paper => "transition",
+            LearnMethod::SvmQ => "goal transition",
+        };
         bail!(
-            "{} holds no transition: no model written",
+            "{} holds no {what}: no model written",
             args.transitions.display()
         );
     };
-    let samples: Vec<_> = learner.data().transitions().iter().map(|t| t.s).collect();
-    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    let samples: Vec<_> = transitions.iter().map(|t| t.s).collect();
+    let (bytes, fidelity) = finish_model(&bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
     let s = FitSummary {
-        rows: rows.len(),
-        transitions: learner.data().len(),
+        rows,
+        transitions: transitions.len(),
         retrainings,
-        support_vectors_per_action: learner.support_vectors(),
+        support_vectors_per_action: support_vectors,
         model_bytes: bytes.len(),
         model: args.out.clone(),
         fidelity,

@@ -1,5 +1,6 @@
-//! `trainer learn`: the learning loop of SPEC §2 with the given parameters,
-//! its model written atomically, a summary printed.
+//! `trainer learn`: the learning loop of the selected mode (`svm-q` by
+//! default, `--method paper` for SPEC §2 exactly) with the given
+//! parameters, its model written atomically, a summary printed.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -8,12 +9,14 @@ use anyhow::bail;
 use serde::Serialize;
 use svrl_core::world::NavAction;
 use svrl_trainer::io::{write_atomic, write_atomic_with};
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, Transition, transition_csv};
 use svrl_trainer::quantize::Fidelity;
+use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
 use crate::quantize::{QuantizeFormat, finish_model};
+use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
 
 /// `trainer learn`.
@@ -26,7 +29,8 @@ pub struct LearnArgs {
     /// Write one CSV row per trial here.
     #[arg(long, value_name = "FILE")]
     pub curve: Option<PathBuf>,
-    /// Write the collected transitions here (SPEC §5 CSV).
+    /// Write the collected transitions here (SPEC §5 CSV; mode `svm-q`
+    /// adds the columns `trial,part`, which `fit` replays by).
     #[arg(long, value_name = "FILE")]
     pub transitions: Option<PathBuf>,
     /// Print the summary as one JSON object.
@@ -43,12 +47,26 @@ pub struct LearnArgs {
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// The learning mode.
+    #[command(flatten)]
+    pub mode: MethodChoice,
     /// The run's parameters.
     #[command(flatten)]
     pub run: RunFlags,
-    /// The method's parameters.
+    /// The paper mode's parameters.
     #[command(flatten)]
     pub method: MethodFlags,
+    /// The `svm-q` mode's parameters.
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
+}
+
+/// What a learning run of either mode hands to the output.
+struct Learned {
+    records: Vec<TrialRecord>,
+    model: Option<Vec<u8>>,
+    transitions: Vec<Transition>,
+    support_vectors: Vec<usize>,
 }
 
 /// The summary of `trainer learn` (printed, or as JSON with `--json`).
@@ -83,12 +101,14 @@ struct LearnSummary {
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     let params = resolve(args.config.as_deref(), |p| {
+        args.mode.apply(p);
         args.run.apply(p);
         args.method.apply(p);
+        args.svm_q.apply(p);
     })?;
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
-    let out = method::run(&params, |r| {
+    let tick = |r: &TrialRecord| {
         pb.set_message(format!(
             "steps {:>4} {} data {:>5} SVs {:>5}",
             r.steps,
@@ -97,37 +117,55 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             r.support_vectors
         ));
         pb.inc(1);
-    })?;
+    };
+    let out = match params.method {
+        LearnMethod::Paper => {
+            let out = method::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let ts = out.learner.data().transitions();
+                write_atomic_with(path, |w| transition_csv::write_csv(w, ts))?;
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                records: out.records,
+            }
+        }
+        LearnMethod::SvmQ => {
+            let out = svm_q::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let rows = out.learner.log_rows();
+                write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows))?;
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                records: out.records,
+            }
+        }
+    };
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.curve {
         write_atomic_with(path, |w| write_curve(w, &out.records))?;
     }
-    if let Some(path) = &args.transitions {
-        let ts = out.learner.data().transitions();
-        write_atomic_with(path, |w| transition_csv::write_csv(w, ts))?;
-    }
-    let Some(bytes) = out.model_bytes() else {
+    let Some(bytes) = out.model.as_deref() else {
         bail!(
             "no trial reached the goal in {} trials: no model written ({} left as it was)",
             params.trials,
             args.out.display()
         );
     };
-    let samples: Vec<_> = out
-        .learner
-        .data()
-        .transitions()
-        .iter()
-        .map(|t| t.s)
-        .collect();
+    let samples: Vec<_> = out.transitions.iter().map(|t| t.s).collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
     let mut summary = summarize(
         &out.records,
         params.seed,
-        out.learner.support_vectors(),
-        out.learner.data().len(),
+        out.support_vectors,
+        out.transitions.len(),
         bytes.len(),
         &args.out,
         wall,

@@ -16,6 +16,7 @@ mod inspect;
 mod learn;
 mod plot_policy;
 mod quantize;
+mod svm_q_flags;
 mod svm_tools;
 mod terminal;
 
