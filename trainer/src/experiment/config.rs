@@ -9,6 +9,9 @@ use crate::method::ValidParams;
 pub const DEFAULT_RUNS: u32 = 10;
 /// Fresh start states of each final policy's greedy evaluation (100).
 pub const DEFAULT_GREEDY_EPISODES: u32 = 100;
+/// Fresh start states of each final policy's deployed evaluation (SPEC §6:
+/// 1000).
+pub const DEFAULT_DEPLOY_EPISODES: u32 = 1000;
 
 /// A checked experiment: what to run, and how. Made by
 /// [`ExperimentConfig::new`], the only way to one.
@@ -18,6 +21,7 @@ pub struct ExperimentConfig {
     runs: u32,
     methods: Vec<Method>,
     greedy_episodes: u32,
+    deploy_episodes: u32,
     threads: Option<usize>,
 }
 
@@ -48,8 +52,24 @@ impl ExperimentConfig {
             runs,
             methods: unique,
             greedy_episodes,
+            deploy_episodes: DEFAULT_DEPLOY_EPISODES,
             threads,
         })
+    }
+
+    /// The same experiment with `episodes` fresh start states in each
+    /// deployed evaluation (at least 1).
+    pub fn with_deploy_episodes(mut self, episodes: u32) -> Result<Self, ExperimentError> {
+        if episodes == 0 {
+            return Err(ExperimentError::NoDeployEpisodes);
+        }
+        self.deploy_episodes = episodes;
+        Ok(self)
+    }
+
+    /// Fresh start states of each final policy's deployed evaluation.
+    pub fn deploy_episodes(&self) -> u32 {
+        self.deploy_episodes
     }
 
     /// Learning and world parameters of every run (`trials`, the seed of

@@ -20,6 +20,9 @@ pub enum ExperimentError {
     /// The experiment has no method.
     #[error("an experiment needs at least 1 method")]
     NoMethods,
+    /// The deployed evaluation has no episode.
+    #[error("--deploy-episodes must be at least 1")]
+    NoDeployEpisodes,
     /// The SVM method failed.
     #[error("svm run {run} (seed {seed}): {source}")]
     Learn {

@@ -2,10 +2,13 @@
 //!
 //! [`Method`] names a method; [`MethodSpec`] is a method with its resolved
 //! parameters, and [`MethodSpec::run`] runs it once from scratch: every
-//! arm of its match builds its own learner (the paper's [`Learner`] loop, or
-//! a baseline [`Agent`]) and evaluates its final policy greedily.
+//! arm of its match builds its own learner (the paper's [`Learner`] loop,
+//! the `svm-q` mode's [`QLearner`] loop, or a baseline [`Agent`]) and
+//! evaluates its final policy greedily ([`GreedyEval`]) and as deployed
+//! ([`DeployEval`], SPEC §6).
 //!
 //! [`Learner`]: crate::method::Learner
+//! [`QLearner`]: crate::svm_q::QLearner
 
 use svrl_core::NavConfig;
 
@@ -15,6 +18,7 @@ use super::baselines::{
 };
 use super::evaluate::{self, EvalError, EvalReport};
 use crate::method::{self, LearnError, ValidParams};
+use crate::svm_q;
 use crate::trial_record::TrialRecord;
 
 /// A learning method the experiment can run: the paper's
@@ -25,6 +29,8 @@ use crate::trial_record::TrialRecord;
 pub enum Method {
     /// The paper's method.
     Svm,
+    /// The `svm-q` mode, the extension of the paper's method.
+    SvmQ,
     /// Tabular Q-learning on a grid.
     QlearnGrid,
     /// Linear Sarsa(λ) with tile coding.
@@ -35,8 +41,9 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order the help lists them.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Svm,
+        Method::SvmQ,
         Method::QlearnGrid,
         Method::TileSarsa,
         Method::Random,
@@ -46,6 +53,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Self::Svm => "svm",
+            Self::SvmQ => "svm-q",
             Self::QlearnGrid => "qlearn-grid",
             Self::TileSarsa => "tile-sarsa",
             Self::Random => "random",
@@ -58,6 +66,10 @@ impl Method {
             Self::Svm => {
                 "The paper's method (SPEC §2): staged value estimation and per-action \
                  generalization SVMs"
+            }
+            Self::SvmQ => {
+                "The extension (`trainer learn`'s default mode): value iteration on every \
+                 collected transition, per-action LS-SVM regressions, deployed greedily"
             }
             Self::QlearnGrid => {
                 "Tabular Q-learning on a uniform grid of the observation (6 bins per dimension)"
@@ -73,7 +85,7 @@ impl Method {
     /// summary reports.
     pub fn trains_svms(self) -> bool {
         match self {
-            Self::Svm => true,
+            Self::Svm | Self::SvmQ => true,
             Self::QlearnGrid | Self::TileSarsa | Self::Random => false,
         }
     }
@@ -98,6 +110,8 @@ impl std::fmt::Display for Method {
 pub enum MethodSpec {
     /// The paper's method.
     Svm(ValidParams),
+    /// The `svm-q` mode (its `[svm_q]` parameters and the run's).
+    SvmQ(ValidParams),
     /// Tabular Q-learning on a grid.
     QlearnGrid(QGridParams),
     /// Linear Sarsa(λ) with tile coding.
@@ -114,6 +128,9 @@ pub struct RunOutcome {
     /// Greedy evaluation of the final policy; `None` for an SVM run that
     /// never reached the goal (no model).
     pub greedy: Option<EvalReport>,
+    /// The deployed evaluation of the final policy (SPEC §6); `None` for
+    /// an SVM run without a model.
+    pub deployed: Option<EvalReport>,
     /// The final model file (SVM runs that produced one).
     pub model: Option<Vec<u8>>,
 }
@@ -143,11 +160,23 @@ pub struct GreedyEval {
     pub seed: u64,
 }
 
+/// How a run's final policy is evaluated as deployed (SPEC §6): with the
+/// default deploy rule of `firmware-sim replay` and the firmware, greedy,
+/// on `episodes` fresh start states drawn from `seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeployEval {
+    /// Episodes (1000).
+    pub episodes: u32,
+    /// Seed of the evaluation's generator (`1_000_000 + run seed`).
+    pub seed: u64,
+}
+
 impl MethodSpec {
     /// `method` with its parameters resolved from `params`.
     pub fn new(method: Method, params: &ValidParams) -> MethodSpec {
         match method {
             Method::Svm => MethodSpec::Svm(params.clone()),
+            Method::SvmQ => MethodSpec::SvmQ(params.clone()),
             Method::QlearnGrid => MethodSpec::QlearnGrid(QGridParams {
                 epsilon: params.epsilon,
                 ..QGridParams::default()
@@ -164,6 +193,7 @@ impl MethodSpec {
     pub fn method(&self) -> Method {
         match self {
             MethodSpec::Svm(_) => Method::Svm,
+            MethodSpec::SvmQ(_) => Method::SvmQ,
             MethodSpec::QlearnGrid(_) => Method::QlearnGrid,
             MethodSpec::TileSarsa(_) => Method::TileSarsa,
             MethodSpec::Random(_) => Method::Random,
@@ -174,6 +204,14 @@ impl MethodSpec {
     pub fn params_json(&self) -> serde_json::Result<serde_json::Value> {
         match self {
             MethodSpec::Svm(p) => serde_json::to_value(&**p),
+            MethodSpec::SvmQ(p) => Ok(serde_json::json!({
+                "trials": p.trials,
+                "seed": p.seed,
+                "step": p.step,
+                "trial_cap": p.trial_cap,
+                "start_heading": p.start_heading,
+                "svm_q": serde_json::to_value(&p.svm_q)?,
+            })),
             MethodSpec::QlearnGrid(p) => serde_json::to_value(p),
             MethodSpec::TileSarsa(p) => serde_json::to_value(p),
             MethodSpec::Random(p) => serde_json::to_value(p),
@@ -182,70 +220,94 @@ impl MethodSpec {
 
     /// One run from scratch: `trials` trials on [`svrl_core::NavWorld`]
     /// with `nav`, everything drawn from `seed`, `on_trial` after each; then
-    /// the greedy evaluation `eval` of the final policy. `nav` and `trials`
-    /// are the experiment's; the paper's method reads the same from its
-    /// parameters, which are the experiment's.
+    /// the greedy evaluation `eval` and the deployed evaluation `deploy`
+    /// of the final policy. `nav` and `trials` are the experiment's; the
+    /// SVM methods read the same from their parameters, which are the
+    /// experiment's.
     pub fn run(
         &self,
         nav: NavConfig,
         trials: u32,
         seed: u64,
         eval: GreedyEval,
+        deploy: DeployEval,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<RunOutcome, RunError> {
+        let evals = (eval, deploy);
         match self {
-            MethodSpec::Svm(p) => run_svm(&p.with_seed(seed), nav, eval, on_trial),
+            MethodSpec::Svm(p) => {
+                let out = method::run(&p.with_seed(seed), on_trial)?;
+                let model = out.model_bytes().map(<[u8]>::to_vec);
+                evaluate_model(out.records, model, nav, evals)
+            }
+            MethodSpec::SvmQ(p) => {
+                let out = svm_q::run(&p.with_seed(seed), on_trial)?;
+                let model = out.model_bytes().map(<[u8]>::to_vec);
+                evaluate_model(out.records, model, nav, evals)
+            }
             MethodSpec::QlearnGrid(p) => {
-                run_agent(QGrid::new(p.clone()), nav, trials, seed, eval, on_trial)
+                run_agent(QGrid::new(p.clone()), nav, trials, seed, evals, on_trial)
             }
-            MethodSpec::TileSarsa(p) => {
-                run_agent(TileSarsa::new(p.clone()), nav, trials, seed, eval, on_trial)
-            }
+            MethodSpec::TileSarsa(p) => run_agent(
+                TileSarsa::new(p.clone()),
+                nav,
+                trials,
+                seed,
+                evals,
+                on_trial,
+            ),
             MethodSpec::Random(p) => {
-                run_agent(RandomAgent::new(*p), nav, trials, seed, eval, on_trial)
+                run_agent(RandomAgent::new(*p), nav, trials, seed, evals, on_trial)
             }
         }
     }
 }
 
-/// The paper's method: its learning loop ([`method::run`], whose world and
-/// trial count are in `params`), then the final model file evaluated
-/// exactly as a deployed controller runs it.
-fn run_svm(
-    params: &ValidParams,
+/// An SVM method's final model file (if its run made one) evaluated
+/// exactly as a deployed controller runs it, greedily on both evaluations'
+/// start states.
+fn evaluate_model(
+    records: Vec<TrialRecord>,
+    model: Option<Vec<u8>>,
     nav: NavConfig,
-    eval: GreedyEval,
-    on_trial: impl FnMut(&TrialRecord),
+    (eval, deploy): (GreedyEval, DeployEval),
 ) -> Result<RunOutcome, RunError> {
-    let out = method::run(params, on_trial)?;
-    let model = out.model_bytes().map(<[u8]>::to_vec);
-    let greedy = model
-        .as_deref()
-        .map(|bytes| evaluate::greedy_eval(bytes, nav, eval.episodes, eval.seed))
-        .transpose()?;
+    let run = |episodes: u32, seed: u64| {
+        model
+            .as_deref()
+            .map(|bytes| evaluate::greedy_eval(bytes, nav, episodes, seed))
+            .transpose()
+    };
+    let greedy = run(eval.episodes, eval.seed)?;
+    let deployed = run(deploy.episodes, deploy.seed)?;
     Ok(RunOutcome {
-        records: out.records,
+        records,
         greedy,
+        deployed,
         model,
     })
 }
 
 /// A baseline: [`baselines::run_agent`], then its greedy policy evaluated
-/// under the same protocol.
+/// under the same protocols.
 fn run_agent(
     mut agent: impl Agent,
     nav: NavConfig,
     trials: u32,
     seed: u64,
-    eval: GreedyEval,
+    (eval, deploy): (GreedyEval, DeployEval),
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
     let records = baselines::run_agent(&mut agent, nav, trials, seed, on_trial)?;
     let greedy =
         evaluate::eval_policy(nav, eval.episodes, eval.seed, |s, rng| agent.greedy(s, rng))?;
+    let deployed = evaluate::eval_policy(nav, deploy.episodes, deploy.seed, |s, rng| {
+        agent.greedy(s, rng)
+    })?;
     Ok(RunOutcome {
         records,
         greedy: Some(greedy),
+        deployed: Some(deployed),
         model: None,
     })
 }
@@ -261,7 +323,8 @@ mod tests {
             assert_eq!(serde_json::to_value(m).unwrap(), m.name());
             assert_eq!(m.to_string(), m.name());
         }
-        assert_eq!(Method::from_name("svm-q"), None);
+        assert_eq!(Method::from_name("svm-q"), Some(Method::SvmQ));
+        assert_eq!(Method::from_name("svmq"), None);
     }
 
     #[test]

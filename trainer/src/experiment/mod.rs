@@ -5,7 +5,8 @@
 //! seed `seed + r` for the same world and trial cap ([`runner`]). After
 //! its last trial each run's final policy is
 //! evaluated greedily ([`evaluate`]) on `greedy_episodes` fresh start states
-//! with seed `seed + r + 1_000_000`. The per-trial records give the curves
+//! with seed `seed + r + 1_000_000`, and as deployed (SPEC §6,
+//! [`deployed`]) on `deploy_episodes` (1000) from the same seed. The per-trial records give the curves
 //! and headline figures ([`stats`], [`summary`]), written to files
 //! ([`output`]) and drawn ([`plot`]).
 //!
@@ -18,6 +19,7 @@
 //! | `runner.rs` | the parallel runs of every method |
 //! | `stats.rs` | percentiles, plateau, moving average, convergence trial |
 //! | `summary.rs` | the headline numbers per method (`summary.json`) |
+//! | `deployed.rs` | the deployed figures (SPEC §6) per run and over runs |
 //! | `output.rs` | `curve.csv`, `runs.csv`, `summary.json`, figures, models; `--replot` |
 //! | `evaluate.rs` | the greedy evaluation of a final policy |
 //! | `baselines/` | the comparison learners |
@@ -25,6 +27,7 @@
 
 pub mod baselines;
 pub mod config;
+pub mod deployed;
 pub mod error;
 pub mod evaluate;
 pub mod method;
@@ -36,7 +39,8 @@ pub mod summary;
 
 use std::path::{Path, PathBuf};
 
-pub use config::{DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig};
+pub use config::{DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig};
+pub use deployed::{DeployedRun, DeployedSummary};
 pub use error::ExperimentError;
 pub use method::{Method, MethodSpec};
 pub use output::replot;

@@ -5,6 +5,7 @@
 //!   over runs, and the success rate over runs;
 //! * `summary.json`: one object per method ([`MethodSummary`]);
 //! * `runs.csv`: every trial record of every run (raw data);
+//! * `deployed.csv`: the deployed evaluation (SPEC §6) of every run;
 //! * `curve.svg`, `curve.png`: the mean curves with interquartile bands
 //!   ([`plot::plot_curves`]);
 //! * `models/<method>-seed<S>.bin`: the final model of each run that has
@@ -44,6 +45,35 @@ fn write_curve_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErr
                     w,
                     "{},{},{:.3},{:.3},{:.3},{:.3},{:.3}",
                     m.summary.method, c.trial, c.mean, c.median, c.p25, c.p75, c.success_rate
+                )?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The header of `deployed.csv`.
+pub const DEPLOYED_CSV_HEADER: &str = "method,run,seed,eval_seed,rule,episodes,success_rate,mean_steps,mean_steps_success,worst_steps";
+
+fn write_deployed_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteError> {
+    write_atomic_with(path, |w| {
+        writeln!(w, "{DEPLOYED_CSV_HEADER}")?;
+        for m in methods {
+            let d = &m.summary.deployed;
+            for (run, r) in d.per_run.iter().enumerate() {
+                writeln!(
+                    w,
+                    "{},{run},{},{},{},{},{:.4},{:.2},{},{}",
+                    m.summary.method,
+                    r.seed,
+                    r.eval_seed,
+                    d.rule,
+                    r.episodes,
+                    r.success_rate,
+                    r.mean_steps,
+                    r.mean_steps_success
+                        .map_or(String::new(), |v| format!("{v:.2}")),
+                    r.worst_steps
                 )?;
             }
         }
@@ -197,6 +227,9 @@ pub fn write_all(
     let runs_csv = out.join("runs.csv");
     write_runs_csv(&runs_csv, methods)?;
     files.push(runs_csv);
+    let deployed_csv = out.join("deployed.csv");
+    write_deployed_csv(&deployed_csv, methods)?;
+    files.push(deployed_csv);
     let summary_path = out.join("summary.json");
     let summaries: Vec<&MethodSummary> = methods.iter().map(|m| &m.summary).collect();
     let mut json = serde_json::to_vec_pretty(&summaries)?;

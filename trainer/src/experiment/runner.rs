@@ -10,10 +10,11 @@ use rayon::prelude::*;
 use super::config::ExperimentConfig;
 use super::error::ExperimentError;
 use super::evaluate::EvalReport;
-use super::method::{GreedyEval, Method, MethodSpec, RunError};
+use super::method::{DeployEval, GreedyEval, Method, MethodSpec, RunError};
 use crate::trial_record::TrialRecord;
 
-/// Offset of the greedy evaluation's seed from the run's seed (1 000 000).
+/// Offset of the greedy and the deployed evaluations' seed from the run's
+/// seed (1 000 000, SPEC §6).
 pub const GREEDY_SEED_OFFSET: u64 = 1_000_000;
 
 /// The result of one run of one method.
@@ -30,6 +31,9 @@ pub struct RunResult {
     /// Greedy evaluation of the final policy; `None` for an SVM run that
     /// never reached the goal (no model: counted as all failures).
     pub greedy: Option<EvalReport>,
+    /// The deployed evaluation of the final policy (SPEC §6, seed
+    /// `eval_seed`); `None` for an SVM run without a model.
+    pub deployed: Option<EvalReport>,
     /// The final model file (SVM runs that produced one).
     pub model: Option<Vec<u8>>,
     /// Wall time of the run (learning and evaluation), seconds.
@@ -104,12 +108,17 @@ fn run_one(
         episodes: config.greedy_episodes(),
         seed: seed.wrapping_add(GREEDY_SEED_OFFSET),
     };
+    let deploy = DeployEval {
+        episodes: config.deploy_episodes(),
+        seed: eval.seed,
+    };
     let outcome = spec
         .run(
             config.params().nav_config(),
             config.params().trials,
             seed,
             eval,
+            deploy,
             |_| progress.trial(),
         )
         .map_err(|source| run_error(spec.method(), run, seed, source))?;
@@ -119,6 +128,7 @@ fn run_one(
         eval_seed: eval.seed,
         records: outcome.records,
         greedy: outcome.greedy,
+        deployed: outcome.deployed,
         model: outcome.model,
         wall_s: t0.elapsed().as_secs_f64(),
     })

@@ -1,8 +1,10 @@
 //! The headline numbers of each method (one object of `summary.json` per
 //! method), computed from its runs: the curve statistics of [`super::stats`],
-//! the support vectors of the final models, and the greedy evaluations.
+//! the support vectors of the final models, the greedy evaluations and the
+//! deployed ones ([`super::deployed`]).
 
 use super::config::ExperimentConfig;
+use super::deployed::{DeployedRun, DeployedSummary};
 use super::method::Method;
 use super::runner::{MethodRuns, RunResult};
 use super::stats::{
@@ -89,6 +91,8 @@ pub struct MethodSummary {
     pub runs_without_model: u32,
     /// Greedy results per run.
     pub greedy_per_run: Vec<GreedyRun>,
+    /// The deployed evaluation (SPEC §6): per run and over runs.
+    pub deployed: DeployedSummary,
     /// Wall time of this method's R runs (in parallel), seconds.
     pub wall_time_s: f64,
     /// Mean wall time of one run, seconds.
@@ -171,6 +175,20 @@ pub fn summarize(
         })
         .collect();
     let n = runs.len() as f64;
+    let deployed = DeployedSummary::new(
+        config.deploy_episodes(),
+        runs.iter()
+            .map(|r| {
+                DeployedRun::new(
+                    r.seed,
+                    r.eval_seed,
+                    config.deploy_episodes(),
+                    params.trial_cap,
+                    r.deployed.as_ref(),
+                )
+            })
+            .collect(),
+    );
     let summary = MethodSummary {
         method,
         runs: config.runs(),
@@ -188,6 +206,7 @@ pub fn summarize(
         greedy_mean_steps: greedy_per_run.iter().map(|g| g.mean_steps).sum::<f64>() / n,
         runs_without_model: greedy_per_run.iter().filter(|g| !g.has_model).count() as u32,
         greedy_per_run,
+        deployed,
         wall_time_s,
         run_wall_time_mean_s: runs.iter().map(|r| r.wall_s).sum::<f64>() / n,
         threads,

@@ -7,10 +7,12 @@ use std::path::PathBuf;
 
 use indicatif::ProgressBar;
 use svrl_trainer::experiment::{
-    self, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, Method, MethodResult, Progress,
+    self, DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, Method,
+    MethodResult, Progress,
 };
 
 use crate::flags::{choice, defaults, help, resolve};
+use crate::svm_q_flags::SvmQFlags;
 use crate::terminal;
 
 /// `trainer experiment`.
@@ -37,6 +39,11 @@ pub struct ExperimentArgs {
     /// Fresh start states of the greedy evaluation of each final policy.
     #[arg(long, default_value_t = DEFAULT_GREEDY_EPISODES)]
     pub greedy_episodes: u32,
+    /// Fresh start states of the deployed evaluation (SPEC §6) of each
+    /// final policy, with the default deploy rule (greedy), seed
+    /// `1_000_000 + run seed`.
+    #[arg(long, default_value_t = DEFAULT_DEPLOY_EPISODES)]
+    pub deploy_episodes: u32,
     /// Worker threads [default: one per core]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -47,6 +54,9 @@ pub struct ExperimentArgs {
     /// summary.json) already in --out-dir.
     #[arg(long)]
     pub replot: bool,
+    /// The parameters of method `svm-q` (as for `trainer learn`).
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
 }
 
 /// The experiment's progress on a bar: the method as its message, one
@@ -77,6 +87,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         if let Some(s) = args.seed {
             p.seed = s;
         }
+        args.svm_q.apply(p);
     })?;
     let config = ExperimentConfig::new(
         params,
@@ -84,7 +95,8 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         &args.methods,
         args.greedy_episodes,
         args.threads,
-    )?;
+    )?
+    .with_deploy_episodes(args.deploy_episodes)?;
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
@@ -95,13 +107,22 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A plain-text table of the headline numbers.
+/// A plain-text table of the headline numbers, then the deployed figures
+/// of every run.
 fn summary_table(methods: &[MethodResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>10}",
-        "method", "plateau", "converged", "SVs", "greedy succ.", "greedy steps", "wall s"
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10}",
+        "method",
+        "plateau",
+        "converged",
+        "SVs",
+        "greedy succ.",
+        "greedy steps",
+        "deployed succ.",
+        "deployed steps",
+        "wall s"
     );
     for m in methods {
         let m = &m.summary;
@@ -113,17 +134,53 @@ fn summary_table(methods: &[MethodResult]) -> String {
             (Some(mean), None) => format!("{mean:.0}"),
             _ => "-".into(),
         };
+        let d = &m.deployed;
         let _ = writeln!(
             s,
-            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>10.1}",
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1}",
             m.method.name(),
             m.plateau_steps,
             conv,
             svs,
             100.0 * m.greedy_success_rate,
             m.greedy_mean_steps,
+            format!(
+                "{:.1}% / {:.1}%",
+                100.0 * d.success_rate_mean,
+                100.0 * d.success_rate_worst
+            ),
+            d.mean_steps,
             m.wall_time_s
         );
+    }
+    if let Some(first) = methods.first() {
+        let d = &first.summary.deployed;
+        let _ = writeln!(
+            s,
+            "\ndeployed ({}, {} fresh starts per run; succ. = mean / worst run), per run: \
+             seed success % / mean steps / mean steps of successes / worst steps",
+            d.rule, d.episodes
+        );
+    }
+    for m in methods {
+        let runs: Vec<String> = m
+            .summary
+            .deployed
+            .per_run
+            .iter()
+            .map(|r| {
+                format!(
+                    "s{} {:.1}/{:.1}/{}/{}",
+                    r.seed,
+                    100.0 * r.success_rate,
+                    r.mean_steps,
+                    r.mean_steps_success
+                        .map_or("-".into(), |v| format!("{v:.1}")),
+                    r.worst_steps
+                )
+            })
+            .collect();
+        let _ = writeln!(s, "{:<12} {}", m.summary.method.name(), runs.join("  "));
     }
     s
 }
