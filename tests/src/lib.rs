@@ -149,6 +149,30 @@ pub mod keys {
         "greedy_mean_steps",
         "wall_time_s",
         "paper_reference",
+        "deployed",
+    ];
+
+    /// Keys of `deployed` in each `summary.json` object (SPEC §6).
+    pub const DEPLOYED_SUMMARY: &[&str] = &[
+        "rule",
+        "episodes",
+        "success_rate_mean",
+        "success_rate_worst",
+        "mean_steps",
+        "mean_steps_worst",
+        "per_run",
+    ];
+
+    /// Keys of each entry of `deployed.per_run`.
+    pub const DEPLOYED_RUN: &[&str] = &[
+        "seed",
+        "eval_seed",
+        "episodes",
+        "success_rate",
+        "mean_steps",
+        "mean_steps_success",
+        "worst_steps",
+        "has_model",
     ];
 }
 

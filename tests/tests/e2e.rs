@@ -7,6 +7,7 @@
 mod bad_input;
 mod experiment;
 mod learn_fit_replay;
+mod svm_q;
 mod svm_tools;
 
 use std::path::Path;
@@ -18,8 +19,9 @@ fn json(out: &str) -> serde_json::Value {
     serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
 }
 
-/// `trainer learn --trials 20 --seed 1 --json` into `dir/model.bin`, with
-/// `extra` flags; its summary.
+/// `trainer learn --trials 20 --seed 1 --json` (the default mode, `svm-q`)
+/// into `dir/model.bin`, with `extra` flags (`--method paper` for the
+/// paper's); its summary.
 fn learn(dir: &Path, extra: &[&str]) -> serde_json::Value {
     let model = dir.join("model.bin");
     let mut args = vec![

@@ -36,10 +36,11 @@ fn a_small_experiment_prints_its_table_and_files_and_replots() {
         .iter()
         .filter_map(|l| l.strip_prefix("wrote "))
         .collect();
-    assert_eq!(wrote.len(), 5, "{text}");
+    assert_eq!(wrote.len(), 6, "{text}");
     for f in [
         "curve.csv",
         "runs.csv",
+        "deployed.csv",
         "summary.json",
         "curve.svg",
         "curve.png",

@@ -12,7 +12,7 @@ use crate::{json, learn};
 #[test]
 fn learn_then_replay_on_the_firmware_path() {
     let dir = tempfile::tempdir().unwrap();
-    let s = learn(dir.path(), &[]);
+    let s = learn(dir.path(), &["--method", "paper"]);
     assert_keys(&s, LEARN_SUMMARY, "learn --json");
     assert_eq!(s["trials"], 20);
     let model = dir.path().join("model.bin");
@@ -53,12 +53,17 @@ fn learn_then_replay_on_the_firmware_path() {
 fn fit_on_the_log_of_a_learning_run_gives_the_same_decision_functions() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("data.csv");
-    learn(dir.path(), &["--transitions", log.to_str().unwrap()]);
+    learn(
+        dir.path(),
+        &["--method", "paper", "--transitions", log.to_str().unwrap()],
+    );
     let refit = dir.path().join("refit.bin");
     stdout_ok(&run(
         "trainer",
         &[
             "fit",
+            "--method",
+            "paper",
             "--transitions",
             log.to_str().unwrap(),
             "--out",

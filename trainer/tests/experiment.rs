@@ -5,12 +5,12 @@
 use std::path::Path;
 
 use svrl_tests::assert_keys;
-use svrl_tests::keys::EXPERIMENT_SUMMARY;
+use svrl_tests::keys::{DEPLOYED_RUN, DEPLOYED_SUMMARY, EXPERIMENT_SUMMARY};
 use svrl_trainer::experiment::output::{CURVE_CSV_HEADER, read_curve_csv};
 use svrl_trainer::experiment::{self, ExperimentConfig, ExperimentOutput, Method};
 use svrl_trainer::method::LearnParams;
 
-const ALL: [Method; 4] = Method::ALL;
+const ALL: [Method; 5] = Method::ALL;
 
 /// A small experiment into `dir/out`: `runs` runs of `trials` trials from
 /// seed 1, a 1500-step cap, 10 greedy episodes.
@@ -29,7 +29,10 @@ fn tiny(
     }
     .validate()
     .unwrap();
-    let config = ExperimentConfig::new(params, runs, methods, 10, Some(threads)).unwrap();
+    let config = ExperimentConfig::new(params, runs, methods, 10, Some(threads))
+        .unwrap()
+        .with_deploy_episodes(20)
+        .unwrap();
     experiment::run(&config, &dir.join("out"), &()).unwrap()
 }
 
@@ -89,7 +92,20 @@ fn every_method_writes_curve_summary_and_figures() {
         assert_eq!(obj["paper_reference"]["convergence_trial"], 80);
         let rate = obj["greedy_success_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&rate));
-        if method == Method::Svm {
+        let d = &obj["deployed"];
+        assert_keys(d, DEPLOYED_SUMMARY, "deployed");
+        assert_eq!(d["rule"], "greedy");
+        assert_eq!(d["episodes"], 20);
+        let per_run = d["per_run"].as_array().unwrap();
+        assert_eq!(per_run.len(), runs as usize);
+        for (r, run) in per_run.iter().enumerate() {
+            assert_keys(run, DEPLOYED_RUN, "deployed.per_run");
+            assert_eq!(run["seed"], 1 + r as u64);
+            assert_eq!(run["eval_seed"], 1_000_001 + r as u64);
+            let rate = run["success_rate"].as_f64().unwrap();
+            assert!(rate >= d["success_rate_worst"].as_f64().unwrap());
+        }
+        if method.trains_svms() {
             assert!(obj["support_vectors_mean"].as_f64().unwrap() >= 0.0);
         } else {
             assert!(obj["support_vectors_mean"].is_null(), "{method}");
@@ -102,6 +118,7 @@ fn every_method_writes_curve_summary_and_figures() {
     assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
     for text in [
         "svm",
+        "svm-q",
         "qlearn-grid",
         "tile-sarsa",
         "random",
@@ -131,10 +148,17 @@ fn every_method_writes_curve_summary_and_figures() {
     }
     let with_model = svm.runs.iter().filter(|r| r.model.is_some()).count();
     assert_eq!(with_model, 1, "one SVM run with a model and one without");
-    assert_eq!(
-        out.files.len(),
-        5 + svm.runs.iter().filter(|r| r.model.is_some()).count()
-    );
+    let models: usize = out
+        .methods
+        .iter()
+        .map(|m| m.runs.iter().filter(|r| r.model.is_some()).count())
+        .sum();
+    assert_eq!(out.files.len(), 6 + models);
+    // deployed.csv: one row per method and run, with the summary's figures.
+    let deployed = std::fs::read_to_string(out_dir.join("deployed.csv")).unwrap();
+    let mut lines = deployed.lines();
+    assert_eq!(lines.next(), Some(experiment::output::DEPLOYED_CSV_HEADER));
+    assert_eq!(lines.count(), ALL.len() * runs as usize);
 
     // --replot redraws the figures from curve.csv alone, which holds the curves.
     let curves = read_curve_csv(&out_dir.join("curve.csv")).unwrap();
@@ -169,6 +193,7 @@ fn results_do_not_depend_on_the_thread_count() {
     for (x, y) in a.methods.iter().zip(&b.methods) {
         assert_eq!(x.curve, y.curve);
         assert_eq!(x.summary.greedy_per_run, y.summary.greedy_per_run);
+        assert_eq!(x.summary.deployed, y.summary.deployed);
         assert_eq!(x.summary.plateau_steps, y.summary.plateau_steps);
         assert_eq!(x.summary.threads + 1, y.summary.threads);
     }

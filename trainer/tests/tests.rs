@@ -7,4 +7,5 @@ mod libsvm_agreement;
 mod paper_exact;
 mod parsers_and_degenerate_data;
 mod retraining;
+mod svm_q;
 mod util;

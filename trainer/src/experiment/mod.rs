@@ -39,7 +39,9 @@ pub mod summary;
 
 use std::path::{Path, PathBuf};
 
-pub use config::{DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig};
+pub use config::{
+    DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig,
+};
 pub use deployed::{DeployedRun, DeployedSummary};
 pub use error::ExperimentError;
 pub use method::{Method, MethodSpec};

@@ -1,0 +1,109 @@
+//! The default learning mode, `svm-q`, through the real binaries:
+//! `trainer learn` (no mode flag) → `model.bin` → `firmware-sim replay`
+//! with its default rule reaching the goal; `trainer fit` on the mode's
+//! transition log giving the same model bytes; `--method paper` still
+//! giving the paper's model; the mode's bad parameters rejected with one
+//! clear line naming the key.
+
+use svrl_core::Model;
+use svrl_tests::{assert_clean_failure, run, stdout_ok};
+
+use crate::{json, learn};
+
+#[test]
+fn the_default_mode_learns_a_policy_that_replays_to_the_goal() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let s = learn(dir.path(), &["--transitions", log.to_str().unwrap()]);
+    let model = dir.path().join("model.bin");
+    let bytes = std::fs::read(&model).unwrap();
+    let m = Model::from_bytes(&bytes).expect("the written model loads");
+    assert_eq!(m.provenance().method(), "svm-q");
+    assert_eq!(
+        s["support_vectors"].as_u64(),
+        Some(m.total_support_vectors() as u64)
+    );
+    assert!(m.total_support_vectors() <= 1500);
+    // firmware-sim's default rule (greedy), as the firmware runs it.
+    let r = json(&stdout_ok(&run(
+        "firmware-sim",
+        &[
+            "replay",
+            "--model",
+            model.to_str().unwrap(),
+            "--episodes",
+            "50",
+            "--seed",
+            "7",
+            "--json",
+        ],
+    )));
+    assert_eq!(r["policy"], "greedy");
+    let rate = r["success_rate"].as_f64().unwrap();
+    assert!(
+        rate >= 0.9,
+        "replay reached the goal in only {rate} of the episodes"
+    );
+
+    // fit on the mode's log (with its trial and part columns) replays the
+    // learning run to the same bytes.
+    let header = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        header.lines().next().unwrap().ends_with(",goal,trial,part"),
+        "{}",
+        header.lines().next().unwrap()
+    );
+    let refit = dir.path().join("refit.bin");
+    let f = json(&stdout_ok(&run(
+        "trainer",
+        &[
+            "fit",
+            "--transitions",
+            log.to_str().unwrap(),
+            "--out",
+            refit.to_str().unwrap(),
+            "--json",
+        ],
+    )));
+    assert!(f["retrainings"].as_u64().unwrap() > 0, "{f}");
+    assert_eq!(
+        std::fs::read(&refit).unwrap(),
+        bytes,
+        "fit differs from learn"
+    );
+}
+
+#[test]
+fn the_paper_mode_stays_selectable_and_bad_mode_parameters_name_their_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("paper.bin");
+    let o = model.to_str().unwrap();
+    stdout_ok(&run(
+        "trainer",
+        &[
+            "learn", "--method", "paper", "--trials", "5", "--quiet", "--out", o,
+        ],
+    ));
+    let m = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    assert_eq!(m.provenance().method(), "paper");
+    let cfg = dir.path().join("q.toml");
+    for (args, needle) in [
+        (&["--q-discount", "1"][..], "`svm_q.discount`"),
+        (&["--q-neighbors", "0"][..], "`svm_q.neighbors`"),
+        (&["--q-epsilon", "2"][..], "`svm_q.epsilon`"),
+        (&["--q-targets", "value"][..], "--q-targets"),
+        (&["--method", "svmq"][..], "--method"),
+    ] {
+        let mut a = vec!["learn", "--out", o];
+        a.extend_from_slice(args);
+        assert_clean_failure(&run("trainer", &a), needle);
+    }
+    std::fs::write(&cfg, "[svm_q]\nnet_radius = -1\n").unwrap();
+    assert_clean_failure(
+        &run(
+            "trainer",
+            &["learn", "--out", o, "--config", cfg.to_str().unwrap()],
+        ),
+        "`svm_q.net_radius`",
+    );
+}
