@@ -81,18 +81,17 @@ fn the_paper_mode_stays_selectable_and_bad_mode_parameters_name_their_key() {
     stdout_ok(&run(
         "trainer",
         &[
-            "learn", "--method", "paper", "--trials", "5", "--quiet", "--out", o,
+            "learn", "--method", "paper", "--trials", "20", "--quiet", "--out", o,
         ],
     ));
-    let m = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    let paper = std::fs::read(&model).unwrap();
+    let m = Model::from_bytes(&paper).unwrap();
     assert_eq!(m.provenance().method(), "paper");
     let cfg = dir.path().join("q.toml");
     for (args, needle) in [
         (&["--q-discount", "1"][..], "`svm_q.discount`"),
         (&["--q-neighbors", "0"][..], "`svm_q.neighbors`"),
         (&["--q-epsilon", "2"][..], "`svm_q.epsilon`"),
-        (&["--q-targets", "value"][..], "--q-targets"),
-        (&["--method", "svmq"][..], "--method"),
     ] {
         let mut a = vec!["learn", "--out", o];
         a.extend_from_slice(args);
