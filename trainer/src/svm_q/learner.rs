@@ -340,7 +340,7 @@ const STEPS_CAP: f64 = 3000.0;
 /// [`STEPS_CAP`] (a cost at or past `1 / (1 − γ)`, or `∞`, is the cap).
 fn to_steps(q: f64, discount: f64) -> f64 {
     let r = 1.0 - (1.0 - discount) * q;
-    if !(r > 0.0) || !q.is_finite() {
+    if r.is_nan() || r <= 0.0 || !q.is_finite() {
         return STEPS_CAP;
     }
     (r.ln() / discount.ln()).min(STEPS_CAP)
