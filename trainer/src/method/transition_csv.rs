@@ -145,12 +145,21 @@ pub fn parse_csv(
 
 /// Reads a SPEC §5 CSV file.
 pub fn read_csv(path: &Path, n_actions: usize) -> Result<Vec<Transition>, CsvError> {
+    read_with(path, |r, name| parse_csv(r, name, n_actions))
+}
+
+/// Opens `path` and hands it, buffered, with its name for errors, to
+/// `parse` (a CSV reader of this module's or of the `svm-q` mode's log).
+pub(crate) fn read_with<T>(
+    path: &Path,
+    parse: impl FnOnce(std::io::BufReader<std::fs::File>, &str) -> Result<T, CsvError>,
+) -> Result<T, CsvError> {
     let name = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|source| CsvError::Read {
         file: name.clone(),
         source,
     })?;
-    parse_csv(std::io::BufReader::new(f), &name, n_actions)
+    parse(std::io::BufReader::new(f), &name)
 }
 
 #[cfg(test)]

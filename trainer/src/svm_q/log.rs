@@ -15,7 +15,7 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 
 use crate::method::Transition;
-use crate::method::transition_csv::{CSV_HEADER, CsvError, parse_row};
+use crate::method::transition_csv::{CSV_HEADER, CsvError, parse_row, read_with};
 
 /// The extra columns, after the SPEC §5 ones.
 pub const EXTRA_COLUMNS: &str = "trial,part";
@@ -144,12 +144,7 @@ pub fn parse_csv(
 
 /// Reads a log file (see [`parse_csv`]).
 pub fn read_csv(path: &Path, n_actions: usize) -> Result<Vec<LogRow>, CsvError> {
-    let name = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|source| CsvError::Read {
-        file: name.clone(),
-        source,
-    })?;
-    parse_csv(std::io::BufReader::new(f), &name, n_actions)
+    read_with(path, |r, name| parse_csv(r, name, n_actions))
 }
 
 #[cfg(test)]

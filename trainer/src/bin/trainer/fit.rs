@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::bail;
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::method::{self, LearnMethod, transition_csv};
+use svrl_trainer::method::{self, Dataset, LearnMethod, Transition, transition_csv};
 use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::svm_q;
 use svrl_trainer::task::N_ACTIONS;
@@ -75,6 +75,30 @@ struct FitSummary {
     fidelity: Option<Fidelity>,
 }
 
+/// What the fit of either mode hands to the output.
+struct Fitted {
+    model: Option<Vec<u8>>,
+    transitions: Vec<Transition>,
+    retrainings: usize,
+    support_vectors: Vec<usize>,
+}
+
+impl Fitted {
+    fn new(
+        model: Option<&[u8]>,
+        data: &Dataset,
+        retrainings: usize,
+        support_vectors: Vec<usize>,
+    ) -> Self {
+        Self {
+            model: model.map(<[u8]>::to_vec),
+            transitions: data.transitions().to_vec(),
+            retrainings,
+            support_vectors,
+        }
+    }
+}
+
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
     let params = resolve(args.config.as_deref(), |p| {
@@ -85,34 +109,32 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         args.method.apply(p);
         args.svm_q.apply(p);
     })?;
-    let (rows, model, transitions, retrainings, support_vectors) = match params.method {
+    let (rows, fitted) = match params.method {
         LearnMethod::Paper => {
             let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
-            let (learner, retrainings) = method::fit(&params, &rows)?;
-            let model = learner.model_bytes().map(<[u8]>::to_vec);
-            let ts = learner.data().transitions().to_vec();
+            let (l, retrainings) = method::fit(&params, &rows)?;
+            let svs = l.support_vectors();
             (
                 rows.len(),
-                model,
-                ts,
-                retrainings,
-                learner.support_vectors(),
+                Fitted::new(l.model_bytes(), l.data(), retrainings, svs),
             )
         }
         LearnMethod::SvmQ => {
             let rows = svm_q::log::read_csv(&args.transitions, N_ACTIONS)?;
-            let (learner, retrainings) = svm_q::fit(&params, &rows)?;
-            let model = learner.model_bytes().map(<[u8]>::to_vec);
-            let ts = learner.data().transitions().to_vec();
+            let (l, retrainings) = svm_q::fit(&params, &rows)?;
+            let svs = l.support_vectors();
             (
                 rows.len(),
-                model,
-                ts,
-                retrainings,
-                learner.support_vectors(),
+                Fitted::new(l.model_bytes(), l.data(), retrainings, svs),
             )
         }
     };
+    let Fitted {
+        model,
+        transitions,
+        retrainings,
+        support_vectors,
+    } = fitted;
     let Some(bytes) = model else {
         let what = match params.method {
             LearnMethod::Paper => "transition",
