@@ -152,7 +152,13 @@ enum PolicyKind {
     Greedy,
     /// The paper's rule (SPEC §2, §4.4) with ε = `--epsilon`.
     Paper,
+    /// With probability `--epsilon` (default 0.1) a uniformly random
+    /// action, otherwise the greedy one.
+    EpsilonGreedy,
 }
+
+/// ε of `--policy epsilon-greedy` when `--epsilon` is not given.
+const DEFAULT_EPSILON_GREEDY: f32 = 0.1;
 
 /// `--heading`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -192,8 +198,13 @@ impl ReplayArgs {
         match (self.policy, self.epsilon) {
             (PolicyKind::Greedy, None) => Ok(Policy::Greedy),
             (PolicyKind::Greedy, Some(_)) => Err(UsageError(
-                "--epsilon only applies to --policy paper (greedy has no randomness)".into(),
+                "--epsilon only applies to --policy paper or epsilon-greedy (greedy has no randomness)"
+                    .into(),
             )),
+            (PolicyKind::EpsilonGreedy, eps) => {
+                Policy::epsilon_greedy(eps.unwrap_or(DEFAULT_EPSILON_GREEDY))
+                    .map_err(|e| UsageError(format!("--epsilon: {e}")))
+            }
             (PolicyKind::Paper, eps) => Policy::paper(eps.unwrap_or(DEFAULT_EPSILON))
                 .map_err(|e| UsageError(format!("--epsilon: {e}"))),
         }
@@ -324,6 +335,10 @@ mod tests {
         for (kind, policy) in [
             (PolicyKind::Greedy, Policy::Greedy),
             (PolicyKind::Paper, Policy::Paper { epsilon: 0.3 }),
+            (
+                PolicyKind::EpsilonGreedy,
+                Policy::EpsilonGreedy { epsilon: 0.1 },
+            ),
         ] {
             let value = kind.to_possible_value().expect("listed");
             assert_eq!(value.get_name(), policy.name());

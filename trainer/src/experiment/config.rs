@@ -4,6 +4,7 @@
 use super::error::ExperimentError;
 use super::method::Method;
 use crate::method::ValidParams;
+use svrl_core::Policy;
 
 /// Runs per method of SPEC §4's protocol (10).
 pub const DEFAULT_RUNS: u32 = 10;
@@ -22,6 +23,7 @@ pub struct ExperimentConfig {
     methods: Vec<Method>,
     greedy_episodes: u32,
     deploy_episodes: u32,
+    deploy_policy: Policy,
     threads: Option<usize>,
 }
 
@@ -53,6 +55,7 @@ impl ExperimentConfig {
             methods: unique,
             greedy_episodes,
             deploy_episodes: DEFAULT_DEPLOY_EPISODES,
+            deploy_policy: Policy::Greedy,
             threads,
         })
     }
@@ -70,6 +73,22 @@ impl ExperimentConfig {
     /// Fresh start states of each final policy's deployed evaluation.
     pub fn deploy_episodes(&self) -> u32 {
         self.deploy_episodes
+    }
+
+    /// The same experiment with the deploy rule ε-greedy with `epsilon`
+    /// (0: greedy, the default) in the deployed evaluation.
+    pub fn with_deploy_epsilon(mut self, epsilon: f32) -> Result<Self, ExperimentError> {
+        self.deploy_policy = if epsilon == 0.0 {
+            Policy::Greedy
+        } else {
+            Policy::epsilon_greedy(epsilon).map_err(ExperimentError::DeployRule)?
+        };
+        Ok(self)
+    }
+
+    /// The deploy rule of the deployed evaluation.
+    pub fn deploy_policy(&self) -> Policy {
+        self.deploy_policy
     }
 
     /// Learning and world parameters of every run (`trials`, the seed of

@@ -1,6 +1,7 @@
 //! The deployed evaluation of SPEC §6 in an experiment's summary: what a
-//! user would ship. Each run's final policy is run with the default deploy
-//! rule of `firmware-sim replay` and the firmware (greedy) on
+//! user would ship. Each run's final policy is run with the deploy rule
+//! (by default greedy, the default of `firmware-sim replay` and the
+//! firmware; `--deploy-epsilon` for ε-greedy) on
 //! [`DEFAULT_DEPLOY_EPISODES`](super::DEFAULT_DEPLOY_EPISODES) fresh start
 //! states, evaluation seed `1_000_000 + run seed`, the trial cap of SPEC
 //! §1, through the replay protocol of [`super::evaluate`].
@@ -10,11 +11,19 @@
 //! ([`DeployedSummary`]): the mean and the worst run's success rate and
 //! mean steps.
 
+use svrl_core::Policy;
+
 use super::evaluate::EvalReport;
 
-/// The deploy rule of the deployed evaluation (`firmware-sim replay`'s and
-/// the firmware's default).
-pub const DEPLOY_RULE: &str = "greedy";
+/// The deploy rule's name in the outputs: `greedy`, `epsilon-greedy 0.1`.
+pub fn rule_label(policy: Policy) -> String {
+    match policy {
+        Policy::Greedy => policy.name().to_string(),
+        Policy::EpsilonGreedy { epsilon } | Policy::Paper { epsilon } => {
+            format!("{} {epsilon}", policy.name())
+        }
+    }
+}
 
 /// The deployed figures of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -75,8 +84,8 @@ impl DeployedRun {
 /// The deployed figures over the runs of a method.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DeployedSummary {
-    /// The deploy rule.
-    pub rule: &'static str,
+    /// The deploy rule (`greedy`, `epsilon-greedy 0.1`).
+    pub rule: String,
     /// Start states per run.
     pub episodes: u32,
     /// Success rate, mean over runs.
@@ -93,13 +102,13 @@ pub struct DeployedSummary {
 
 impl DeployedSummary {
     /// Aggregates `per_run` (no runs: all figures 0).
-    pub fn new(episodes: u32, per_run: Vec<DeployedRun>) -> Self {
+    pub fn new(policy: Policy, episodes: u32, per_run: Vec<DeployedRun>) -> Self {
         let n = per_run.len().max(1) as f64;
         let worst = |f: fn(&DeployedRun) -> f64, pick: fn(f64, f64) -> f64| {
             per_run.iter().map(f).reduce(pick).unwrap_or(0.0)
         };
         Self {
-            rule: DEPLOY_RULE,
+            rule: rule_label(policy),
             episodes,
             success_rate_mean: per_run.iter().map(|r| r.success_rate).sum::<f64>() / n,
             success_rate_worst: worst(|r| r.success_rate, f64::min),
@@ -126,7 +135,11 @@ mod tests {
             worst_steps: 3,
             has_model: true,
         };
-        let s = DeployedSummary::new(10, vec![r(1.0, 20.0), r(0.9, 40.0), r(0.95, 30.0)]);
+        let s = DeployedSummary::new(
+            Policy::Greedy,
+            10,
+            vec![r(1.0, 20.0), r(0.9, 40.0), r(0.95, 30.0)],
+        );
         assert!((s.success_rate_mean - 0.95).abs() < 1e-12);
         assert_eq!(s.success_rate_worst, 0.9);
         assert_eq!(s.mean_steps_worst, 40.0);
@@ -137,5 +150,9 @@ mod tests {
             (0.0, 3000.0, 3000)
         );
         assert!(!none.has_model);
+        assert_eq!(
+            rule_label(Policy::EpsilonGreedy { epsilon: 0.1 }),
+            "epsilon-greedy 0.1"
+        );
     }
 }

@@ -23,6 +23,9 @@ pub enum ExperimentError {
     /// The deployed evaluation has no episode.
     #[error("--deploy-episodes must be at least 1")]
     NoDeployEpisodes,
+    /// The deploy rule's ε is invalid.
+    #[error("--deploy-epsilon: {0}")]
+    DeployRule(svrl_core::PolicyError),
     /// The SVM method failed.
     #[error("svm run {run} (seed {seed}): {source}")]
     Learn {

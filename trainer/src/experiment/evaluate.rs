@@ -94,6 +94,19 @@ pub fn greedy_eval(
     episodes: u32,
     seed: u64,
 ) -> Result<EvalReport, EvalError> {
+    policy_eval(model_bytes, nav, episodes, seed, Policy::Greedy)
+}
+
+/// [`greedy_eval`] with any svrl-core policy: its random draws come from
+/// the evaluation's one generator, in the control loop's order, as on the
+/// chip.
+pub fn policy_eval(
+    model_bytes: &[u8],
+    nav: NavConfig,
+    episodes: u32,
+    seed: u64,
+    policy: Policy,
+) -> Result<EvalReport, EvalError> {
     let model = Model::from_bytes(model_bytes)?;
     let mut world = NavWorld::new(nav)?;
     let mut rng = SvrlRng::seed_from_u64(seed);
@@ -101,7 +114,7 @@ pub fn greedy_eval(
     let report = replay(
         &mut world,
         Some(&model),
-        Policy::Greedy,
+        policy,
         &mut rng,
         &mut NoClock,
         episodes,

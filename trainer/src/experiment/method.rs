@@ -10,7 +10,8 @@
 //! [`Learner`]: crate::method::Learner
 //! [`QLearner`]: crate::svm_q::QLearner
 
-use svrl_core::NavConfig;
+use svrl_core::rng::{below, unit_f32};
+use svrl_core::{NavConfig, Policy, SvrlRng};
 
 use super::baselines::{
     self, Agent, BaselineError, QGrid, QGridParams, RandomAgent, RandomParams, TileSarsa,
@@ -19,6 +20,7 @@ use super::baselines::{
 use super::evaluate::{self, EvalError, EvalReport};
 use crate::method::{self, LearnError, ValidParams};
 use crate::svm_q;
+use crate::task::N_ACTIONS;
 use crate::trial_record::TrialRecord;
 
 /// A learning method the experiment can run: the paper's
@@ -161,14 +163,34 @@ pub struct GreedyEval {
 }
 
 /// How a run's final policy is evaluated as deployed (SPEC §6): with the
-/// default deploy rule of `firmware-sim replay` and the firmware, greedy,
-/// on `episodes` fresh start states drawn from `seed`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// deploy rule `policy` (by default greedy, the default of `firmware-sim
+/// replay` and the firmware) on `episodes` fresh start states drawn from
+/// `seed`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeployEval {
     /// Episodes (1000).
     pub episodes: u32,
     /// Seed of the evaluation's generator (`1_000_000 + run seed`).
     pub seed: u64,
+    /// The deploy rule: [`Policy::Greedy`] or [`Policy::EpsilonGreedy`].
+    pub policy: Policy,
+}
+
+impl DeployEval {
+    /// A baseline's action under the deploy rule, drawing from `rng` in the
+    /// order svrl-core's policy does (the ε draw, then the random action;
+    /// the greedy action otherwise).
+    fn act(&self, rng: &mut SvrlRng, greedy: impl FnOnce(&mut SvrlRng) -> usize) -> usize {
+        match self.policy {
+            Policy::EpsilonGreedy { epsilon } | Policy::Paper { epsilon } => {
+                if unit_f32(rng) < epsilon {
+                    return below(rng, N_ACTIONS as u32) as usize;
+                }
+                greedy(rng)
+            }
+            Policy::Greedy => greedy(rng),
+        }
+    }
 }
 
 impl MethodSpec {
@@ -264,22 +286,22 @@ impl MethodSpec {
 }
 
 /// An SVM method's final model file (if its run made one) evaluated
-/// exactly as a deployed controller runs it, greedily on both evaluations'
-/// start states.
+/// exactly as a deployed controller runs it: greedily, and with the deploy
+/// rule.
 fn evaluate_model(
     records: Vec<TrialRecord>,
     model: Option<Vec<u8>>,
     nav: NavConfig,
     (eval, deploy): (GreedyEval, DeployEval),
 ) -> Result<RunOutcome, RunError> {
-    let run = |episodes: u32, seed: u64| {
+    let run = |episodes: u32, seed: u64, policy: Policy| {
         model
             .as_deref()
-            .map(|bytes| evaluate::greedy_eval(bytes, nav, episodes, seed))
+            .map(|bytes| evaluate::policy_eval(bytes, nav, episodes, seed, policy))
             .transpose()
     };
-    let greedy = run(eval.episodes, eval.seed)?;
-    let deployed = run(deploy.episodes, deploy.seed)?;
+    let greedy = run(eval.episodes, eval.seed, Policy::Greedy)?;
+    let deployed = run(deploy.episodes, deploy.seed, deploy.policy)?;
     Ok(RunOutcome {
         records,
         greedy,
@@ -302,7 +324,7 @@ fn run_agent(
     let greedy =
         evaluate::eval_policy(nav, eval.episodes, eval.seed, |s, rng| agent.greedy(s, rng))?;
     let deployed = evaluate::eval_policy(nav, deploy.episodes, deploy.seed, |s, rng| {
-        agent.greedy(s, rng)
+        deploy.act(rng, |rng| agent.greedy(s, rng))
     })?;
     Ok(RunOutcome {
         records,

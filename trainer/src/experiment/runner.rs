@@ -111,6 +111,7 @@ fn run_one(
     let deploy = DeployEval {
         episodes: config.deploy_episodes(),
         seed: eval.seed,
+        policy: config.deploy_policy(),
     };
     let outcome = spec
         .run(

@@ -176,6 +176,7 @@ pub fn summarize(
         .collect();
     let n = runs.len() as f64;
     let deployed = DeployedSummary::new(
+        config.deploy_policy(),
         config.deploy_episodes(),
         runs.iter()
             .map(|r| {

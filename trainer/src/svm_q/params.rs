@@ -112,7 +112,7 @@ impl Default for QParams {
         Self {
             d_th: 0.15,
             collect_failures: true,
-            neighbors: 12,
+            neighbors: 8,
             sigma_value: 0.2,
             angle_scale: 0.5,
             wrap_angles: true,

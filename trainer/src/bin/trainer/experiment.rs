@@ -44,6 +44,11 @@ pub struct ExperimentArgs {
     /// `1_000_000 + run seed`.
     #[arg(long, default_value_t = DEFAULT_DEPLOY_EPISODES)]
     pub deploy_episodes: u32,
+    /// ε of the deploy rule of the deployed evaluation: 0 is greedy
+    /// (`firmware-sim replay`'s default), above 0 ε-greedy
+    /// (`firmware-sim replay --policy epsilon-greedy --epsilon ε`).
+    #[arg(long, default_value_t = 0.0)]
+    pub deploy_epsilon: f32,
     /// Worker threads [default: one per core]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -96,7 +101,8 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         args.greedy_episodes,
         args.threads,
     )?
-    .with_deploy_episodes(args.deploy_episodes)?;
+    .with_deploy_episodes(args.deploy_episodes)?
+    .with_deploy_epsilon(args.deploy_epsilon)?;
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
