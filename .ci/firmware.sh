@@ -120,7 +120,7 @@ fi
 # its text report ends with the firmware's own `policy=...` line.
 host_reference() { # model -> policy lines
     local policy
-    for policy in greedy paper; do
+    for policy in greedy paper epsilon-greedy; do
         cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
             replay --model "$1" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
             --policy "$policy" | grep "^policy=$policy "
@@ -158,7 +158,7 @@ run_and_compare() { # name machine host-file
     else
         fail "$name under QEMU ($machine): exit status $status (124 = timeout)"
     fi
-    for policy in greedy paper; do
+    for policy in greedy paper epsilon-greedy; do
         local fw_line host_line
         fw_line=$(grep "^policy=$policy " "$WORK/$name.out" || true)
         host_line=$(grep "^policy=$policy " "$host" || true)

@@ -82,9 +82,10 @@ struct Aligned<const N: usize>([u8; N]);
 static MODEL: Aligned<MODEL_LEN> = Aligned(*include_bytes!(env!("SVRL_MODEL_PATH")));
 
 /// The policies replayed, in order, with the names printed for them.
-const POLICIES: [(&str, Policy); 2] = [
+const POLICIES: [(&str, Policy); 3] = [
     ("greedy", Policy::Greedy),
     ("paper", Policy::Paper { epsilon: 0.3 }),
+    ("epsilon-greedy", Policy::EpsilonGreedy { epsilon: 0.1 }),
 ];
 
 /// Instructions per counter tick under `qemu -icount shift=0,sleep=off`
