@@ -35,9 +35,11 @@ use std::f32::consts::FRAC_PI_2;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use svrl_core::world::StartHeading;
 use svrl_core::{NavConfig, Policy};
+use svrl_io::stdio;
 
 /// An observation of the navigation world, `(d1, θ1, d2, θ2)`.
 pub type Obs = <svrl_core::NavWorld as svrl_core::World>::Obs;
@@ -217,6 +219,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Replay(args) => {
             let policy = args.policy()?;
+            let mut inputs = vec![("--model", args.model.as_path())];
+            if let Some(o) = &args.observations {
+                inputs.push(("--observations", o.as_path()));
+            }
+            if let Some(t) = &args.trace {
+                svrl_io::check_distinct(&inputs, &[("--trace", t.as_path())])?;
+                svrl_io::output::check(t).context("--trace")?;
+            }
             let bytes = model_file::read(&args.model)?;
             let model = model_file::load(&args.model, &bytes)?;
             let stdout = &mut std::io::stdout().lock();
@@ -277,7 +287,9 @@ fn main() -> ExitCode {
             use clap::error::ErrorKind;
             return match e.kind() {
                 ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-                    let _ = e.print();
+                    if e.print().is_err() {
+                        return ExitCode::FAILURE;
+                    }
                     ExitCode::SUCCESS
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
@@ -285,25 +297,30 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
                 _ => {
-                    eprintln!(
+                    stdio::err(&format!(
                         "error: {} (see `firmware-sim replay --help`)",
                         clap_error_line(&e)
-                    );
+                    ));
                     ExitCode::from(2)
                 }
             };
         }
     };
+    if let Err(e) = svrl_io::cleanup::install() {
+        stdio::err(&format!("error: cannot install the signal handlers: {e}"));
+        return ExitCode::FAILURE;
+    }
     match run(cli) {
+        Ok(()) if stdio::stderr_failed() => ExitCode::FAILURE,
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if stdio::is_broken_pipe(e.as_ref()) => stdio::die_of_broken_pipe(),
         Err(e) if e.is::<UsageError>() => {
-            eprintln!("error: {e} (see `firmware-sim replay --help`)");
+            stdio::err(&format!("error: {e} (see `firmware-sim replay --help`)"));
             ExitCode::from(2)
         }
         Err(e) => {
-            // `{:#}` joins the context chain on one line; no message contains
-            // a newline, so this is exactly one line.
-            eprintln!("error: {e:#}");
+            // The error and its sources on one line, none repeated.
+            stdio::err(&format!("error: {}", svrl_io::error_line(e.as_ref())));
             ExitCode::FAILURE
         }
     }

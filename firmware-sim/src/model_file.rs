@@ -1,6 +1,12 @@
 //! Reading and loading the model file as the firmware does: the whole file
 //! in ONE byte buffer, loaded zero-copy by [`Model::from_bytes`] and checked
 //! against the navigation world by [`check_model`].
+//!
+//! The file is read header first ([`svrl_io::read::read_model`]): nothing
+//! past the length its header declares is read, and a declared length
+//! above the largest model this machine can hold (the default memory
+//! budget of [`svrl_io::memory`]) is refused before the payload is read, so
+//! `--model /dev/zero` or a 2 GB file fails at once.
 
 use std::path::Path;
 
@@ -10,7 +16,12 @@ use svrl_core::{Model, NavWorld};
 
 /// Reads the model file into one buffer. The error names the file.
 pub fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("{}: cannot read model file", path.display()))
+    let limit = svrl_io::memory::default_budget();
+    let what = format!(
+        "a model may have in the memory budget ({}: half of this machine's memory, at most what is available)",
+        svrl_io::memory::human(limit)
+    );
+    svrl_io::read::read_model(path, limit, &what).context("--model")
 }
 
 /// Loads `bytes` (read from `path`) zero-copy and checks that the model fits

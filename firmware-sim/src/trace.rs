@@ -11,19 +11,21 @@
 //!   outcome flags `goal`, `collided`, `reset` (0/1) of that action (after a
 //!   reset, the pose is the new start).
 //!
-//! Floats are in Rust's shortest round-trip form. The file is written to a
-//! temporary file in the destination's directory and renamed over the
-//! destination only when the whole replay succeeded, so a reader never sees
-//! a partial trace.
+//! Floats are in Rust's shortest round-trip form. The trace goes through
+//! [`svrl_io::OutputFile`]: a regular file is written to a temporary file in
+//! the destination's directory and renamed over the destination only when
+//! the whole replay succeeded, so a reader never sees a partial trace; a
+//! device or FIFO (`--trace /dev/stdout`) is written through as the replay
+//! runs.
 
 use std::fmt::Write as _;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use svrl_core::StepRecord;
 use svrl_core::world::NavWorld;
-use tempfile::NamedTempFile;
+use svrl_io::OutputFile;
 
 use crate::Obs;
 
@@ -32,7 +34,7 @@ use crate::Obs;
 #[derive(Debug)]
 pub struct TraceWriter {
     path: PathBuf,
-    out: BufWriter<NamedTempFile>,
+    out: OutputFile,
     /// The first write error; later rows are dropped and `finish` reports it.
     error: Option<std::io::Error>,
     line: String,
@@ -49,17 +51,12 @@ pub fn header(n_actions: usize) -> String {
 }
 
 impl TraceWriter {
-    /// Creates the temporary file next to `path` and writes the header.
+    /// Opens the output at `path` and writes the header.
     pub fn create(path: &Path, n_actions: usize) -> anyhow::Result<Self> {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let tmp = NamedTempFile::new_in(dir)
-            .with_context(|| format!("{}: cannot create trace file", path.display()))?;
+        let out = OutputFile::create(path).context("--trace")?;
         let mut w = Self {
             path: path.to_path_buf(),
-            out: BufWriter::with_capacity(1 << 16, tmp),
+            out,
             error: None,
             line: String::with_capacity(256),
         };
@@ -93,31 +90,13 @@ impl TraceWriter {
         self.line = line;
     }
 
-    /// Flushes, syncs and renames the temporary file over the destination.
+    /// Flushes the trace and puts a regular file in place.
     pub fn finish(self) -> anyhow::Result<()> {
-        let name = self.path.display().to_string();
         if let Some(e) = self.error {
-            return Err(anyhow::Error::from(e).context(format!("{name}: cannot write trace")));
+            return Err(anyhow::Error::from(e)
+                .context(format!("--trace: cannot write {}", self.path.display())));
         }
-        let tmp = self
-            .out
-            .into_inner()
-            .map_err(|e| anyhow::Error::from(e.into_error()))
-            .with_context(|| format!("{name}: cannot write trace"))?;
-        #[cfg(unix)]
-        {
-            // Temp files are created 0600; a trace should be an ordinary file.
-            use std::os::unix::fs::PermissionsExt;
-            tmp.as_file()
-                .set_permissions(std::fs::Permissions::from_mode(0o644))
-                .with_context(|| format!("{name}: cannot write trace"))?;
-        }
-        tmp.as_file()
-            .sync_all()
-            .with_context(|| format!("{name}: cannot write trace"))?;
-        tmp.persist(&self.path)
-            .map_err(|e| anyhow::Error::from(e.error))
-            .with_context(|| format!("{name}: cannot put the trace file in place"))?;
+        self.out.finish().context("--trace")?;
         Ok(())
     }
 }

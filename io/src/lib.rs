@@ -18,16 +18,18 @@
 //!   error.
 //! * [`read`]: reading a file with a limit on its length, checked before
 //!   the bytes are read.
+//! * [`memory`]: the default memory budget, from the machine's memory.
 //! * [`error_line`]: an error and its sources on one line, no text repeated.
 #![warn(missing_docs)]
 
 pub mod cleanup;
+pub mod memory;
 pub mod output;
 pub mod paths;
 pub mod read;
 pub mod stdio;
 
-pub use output::{WriteError, write, write_with};
+pub use output::{OutputFile, WriteError, write, write_with};
 pub use paths::{ClashError, check_distinct};
 
 /// `e` and its chain of sources on one line, `: `-separated, leaving out a

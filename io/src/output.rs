@@ -38,7 +38,7 @@ pub struct WriteError {
     /// The destination as given.
     pub path: PathBuf,
     /// Why (its text is part of this error's message).
-    source: std::io::Error,
+    pub source: std::io::Error,
 }
 
 impl WriteError {
@@ -102,15 +102,20 @@ pub fn destination(path: &Path) -> std::io::Result<Destination> {
         }
         Err(e) => Err(e),
         Ok(m) if m.file_type().is_symlink() => {
-            let target = std::fs::canonicalize(path).map_err(|e| {
+            let tm = std::fs::metadata(path).map_err(|e| {
                 if e.kind() == std::io::ErrorKind::NotFound {
                     refused("is a symbolic link to a file that does not exist")
                 } else {
                     e
                 }
             })?;
-            let tm = std::fs::metadata(&target)?;
-            classify(&tm, target)
+            if tm.is_file() {
+                classify(&tm, std::fs::canonicalize(path)?)
+            } else {
+                // A device, a FIFO, or what `/dev/stdout` names when it is
+                // a pipe (no path of its own): opened through the link.
+                classify(&tm, path.to_path_buf())
+            }
         }
         Ok(m) => classify(&m, path.to_path_buf()),
     }
@@ -151,7 +156,12 @@ pub fn check(path: &Path) -> Result<Destination, WriteError> {
             let dir = parent_dir(target);
             match std::fs::metadata(dir) {
                 Ok(m) if m.is_dir() => {}
-                Ok(_) => return Err(err(refused(&format!("{} is not a directory", dir.display())))),
+                Ok(_) => {
+                    return Err(err(refused(&format!(
+                        "{} is not a directory",
+                        dir.display()
+                    ))));
+                }
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                     return Err(err(refused(&format!(
                         "directory {} does not exist",
@@ -193,42 +203,111 @@ pub fn write_with<F>(path: &Path, fill: F) -> Result<(), WriteError>
 where
     F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
 {
-    let err = |e| WriteError::new(path, e);
-    match destination(path).map_err(err)? {
-        Destination::Replace(target) => replace(&target, fill).map_err(err),
-        Destination::Through(target) => {
-            let f = OpenOptions::new()
-                .write(true)
-                .open(&target)
-                .map_err(err)?;
-            let mut w = BufWriter::with_capacity(1 << 16, f);
-            fill(&mut w).map_err(err)?;
-            w.flush().map_err(err)
+    let mut f = OutputFile::create(path)?;
+    fill(&mut f).map_err(|e| WriteError::new(path, e))?;
+    f.finish()
+}
+
+/// An output being written, for content produced piece by piece (see the
+/// module doc): [`OutputFile::finish`] puts a regular file in place; dropped
+/// without it, the temporary file is removed and the destination is left
+/// as it was.
+#[derive(Debug)]
+pub struct OutputFile {
+    path: PathBuf,
+    sink: Sink,
+}
+
+#[derive(Debug)]
+enum Sink {
+    Temp {
+        out: BufWriter<tempfile::NamedTempFile>,
+        guard: TempGuard,
+        target: PathBuf,
+    },
+    Through(BufWriter<File>),
+}
+
+impl OutputFile {
+    /// Opens the output at `path`: a temporary file next to a regular
+    /// destination, or the device or FIFO itself.
+    ///
+    /// # Errors
+    ///
+    /// A [`WriteError`] naming `path`.
+    pub fn create(path: &Path) -> Result<Self, WriteError> {
+        let err = |e| WriteError::new(path, e);
+        let sink = match destination(path).map_err(err)? {
+            Destination::Replace(target) => {
+                let tmp = temp_in(parent_dir(&target)).map_err(err)?;
+                let guard = TempGuard::register(tmp.path());
+                Sink::Temp {
+                    out: BufWriter::with_capacity(1 << 16, tmp),
+                    guard,
+                    target,
+                }
+            }
+            Destination::Through(target) => {
+                let f = OpenOptions::new().write(true).open(&target).map_err(err)?;
+                Sink::Through(BufWriter::with_capacity(1 << 16, f))
+            }
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            sink,
+        })
+    }
+
+    /// Flushes the content; a regular file is synced, given its mode and
+    /// renamed over the destination (and the directory synced).
+    ///
+    /// # Errors
+    ///
+    /// A [`WriteError`] naming the destination.
+    pub fn finish(self) -> Result<(), WriteError> {
+        let err = |e| WriteError::new(&self.path, e);
+        match self.sink {
+            Sink::Through(mut w) => w.flush().map_err(err),
+            Sink::Temp { out, guard, target } => {
+                let tmp = out.into_inner().map_err(|e| err(e.into_error()))?;
+                set_final_permissions(tmp.as_file(), &target).map_err(err)?;
+                tmp.as_file().sync_all().map_err(err)?;
+                guard
+                    .persist(|| tmp.persist(&target).map_err(|e| e.error))
+                    .map_err(err)?;
+                // The rename is durable once the directory is synced; a
+                // directory that cannot be synced (some file systems) does
+                // not undo it.
+                if let Ok(d) = File::open(parent_dir(&target)) {
+                    let _ = d.sync_all();
+                }
+                Ok(())
+            }
         }
     }
 }
 
-fn replace<F>(target: &Path, fill: F) -> std::io::Result<()>
-where
-    F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
-{
-    let dir = parent_dir(target);
-    let mut tmp = temp_in(dir)?;
-    let guard = TempGuard::register(tmp.path());
-    {
-        let mut w = BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
-        fill(&mut w)?;
-        w.flush()?;
+impl Write for OutputFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match &mut self.sink {
+            Sink::Temp { out, .. } => out.write(buf),
+            Sink::Through(w) => w.write(buf),
+        }
     }
-    set_final_permissions(tmp.as_file(), target)?;
-    tmp.as_file().sync_all()?;
-    guard.persist(|| tmp.persist(target).map_err(|e| e.error))?;
-    // The rename is durable once the directory is synced; a directory that
-    // cannot be opened or synced (some file systems) does not undo it.
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
+
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        match &mut self.sink {
+            Sink::Temp { out, .. } => out.write_all(buf),
+            Sink::Through(w) => w.write_all(buf),
+        }
     }
-    Ok(())
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match &mut self.sink {
+            Sink::Temp { out, .. } => out.flush(),
+            Sink::Through(w) => w.flush(),
+        }
+    }
 }
 
 /// A temp file is created private (0600); the result looks like any file
@@ -282,7 +361,12 @@ mod tests {
         std::fs::write(&target, b"old").unwrap();
         std::os::unix::fs::symlink(&target, &link).unwrap();
         write(&link, b"new").unwrap();
-        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
         assert_eq!(std::fs::read(&target).unwrap(), b"new");
         let dangling = dir.path().join("dangling");
         std::os::unix::fs::symlink(dir.path().join("nothing"), &dangling).unwrap();
@@ -317,13 +401,20 @@ mod tests {
         };
         write(&fifo, b"through the fifo").unwrap();
         assert_eq!(reader.join().unwrap(), b"through the fifo");
-        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        assert!(
+            std::fs::symlink_metadata(&fifo)
+                .unwrap()
+                .file_type()
+                .is_fifo()
+        );
     }
 
     #[test]
     fn check_names_what_is_wrong() {
         let dir = tempfile::tempdir().unwrap();
-        let e = check(&dir.path().join("no/such/m.bin")).unwrap_err().to_string();
+        let e = check(&dir.path().join("no/such/m.bin"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("does not exist"), "{e}");
         let e = check(dir.path()).unwrap_err().to_string();
         assert!(e.contains("is a directory"), "{e}");

@@ -42,17 +42,18 @@ pub struct Resolved {
 /// Resolves `path`.
 #[must_use]
 pub fn resolve(path: &Path) -> Resolved {
+    let id = std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
     if let Ok(c) = std::fs::canonicalize(path) {
-        let id = std::fs::metadata(&c).ok().map(|m| (m.dev(), m.ino()));
         return Resolved { path: c, id };
     }
     let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let path = match (absolute.parent(), absolute.file_name()) {
-        (Some(parent), Some(name)) => std::fs::canonicalize(parent)
-            .map_or_else(|_| absolute.clone(), |p| p.join(name)),
+        (Some(parent), Some(name)) => {
+            std::fs::canonicalize(parent).map_or_else(|_| absolute.clone(), |p| p.join(name))
+        }
         _ => absolute,
     };
-    Resolved { path, id: None }
+    Resolved { path, id }
 }
 
 impl Resolved {

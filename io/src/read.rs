@@ -58,12 +58,7 @@ fn open(path: &Path) -> Result<std::fs::File, ReadError> {
     Ok(f)
 }
 
-fn read_to(
-    path: &Path,
-    mut r: impl Read,
-    buf: &mut Vec<u8>,
-    max: u64,
-) -> Result<(), ReadError> {
+fn read_to(path: &Path, mut r: impl Read, buf: &mut Vec<u8>, max: u64) -> Result<(), ReadError> {
     (&mut r)
         .take(max.saturating_sub(buf.len() as u64))
         .read_to_end(buf)
@@ -143,12 +138,17 @@ mod tests {
         let e = read_limited(Path::new("/dev/zero"), 1000, "allowed").unwrap_err();
         assert!(matches!(e, ReadError::TooLarge { size: 1001, .. }), "{e}");
         // /dev/zero has no svrl header: only the header is read.
-        assert_eq!(read_model(Path::new("/dev/zero"), 1000, "x").unwrap().len(), HEADER_LEN);
+        assert_eq!(
+            read_model(Path::new("/dev/zero"), 1000, "x").unwrap().len(),
+            HEADER_LEN
+        );
         let dir = tempfile::tempdir().unwrap();
         let big = dir.path().join("big");
         let f = std::fs::File::create(&big).unwrap();
         f.set_len(3 << 30).unwrap(); // sparse: no disk used
-        let e = read_limited(&big, 1 << 20, "allowed").unwrap_err().to_string();
+        let e = read_limited(&big, 1 << 20, "allowed")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("3221225472 bytes"), "{e}");
         let e = read_limited(dir.path(), 10, "x").unwrap_err().to_string();
         assert!(e.contains("Is a directory"), "{e}");

@@ -10,7 +10,10 @@ use svrl_trainer::experiment::{
     self, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, Method, MethodResult, Progress,
 };
 
+use anyhow::Context;
+
 use crate::flags::{choice, defaults, help, resolve};
+use crate::outputs::Paths;
 use crate::terminal;
 
 /// `trainer experiment`.
@@ -64,9 +67,23 @@ impl Progress for Bar {
 
 /// Runs `trainer experiment`.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let dir = &args.out_dir;
+    let file = |name: &str| dir.join(name);
     if args.replot {
+        let (csv, json, svg, png) = (
+            file("curve.csv"),
+            file("summary.json"),
+            file("curve.svg"),
+            file("curve.png"),
+        );
+        Paths::new()
+            .input("--out-dir", Some(&csv))
+            .input("--out-dir", json.exists().then_some(json.as_path()))
+            .output("--out-dir", Some(&svg))
+            .output("--out-dir", Some(&png))
+            .check()?;
         for f in experiment::replot(&args.out_dir)? {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", f.display());
         }
         return Ok(());
     }
@@ -85,12 +102,40 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         args.greedy_episodes,
         args.threads,
     )?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out-dir: cannot create {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = [
+        "curve.csv",
+        "runs.csv",
+        "summary.json",
+        "curve.svg",
+        "curve.png",
+    ]
+    .map(file)
+    .into();
+    let models = file("models");
+    if models.is_dir() {
+        let p = config.params();
+        for m in &args.methods {
+            for r in 0..u64::from(config.runs()) {
+                let seed = p.seed.wrapping_add(r);
+                files.push(models.join(format!("{}-seed{seed}.bin", m.name())));
+            }
+        }
+    }
+    files
+        .iter()
+        .fold(
+            Paths::new().input("--config", args.config.as_deref()),
+            |paths, f| paths.output("--out-dir", Some(f)),
+        )
+        .check()?;
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
-    print!("{}", summary_table(&out.methods));
+    out!("{}", summary_table(&out.methods));
     for f in &out.files {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }

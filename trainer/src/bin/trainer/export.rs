@@ -8,6 +8,8 @@ use anyhow::Context;
 use svrl_trainer::export::{self, ExportFormat};
 use svrl_trainer::io::write_atomic;
 
+use crate::outputs::Paths;
+
 /// The formats of `--format`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FormatFlag {
@@ -53,6 +55,13 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| format.default_name().to_string());
     let path = &args.model;
+    let c = args.out_dir.join(format!("{name}.c"));
+    let h = args.out_dir.join(format!("{name}.h"));
+    Paths::new()
+        .input("--model", Some(path))
+        .output("--out-dir", Some(&c))
+        .output("--out-dir", Some(&h))
+        .check()?;
     let bytes =
         std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
     let origin = path
@@ -60,12 +69,10 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         .map_or_else(|| "model".into(), |n| n.to_string_lossy().into_owned());
     let (source, header) = export::export(&bytes, format, &name, &origin)
         .with_context(|| format!("cannot export {}", path.display()))?;
-    let c = args.out_dir.join(format!("{name}.c"));
-    let h = args.out_dir.join(format!("{name}.h"));
     write_atomic(&h, header.as_bytes())?;
     write_atomic(&c, source.as_bytes())?;
     for f in [c, h] {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }

@@ -12,6 +12,7 @@ use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::task::N_ACTIONS;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
@@ -59,14 +60,20 @@ struct FitSummary {
     support_vectors_per_action: Vec<usize>,
     /// Model file size.
     model_bytes: usize,
-    /// Where the model was written.
-    model: PathBuf,
+    /// Where the model was written (a path that is not UTF-8 with
+    /// replacement characters, so the JSON can always be written).
+    model: String,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
 }
 
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--transitions", Some(&args.transitions))
+        .input("--config", args.config.as_deref())
+        .output("--out", Some(&args.out))
+        .check()?;
     let params = resolve(args.config.as_deref(), |p| {
         if let Some(seed) = args.seed {
             p.seed = seed;
@@ -90,23 +97,23 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         retrainings,
         support_vectors_per_action: learner.support_vectors(),
         model_bytes: bytes.len(),
-        model: args.out.clone(),
+        model: args.out.to_string_lossy().into_owned(),
         fidelity,
     };
     if args.json {
         return terminal::print_json(&s);
     }
-    println!(
+    outln!(
         "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes)",
         s.rows,
         s.transitions,
         s.retrainings,
         s.support_vectors_per_action,
-        s.model.display(),
+        s.model,
         s.model_bytes
     );
     if let Some(f) = s.fidelity {
-        println!("{}", f.render());
+        outln!("{}", f.render());
     }
     Ok(())
 }

@@ -107,7 +107,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     if args.json {
         terminal::print_json(&report)
     } else {
-        println!("{}", report.render());
+        outln!("{}", report.render());
         Ok(())
     }
 }

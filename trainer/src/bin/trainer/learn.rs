@@ -13,6 +13,7 @@ use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
@@ -72,8 +73,9 @@ struct LearnSummary {
     transitions: usize,
     /// Model file size in bytes.
     model_bytes: usize,
-    /// Where the model was written.
-    model: PathBuf,
+    /// Where the model was written (a path that is not UTF-8 with
+    /// replacement characters, so the JSON can always be written).
+    model: String,
     /// Wall time of the whole run in seconds.
     wall_time_s: f64,
     /// With `--quantize`: the quantized model against the f32 one.
@@ -82,6 +84,12 @@ struct LearnSummary {
 
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--config", args.config.as_deref())
+        .output("--out", Some(&args.out))
+        .output("--curve", args.curve.as_deref())
+        .output("--transitions", args.transitions.as_deref())
+        .check()?;
     let params = resolve(args.config.as_deref(), |p| {
         args.run.apply(p);
         args.method.apply(p);
@@ -100,19 +108,30 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     })?;
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    if let Some(path) = &args.curve {
-        write_atomic_with(path, |w| write_curve(w, &out.records))?;
+    // The side outputs are written whatever happens to the model, and a
+    // failed one does not keep the model from being written.
+    let mut side_errors = Vec::new();
+    if let Some(path) = &args.curve
+        && let Err(e) = write_atomic_with(path, |w| write_curve(w, &out.records))
+    {
+        side_errors.push(format!("--curve: {e}"));
     }
     if let Some(path) = &args.transitions {
         let ts = out.learner.data().transitions();
-        write_atomic_with(path, |w| transition_csv::write_csv(w, ts))?;
+        if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, ts)) {
+            side_errors.push(format!("--transitions: {e}"));
+        }
     }
     let Some(bytes) = out.model_bytes() else {
-        bail!(
-            "no trial reached the goal in {} trials: no model written ({} left as it was)",
-            params.trials,
-            args.out.display()
+        side_errors.insert(
+            0,
+            format!(
+                "no trial reached the goal in {} trials: no model written ({} left as it was)",
+                params.trials,
+                args.out.display()
+            ),
         );
+        bail!("{}", side_errors.join("; "));
     };
     let samples: Vec<_> = out
         .learner
@@ -123,6 +142,13 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         .collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
+    if !side_errors.is_empty() {
+        bail!(
+            "the model was written to {}, but {}",
+            args.out.display(),
+            side_errors.join("; ")
+        );
+    }
     let mut summary = summarize(
         &out.records,
         params.seed,
@@ -136,7 +162,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     if args.json {
         terminal::print_json(&summary)
     } else {
-        println!("{}", summary.render());
+        outln!("{}", summary.render());
         Ok(())
     }
 }
@@ -166,7 +192,7 @@ fn summarize(
         support_vectors_per_action: svs,
         transitions,
         model_bytes,
-        model: model.to_path_buf(),
+        model: model.to_string_lossy().into_owned(),
         wall_time_s: wall,
         fidelity: None,
     }
@@ -200,7 +226,7 @@ impl LearnSummary {
                 .map(|(n, a)| format!("{} {n}", a.name()))
                 .collect::<Vec<_>>()
                 .join(", "),
-            self.model.display(),
+            self.model,
             self.model_bytes,
             self.wall_time_s
         )

@@ -8,12 +8,29 @@
 //! any work starts), the call into the library, and what it prints.
 //! Nothing here is part of the library.
 
+/// `println!` that returns its error (a closed pipe, a full device) from
+/// the enclosing function instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        svrl_io::stdio::outln(&format!($($arg)*))?
+    };
+}
+
+/// `print!` that returns its error from the enclosing function instead of
+/// panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        svrl_io::stdio::out(&format!($($arg)*))?
+    };
+}
+
 mod experiment;
 mod export;
 mod fit;
 mod flags;
 mod inspect;
 mod learn;
+mod outputs;
 mod plot_policy;
 mod quantize;
 mod svm_tools;
@@ -69,12 +86,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
+    use svrl_io::stdio;
     let cli = Cli::parse();
+    if let Err(e) = svrl_io::cleanup::install() {
+        stdio::err(&format!("error: cannot install the signal handlers: {e}"));
+        return ExitCode::FAILURE;
+    }
     match run(cli) {
+        // A warning that could not be written to stderr is a failure too.
+        Ok(()) if stdio::stderr_failed() => ExitCode::FAILURE,
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if stdio::is_broken_pipe(e.as_ref()) => stdio::die_of_broken_pipe(),
         Err(e) => {
-            // `{:#}` joins the context chain on one line.
-            eprintln!("error: {e:#}");
+            stdio::err(&format!("error: {}", svrl_io::error_line(e.as_ref())));
             ExitCode::FAILURE
         }
     }

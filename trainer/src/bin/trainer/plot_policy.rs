@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use svrl_trainer::experiment::plot::{PolicyPlot, plot_policy_file};
 
+use crate::outputs::Paths;
+
 /// `trainer plot-policy`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotPolicyArgs {
@@ -24,13 +26,17 @@ pub struct PlotPolicyArgs {
 
 /// Runs `trainer plot-policy`.
 pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--model", Some(&args.model))
+        .output("--out", Some(&args.out))
+        .check()?;
     plot_policy_file(&PolicyPlot {
         model: args.model.clone(),
         heading: args.heading,
         resolution: args.resolution as usize,
         out: args.out.clone(),
     })?;
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }
 

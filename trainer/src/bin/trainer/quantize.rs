@@ -10,6 +10,7 @@ use svrl_trainer::io::write_atomic;
 use svrl_trainer::quantize::{self, Fidelity};
 use svrl_trainer::task::Obs;
 
+use crate::outputs::Paths;
 use crate::terminal;
 
 /// Encodings `--quantize` writes.
@@ -72,6 +73,10 @@ pub struct QuantizeArgs {
 /// (0 if unknown).
 pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
     let path = &args.model;
+    Paths::new()
+        .input("MODEL", Some(path))
+        .output("--out", Some(&args.out))
+        .check()?;
     let bytes =
         std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
     let model =
@@ -89,7 +94,7 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
     if args.json {
         terminal::print_json(&fidelity)
     } else {
-        println!("wrote {}\n{}", args.out.display(), fidelity.render());
+        outln!("wrote {}\n{}", args.out.display(), fidelity.render());
         Ok(())
     }
 }

@@ -9,6 +9,8 @@ use svrl_trainer::svm::libsvm_format::{
 };
 use svrl_trainer::svm::{StopReason, SvmParams, train};
 
+use crate::outputs::Paths;
+
 /// The solver's defaults, the one source of the flags' defaults.
 fn defaults() -> SvmParams {
     SvmParams::default()
@@ -61,27 +63,31 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
         cache_mb: args.cache_mb,
     };
     params.validate()?;
+    Paths::new()
+        .input("DATA", Some(&args.data))
+        .output("MODEL", Some(&args.model))
+        .check()?;
     let (points, labels) = read_training_data(&args.data)?;
     let trained = train(&points, &labels, &params)?;
     let (model, sol) = (&trained.model, &trained.solution);
     write_model(&args.model, model)?;
     match sol.stop {
-        StopReason::SingleClass => println!(
+        StopReason::SingleClass => outln!(
             "training data in only one class: constant model {}",
             model.bias
         ),
         StopReason::MaxIterations => {
-            println!("WARNING: reached the iteration cap before converging")
+            outln!("WARNING: reached the iteration cap before converging")
         }
         StopReason::Converged => {}
     }
-    println!("optimization finished, #iter = {}", sol.iterations);
-    println!(
+    outln!("optimization finished, #iter = {}", sol.iterations);
+    outln!(
         "obj = {}, rho = {}",
         fmt_f64(sol.objective),
         fmt_f64(-model.bias)
     );
-    println!("nSV = {}", model.n_sv());
+    outln!("nSV = {}", model.n_sv());
     Ok(())
 }
 
@@ -89,6 +95,11 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
 /// line (label `1` if the decision value is > 0, else `-1`) and prints the
 /// accuracy when the file's labels are all ±1.
 pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("DATA", Some(&args.data))
+        .input("MODEL", Some(&args.model))
+        .output("OUT", Some(&args.out))
+        .check()?;
     let model = read_model(&args.model)?;
     let (points, labels) = read_data(&args.data, model.dim)?;
     let decisions = model.decision_batch(&points);
@@ -99,7 +110,7 @@ pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
             .zip(&labels)
             .filter(|&(&d, &l)| (if d > 0.0 { 1.0 } else { -1.0 }) == l)
             .count();
-        println!(
+        outln!(
             "Accuracy = {}% ({correct}/{})",
             100.0 * correct as f64 / labels.len() as f64,
             labels.len()
