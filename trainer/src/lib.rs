@@ -13,7 +13,9 @@
 //! * [`task`]: the world the trainer learns (svrl-core's navigation task)
 //!   and the transition every learner learns from.
 //! * [`trial_record`]: the per-trial record every learner reports.
-//! * [`io`]: atomic file output.
+//! * [`io`]: file output (atomic for regular files, through for devices).
+//! * [`budget`]: the memory budget every input-sized structure is checked
+//!   against before it is allocated.
 //! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
@@ -23,6 +25,7 @@
 //! library's entry points take.
 #![warn(missing_docs)]
 
+pub mod budget;
 pub mod experiment;
 pub mod export;
 pub mod io;

@@ -9,6 +9,36 @@ use crate::method::ValidParams;
 pub const DEFAULT_RUNS: u32 = 10;
 /// Fresh start states of each final policy's greedy evaluation (100).
 pub const DEFAULT_GREEDY_EPISODES: u32 = 100;
+/// The most worker threads an experiment starts (256): more cannot help
+/// (an experiment has one task per run) and thousands would exhaust the
+/// process's threads.
+pub const MAX_THREADS: usize = 256;
+
+/// The worker threads of the environment: `RAYON_NUM_THREADS` when set (0
+/// or empty meaning one per core, as rayon reads it), checked against
+/// [`MAX_THREADS`].
+///
+/// # Errors
+///
+/// [`ExperimentError::Threads`] for a value that is not a count in range.
+pub fn env_threads() -> Result<Option<usize>, ExperimentError> {
+    let Some(v) = std::env::var_os("RAYON_NUM_THREADS") else {
+        return Ok(None);
+    };
+    let text = v.to_string_lossy().trim().to_string();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    match text.parse::<usize>() {
+        Ok(0) => Ok(None),
+        Ok(n) if n <= MAX_THREADS => Ok(Some(n)),
+        _ => Err(ExperimentError::Threads {
+            what: "RAYON_NUM_THREADS",
+            value: text,
+            max: MAX_THREADS,
+        }),
+    }
+}
 
 /// A checked experiment: what to run, and how. Made by
 /// [`ExperimentConfig::new`], the only way to one.
@@ -22,8 +52,10 @@ pub struct ExperimentConfig {
 }
 
 impl ExperimentConfig {
-    /// A configuration, checked: at least one run and one method; a method
-    /// given twice runs once, at its first place.
+    /// A configuration, checked: at least one run, one method and one
+    /// greedy episode, `threads` in `1..=MAX_THREADS` (`None`:
+    /// `RAYON_NUM_THREADS`, checked the same way, or one per core); a
+    /// method given twice runs once, at its first place.
     pub fn new(
         params: ValidParams,
         runs: u32,
@@ -34,6 +66,20 @@ impl ExperimentConfig {
         if runs == 0 {
             return Err(ExperimentError::NoRuns);
         }
+        if greedy_episodes == 0 {
+            return Err(ExperimentError::NoGreedyEpisodes);
+        }
+        let threads = match threads {
+            Some(n) if (1..=MAX_THREADS).contains(&n) => Some(n),
+            Some(n) => {
+                return Err(ExperimentError::Threads {
+                    what: "--threads",
+                    value: n.to_string(),
+                    max: MAX_THREADS,
+                });
+            }
+            None => env_threads()?,
+        };
         let mut unique = Vec::new();
         for &m in methods {
             if !unique.contains(&m) {

@@ -20,6 +20,19 @@ pub enum ExperimentError {
     /// The experiment has no method.
     #[error("an experiment needs at least 1 method")]
     NoMethods,
+    /// The final policies would be evaluated on no episode.
+    #[error("--greedy-episodes must be at least 1 (a success rate of 0 episodes means nothing)")]
+    NoGreedyEpisodes,
+    /// A thread count out of range (`--threads` or `RAYON_NUM_THREADS`).
+    #[error("{what} is {value}; it must be a number from 1 to {max}")]
+    Threads {
+        /// Where the count came from.
+        what: &'static str,
+        /// What was given.
+        value: String,
+        /// The largest count accepted.
+        max: usize,
+    },
     /// The SVM method failed.
     #[error("svm run {run} (seed {seed}): {source}")]
     Learn {

@@ -36,7 +36,9 @@ pub mod summary;
 
 use std::path::{Path, PathBuf};
 
-pub use config::{DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig};
+pub use config::{
+    DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, MAX_THREADS, env_threads,
+};
 pub use error::ExperimentError;
 pub use method::{Method, MethodSpec};
 pub use output::replot;

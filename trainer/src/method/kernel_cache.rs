@@ -21,6 +21,11 @@
 //! Matrices and new columns keep a quarter of spare capacity, so a
 //! retraining after a trial usually grows them in place.
 //!
+//! The caches hold a [`Reservation`] of the memory budget
+//! ([`crate::budget`]), grown before each update allocates, from the
+//! estimate [`estimate_bytes`]; [`check_log`] applies the same estimate to a
+//! whole transition log before any work.
+//!
 //! Every entry is computed by the same expression whether it was added now or
 //! many trials ago, so a cache grown trial by trial equals one built at once
 //! from the same data (tested), and `trainer fit` reproduces `trainer learn`'s decision functions.
@@ -30,9 +35,10 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use super::dataset::Dataset;
+use crate::budget::{self, BudgetError, Reservation};
 use crate::simd::{Isa, best_isa};
 use crate::svm::{KernelMatrix, Points, SvmError, rbf_row_with, with_headroom};
-use crate::task::{OBS_DIM as DIM, Obs};
+use crate::task::{OBS_DIM as DIM, Obs, Transition};
 
 fn to_f64(x: &Obs) -> [f64; DIM] {
     x.map(f64::from)
@@ -71,6 +77,62 @@ pub struct KernelCache {
     /// `eval[k][c][p] = K_v(point_{order[p]}, s_{D_k[c]})`: column `c` of
     /// action `k`, by position.
     eval: Vec<Vec<Vec<f32>>>,
+    reservation: Reservation,
+}
+
+/// The bytes the caches take for `per_action[k]` transitions of action
+/// `k` and `points` evaluation points (distinct states): the σ_v and σ_g
+/// matrices (`n_k × n_k` f64 each, a quarter of headroom per side) and the
+/// evaluation columns (`n_k × points` f32, a quarter of headroom).
+#[must_use]
+pub fn estimate_bytes(per_action: &[usize], points: usize) -> u64 {
+    let h = |n: usize| n as u64 + n as u64 / 4;
+    per_action
+        .iter()
+        .map(|&n| {
+            let matrices = 2 * 8 * h(n).saturating_mul(h(n));
+            let eval = 4 * (n as u64).saturating_mul(h(points));
+            matrices.saturating_add(eval)
+        })
+        .fold(0u64, u64::saturating_add)
+}
+
+/// The hint of a budget error: the caches grow with the square of the
+/// transitions, so `n` transitions needing `need` bytes where `fits` bytes
+/// fit means about `n·√(fits/need)` transitions fit.
+fn fit_hint(n: usize, need: u64, fits: u64) -> Option<String> {
+    let m = (n as f64 * (fits as f64 / need.max(1) as f64).sqrt()).floor();
+    Some(format!(
+        "at most about {m} transitions fit (raise --memory, or use a shorter log)"
+    ))
+}
+
+/// Checks, before any work, that the caches for every row of a
+/// transition log fit in the memory budget (as if the collection rule kept
+/// them all, each with two evaluation points).
+///
+/// # Errors
+///
+/// A [`BudgetError`] naming the log's rows and how many fit.
+pub fn check_log(rows: &[Transition], n_actions: usize) -> Result<(), BudgetError> {
+    let mut per_action = vec![0usize; n_actions.max(1)];
+    for t in rows {
+        if let Some(c) = per_action.get_mut(t.action) {
+            *c += 1;
+        }
+    }
+    let n = rows.len();
+    let need = estimate_bytes(&per_action, 2 * n);
+    budget::check(
+        || format!("the kernel caches of a log of {n} rows"),
+        need,
+        |left| {
+            let m = (n as f64 * (left as f64 / need.max(1) as f64).sqrt()).floor();
+            Some(format!(
+                "a log of at most about {m} rows fits (raise --memory, or use a shorter log)"
+            ))
+        },
+    )
 }
 
 impl KernelCache {
@@ -92,6 +154,7 @@ impl KernelCache {
             order: Vec::new(),
             ordered_points: 0,
             eval: vec![Vec::new(); n_actions],
+            reservation: Reservation::new(),
         })
     }
 
@@ -103,6 +166,18 @@ impl KernelCache {
         if all.len() == old {
             return Ok(());
         }
+        // Reserve before anything grows (at most two new points per new
+        // transition), so a refusal leaves the caches as they were.
+        let per_action: Vec<usize> = (0..data.n_actions())
+            .map(|k| data.of_action(k).len())
+            .collect();
+        let need = estimate_bytes(&per_action, self.points.len() + 2 * (all.len() - old));
+        let n = all.len();
+        self.reservation.resize(
+            need,
+            || format!("the kernel caches for {n} transitions"),
+            |fits| fit_hint(n, need, fits),
+        )?;
         let gamma = self.gamma_value;
         let isa = best_isa();
         let old_points = self.points.len();

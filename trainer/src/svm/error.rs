@@ -98,4 +98,7 @@ pub enum SvmError {
         /// Number of points.
         n: usize,
     },
+    /// A kernel structure would pass the memory budget.
+    #[error(transparent)]
+    Budget(#[from] crate::budget::BudgetError),
 }

@@ -130,6 +130,14 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
             |paths, f| paths.output("--out-dir", Some(f)),
         )
         .check()?;
+    let records = config
+        .total_trials()
+        .saturating_mul(size_of::<svrl_trainer::trial_record::TrialRecord>() as u64);
+    svrl_trainer::budget::check(
+        || format!("the records of {} trials in all", config.total_trials()),
+        records,
+        |_| Some("use fewer --runs or --trials".into()),
+    )?;
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();

@@ -62,8 +62,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         .output("--out-dir", Some(&c))
         .output("--out-dir", Some(&h))
         .check()?;
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
+    let bytes = crate::outputs::read_model("--model", path)?;
     let origin = path
         .file_name()
         .map_or_else(|| "model".into(), |n| n.to_string_lossy().into_owned());

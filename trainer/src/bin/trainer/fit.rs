@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use anyhow::bail;
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, kernel_cache, transition_csv};
 use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::task::N_ACTIONS;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
-use crate::outputs::Paths;
+use crate::outputs::{Paths, check_input_size};
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
@@ -80,7 +80,9 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         }
         args.method.apply(p);
     })?;
+    check_input_size("--transitions", &args.transitions, 4)?;
     let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
+    kernel_cache::check_log(&rows, N_ACTIONS)?;
     let (learner, retrainings) = method::fit(&params, &rows)?;
     let Some(bytes) = learner.model_bytes() else {
         bail!(

@@ -69,8 +69,7 @@ fn short(v: f32) -> serde_json::Value {
 /// Runs `trainer inspect`.
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let path = &args.model;
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
+    let bytes = crate::outputs::read_model("MODEL", path)?;
     let model =
         Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
     let p = model.provenance();

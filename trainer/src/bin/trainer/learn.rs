@@ -94,6 +94,17 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         args.run.apply(p);
         args.method.apply(p);
     })?;
+    let records = u64::from(params.trials).saturating_mul(size_of::<TrialRecord>() as u64);
+    svrl_trainer::budget::check(
+        || format!("the records of --trials {}", params.trials),
+        records,
+        |left| {
+            Some(format!(
+                "at most {} trials fit",
+                left / size_of::<TrialRecord>() as u64
+            ))
+        },
+    )?;
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
     let out = method::run(&params, |r| {

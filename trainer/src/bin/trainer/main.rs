@@ -46,6 +46,12 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Memory budget for everything that grows with the input (kernel
+    /// caches, records, files read), e.g. `8GiB`; a larger input is refused
+    /// before it is allocated [default: half of this machine's memory, at
+    /// most what is available at start]
+    #[arg(long, global = true, value_name = "SIZE", value_parser = svrl_trainer::budget::parse_size)]
+    memory: Option<u64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -72,6 +78,17 @@ enum Command {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(bytes) = cli.memory {
+        svrl_trainer::budget::set(bytes);
+    }
+    // The global pool (kernel caches of `learn` and `fit`), started here so
+    // that a bad RAYON_NUM_THREADS or a pool that cannot start is an error,
+    // not a panic or thousands of threads.
+    let threads = svrl_trainer::experiment::env_threads()?;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))?;
     match cli.command {
         Command::Learn(args) => learn::run(&args),
         Command::Fit(args) => fit::run(&args),

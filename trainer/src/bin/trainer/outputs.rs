@@ -6,6 +6,41 @@
 use std::path::Path;
 
 use anyhow::Context;
+use svrl_trainer::budget;
+
+/// Reads the model file `path` (given as `flag`) header first, never past
+/// the length its header declares, and refuses a declared length that
+/// passes the memory budget before reading the payload.
+pub fn read_model(flag: &str, path: &Path) -> anyhow::Result<Vec<u8>> {
+    let limit = budget::get().saturating_sub(budget::in_use());
+    let what = format!(
+        "a model file may have in the memory budget ({} left, --memory)",
+        svrl_io::memory::human(limit)
+    );
+    Ok(svrl_io::read::read_model(path, limit, &what).with_context(|| flag.to_string())?)
+}
+
+/// Checks that a text input `path` (given as `flag`), read into memory
+/// whole with about `factor` bytes of data per byte of text, fits in the
+/// memory budget.
+pub fn check_input_size(flag: &str, path: &Path, factor: u64) -> anyhow::Result<()> {
+    if let Ok(m) = std::fs::metadata(path)
+        && m.is_file()
+    {
+        let need = m.len().saturating_mul(factor);
+        budget::check(
+            || format!("{flag} {} ({} bytes) and its data", path.display(), m.len()),
+            need,
+            |left| {
+                Some(format!(
+                    "files up to about {} fit",
+                    svrl_io::memory::human(left / factor.max(1))
+                ))
+            },
+        )?;
+    }
+    Ok(())
+}
 
 /// The paths of one command: `(flag, path)` pairs.
 #[derive(Debug, Default)]

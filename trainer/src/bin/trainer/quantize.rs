@@ -77,8 +77,7 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
         .input("MODEL", Some(path))
         .output("--out", Some(&args.out))
         .check()?;
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
+    let bytes = crate::outputs::read_model("MODEL", path)?;
     let model =
         Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
     let seed = model.provenance().seed().unwrap_or(0);

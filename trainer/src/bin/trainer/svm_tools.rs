@@ -9,7 +9,7 @@ use svrl_trainer::svm::libsvm_format::{
 };
 use svrl_trainer::svm::{StopReason, SvmParams, train};
 
-use crate::outputs::Paths;
+use crate::outputs::{Paths, check_input_size};
 
 /// The solver's defaults, the one source of the flags' defaults.
 fn defaults() -> SvmParams {
@@ -67,6 +67,12 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
         .input("DATA", Some(&args.data))
         .output("MODEL", Some(&args.model))
         .check()?;
+    check_input_size("DATA", &args.data, 8)?;
+    svrl_trainer::budget::check(
+        || format!("the kernel cache of --cache-mb {}", args.cache_mb),
+        (args.cache_mb * 1024.0 * 1024.0) as u64,
+        |left| Some(format!("at most {} MB fit", left >> 20)),
+    )?;
     let (points, labels) = read_training_data(&args.data)?;
     let trained = train(&points, &labels, &params)?;
     let (model, sol) = (&trained.model, &trained.solution);
@@ -100,6 +106,8 @@ pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
         .input("MODEL", Some(&args.model))
         .output("OUT", Some(&args.out))
         .check()?;
+    check_input_size("MODEL", &args.model, 8)?;
+    check_input_size("DATA", &args.data, 8)?;
     let model = read_model(&args.model)?;
     let (points, labels) = read_data(&args.data, model.dim)?;
     let decisions = model.decision_batch(&points);
