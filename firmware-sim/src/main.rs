@@ -237,9 +237,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 };
                 let out = open_loop::run(&model, obs_path, &opts)?;
                 if args.json {
-                    open_loop::write_json(stdout, &args.model, &opts, &out)?;
+                    open_loop::write_json(stdout, &args.model, &opts, &out)
+                        .context("cannot write to stdout")?;
                 } else {
-                    open_loop::write_csv(stdout, &out)?;
+                    open_loop::write_csv(stdout, &out).context("cannot write to stdout")?;
                 }
             } else {
                 let opts = replay::Options {
@@ -252,9 +253,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 };
                 let report = replay::run(&model, &args.model, bytes.len(), &opts)?;
                 if args.json {
-                    replay::write_json(stdout, &report)?;
+                    replay::write_json(stdout, &report).context("cannot write to stdout")?;
                 } else {
-                    replay::write_text(stdout, &report)?;
+                    replay::write_text(stdout, &report).context("cannot write to stdout")?;
                 }
             }
             Ok(())

@@ -5,7 +5,9 @@
 //! no more than the memory available when the command starts
 //! (`MemAvailable`), so a run on a busy machine is refused rather than
 //! meeting the OOM killer. Without `/proc/meminfo` it is
-//! [`FALLBACK_BUDGET`].
+//! [`FALLBACK_BUDGET`]. Limits on the process lower it further: half of
+//! the address-space and data limits (`ulimit -v`, `ulimit -d`) and of the
+//! cgroup's `memory.max`, so a refusal comes before a failed allocation.
 
 /// The budget when `/proc/meminfo` cannot be read: 4 GiB.
 pub const FALLBACK_BUDGET: u64 = 4 << 30;
@@ -27,13 +29,43 @@ pub fn budget_from_meminfo(text: &str) -> Option<u64> {
     Some(meminfo_bytes(text, "MemAvailable").map_or(half, |a| half.min(a)))
 }
 
-/// The default budget of this machine, now (see the module doc).
+fn rlimit(resource: libc::__rlimit_resource_t) -> Option<u64> {
+    let mut r = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: `r` is a valid rlimit to write into.
+    if unsafe { libc::getrlimit(resource, &raw mut r) } != 0 || r.rlim_cur == libc::RLIM_INFINITY {
+        return None;
+    }
+    Some(r.rlim_cur)
+}
+
+fn cgroup_max() -> Option<u64> {
+    std::fs::read_to_string("/sys/fs/cgroup/memory.max")
+        .ok()?
+        .trim()
+        .parse()
+        .ok()
+}
+
+/// The default budget of this process, now (see the module doc).
 #[must_use]
 pub fn default_budget() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
+    let machine = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|t| budget_from_meminfo(&t))
-        .unwrap_or(FALLBACK_BUDGET)
+        .unwrap_or(FALLBACK_BUDGET);
+    [
+        rlimit(libc::RLIMIT_AS),
+        rlimit(libc::RLIMIT_DATA),
+        cgroup_max(),
+    ]
+    .into_iter()
+    .flatten()
+    .map(|limit| limit / 2)
+    .fold(machine, u64::min)
+    .max(1)
 }
 
 /// `bytes` for a message: `1.5 GiB`, `320 MiB`, `12 KiB`, `100 bytes`.

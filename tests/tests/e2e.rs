@@ -7,6 +7,7 @@
 mod bad_input;
 mod experiment;
 mod learn_fit_replay;
+mod outputs_and_limits;
 mod svm_tools;
 
 use std::path::Path;
