@@ -108,7 +108,7 @@ impl Default for LearnParams {
 #[non_exhaustive]
 pub enum ParamError {
     /// A parameter is out of range.
-    #[error("parameter `{name}` = {value} is invalid: {rule}")]
+    #[error("parameter `{name}` (--{}) = {value} is invalid: {rule}", name.replace('_', "-"))]
     OutOfRange {
         /// The parameter.
         name: &'static str,
@@ -199,12 +199,13 @@ impl LearnParams {
         ];
         for (name, v) in pos_f64 {
             if !v.is_finite() || v <= 0.0 {
-                return Err(bad(name, v, "must be a finite number > 0"));
+                return Err(bad(name, format!("{v:?}"), "must be a finite number > 0"));
             }
         }
         if !self.d_th.is_finite() || self.d_th < 0.0 {
             return Err(bad("d_th", self.d_th, "must be a finite number ≥ 0"));
         }
+        self.check_representable()?;
         if !(0.0..=1.0).contains(&self.epsilon) {
             return Err(bad("epsilon", self.epsilon, "must be within [0, 1]"));
         }
@@ -224,6 +225,71 @@ impl LearnParams {
             return Err(bad("trials", self.trials, "must be ≥ 1"));
         }
         Ok(ValidParams(self))
+    }
+}
+
+/// The largest C: the model stores coefficients `α_i y_i` (|·| ≤ C) in
+/// f32, and a decision value sums up to 2^24 of them without overflowing
+/// (f32::MAX / 2^24 ≈ 2·10^31).
+pub const C_MAX: f64 = f32::MAX as f64 / 16_777_216.0;
+/// The smallest SMO tolerance (10^-12): the KKT violation is computed from
+/// f64 gradients of magnitude about 1 to C, whose rounding is about
+/// 10^-16 · C; a smaller tolerance is never reached and every fit runs
+/// to the iteration cap.
+pub const SVM_EPS_MIN: f64 = 1e-12;
+
+impl LearnParams {
+    /// The ranges that the f32 model and the f64 solver can represent (the
+    /// model records σ_v, σ_g, C and d_th as f32 and each g_k's
+    /// γ = 1/(2σ_g²) as f32; the solver uses γ_v = 1/(2σ_v²) in f64).
+    fn check_representable(&self) -> Result<(), ParamError> {
+        if self.svm_eps < SVM_EPS_MIN {
+            return Err(bad(
+                "svm_eps",
+                format!("{:?}", self.svm_eps),
+                "must be at least 1e-12 (below it f64 rounding keeps the solver from ever stopping)",
+            ));
+        }
+        let f32_ok = |v: f64| (v as f32).is_finite() && (v == 0.0 || (v as f32).is_normal());
+        for (name, v) in [
+            ("sigma_value", self.sigma_value),
+            ("sigma_gen", self.sigma_gen),
+            ("c", self.c),
+            ("svm_eps", self.svm_eps),
+            ("d_th", self.d_th),
+        ] {
+            if !f32_ok(v) {
+                return Err(bad(
+                    name,
+                    format!("{v:?}"),
+                    "is outside what the model's f32 can hold (about 1.2e-38 to 3.4e38)",
+                ));
+            }
+        }
+        let gamma_gen = ValidParams::gamma(self.sigma_gen) as f32;
+        if !(gamma_gen.is_finite() && gamma_gen.is_normal()) {
+            return Err(bad(
+                "sigma_gen",
+                format!("{:?}", self.sigma_gen),
+                "gives a kernel γ = 1/(2σ²) outside the model's f32 (σ_g must be within about 3.9e-20 to 6.5e18)",
+            ));
+        }
+        let gamma_value = ValidParams::gamma(self.sigma_value);
+        if !(gamma_value.is_finite() && gamma_value.is_normal()) {
+            return Err(bad(
+                "sigma_value",
+                format!("{:?}", self.sigma_value),
+                "gives a kernel γ = 1/(2σ²) outside f64",
+            ));
+        }
+        if self.c > C_MAX {
+            return Err(bad(
+                "c",
+                format!("{:?}", self.c),
+                "must be at most 2e31 (the model's f32 coefficients of up to 2^24 support vectors must sum without overflow)",
+            ));
+        }
+        Ok(())
     }
 }
 

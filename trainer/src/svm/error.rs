@@ -16,7 +16,9 @@ pub enum SvmError {
     #[error("gamma must be positive and finite, got {0}")]
     InvalidGamma(f64),
     /// The stopping tolerance must be positive and finite.
-    #[error("the stopping tolerance eps must be positive and finite, got {0}")]
+    #[error(
+        "the stopping tolerance eps must be finite and at least 1e-12 (below it f64 rounding keeps the solver from stopping), got {0}"
+    )]
     InvalidEps(f64),
     /// The kernel cache size must be positive and finite (in MB).
     #[error("the kernel cache size must be positive and finite (MB), got {0}")]

@@ -55,7 +55,9 @@ pub use points::Points;
 pub use rbf::rbf;
 pub use smo::StopReason;
 pub use solution::Solution;
-pub use train::{Trained, decision_on_training, solve, solve_continued, solve_subset, train};
+pub use train::{
+    Trained, decision_on_training, iteration_cap_hits, solve, solve_continued, solve_subset, train,
+};
 
 pub(crate) use kernel_matrix::with_headroom;
 pub(crate) use rbf::rbf_row_with;

@@ -10,6 +10,11 @@ use super::error::SvmError;
 /// `1 / (2 σ²)` ≈ 5.5556.
 pub const DEFAULT_GAMMA: f64 = 1.0 / (2.0 * 0.3 * 0.3);
 
+/// The smallest stopping tolerance (10^-12): the KKT violation comes from f64
+/// gradients, whose rounding is about 10^-16 times their magnitude; a
+/// smaller tolerance is never reached and the solver runs to its cap.
+pub const MIN_EPS: f64 = 1e-12;
+
 /// LIBSVM's default kernel cache size in MB (`svm-train -m`).
 pub const DEFAULT_CACHE_MB: f64 = 100.0;
 
@@ -52,7 +57,7 @@ impl SvmParams {
             return Err(SvmError::InvalidC(self.c));
         }
         check_gamma(self.gamma)?;
-        if !(self.eps.is_finite() && self.eps > 0.0) {
+        if !(self.eps.is_finite() && self.eps >= MIN_EPS) {
             return Err(SvmError::InvalidEps(self.eps));
         }
         if self.max_iter == Some(0) {
@@ -67,7 +72,7 @@ impl SvmParams {
 
 /// Reject a gamma that is not positive and finite.
 pub(crate) fn check_gamma(gamma: f64) -> Result<(), SvmError> {
-    if gamma.is_finite() && gamma > 0.0 {
+    if gamma.is_finite() && gamma.is_normal() && gamma > 0.0 {
         Ok(())
     } else {
         Err(SvmError::InvalidGamma(gamma))

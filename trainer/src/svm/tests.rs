@@ -413,3 +413,23 @@ fn training_accuracy_is_high_on_separable_data() {
         .count();
     assert!(correct >= 297, "{correct}/300");
 }
+
+#[test]
+fn fits_that_stop_at_the_iteration_cap_are_counted() {
+    let (points, labels) = blobs(200, 5);
+    let before = iteration_cap_hits();
+    let capped = SvmParams {
+        max_iter: Some(1),
+        ..SvmParams::default()
+    };
+    let t = train(&points, &labels, &capped).unwrap();
+    assert_eq!(t.solution.stop, StopReason::MaxIterations);
+    assert!(iteration_cap_hits() > before);
+    let e = SvmParams {
+        eps: 1e-300,
+        ..SvmParams::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert!(e.to_string().contains("1e-12"), "{e}");
+}

@@ -42,6 +42,15 @@ fn check_problem(n: usize, labels: &[i8], warm: Option<&[f64]>) -> Result<Option
     Ok(labels.iter().all(|&l| l == first).then_some(first))
 }
 
+/// Fits that stopped at the iteration cap, in this process.
+static CAP_HITS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// How many fits in this process (all threads) stopped at the iteration cap
+/// instead of converging (their solutions are the best found, not optimal).
+pub fn iteration_cap_hits() -> u64 {
+    CAP_HITS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 pub(super) fn run<R: KernelRows>(
     rows: &mut R,
     labels: &[i8],
@@ -58,6 +67,9 @@ pub(super) fn run<R: KernelRows>(
     let max_iter = params.max_iter(y.len());
     let isa = crate::simd::best_isa();
     let raw = smo::solve_with(isa, rows, &y, c, params.eps(), max_iter, alpha0, earlier);
+    if raw.stop == smo::StopReason::MaxIterations {
+        CAP_HITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
     let n_sv = raw.alpha.iter().filter(|&&a| a > 0.0).count();
     Solution {
         alpha: raw.alpha,

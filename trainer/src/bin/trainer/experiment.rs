@@ -141,6 +141,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
+    terminal::iteration_cap_hits();
     out!("{}", summary_table(&out.methods));
     for f in &out.files {
         outln!("wrote {}", f.display());

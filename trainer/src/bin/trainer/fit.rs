@@ -39,7 +39,7 @@ pub struct FitArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     #[arg(long, allow_negative_numbers = true,
-          help = help("Seed recorded in the model (that of the run that logged the transitions)", defaults().seed))]
+          help = help("Seed of the fidelity check of --quantize (a fitted model records its seed and trials as unknown)", defaults().seed))]
     pub seed: Option<u64>,
     /// The method's parameters.
     #[command(flatten)]
@@ -65,6 +65,8 @@ struct FitSummary {
     model: String,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
+    /// SVM fits that stopped at the iteration cap (0 when all converged).
+    iteration_cap_hits: u64,
 }
 
 /// Runs `trainer fit`.
@@ -82,6 +84,12 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
     })?;
     check_input_size("--transitions", &args.transitions, 4)?;
     let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
+    if !rows.iter().any(|t| t.goal) {
+        bail!(
+            "--transitions {}: no row reaches the goal (goal = 1), so the collection rule keeps nothing: no model written",
+            args.transitions.display()
+        );
+    }
     kernel_cache::check_log(&rows, N_ACTIONS)?;
     let (learner, retrainings) = method::fit(&params, &rows)?;
     let Some(bytes) = learner.model_bytes() else {
@@ -101,18 +109,20 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         model_bytes: bytes.len(),
         model: args.out.to_string_lossy().into_owned(),
         fidelity,
+        iteration_cap_hits: terminal::iteration_cap_hits(),
     };
     if args.json {
         return terminal::print_json(&s);
     }
     outln!(
-        "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes)",
+        "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes), {} fits stopped at the iteration cap",
         s.rows,
         s.transitions,
         s.retrainings,
         s.support_vectors_per_action,
         s.model,
-        s.model_bytes
+        s.model_bytes,
+        s.iteration_cap_hits
     );
     if let Some(f) = s.fidelity {
         outln!("{}", f.render());

@@ -80,6 +80,8 @@ struct LearnSummary {
     wall_time_s: f64,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
+    /// SVM fits that stopped at the iteration cap (0 when all converged).
+    iteration_cap_hits: u64,
 }
 
 /// Runs `trainer learn`.
@@ -170,6 +172,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         wall,
     );
     summary.fidelity = fidelity;
+    summary.iteration_cap_hits = terminal::iteration_cap_hits();
     if args.json {
         terminal::print_json(&summary)
     } else {
@@ -206,6 +209,7 @@ fn summarize(
         model: model.to_string_lossy().into_owned(),
         wall_time_s: wall,
         fidelity: None,
+        iteration_cap_hits: 0,
     }
 }
 
@@ -224,6 +228,7 @@ impl LearnSummary {
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
+             fits stopped at the iteration cap: {}\n\
              wall time: {:.1} s{fidelity}",
             self.trials,
             self.seed,
@@ -239,6 +244,7 @@ impl LearnSummary {
                 .join(", "),
             self.model,
             self.model_bytes,
+            self.iteration_cap_hits,
             self.wall_time_s
         )
     }

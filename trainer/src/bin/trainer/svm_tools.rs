@@ -82,9 +82,10 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
             "training data in only one class: constant model {}",
             model.bias
         ),
-        StopReason::MaxIterations => {
-            outln!("WARNING: reached the iteration cap before converging")
-        }
+        StopReason::MaxIterations => svrl_io::stdio::err(&format!(
+            "warning: reached the iteration cap ({} iterations) before converging",
+            sol.iterations
+        )),
         StopReason::Converged => {}
     }
     outln!("optimization finished, #iter = {}", sol.iterations);
@@ -110,6 +111,15 @@ pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
     check_input_size("DATA", &args.data, 8)?;
     let model = read_model(&args.model)?;
     let (points, labels) = read_data(&args.data, model.dim)?;
+    // |decision| ≤ Σ|coef| + |bias| (an RBF kernel value is at most 1):
+    // a model whose sum overflows f64 could answer ±inf or NaN.
+    let bound = model.coef.iter().map(|c| c.abs()).sum::<f64>() + model.bias.abs();
+    if !bound.is_finite() {
+        anyhow::bail!(
+            "MODEL {}: its coefficients sum to more than f64 can hold, so its decision values could overflow",
+            args.model.display()
+        );
+    }
     let decisions = model.decision_batch(&points);
     write_predictions(&args.out, &decisions)?;
     if labels.iter().all(|&l| l == 1.0 || l == -1.0) && !labels.is_empty() {

@@ -9,6 +9,18 @@ pub fn print_json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The fits of this process that stopped at the solver's iteration cap,
+/// with a warning on stderr when there are any.
+pub fn iteration_cap_hits() -> u64 {
+    let n = svrl_trainer::svm::iteration_cap_hits();
+    if n > 0 {
+        svrl_io::stdio::err(&format!(
+            "warning: {n} SVM fits stopped at the iteration cap before converging (their solutions are not optimal; a larger --svm-eps converges sooner)"
+        ));
+    }
+    n
+}
+
 /// A bar over `trials` trials of one learning run.
 pub fn trials(trials: u32, hidden: bool) -> ProgressBar {
     if hidden {
