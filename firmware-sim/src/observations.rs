@@ -82,8 +82,10 @@ pub enum CsvError {
     NoRows,
 }
 
-/// Parses an observation file's text.
+/// Parses an observation file's text (a leading UTF-8 byte-order mark is
+/// skipped, as every CSV reader of svrl does).
 pub fn parse(text: &str) -> Result<Vec<ObservationRow>, CsvError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()

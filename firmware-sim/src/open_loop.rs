@@ -62,8 +62,16 @@ pub struct RowDecision {
 /// Evaluates every row of the observation file at `path`.
 pub fn run(model: &Model<'_>, path: &Path, opts: &Options) -> anyhow::Result<Vec<RowDecision>> {
     let name = path.display();
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{name}: cannot read observation file"))?;
+    // Each row holds a few numbers of text and takes about 100 bytes
+    // decided: the file may be a tenth of the memory budget.
+    let limit = svrl_io::memory::default_budget() / 10;
+    let what = format!(
+        "an observation file may have (a tenth of the memory budget of {})",
+        svrl_io::memory::human(limit * 10)
+    );
+    let bytes = svrl_io::read::read_limited(path, limit, &what).context("--observations")?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| anyhow::anyhow!("{name}: the observation file is not UTF-8 text"))?;
     let rows = observations::parse(&text).with_context(|| format!("{name}"))?;
     decide_rows(model, &rows, opts).with_context(|| format!("{name}"))
 }

@@ -752,3 +752,142 @@ fn errors_are_printed_once_and_a_non_utf8_json_output_works() {
     assert!(v["model"].as_str().unwrap().contains('\u{fffd}'));
     assert!(std::fs::metadata(&out).unwrap().size() > 16);
 }
+
+#[test]
+fn parameters_outside_what_f32_and_f64_hold_are_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (_, log) = model_and_log(d);
+    let out = d.join("m.bin");
+    for (flag, value) in [
+        ("--c", "1e39"),
+        ("--c", "1e32"),
+        ("--d-th", "1e39"),
+        ("--sigma-value", "1e39"),
+        ("--sigma-value", "1e-200"),
+        ("--sigma-gen", "1e-20"),
+        ("--sigma-gen", "1e25"),
+        ("--svm-eps", "1e-300"),
+    ] {
+        for cmd in [
+            vec!["learn", "--trials", "100000", "--out", s(&out), flag, value],
+            vec![
+                "fit",
+                "--transitions",
+                s(&log),
+                "--out",
+                s(&out),
+                flag,
+                value,
+            ],
+        ] {
+            assert_clean_failure(&run("trainer", &cmd), flag);
+        }
+    }
+    assert!(!out.exists());
+    let data = d.join("d");
+    std::fs::write(&data, "1 1:0.5\n-1 1:-0.5\n").unwrap();
+    let model = d.join("d.model");
+    assert_clean_failure(
+        &run(
+            "trainer",
+            &["svm-train", "-e", "1e-300", s(&data), s(&model)],
+        ),
+        "1e-12",
+    );
+}
+
+#[test]
+fn no_answer_from_nothing_and_no_overflowing_decisions() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (_, log) = model_and_log(d);
+    // A log without a goal row.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let no_goal: String = text
+        .lines()
+        .filter(|l| !l.ends_with(",1"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let ng = d.join("no-goal.csv");
+    std::fs::write(&ng, no_goal).unwrap();
+    let out = d.join("m.bin");
+    assert_clean_failure(
+        &run(
+            "trainer",
+            &["fit", "--transitions", s(&ng), "--out", s(&out)],
+        ),
+        "no row reaches the goal",
+    );
+    assert!(!out.exists());
+    // A LIBSVM model whose coefficients sum past f64.
+    let data = d.join("d");
+    std::fs::write(&data, "1 1:0.5\n-1 1:-0.5\n").unwrap();
+    let model = d.join("d.model");
+    stdout_ok(&run("trainer", &["svm-train", s(&data), s(&model)]));
+    let text = std::fs::read_to_string(&model).unwrap();
+    let (head, svs) = text.split_once("SV\n").unwrap();
+    let huge: String = svs
+        .lines()
+        .map(|l| format!("1e308 {}\n", l.split_once(' ').unwrap().1))
+        .collect();
+    let bad = d.join("overflow.model");
+    std::fs::write(&bad, format!("{head}SV\n{huge}")).unwrap();
+    let pred = d.join("pred");
+    assert_clean_failure(
+        &run("trainer", &["svm-predict", s(&data), s(&bad), s(&pred)]),
+        "overflow",
+    );
+    assert!(!pred.exists());
+    // Fits stopped at the iteration cap are warned about on stderr.
+    let xor = d.join("xor");
+    std::fs::write(
+        &xor,
+        "1 1:0 2:0\n1 1:1 2:1\n-1 1:0 2:1\n-1 1:1 2:0\n1 1:0.1 2:0.1\n-1 1:0.9 2:0.1\n",
+    )
+    .unwrap();
+    let o = run(
+        "trainer",
+        &[
+            "svm-train",
+            "--max-iter",
+            "1",
+            s(&xor),
+            s(&d.join("xor.model")),
+        ],
+    );
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("iteration cap"), "{err}");
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted_by_every_csv_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (model, log) = model_and_log(d);
+    let bom = |name: &str, text: &[u8]| {
+        let p = d.join(name);
+        let mut b = b"\xef\xbb\xbf".to_vec();
+        b.extend_from_slice(text);
+        std::fs::write(&p, b).unwrap();
+        p
+    };
+    let log_bom = bom("log.csv", &std::fs::read(&log).unwrap());
+    let out = d.join("fit.bin");
+    stdout_ok(&run(
+        "trainer",
+        &["fit", "--transitions", s(&log_bom), "--out", s(&out)],
+    ));
+    let obs = bom("obs.csv", b"d1,th1,d2,th2\n1.0,0.5,1.0,0.5\n");
+    let csv = stdout_ok(&run(
+        "firmware-sim",
+        &["replay", "--model", s(&model), "--observations", s(&obs)],
+    ));
+    assert_eq!(csv.lines().count(), 2, "{csv}");
+    let data = bom("d", b"1 1:0.5\n-1 1:-0.5\n");
+    stdout_ok(&run(
+        "trainer",
+        &["svm-train", s(&data), s(&d.join("d.model"))],
+    ));
+}

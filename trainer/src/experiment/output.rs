@@ -114,6 +114,7 @@ pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, Exp
         line,
         message,
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim() == CURVE_CSV_HEADER => {}

@@ -229,10 +229,16 @@ impl SparseData {
     }
 }
 
+/// The file's text, without a leading UTF-8 byte-order mark (skipped as by
+/// every CSV reader of svrl).
 fn read_text(path: &Path) -> Result<String, FormatError> {
-    std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
         path: path.to_owned(),
         source,
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
     })
 }
 
