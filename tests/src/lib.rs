@@ -117,6 +117,7 @@ pub mod keys {
         "model_bytes",
         "model",
         "wall_time_s",
+        "iteration_cap_hits",
     ];
 
     /// `firmware-sim replay --json` (closed loop).
