@@ -17,7 +17,7 @@ pub fn read_model(flag: &str, path: &Path) -> anyhow::Result<Vec<u8>> {
         "a model file may have in the memory budget ({} left, --memory)",
         svrl_io::memory::human(limit)
     );
-    Ok(svrl_io::read::read_model(path, limit, &what).with_context(|| flag.to_string())?)
+    svrl_io::read::read_model(path, limit, &what).with_context(|| flag.to_string())
 }
 
 /// Checks that a text input `path` (given as `flag`), read into memory
@@ -75,7 +75,7 @@ impl<'a> Paths<'a> {
     pub fn check(self) -> anyhow::Result<()> {
         svrl_io::check_distinct(&self.inputs, &self.outputs)?;
         for (flag, path) in &self.outputs {
-            svrl_io::output::check(path).with_context(|| format!("{flag}"))?;
+            svrl_io::output::check(path).with_context(|| flag.to_string())?;
         }
         Ok(())
     }
