@@ -129,6 +129,53 @@ pub fn read_model(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, ReadEr
     Ok(buf)
 }
 
+/// A reader that fails once more than `limit` bytes have come through it
+/// (for parsers that stream a file, so that `/dev/zero` or an endless FIFO
+/// ends with an error instead of filling memory).
+#[derive(Debug)]
+pub struct Limited<R> {
+    inner: R,
+    left: u64,
+    limit: u64,
+    what: String,
+}
+
+impl<R: Read> Limited<R> {
+    /// `inner`, limited to `limit` bytes; `what` says what the limit is
+    /// (the error reads "more than LIMIT bytes, the most WHAT").
+    pub fn new(inner: R, limit: u64, what: impl Into<String>) -> Self {
+        Self {
+            inner,
+            left: limit,
+            limit,
+            what: what.into(),
+        }
+    }
+}
+
+impl<R: Read> Read for Limited<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            // One byte more tells a file of exactly `limit` bytes from a
+            // longer one.
+            let mut probe = [0u8; 1];
+            return match self.inner.read(&mut probe)? {
+                0 => Ok(0),
+                _ => Err(std::io::Error::other(format!(
+                    "more than {} bytes, the most {}",
+                    self.limit, self.what
+                ))),
+            };
+        }
+        let cap = buf
+            .len()
+            .min(usize::try_from(self.left).unwrap_or(usize::MAX));
+        let n = self.inner.read(&mut buf[..cap])?;
+        self.left -= n as u64;
+        Ok(n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,6 +199,21 @@ mod tests {
         assert!(e.contains("3221225472 bytes"), "{e}");
         let e = read_limited(dir.path(), 10, "x").unwrap_err().to_string();
         assert!(e.contains("Is a directory"), "{e}");
+    }
+
+    #[test]
+    fn a_limited_reader_stops_an_endless_input() {
+        let zero = std::fs::File::open("/dev/zero").unwrap();
+        let mut buf = Vec::new();
+        let e = Limited::new(zero, 5000, "a log may have")
+            .read_to_end(&mut buf)
+            .unwrap_err();
+        assert!(e.to_string().contains("more than 5000 bytes"), "{e}");
+        let mut buf = Vec::new();
+        Limited::new(&b"12345"[..], 5, "x")
+            .read_to_end(&mut buf)
+            .unwrap();
+        assert_eq!(buf, b"12345");
     }
 
     #[test]

@@ -553,10 +553,9 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
         &["fit", "--transitions", s(&log), "--out", s(&out)],
     );
     let line = assert_clean_failure(&o, "--memory");
-    assert!(
-        line.contains("200000 rows") && line.contains("rows fits"),
-        "{line}"
-    );
+    // (On a machine with less memory the read stops before the end of the
+    // log, with the same budget named.)
+    assert!(line.contains("rows"), "{line}");
     // Under an address-space limit the default budget shrinks with it: a
     // refusal, not an abort on a failed allocation.
     let small = d.join("small.csv");
@@ -609,6 +608,13 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
         ],
     );
     assert_clean_failure(&o, "transitions fit");
+    // An endless input as the log: refused after the longest log that
+    // could fit has been read, not read into memory.
+    let o = run(
+        "trainer",
+        &["fit", "--transitions", "/dev/zero", "--out", s(&out)],
+    );
+    assert_clean_failure(&o, "the most a log may have");
     // Model files: header first, never past the declared length.
     let t0 = Instant::now();
     assert_clean_failure(&run("trainer", &["inspect", "/dev/zero"]), "SVRL");

@@ -107,6 +107,14 @@ fn fit_hint(n: usize, need: u64, fits: u64) -> Option<String> {
     ))
 }
 
+/// About how many rows of a log with its actions evenly used fit in what is
+/// left of the memory budget (the caches take about 16.25 N² bytes then).
+#[must_use]
+pub fn max_log_rows() -> u64 {
+    let left = budget::get().saturating_sub(budget::in_use());
+    (left as f64 / 16.25).sqrt() as u64
+}
+
 /// Checks, before any work, that the caches for every row of a
 /// transition log fit in the memory budget (as if the collection rule kept
 /// them all, each with two evaluation points).

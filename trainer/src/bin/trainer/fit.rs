@@ -2,17 +2,17 @@
 //! log, replaying the learning loop's retrainings (one per trial of the
 //! log), the model written atomically.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::method::{self, kernel_cache, transition_csv};
 use svrl_trainer::quantize::Fidelity;
-use svrl_trainer::task::N_ACTIONS;
+use svrl_trainer::task::{N_ACTIONS, Transition};
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
-use crate::outputs::{Paths, check_input_size};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::terminal;
 
@@ -69,6 +69,24 @@ struct FitSummary {
     iteration_cap_hits: u64,
 }
 
+/// Reads the log, refusing it as soon as it is longer than the largest log
+/// whose caches fit in the memory budget could be (1 KiB per row, ten
+/// times a SPEC §5 row), so that `/dev/zero` or an endless FIFO ends at
+/// once.
+fn read_log(path: &Path) -> anyhow::Result<Vec<Transition>> {
+    let rows = kernel_cache::max_log_rows();
+    let limit = rows.saturating_mul(1024).max(1 << 20);
+    let f = std::fs::File::open(path)
+        .with_context(|| format!("--transitions: cannot read {}", path.display()))?;
+    let what = format!("a log may have in the memory budget (about {rows} rows fit, --memory)");
+    let reader = std::io::BufReader::new(svrl_io::read::Limited::new(f, limit, what));
+    Ok(transition_csv::parse_csv(
+        reader,
+        &path.display().to_string(),
+        N_ACTIONS,
+    )?)
+}
+
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
     Paths::new()
@@ -82,8 +100,7 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         }
         args.method.apply(p);
     })?;
-    check_input_size("--transitions", &args.transitions, 4)?;
-    let rows = transition_csv::read_csv(&args.transitions, N_ACTIONS)?;
+    let rows = read_log(&args.transitions)?;
     if !rows.iter().any(|t| t.goal) {
         bail!(
             "--transitions {}: no row reaches the goal (goal = 1), so the collection rule keeps nothing: no model written",
