@@ -129,6 +129,26 @@ pub fn read_model(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, ReadEr
     Ok(buf)
 }
 
+/// `std::fs::read_to_string` with a limit: the errors are those of the
+/// standard library, and one more when the file has more than `limit`
+/// bytes ("more than LIMIT bytes, the most WHAT"), found without reading
+/// past the limit.
+///
+/// # Errors
+///
+/// Opening or reading failed, the text is not UTF-8, or it is too long.
+pub fn read_to_string_limited(path: &Path, limit: u64, what: &str) -> std::io::Result<String> {
+    let f = std::fs::File::open(path)?;
+    let mut buf = Vec::new();
+    Limited::new(f, limit, what).read_to_end(&mut buf)?;
+    String::from_utf8(buf).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        )
+    })
+}
+
 /// A reader that fails once more than `limit` bytes have come through it
 /// (for parsers that stream a file, so that `/dev/zero` or an endless FIFO
 /// ends with an error instead of filling memory).

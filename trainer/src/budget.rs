@@ -44,7 +44,7 @@ pub fn in_use() -> u64 {
 /// A reservation or a check would pass the memory budget.
 #[derive(Debug, Clone, thiserror::Error)]
 #[error(
-    "{what} need {}, more than the {} left of the memory budget of {} (--memory){}",
+    "{what}: {} needed, more than the {} left of the memory budget of {} (--memory){}",
     svrl_io::memory::human(*need),
     svrl_io::memory::human(*left),
     svrl_io::memory::human(*budget),
@@ -230,7 +230,7 @@ mod tests {
             .unwrap_err();
         assert_eq!(r.bytes(), 1000, "a refused resize keeps the reservation");
         let msg = e.to_string();
-        assert!(msg.starts_with("the kernel caches need "), "{msg}");
+        assert!(msg.starts_with("the kernel caches: "), "{msg}");
         assert!(msg.contains("(--memory): hint"), "{msg}");
         drop(r);
     }

@@ -105,10 +105,12 @@ fn write_figures(
 /// Reads a `curve.csv` written by [`write_all`]: the curves per
 /// method, in file order.
 pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let limit = crate::budget::get() / 8;
+    let text = svrl_io::read::read_to_string_limited(path, limit, "an eighth of the memory budget")
+        .map_err(|source| ExperimentError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let bad = |line: usize, message: String| ExperimentError::BadCurve {
         path: path.to_path_buf(),
         line,

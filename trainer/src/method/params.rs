@@ -158,7 +158,9 @@ fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamErr
 impl LearnParams {
     /// Reads parameters from a TOML file; keys not in the file keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
+        // A parameter file is a few lines; 1 MiB is far more than any.
+        let text = svrl_io::read::read_to_string_limited(path, 1 << 20, "a config file may have")
+            .map_err(|source| ParamError::Read {
             path: path.display().to_string(),
             source,
         })?;

@@ -232,9 +232,15 @@ impl SparseData {
 /// The file's text, without a leading UTF-8 byte-order mark (skipped as by
 /// every CSV reader of svrl).
 fn read_text(path: &Path) -> Result<String, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_owned(),
-        source,
+    // The points take about as many bytes as the text (8 per coordinate,
+    // a few digits each), so the text may be an eighth of the budget.
+    let limit = crate::budget::get() / 8;
+    let what = "an eighth of the memory budget (--memory)";
+    let text = svrl_io::read::read_to_string_limited(path, limit, what).map_err(|source| {
+        FormatError::Io {
+            path: path.to_owned(),
+            source,
+        }
     })?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(rest) => rest.to_string(),
