@@ -95,8 +95,9 @@ pub fn destination(path: &Path) -> std::io::Result<Destination> {
     }
     match std::fs::symlink_metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            if path.file_name().is_none() {
-                return Err(refused("the path names no file"));
+            use std::os::unix::ffi::OsStrExt;
+            if path.file_name().is_none() || path.as_os_str().as_bytes().ends_with(b"/") {
+                return Err(refused("the path names a directory, not a file"));
             }
             Ok(Destination::Replace(path.to_path_buf()))
         }
@@ -182,6 +183,15 @@ fn temp_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
         .prefix(".svrl-")
         .suffix(".tmp")
         .tempfile_in(dir)
+        // tempfile appends the temporary path; the error names the
+        // destination instead.
+        .map_err(|e| {
+            let text = e.to_string();
+            match text.split_once(" at path ") {
+                Some((cause, _)) => std::io::Error::new(e.kind(), cause.to_string()),
+                None => e,
+            }
+        })
 }
 
 /// Writes `bytes` to `path` (see the module doc).

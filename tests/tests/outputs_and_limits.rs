@@ -897,3 +897,53 @@ fn a_byte_order_mark_is_accepted_by_every_csv_reader() {
         &["svm-train", s(&data), s(&d.join("d.model"))],
     ));
 }
+
+#[test]
+fn unwritable_and_directory_like_outputs_are_refused_before_work() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (_, log) = model_and_log(d);
+    let o = run(
+        "trainer",
+        &[
+            "learn",
+            "--trials",
+            "100000",
+            "--out",
+            &format!("{}/new/", s(d)),
+        ],
+    );
+    assert_clean_failure(&o, "names a directory");
+    // A directory this user cannot write to (as root, the check runs as
+    // `nobody`, for whom the permissions hold).
+    let ro = d.join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::set_permissions(&log, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let trainer = bin("trainer");
+    let cmd = format!(
+        "{} fit --transitions {} --out {}/x.bin",
+        trainer.display(),
+        s(&log),
+        s(&ro)
+    );
+    let root = String::from_utf8(Command::new("id").arg("-u").output().unwrap().stdout)
+        .unwrap()
+        .trim()
+        == "0";
+    let o = if root {
+        Command::new("su")
+            .args(["nobody", "-s", "/bin/sh", "-c", &cmd])
+            .output()
+            .unwrap()
+    } else {
+        Command::new("sh").args(["-c", &cmd]).output().unwrap()
+    };
+    if root && String::from_utf8_lossy(&o.stderr).contains("su:") {
+        return; // no `nobody` to run as
+    }
+    let line = assert_clean_failure(&o, "Permission denied");
+    assert!(line.contains("--out") && !line.contains(".svrl-"), "{line}");
+}
