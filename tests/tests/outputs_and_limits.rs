@@ -20,10 +20,11 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `dir/model.bin` and `dir/log.csv` from a 20-trial run.
+/// `dir/model.bin` and `dir/log.csv` from a 20-trial run of the paper
+/// mode.
 fn model_and_log(dir: &Path) -> (PathBuf, PathBuf) {
     let log = dir.join("log.csv");
-    learn(dir, &["--transitions", s(&log)]);
+    learn(dir, &["--method", "paper", "--transitions", s(&log)]);
     (dir.join("model.bin"), log)
 }
 
@@ -550,7 +551,15 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
     // work, with how many rows fit.
     let o = run(
         "trainer",
-        &["fit", "--transitions", s(&log), "--out", s(&out)],
+        &[
+            "fit",
+            "--method",
+            "paper",
+            "--transitions",
+            s(&log),
+            "--out",
+            s(&out),
+        ],
     );
     let line = assert_clean_failure(&o, "--memory");
     // (On a machine with less memory the read stops before the end of the
@@ -563,7 +572,7 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
     let o = Command::new("sh")
         .arg("-c")
         .arg(format!(
-            "ulimit -v 2000000 && exec {} fit --transitions {} --out {}",
+            "ulimit -v 2000000 && exec {} fit --method paper --transitions {} --out {}",
             bin("trainer").display(),
             s(&small),
             s(&out)
@@ -578,6 +587,8 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
             "--memory",
             "64MiB",
             "fit",
+            "--method",
+            "paper",
             "--transitions",
             s(&small),
             "--out",
@@ -596,6 +607,8 @@ fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
         "trainer",
         &[
             "learn",
+            "--method",
+            "paper",
             "--memory",
             "4MiB",
             "--trials",
@@ -821,7 +834,15 @@ fn no_answer_from_nothing_and_no_overflowing_decisions() {
     assert_clean_failure(
         &run(
             "trainer",
-            &["fit", "--transitions", s(&ng), "--out", s(&out)],
+            &[
+                "fit",
+                "--method",
+                "paper",
+                "--transitions",
+                s(&ng),
+                "--out",
+                s(&out),
+            ],
         ),
         "no row reaches the goal",
     );

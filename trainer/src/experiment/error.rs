@@ -33,6 +33,9 @@ pub enum ExperimentError {
         /// The largest count accepted.
         max: usize,
     },
+    /// The deployed evaluation has no episode.
+    #[error("--deploy-episodes must be at least 1")]
+    NoDeployEpisodes,
     /// The SVM method failed.
     #[error("svm run {run} (seed {seed}): {source}")]
     Learn {

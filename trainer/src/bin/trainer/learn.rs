@@ -1,5 +1,6 @@
-//! `trainer learn`: the learning loop of SPEC §2 with the given parameters,
-//! its model written atomically, a summary printed.
+//! `trainer learn`: the learning loop of the selected mode (`svm-q` by
+//! default, `--method paper` for SPEC §2 exactly) with the given
+//! parameters, its model written atomically, a summary printed.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -8,13 +9,15 @@ use anyhow::bail;
 use serde::Serialize;
 use svrl_core::world::NavAction;
 use svrl_trainer::io::{write_atomic, write_atomic_with};
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, Transition, transition_csv};
 use svrl_trainer::quantize::Fidelity;
+use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
 use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
+use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
 
 /// `trainer learn`.
@@ -27,7 +30,8 @@ pub struct LearnArgs {
     /// Write one CSV row per trial here.
     #[arg(long, value_name = "FILE")]
     pub curve: Option<PathBuf>,
-    /// Write the collected transitions here (SPEC §5 CSV).
+    /// Write the collected transitions here (SPEC §5 CSV; mode `svm-q`
+    /// adds the columns `trial,part`, which `fit` replays by).
     #[arg(long, value_name = "FILE")]
     pub transitions: Option<PathBuf>,
     /// Print the summary as one JSON object.
@@ -44,12 +48,26 @@ pub struct LearnArgs {
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// The learning mode.
+    #[command(flatten)]
+    pub mode: MethodChoice,
     /// The run's parameters.
     #[command(flatten)]
     pub run: RunFlags,
-    /// The method's parameters.
+    /// The paper mode's parameters.
     #[command(flatten)]
     pub method: MethodFlags,
+    /// The `svm-q` mode's parameters.
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
+}
+
+/// What a learning run of either mode hands to the output.
+struct Learned {
+    records: Vec<TrialRecord>,
+    model: Option<Vec<u8>>,
+    transitions: Vec<Transition>,
+    support_vectors: Vec<usize>,
 }
 
 /// The summary of `trainer learn` (printed, or as JSON with `--json`).
@@ -93,8 +111,10 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         .output("--transitions", args.transitions.as_deref())
         .check()?;
     let params = resolve(args.config.as_deref(), |p| {
+        args.mode.apply(p);
         args.run.apply(p);
         args.method.apply(p);
+        args.svm_q.apply(p);
     })?;
     let records = u64::from(params.trials).saturating_mul(size_of::<TrialRecord>() as u64);
     svrl_trainer::budget::check(
@@ -109,7 +129,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     )?;
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
-    let out = method::run(&params, |r| {
+    let tick = |r: &TrialRecord| {
         pb.set_message(format!(
             "steps {:>4} {} data {:>5} SVs {:>5}",
             r.steps,
@@ -118,24 +138,50 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             r.support_vectors
         ));
         pb.inc(1);
-    })?;
-    pb.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
+    };
     // The side outputs are written whatever happens to the model, and a
     // failed one does not keep the model from being written.
     let mut side_errors = Vec::new();
+    let out = match params.method {
+        LearnMethod::Paper => {
+            let out = method::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let ts = out.learner.data().transitions();
+                if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, ts)) {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                records: out.records,
+            }
+        }
+        LearnMethod::SvmQ => {
+            let out = svm_q::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let rows = out.learner.log_rows();
+                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows)) {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                records: out.records,
+            }
+        }
+    };
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.curve
         && let Err(e) = write_atomic_with(path, |w| write_curve(w, &out.records))
     {
         side_errors.push(format!("--curve: {e}"));
     }
-    if let Some(path) = &args.transitions {
-        let ts = out.learner.data().transitions();
-        if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, ts)) {
-            side_errors.push(format!("--transitions: {e}"));
-        }
-    }
-    let Some(bytes) = out.model_bytes() else {
+    let Some(bytes) = out.model.as_deref() else {
         side_errors.insert(
             0,
             format!(
@@ -146,13 +192,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         );
         bail!("{}", side_errors.join("; "));
     };
-    let samples: Vec<_> = out
-        .learner
-        .data()
-        .transitions()
-        .iter()
-        .map(|t| t.s)
-        .collect();
+    let samples: Vec<_> = out.transitions.iter().map(|t| t.s).collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
     if !side_errors.is_empty() {
@@ -165,8 +205,8 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     let mut summary = summarize(
         &out.records,
         params.seed,
-        out.learner.support_vectors(),
-        out.learner.data().len(),
+        out.support_vectors,
+        out.transitions.len(),
         bytes.len(),
         &args.out,
         wall,

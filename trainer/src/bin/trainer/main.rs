@@ -33,6 +33,7 @@ mod learn;
 mod outputs;
 mod plot_policy;
 mod quantize;
+mod svm_q_flags;
 mod svm_tools;
 mod terminal;
 
