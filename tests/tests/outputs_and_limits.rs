@@ -436,6 +436,9 @@ fn closed_pipes_end_quietly_and_full_devices_are_one_line_errors() {
         let st = with_stderr_full(name, &[args.as_slice(), &["--no-such-flag"]].concat());
         assert_eq!(st.code(), Some(2), "{args:?}: {st:?}");
     }
+    // Help to a full stdout is a failure, not status 0.
+    let o = with_stdout_full("trainer", &["learn", "--help"]);
+    assert_eq!(o.status.code(), Some(1), "{:?}", o.status);
     let st = with_stderr_full("trainer", &["inspect", "/nonexistent.bin"]);
     assert_eq!(st.code(), Some(1));
     let st = with_stderr_full("firmware-sim", &["replay", "--model", "/nonexistent.bin"]);

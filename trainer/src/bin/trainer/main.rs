@@ -105,7 +105,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 
 fn main() -> ExitCode {
     use svrl_io::stdio;
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout: a failed write of them is a
+            // failure (a closed pipe ends by SIGPIPE). A usage error keeps
+            // its status 2 whether or not stderr took the message.
+            let code = u8::try_from(e.exit_code()).unwrap_or(2);
+            return match e.print() {
+                Err(err) if code == 0 && err.kind() == std::io::ErrorKind::BrokenPipe => {
+                    stdio::die_of_broken_pipe()
+                }
+                Err(_) if code == 0 => ExitCode::FAILURE,
+                _ => ExitCode::from(code),
+            };
+        }
+    };
     if let Err(e) = svrl_io::cleanup::install() {
         stdio::err(&format!("error: cannot install the signal handlers: {e}"));
         return ExitCode::FAILURE;
