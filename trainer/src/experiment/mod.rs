@@ -40,7 +40,8 @@ pub mod summary;
 use std::path::{Path, PathBuf};
 
 pub use config::{
-    DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig,
+    DEFAULT_DEPLOY_EPISODES, DEFAULT_GREEDY_EPISODES, DEFAULT_RUNS, ExperimentConfig, MAX_THREADS,
+    env_threads,
 };
 pub use deployed::{DeployedRun, DeployedSummary};
 pub use error::ExperimentError;

@@ -135,15 +135,18 @@ fn write_figures(
 /// Reads a `curve.csv` written by [`write_all`]: the curves per
 /// method, in file order.
 pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let limit = crate::budget::get() / 8;
+    let text = svrl_io::read::read_to_string_limited(path, limit, "an eighth of the memory budget")
+        .map_err(|source| ExperimentError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let bad = |line: usize, message: String| ExperimentError::BadCurve {
         path: path.to_path_buf(),
         line,
         message,
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim() == CURVE_CSV_HEADER => {}
@@ -188,9 +191,13 @@ pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, Exp
 /// `out/summary.json` when it is there).
 pub fn replot(out: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     let curves = read_curve_csv(&out.join("curve.csv"))?;
-    let summary: Option<serde_json::Value> = std::fs::read(out.join("summary.json"))
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok());
+    let summary: Option<serde_json::Value> = svrl_io::read::read_limited(
+        &out.join("summary.json"),
+        crate::budget::get() / 8,
+        "an eighth of the memory budget",
+    )
+    .ok()
+    .and_then(|b| serde_json::from_slice(&b).ok());
     let first = summary.as_ref().and_then(|v| v.get(0));
     let field = |k: &str| {
         first

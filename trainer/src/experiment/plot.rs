@@ -409,9 +409,19 @@ pub fn policy_map(
 /// `trainer plot-policy`: reads the model file of `job` and draws its
 /// [`policy_map`] with [`plot_policy`].
 pub fn plot_policy_file(job: &PolicyPlot) -> Result<(), PlotError> {
-    let bytes = std::fs::read(&job.model).map_err(|source| PlotError::Read {
+    // Header first, never past the declared length, within the budget.
+    let limit = crate::budget::get().saturating_sub(crate::budget::in_use());
+    let bytes = svrl_io::read::read_model(
+        &job.model,
+        limit,
+        "a model file may have in the memory budget (--memory)",
+    )
+    .map_err(|e| PlotError::Read {
         path: job.model.clone(),
-        source,
+        source: match e {
+            svrl_io::read::ReadError::Io { source, .. } => source,
+            other => std::io::Error::other(other.to_string()),
+        },
     })?;
     let model = Model::from_bytes(&bytes)?;
     let map = policy_map(&model, NavConfig::default(), job.heading, job.resolution)?;

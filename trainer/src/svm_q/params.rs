@@ -186,12 +186,74 @@ impl QParams {
         if self.max_sweeps == 0 {
             return Err(bad("svm_q.max_sweeps", self.max_sweeps, "must be ≥ 1"));
         }
+        self.check_representable()?;
         if self.max_support_vectors < 4 {
             return Err(bad(
                 "svm_q.max_support_vectors",
                 self.max_support_vectors,
                 "must be ≥ 4 (one per action)",
             ));
+        }
+        Ok(())
+    }
+
+    /// The ranges the f32 model and the f64 computations hold: every real
+    /// parameter is recorded in the model as f32; the deployed regressions'
+    /// γ = 1/(2σ_g²) is an f32 of the model, the other kernels' γ are f64;
+    /// the value-iteration tolerance is at least 10⁻¹² (below it f64
+    /// rounding keeps the sweeps from stopping before `max_sweeps`).
+    fn check_representable(&self) -> Result<(), ParamError> {
+        if self.value_tol < 1e-12 {
+            return Err(bad(
+                "svm_q.value_tol",
+                format!("{:?}", self.value_tol),
+                "must be at least 1e-12 (below it f64 rounding keeps value iteration from converging)",
+            ));
+        }
+        let f32_ok = |v: f64| (v as f32).is_finite() && (v == 0.0 || (v as f32).is_normal());
+        for (name, v) in [
+            ("svm_q.sigma_value", self.sigma_value),
+            ("svm_q.sigma_gen", self.sigma_gen),
+            ("svm_q.blocked_sigma", self.blocked_sigma),
+            ("svm_q.net_radius", self.net_radius),
+            ("svm_q.value_tol", self.value_tol),
+            ("svm_q.advantage_cap", self.advantage_cap),
+            ("svm_q.ridge", self.ridge),
+            ("svm_q.d_th", self.d_th),
+            ("svm_q.angle_scale", self.angle_scale),
+            ("svm_q.blocked_angle_scale", self.blocked_angle_scale),
+            ("svm_q.noop_penalty", self.noop_penalty),
+            ("svm_q.proximity_cost", self.proximity_cost),
+        ] {
+            if !f32_ok(v) {
+                return Err(bad(
+                    name,
+                    format!("{v:?}"),
+                    "is outside what the model's f32 can hold (about 1.2e-38 to 3.4e38)",
+                ));
+            }
+        }
+        let gamma = |sigma: f64| 1.0 / (2.0 * sigma * sigma);
+        let g = gamma(self.sigma_gen) as f32;
+        if !(g.is_finite() && g.is_normal()) {
+            return Err(bad(
+                "svm_q.sigma_gen",
+                format!("{:?}", self.sigma_gen),
+                "gives a kernel γ = 1/(2σ²) outside the model's f32 (σ must be within about 3.9e-20 to 6.5e18)",
+            ));
+        }
+        for (name, sigma) in [
+            ("svm_q.sigma_value", self.sigma_value),
+            ("svm_q.blocked_sigma", self.blocked_sigma),
+        ] {
+            let g = gamma(sigma);
+            if !(g.is_finite() && g.is_normal()) {
+                return Err(bad(
+                    name,
+                    format!("{sigma:?}"),
+                    "gives a kernel γ = 1/(2σ²) outside f64",
+                ));
+            }
         }
         Ok(())
     }

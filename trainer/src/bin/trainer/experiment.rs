@@ -11,7 +11,10 @@ use svrl_trainer::experiment::{
     MethodResult, Progress,
 };
 
+use anyhow::Context;
+
 use crate::flags::{choice, defaults, help, resolve};
+use crate::outputs::Paths;
 use crate::svm_q_flags::SvmQFlags;
 use crate::terminal;
 
@@ -79,9 +82,23 @@ impl Progress for Bar {
 
 /// Runs `trainer experiment`.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let dir = &args.out_dir;
+    let file = |name: &str| dir.join(name);
     if args.replot {
+        let (csv, json, svg, png) = (
+            file("curve.csv"),
+            file("summary.json"),
+            file("curve.svg"),
+            file("curve.png"),
+        );
+        Paths::new()
+            .input("--out-dir", Some(&csv))
+            .input("--out-dir", json.exists().then_some(json.as_path()))
+            .output("--out-dir", Some(&svg))
+            .output("--out-dir", Some(&png))
+            .check()?;
         for f in experiment::replot(&args.out_dir)? {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", f.display());
         }
         return Ok(());
     }
@@ -103,12 +120,50 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     )?
     .with_deploy_episodes(args.deploy_episodes)?
     .with_deploy_epsilon(args.deploy_epsilon)?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out-dir: cannot create {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = [
+        "curve.csv",
+        "runs.csv",
+        "deployed.csv",
+        "summary.json",
+        "curve.svg",
+        "curve.png",
+    ]
+    .map(file)
+    .into();
+    let models = file("models");
+    if models.is_dir() {
+        let p = config.params();
+        for m in &args.methods {
+            for r in 0..u64::from(config.runs()) {
+                let seed = p.seed.wrapping_add(r);
+                files.push(models.join(format!("{}-seed{seed}.bin", m.name())));
+            }
+        }
+    }
+    files
+        .iter()
+        .fold(
+            Paths::new().input("--config", args.config.as_deref()),
+            |paths, f| paths.output("--out-dir", Some(f)),
+        )
+        .check()?;
+    let records = config
+        .total_trials()
+        .saturating_mul(size_of::<svrl_trainer::trial_record::TrialRecord>() as u64);
+    svrl_trainer::budget::check(
+        || format!("the records of {} trials in all", config.total_trials()),
+        records,
+        |_| Some("use fewer --runs or --trials".into()),
+    )?;
     let bar = Bar(terminal::experiment(config.total_trials(), args.quiet));
     let out = experiment::run(&config, &args.out_dir, &bar)?;
     bar.0.finish_and_clear();
-    print!("{}", summary_table(&out.methods));
+    terminal::iteration_cap_hits();
+    out!("{}", summary_table(&out.methods));
     for f in &out.files {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }

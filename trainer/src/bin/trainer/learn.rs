@@ -15,6 +15,7 @@ use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use crate::flags::{MethodFlags, RunFlags, resolve};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
@@ -90,22 +91,42 @@ struct LearnSummary {
     transitions: usize,
     /// Model file size in bytes.
     model_bytes: usize,
-    /// Where the model was written.
-    model: PathBuf,
+    /// Where the model was written (a path that is not UTF-8 with
+    /// replacement characters, so the JSON can always be written).
+    model: String,
     /// Wall time of the whole run in seconds.
     wall_time_s: f64,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
+    /// SVM fits that stopped at the iteration cap (0 when all converged).
+    iteration_cap_hits: u64,
 }
 
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--config", args.config.as_deref())
+        .output("--out", Some(&args.out))
+        .output("--curve", args.curve.as_deref())
+        .output("--transitions", args.transitions.as_deref())
+        .check()?;
     let params = resolve(args.config.as_deref(), |p| {
         args.mode.apply(p);
         args.run.apply(p);
         args.method.apply(p);
         args.svm_q.apply(p);
     })?;
+    let records = u64::from(params.trials).saturating_mul(size_of::<TrialRecord>() as u64);
+    svrl_trainer::budget::check(
+        || format!("the records of --trials {}", params.trials),
+        records,
+        |left| {
+            Some(format!(
+                "at most {} trials fit",
+                left / size_of::<TrialRecord>() as u64
+            ))
+        },
+    )?;
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
     let tick = |r: &TrialRecord| {
@@ -118,12 +139,17 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         ));
         pb.inc(1);
     };
+    // The side outputs are written whatever happens to the model, and a
+    // failed one does not keep the model from being written.
+    let mut side_errors = Vec::new();
     let out = match params.method {
         LearnMethod::Paper => {
             let out = method::run(&params, tick)?;
             if let Some(path) = &args.transitions {
                 let ts = out.learner.data().transitions();
-                write_atomic_with(path, |w| transition_csv::write_csv(w, ts))?;
+                if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, ts)) {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
             }
             Learned {
                 model: out.model_bytes().map(<[u8]>::to_vec),
@@ -136,7 +162,9 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             let out = svm_q::run(&params, tick)?;
             if let Some(path) = &args.transitions {
                 let rows = out.learner.log_rows();
-                write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows))?;
+                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows)) {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
             }
             Learned {
                 model: out.model_bytes().map(<[u8]>::to_vec),
@@ -148,19 +176,32 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     };
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    if let Some(path) = &args.curve {
-        write_atomic_with(path, |w| write_curve(w, &out.records))?;
+    if let Some(path) = &args.curve
+        && let Err(e) = write_atomic_with(path, |w| write_curve(w, &out.records))
+    {
+        side_errors.push(format!("--curve: {e}"));
     }
     let Some(bytes) = out.model.as_deref() else {
-        bail!(
-            "no trial reached the goal in {} trials: no model written ({} left as it was)",
-            params.trials,
-            args.out.display()
+        side_errors.insert(
+            0,
+            format!(
+                "no trial reached the goal in {} trials: no model written ({} left as it was)",
+                params.trials,
+                args.out.display()
+            ),
         );
+        bail!("{}", side_errors.join("; "));
     };
     let samples: Vec<_> = out.transitions.iter().map(|t| t.s).collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
+    if !side_errors.is_empty() {
+        bail!(
+            "the model was written to {}, but {}",
+            args.out.display(),
+            side_errors.join("; ")
+        );
+    }
     let mut summary = summarize(
         &out.records,
         params.seed,
@@ -171,10 +212,11 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         wall,
     );
     summary.fidelity = fidelity;
+    summary.iteration_cap_hits = terminal::iteration_cap_hits();
     if args.json {
         terminal::print_json(&summary)
     } else {
-        println!("{}", summary.render());
+        outln!("{}", summary.render());
         Ok(())
     }
 }
@@ -204,9 +246,10 @@ fn summarize(
         support_vectors_per_action: svs,
         transitions,
         model_bytes,
-        model: model.to_path_buf(),
+        model: model.to_string_lossy().into_owned(),
         wall_time_s: wall,
         fidelity: None,
+        iteration_cap_hits: 0,
     }
 }
 
@@ -225,6 +268,7 @@ impl LearnSummary {
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
+             fits stopped at the iteration cap: {}\n\
              wall time: {:.1} s{fidelity}",
             self.trials,
             self.seed,
@@ -238,8 +282,9 @@ impl LearnSummary {
                 .map(|(n, a)| format!("{} {n}", a.name()))
                 .collect::<Vec<_>>()
                 .join(", "),
-            self.model.display(),
+            self.model,
             self.model_bytes,
+            self.iteration_cap_hits,
             self.wall_time_s
         )
     }
