@@ -272,8 +272,7 @@ pub fn lane_major_position(n: usize, i: usize) -> usize {
 /// the loop in registers on a Cortex-M4F.
 pub fn decision_lane_major(rows: &[f32], n: usize, gamma: f32, bias: f32, x: &[f32]) -> f32 {
     if let Ok(x4) = <&[f32; 4]>::try_from(x) {
-        let (all, _) = rows.as_chunks::<5>();
-        return decision_4(all.get(..n).unwrap_or(all), gamma, bias, x4);
+        return decision_lane_major_dim4(rows, n, gamma, bias, x4);
     }
     let mut lanes = [0.0f32; LANES];
     let (q, r) = (n / LANES, n % LANES);
@@ -300,6 +299,20 @@ pub fn decision_lane_major(rows: &[f32], n: usize, gamma: f32, bias: f32, x: &[f
         }
     }
     combine(lanes, bias)
+}
+
+/// [`decision_lane_major`] in dimension 4 (the navigation task): the
+/// Thumb-2 routine on a Cortex-M4F, the vectorised loop on the hosts.
+#[inline(always)]
+pub fn decision_lane_major_dim4(
+    rows: &[f32],
+    n: usize,
+    gamma: f32,
+    bias: f32,
+    x: &[f32; 4],
+) -> f32 {
+    let (all, _) = rows.as_chunks::<5>();
+    decision_4(all.get(..n).unwrap_or(all), gamma, bias, x)
 }
 
 /// One lane of the dimension-4 lane-major path (the navigation task).

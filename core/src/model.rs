@@ -72,8 +72,9 @@ use crate::{MAX_ACTIONS, MAX_DIM, fixed};
 pub const MAGIC: [u8; 4] = *b"SVRL";
 /// The format version this crate writes (and the newest it reads).
 pub const FORMAT_VERSION: u16 = 2;
-/// The oldest format version this crate reads.
-pub const OLDEST_FORMAT_VERSION: u16 = 1;
+/// The oldest format version this build reads: 1 with the feature
+/// `format-v1` (default), else 2.
+pub const OLDEST_FORMAT_VERSION: u16 = if cfg!(feature = "format-v1") { 1 } else { 2 };
 /// Size of the fixed header in bytes.
 pub const HEADER_LEN: usize = 16;
 /// Longest name (world, observation, action, method, parameter) in bytes.
@@ -83,7 +84,11 @@ pub const NAVIGATION: &str = "navigation";
 /// The method name of the paper-exact learning mode (and of every version-1 file).
 pub const PAPER_METHOD: &str = "paper";
 
-const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+/// The CRC-32 without a lookup table (`crc::NoTable`): bit by bit, 8 steps
+/// per byte, so the loader carries no 1 KiB table into flash; a model is
+/// checked once, at load.
+const CRC32: crc::Crc<u32, crc::NoTable> =
+    crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The CRC-32 (ISO-HDLC, the zlib/PNG one) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
@@ -173,7 +178,8 @@ pub enum ModelError {
     UnsupportedVersion {
         /// Version in the file.
         found: u16,
-        /// Newest version this build reads (it reads 1 up to this one).
+        /// Newest version this build reads (it reads
+        /// [`OLDEST_FORMAT_VERSION`] up to this one).
         supported: u16,
     },
     /// Reserved header flags are set.
@@ -339,7 +345,12 @@ impl fmt::Display for ModelError {
             ),
             Self::UnknownEncoding { code } => write!(
                 f,
-                "model encoding {code} is unknown (this build reads 0 = f32 and 1 = i16)"
+                "model encoding {code} is unknown (this build reads {})",
+                if cfg!(feature = "int16") {
+                    "0 = f32 and 1 = i16"
+                } else {
+                    "0 = f32 only: i16 needs the feature `int16`"
+                }
             ),
             Self::NameNotUtf8 { field, index } => {
                 write!(f, "model {field} {index} is not valid UTF-8")
@@ -551,7 +562,7 @@ fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelErr
             len: b.len(),
         });
     }
-    let s = core::str::from_utf8(b).map_err(|_| ModelError::NameNotUtf8 { field, index })?;
+    let s = utf8(b).ok_or(ModelError::NameNotUtf8 { field, index })?;
     // ASCII control characters, comma and double quote are single bytes
     // that occur in no other character's UTF-8 encoding.
     if b.iter()
@@ -560,6 +571,48 @@ fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelErr
         return Err(ModelError::NameCharacter { field, index });
     }
     Ok(s)
+}
+
+/// `b` as a `str` if it is valid UTF-8: the same answer as
+/// `core::str::from_utf8` (the tests compare the two on every sequence of up
+/// to three bytes and on every four-byte lead), in about a fifth of its code
+/// on the chip and without its 256-byte table.
+fn utf8(b: &[u8]) -> Option<&str> {
+    let mut i = 0;
+    while let Some(&lead) = b.get(i) {
+        i += 1;
+        if lead < 0x80 {
+            continue;
+        }
+        // Decode one scalar value, then reject what is not one: a stray
+        // continuation byte or a lead above 0xF4, an overlong form, a
+        // surrogate, a value above U+10FFFF.
+        let n = 1 + usize::from(lead >= 0xe0) + usize::from(lead >= 0xf0);
+        let mut cp = u32::from(lead & (0x3f >> n));
+        for _ in 0..n {
+            let c = *b.get(i)?;
+            if c & 0xc0 != 0x80 {
+                return None;
+            }
+            cp = (cp << 6) | u32::from(c & 0x3f);
+            i += 1;
+        }
+        let min = match n {
+            1 => 0x80,
+            2 => 0x800,
+            _ => 0x1_0000,
+        };
+        if !(0xc0..=0xf4).contains(&lead)
+            || cp < min
+            || cp > 0x10_ffff
+            || (0xd800..0xe000).contains(&cp)
+        {
+            return None;
+        }
+    }
+    // SAFETY: the loop accepted only well-formed UTF-8 encodings of scalar
+    // values (Unicode Table 3-7), so the whole slice is valid UTF-8.
+    Some(unsafe { core::str::from_utf8_unchecked(b) })
 }
 
 /// A list of names borrowed from the file (checked at load).
@@ -923,14 +976,19 @@ impl<'a> ActionSvm<'a> {
     #[inline(always)]
     pub fn decision_unchecked(&self, x: &[f32]) -> f32 {
         match self.data {
-            Data::F32Split { sv, coef } => kernel::decision(sv, coef, self.gamma, self.bias, x),
-            Data::F32Rows(bytes) => match aligned_f32(bytes) {
-                Some(rows) => {
-                    kernel::decision_lane_major(rows, self.n_sv, self.gamma, self.bias, x)
+            Data::F32Split { sv, coef } if cfg!(feature = "format-v1") => {
+                kernel::decision(sv, coef, self.gamma, self.bias, x)
+            }
+            Data::F32Split { .. } => self.bias,
+            // Dimension 4 from aligned data: the fast kernel; anything else
+            // (another dimension, or a file at an odd address) the byte-wise
+            // lane-major loop, which gives the same bits. One general loop
+            // instead of two keeps the chip's image small.
+            Data::F32Rows(bytes) => match (aligned_f32(bytes), <&[f32; 4]>::try_from(x)) {
+                (Some(rows), Ok(x4)) => {
+                    kernel::decision_lane_major_dim4(rows, self.n_sv, self.gamma, self.bias, x4)
                 }
-                None => {
-                    kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x)
-                }
+                _ => kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x),
             },
             Data::I16Rows(_) => self.bias,
         }
@@ -1157,7 +1215,7 @@ impl<'a> Model<'a> {
         check_action_count(count)?;
         let encoding = match c.u8()? {
             0 => Encoding::F32,
-            1 => Encoding::I16,
+            1 if cfg!(feature = "int16") => Encoding::I16,
             code => return Err(ModelError::UnknownEncoding { code }),
         };
         let world = c.name(NameField::World, 0)?;
@@ -1350,7 +1408,7 @@ impl<'a> Model<'a> {
     /// ([`Model::quantize_observation`]).
     pub fn decisions(&self, x: &[f32]) -> Result<DecisionValues, ObservationError> {
         kernel::validate_observation(x, self.dim)?;
-        if let Some(q) = &self.quantization {
+        if let (true, Some(q)) = (cfg!(feature = "int16"), &self.quantization) {
             return Ok(self.fixed_decisions(&quantize(q, x), q));
         }
         let mut out = DecisionValues::EMPTY;
@@ -1491,7 +1549,13 @@ fn check_f32_action(
     stride: usize,
 ) -> Result<(), ModelError> {
     let le = |b: &[u8]| <[u8; 4]>::try_from(b).map_or(0.0, f32::from_le_bytes);
-    let coefs = coefs.chunks_exact(4).skip(first).step_by(stride.max(1));
+    // Coefficient `i` is value `first + i·stride` (an index loop: smaller
+    // on the chip than `skip().step_by()`).
+    let stride = stride.max(1);
+    let coefs = (0..a.n_sv).map_while(|i| {
+        let at = i.checked_mul(stride)?.checked_add(first)?.checked_mul(4)?;
+        coefs.get(at..at.checked_add(4)?)
+    });
     let finite = a.bias.is_finite()
         && a.gamma.is_finite()
         && values
@@ -1897,6 +1961,49 @@ mod writer {
                 provenance: ProvenanceSpec::from(&self.provenance),
                 actions,
                 quantized,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::utf8;
+
+    fn agree(b: &[u8]) {
+        assert_eq!(
+            utf8(b),
+            core::str::from_utf8(b).ok(),
+            "UTF-8 verdicts differ on {b:02x?}"
+        );
+    }
+
+    #[test]
+    fn utf8_agrees_with_core_on_every_short_sequence() {
+        for a in 0..=255u8 {
+            agree(&[a]);
+            for b in 0..=255u8 {
+                agree(&[a, b]);
+                for c in 0..=255u8 {
+                    agree(&[a, b, c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn utf8_agrees_with_core_on_four_byte_sequences() {
+        // Every lead and second byte, with the third and fourth bytes at the
+        // edges of and just outside the continuation range.
+        let edges = [0x00, 0x7f, 0x80, 0x8f, 0x90, 0x9f, 0xa0, 0xbf, 0xc0, 0xff];
+        for a in 0..=255u8 {
+            for b in 0..=255u8 {
+                for &c in &edges {
+                    for &d in &edges {
+                        agree(&[a, b, c, d]);
+                        agree(&[b'x', a, b, c, d, b'y']);
+                    }
+                }
             }
         }
     }

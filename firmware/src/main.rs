@@ -298,18 +298,133 @@ fn run() -> bool {
     let model = match Model::from_bytes(bytes) {
         Ok(m) => m,
         Err(e) => {
-            say!("error: model: {}", e);
+            if cfg!(feature = "policy-only") {
+                Line::new()
+                    .str("error: model: ")
+                    .str(model_error_name(&e))
+                    .print();
+            } else {
+                say!("error: model: {}", e);
+            }
             return false;
         }
     };
     if let Err(e) = control::check_model::<NavWorld>(&model) {
-        report_control_error("check", &e);
+        if cfg!(feature = "policy-only") {
+            Line::new()
+                .str("error: check: model does not fit the navigation world")
+                .print();
+        } else {
+            report_control_error("check", &e);
+        }
         return false;
     }
     if cfg!(feature = "policy-only") {
         run_policy_only(&model)
     } else {
         replay_all(&model)
+    }
+}
+
+/// A short name of a model error for the `policy-only` build, which prints
+/// without `core::fmt` (its `Display` messages and their formatting are
+/// about 5 KiB); the host's `trainer inspect` gives the full message.
+fn model_error_name(e: &svrl_core::ModelError) -> &'static str {
+    use svrl_core::ModelError as E;
+    match e {
+        E::TooShort { .. } => "too short",
+        E::BadMagic => "bad magic",
+        E::UnsupportedVersion { .. } => "unsupported version",
+        E::UnknownFlags { .. } => "unknown flags",
+        E::LengthMismatch { .. } => "length mismatch",
+        E::CrcMismatch { .. } => "CRC mismatch",
+        E::UnknownEncoding { .. } => "unknown encoding",
+        E::NonFinite { .. } => "non-finite value",
+        E::BadGamma { .. } => "bad gamma",
+        E::DecisionOverflow { .. } => "decision overflow",
+        _ => "malformed",
+    }
+}
+
+/// 10^0 … 10^19: every power of ten in a `u64`.
+const POWERS_OF_TEN: [u64; 20] = {
+    let mut t = [1u64; 20];
+    let mut i = 1;
+    while i < 20 {
+        t[i] = t[i - 1] * 10;
+        i += 1;
+    }
+    t
+};
+
+/// One line of text for semihosting, built without `core::fmt`: strings,
+/// decimal and hexadecimal integers into a fixed buffer (a longer line is
+/// cut), written with one `SYS_WRITE`. The `policy-only` build reports
+/// through it, so that its footprint holds no formatting machinery.
+struct Line {
+    buf: [u8; 120],
+    len: usize,
+}
+
+impl Line {
+    fn new() -> Self {
+        Self {
+            buf: [0; 120],
+            len: 0,
+        }
+    }
+
+    fn byte(&mut self, b: u8) -> &mut Self {
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = b;
+            self.len += 1;
+        }
+        self
+    }
+
+    fn str(&mut self, s: &str) -> &mut Self {
+        for &b in s.as_bytes() {
+            self.byte(b);
+        }
+        self
+    }
+
+    /// `v` in decimal, by subtracting powers of ten (no 64-bit division,
+    /// which would link `__aeabi_uldivmod`, ~0.9 KiB).
+    fn u64(&mut self, mut v: u64) -> &mut Self {
+        let mut started = false;
+        for &p in POWERS_OF_TEN.iter().rev() {
+            let mut d = 0u8;
+            while v >= p {
+                v -= p;
+                d += 1;
+            }
+            if d > 0 || started || p == 1 {
+                self.byte(b'0' + d);
+                started = true;
+            }
+        }
+        self
+    }
+
+    /// `v` as 16 lowercase hexadecimal digits.
+    fn hex64(&mut self, v: u64) -> &mut Self {
+        for i in (0..16).rev() {
+            let nibble = ((v >> (4 * i)) & 0xf) as u8;
+            self.byte(if nibble < 10 {
+                b'0' + nibble
+            } else {
+                b'a' + nibble - 10
+            });
+        }
+        self
+    }
+
+    fn print(&mut self) {
+        self.byte(b'\n');
+        if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+            let _ = out.write_all(self.buf.get(..self.len).unwrap_or(&[]));
+        }
     }
 }
 
@@ -461,20 +576,23 @@ fn run_policy_only(model: &Model<'_>) -> bool {
         match d {
             Ok(d) => hash.push(d.action),
             Err(_) => {
-                say!("error: invalid observation");
+                Line::new().str("error: invalid observation").print();
                 return false;
             }
         }
     }
-    say!(
-        "policy-only decisions={} action_hash={:016x} instr_mean={} instr_max={}",
-        stats.decisions,
-        hash.value(),
-        instructions(stats.ticks)
-            .checked_div(stats.decisions)
-            .unwrap_or(0),
-        instructions(stats.max_ticks)
-    );
+    // The sums, not the means: a mean would need a 64-bit division
+    // (`__aeabi_uldivmod`, ~0.9 KiB); the scripts divide.
+    Line::new()
+        .str("policy-only decisions=")
+        .u64(stats.decisions)
+        .str(" action_hash=")
+        .hex64(hash.value())
+        .str(" instr_sum=")
+        .u64(instructions(stats.ticks))
+        .str(" instr_max=")
+        .u64(instructions(stats.max_ticks))
+        .print();
     report_ram_and_finish()
 }
 
@@ -482,6 +600,18 @@ fn run_policy_only(model: &Model<'_>) -> bool {
 /// the closing `done` line; returns success.
 fn report_ram_and_finish() -> bool {
     let (hwm, region) = stack_high_water();
+    if cfg!(feature = "policy-only") {
+        Line::new()
+            .str("ram static_bytes=")
+            .u64(static_ram_bytes() as u64)
+            .str(" stack_hwm_bytes=")
+            .u64(hwm as u64)
+            .str(" stack_region_bytes=")
+            .u64(region as u64)
+            .print();
+        Line::new().str("done").print();
+        return true;
+    }
     say!(
         "ram static_bytes={} stack_hwm_bytes={} stack_region_bytes={}",
         static_ram_bytes(),
