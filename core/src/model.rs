@@ -476,6 +476,18 @@ impl TrainParams {
     }
 }
 
+/// The payload ended early or a varint, tag or length is out of range: the
+/// cursor's one error, a unit so that passing it up costs no copies
+/// (becomes [`ModelError::Malformed`]).
+#[derive(Debug, Clone, Copy)]
+struct Malformed;
+
+impl From<Malformed> for ModelError {
+    fn from(_: Malformed) -> Self {
+        Self::Malformed
+    }
+}
+
 /// Reads the payload field by field, in postcard's encoding.
 #[derive(Debug, Clone, Copy)]
 struct Cursor<'a> {
@@ -483,42 +495,41 @@ struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], ModelError> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], Malformed> {
         if n > self.rest.len() {
-            return Err(ModelError::Malformed);
+            return Err(Malformed);
         }
         let (head, tail) = self.rest.split_at(n);
         self.rest = tail;
         Ok(head)
     }
 
-    fn u8(&mut self) -> Result<u8, ModelError> {
-        let (&b, tail) = self.rest.split_first().ok_or(ModelError::Malformed)?;
+    fn u8(&mut self) -> Result<u8, Malformed> {
+        let (&b, tail) = self.rest.split_first().ok_or(Malformed)?;
         self.rest = tail;
         Ok(b)
     }
 
-    fn f32(&mut self) -> Result<f32, ModelError> {
-        let (b, tail) = self
-            .rest
-            .split_first_chunk::<4>()
-            .ok_or(ModelError::Malformed)?;
+    fn f32(&mut self) -> Result<f32, Malformed> {
+        let (b, tail) = self.rest.split_first_chunk::<4>().ok_or(Malformed)?;
         self.rest = tail;
         Ok(f32::from_le_bytes(*b))
     }
 
     /// An unsigned LEB128 varint of at most `max_bits` bits (postcard
-    /// refuses values beyond the type, and so does this).
-    fn varint(&mut self, max_bits: u32) -> Result<u64, ModelError> {
+    /// refuses values beyond the type, and so does this). The group that
+    /// starts fewer than 7 bits below `max_bits` is the last one possible:
+    /// it may neither continue nor carry bits beyond `max_bits`.
+    fn varint(&mut self, max_bits: u32) -> Result<u64, Malformed> {
         let mut v = 0u64;
         let mut shift = 0u32;
         loop {
             let b = self.u8()?;
-            let bits = u64::from(b & 0x7f);
-            if shift >= max_bits || (shift > 0 && bits >> (max_bits - shift).min(63) != 0) {
-                return Err(ModelError::Malformed);
+            let room = max_bits.saturating_sub(shift);
+            if room < 7 && u32::from(b) >> room != 0 {
+                return Err(Malformed);
             }
-            v |= bits << shift;
+            v |= u64::from(b & 0x7f) << shift;
             if b & 0x80 == 0 {
                 return Ok(v);
             }
@@ -526,23 +537,23 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    fn u32(&mut self) -> Result<u32, ModelError> {
-        u32::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    fn u32(&mut self) -> Result<u32, Malformed> {
+        u32::try_from(self.varint(32)?).map_err(|_| Malformed)
     }
 
-    fn len(&mut self) -> Result<usize, ModelError> {
-        usize::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    fn len(&mut self) -> Result<usize, Malformed> {
+        usize::try_from(self.varint(32)?).map_err(|_| Malformed)
     }
 
-    fn option_tag(&mut self) -> Result<bool, ModelError> {
+    fn option_tag(&mut self) -> Result<bool, Malformed> {
         match self.u8()? {
             0 => Ok(false),
             1 => Ok(true),
-            _ => Err(ModelError::Malformed),
+            _ => Err(Malformed),
         }
     }
 
-    fn bytes(&mut self) -> Result<&'a [u8], ModelError> {
+    fn bytes(&mut self) -> Result<&'a [u8], Malformed> {
         let n = self.len()?;
         self.take(n)
     }

@@ -367,6 +367,7 @@ struct Line {
 }
 
 impl Line {
+    #[inline(never)]
     fn new() -> Self {
         Self {
             buf: [0; 120],
@@ -382,6 +383,7 @@ impl Line {
         self
     }
 
+    #[inline(never)]
     fn str(&mut self, s: &str) -> &mut Self {
         for &b in s.as_bytes() {
             self.byte(b);
@@ -408,6 +410,7 @@ impl Line {
     }
 
     /// `v` as 16 lowercase hexadecimal digits.
+    #[inline(never)]
     fn hex64(&mut self, v: u64) -> &mut Self {
         for i in (0..16).rev() {
             let nibble = ((v >> (4 * i)) & 0xf) as u8;
@@ -420,6 +423,7 @@ impl Line {
         self
     }
 
+    #[inline(never)]
     fn print(&mut self) {
         self.byte(b'\n');
         if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
@@ -549,9 +553,7 @@ fn kernel_self_test(model: &Model<'_>, seed: u64) -> bool {
 /// [−π, π)), alternating the two policies, and prints the action hash, the
 /// decision cost and the stack high-water mark.
 fn run_policy_only(model: &Model<'_>) -> bool {
-    use core::f32::consts::PI;
     use svrl_core::control::ActionHash;
-    use svrl_core::rng::uniform_f32;
     let seed = core::hint::black_box(config::SEED);
     let n = core::hint::black_box(config::EPISODES).saturating_mul(100);
     let mut rng = SvrlRng::seed_from_u64(seed);
@@ -559,12 +561,7 @@ fn run_policy_only(model: &Model<'_>) -> bool {
     let mut hash = ActionHash::new();
     let mut stats = Stats::default();
     for i in 0..n {
-        let obs = [
-            uniform_f32(&mut rng, 0.0, 4.0),
-            uniform_f32(&mut rng, -PI, PI),
-            uniform_f32(&mut rng, 0.0, 4.0),
-            uniform_f32(&mut rng, -PI, PI),
-        ];
+        let obs = random_observation(&mut rng);
         let policy = if i % 2 == 0 {
             Policy::Greedy
         } else {
@@ -594,6 +591,20 @@ fn run_policy_only(model: &Model<'_>) -> bool {
         .u64(instructions(stats.max_ticks))
         .print();
     report_ram_and_finish()
+}
+
+/// An observation drawn uniformly from the task's ranges, components in
+/// order: d ∈ [0, 4), angle ∈ [−π, π), d, angle. One loop, not inlined: the
+/// generator's step appears once in the image.
+#[inline(never)]
+fn random_observation(rng: &mut SvrlRng) -> [f32; 4] {
+    use core::f32::consts::PI;
+    const RANGES: [(f32, f32); 4] = [(0.0, 4.0), (-PI, PI), (0.0, 4.0), (-PI, PI)];
+    let mut obs = [0.0; 4];
+    for (o, (lo, hi)) in obs.iter_mut().zip(RANGES) {
+        *o = svrl_core::rng::uniform_f32(rng, lo, hi);
+    }
+    obs
 }
 
 /// Prints the RAM figures (static data and the stack high-water mark) and
