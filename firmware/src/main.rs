@@ -299,9 +299,10 @@ fn run() -> bool {
         Ok(m) => m,
         Err(e) => {
             if cfg!(feature = "policy-only") {
+                // No message table in the deployable image (~0.3 KiB): the
+                // host's `trainer inspect` on the same file names the check.
                 Line::new()
-                    .str("error: model: ")
-                    .str(model_error_name(&e))
+                    .str("error: model: rejected by Model::from_bytes")
                     .print();
             } else {
                 say!("error: model: {}", e);
@@ -323,26 +324,6 @@ fn run() -> bool {
         run_policy_only(&model)
     } else {
         replay_all(&model)
-    }
-}
-
-/// A short name of a model error for the `policy-only` build, which prints
-/// without `core::fmt` (its `Display` messages and their formatting are
-/// about 5 KiB); the host's `trainer inspect` gives the full message.
-fn model_error_name(e: &svrl_core::ModelError) -> &'static str {
-    use svrl_core::ModelError as E;
-    match e {
-        E::TooShort { .. } => "too short",
-        E::BadMagic => "bad magic",
-        E::UnsupportedVersion { .. } => "unsupported version",
-        E::UnknownFlags { .. } => "unknown flags",
-        E::LengthMismatch { .. } => "length mismatch",
-        E::CrcMismatch { .. } => "CRC mismatch",
-        E::UnknownEncoding { .. } => "unknown encoding",
-        E::NonFinite { .. } => "non-finite value",
-        E::BadGamma { .. } => "bad gamma",
-        E::DecisionOverflow { .. } => "decision overflow",
-        _ => "malformed",
     }
 }
 
