@@ -8,6 +8,11 @@
 #   3. Cortex-M0 (thumbv6m-none-eabi, QEMU microbit = nRF51822), int16 model,
 #      whose decision path must call no soft-float routine.
 #
+# It also measures the deployable image (`policy-only`, f32 format 2 only):
+# code <= SVRL_CODE_LIMIT (8192) bytes, static RAM + stack <= SVRL_RAM_LIMIT
+# (3072), with its largest symbols; and the f32 worst decision on the
+# Cortex-M4F <= SVRL_SV_LIMIT (40) instructions per support vector.
+#
 # Each run's `policy=… action_hash=…` lines must equal the host's
 # (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
 # run's on-chip comparison of its Thumb-2 kernel with the portable one must
@@ -115,6 +120,70 @@ if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
     fi
 fi
 
+# --- 2b. The deployable image: size, RAM, per-symbol accounting ----------------
+# `policy-only` (loader, decisions, policy, reporting; no simulated world),
+# f32 format 2 only (`--no-default-features`): at most CODE_LIMIT bytes of
+# code (.text + .rodata; the model has its own section, the vector table is
+# listed apart) and RAM_LIMIT of static RAM + measured stack. The same image
+# with every format (default features) must decide the same actions. The
+# int16 images are measured too (no limit: they carry both kernels).
+CODE_LIMIT=${SVRL_CODE_LIMIT:-8192}
+RAM_LIMIT=${SVRL_RAM_LIMIT:-3072}
+# footprint NAME TARGET MACHINE MODEL [cargo args]: builds, runs under QEMU,
+# prints the sizes and the largest symbols, leaves $WORK/NAME.{elf,out,syms}.
+footprint() {
+    local name=$1 target=$2 machine=$3 model=$4
+    shift 4
+    build "$name" "$target" "$model" --features policy-only "$@" || return 1
+    timeout 300 qemu-system-arm -machine "$machine" -nographic \
+        -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+        -kernel "$WORK/$name.elf" >"$WORK/$name.out" 2>&1 || true
+    llvm-nm --size-sort -S -C --radix=d "$WORK/$name.elf" | sort -k2 -n -r |
+        awk '$3 ~ /^[tTrR]$/ && $4 != "svrl_firmware::MODEL" {printf "%6d %s %s\n", $2, $3, substr($0, index($0, $4))}' \
+        | grep -v 'svrl_firmware::MODEL::' >"$WORK/$name.syms"
+    local sizes code vt ram
+    sizes=$(llvm-size -A "$WORK/$name.elf")
+    code=$(awk '$1==".text"||$1==".rodata"{s+=$2} END{print s}' <<<"$sizes")
+    vt=$(awk '$1==".vector_table"{print $2}' <<<"$sizes")
+    ram=$(sed -n 's/^ram static_bytes=\([0-9]*\) stack_hwm_bytes=\([0-9]*\).*/\1 + \2/p' "$WORK/$name.out")
+    echo "$name: code $code B (.text + .rodata; vector table $vt B), static + stack RAM ${ram:-?} B; $(grep '^policy-only' "$WORK/$name.out" || echo 'no policy-only line')"
+    echo "$name: largest symbols (bytes, kind, name):"
+    head -n 12 "$WORK/$name.syms" | sed 's/^/    /'
+    echo "$code" >"$WORK/$name.code"
+    grep -qx done "$WORK/$name.out"
+}
+if footprint deploy-f32 thumbv7em-none-eabihf mps2-an386 "$MODEL_F32" --no-default-features; then
+    code=$(cat "$WORK/deploy-f32.code")
+    read -r st hwm < <(sed -n 's/^ram static_bytes=\([0-9]*\) stack_hwm_bytes=\([0-9]*\).*/\1 \2/p' "$WORK/deploy-f32.out")
+    if [ "$code" -le "$CODE_LIMIT" ]; then
+        pass "deployable image (policy-only, f32): $code B of code <= $CODE_LIMIT"
+    else
+        fail "deployable image (policy-only, f32): $code B of code > $CODE_LIMIT"
+    fi
+    if [ $((st + hwm)) -le "$RAM_LIMIT" ]; then
+        pass "deployable image RAM: $st static + $hwm stack = $((st + hwm)) B <= $RAM_LIMIT"
+    else
+        fail "deployable image RAM: $st static + $hwm stack = $((st + hwm)) B > $RAM_LIMIT"
+    fi
+else
+    fail "deployable image (policy-only, f32) did not build or run (see $WORK/deploy-f32.out)"
+fi
+if footprint deploy-all thumbv7em-none-eabihf mps2-an386 "$MODEL_F32"; then
+    a=$(grep -o 'action_hash=[0-9a-f]*' "$WORK/deploy-f32.out" || true)
+    b=$(grep -o 'action_hash=[0-9a-f]*' "$WORK/deploy-all.out" || true)
+    if [ -n "$a" ] && [ "$a" = "$b" ]; then
+        pass "policy-only f32 image decides as the all-formats image ($a)"
+    else
+        fail "policy-only images disagree: f32-only '${a:-none}' vs all formats '${b:-none}'"
+    fi
+else
+    fail "policy-only image with every format did not build or run"
+fi
+footprint deploy-m4f-i16 thumbv7em-none-eabihf mps2-an386 "$MODEL_I16" --no-default-features --features int16 ||
+    fail "policy-only int16 image (Cortex-M4F) did not build or run"
+footprint deploy-m0-i16 thumbv6m-none-eabi microbit "$MODEL_I16" --no-default-features --features int16 ||
+    fail "policy-only int16 image (Cortex-M0) did not build or run"
+
 # --- 3. Host reference ----------------------------------------------------------
 # The host side is firmware-sim itself (svrl-core only, the same `replay`):
 # its text report ends with the firmware's own `policy=...` line.
@@ -174,6 +243,20 @@ if grep -q '^selftest kernel decisions=[1-9][0-9]* mismatches=0$' "$WORK/m4f-f32
     pass "Cortex-M4F f32 kernel routine equals the portable kernel on the chip"
 else
     fail "Cortex-M4F f32 kernel self-test: $(grep '^selftest' "$WORK/m4f-f32.out" || echo 'no line')"
+fi
+# The chip's decision cost: the f32 worst case per support vector (worst
+# decision of either policy over the model's support vectors, fixed costs
+# included) at most SVRL_SV_LIMIT (40) instructions.
+sv_limit=${SVRL_SV_LIMIT:-40}
+if [ -f "$WORK/m4f-f32.out" ]; then
+    read -r svs worst < <(awk '/^svrl-firmware /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="support_vectors")n=kv[2]}}
+        /^cost /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="instr_max" && kv[2]>m)m=kv[2]}}
+        END{print n+0, m+0}' "$WORK/m4f-f32.out")
+    if [ "$svs" -gt 0 ] && [ "$worst" -le $((sv_limit * svs)) ]; then
+        pass "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs = $(awk -v w="$worst" -v n="$svs" 'BEGIN{printf "%.1f", w/n}') per SV <= $sv_limit"
+    else
+        fail "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs exceeds $sv_limit per SV"
+    fi
 fi
 run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
 run_and_compare m0-i16 microbit "$WORK/host-i16.out"
