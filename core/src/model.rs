@@ -1765,56 +1765,67 @@ mod writer {
                 .ok()
                 .filter(|&c| usize::from(c) <= MAX_ACTIONS)
                 .ok_or(ModelError::BadActionCount { count: n_actions })?;
-            let mut p = Vec::new();
-            p.push(dim);
-            p.push(count);
-            p.push(self.encoding().code());
-            push_str(&mut p, &self.world);
-            push_names(&mut p, &self.observation_names);
-            push_names(&mut p, &self.action_names);
             let pr = &self.provenance;
-            push_str(&mut p, &pr.method);
-            push_varint(&mut p, pr.params.len() as u64);
-            for (name, value) in &pr.params {
-                push_str(&mut p, name);
-                p.extend_from_slice(&value.to_le_bytes());
-            }
-            push_option(&mut p, pr.seed);
-            push_option(&mut p, pr.trials.map(u64::from));
-            push_option(&mut p, pr.transitions.map(u64::from));
-            let mut data: Vec<Vec<u8>> = Vec::new();
-            match &self.quantized {
+            let mut data: Vec<wire::Block> = Vec::new();
+            let mut heads: Vec<wire::ActionHead> = Vec::new();
+            let quantization = match &self.quantized {
                 None => {
                     for (k, a) in self.actions.iter().enumerate() {
-                        p.extend_from_slice(&a.gamma.to_le_bytes());
-                        p.extend_from_slice(&a.bias.to_le_bytes());
-                        push_varint(&mut p, a.coefs.len() as u64);
-                        data.push(lane_major_bytes(k, a, self.dim)?);
+                        heads.push(wire::ActionHead::F32 {
+                            gamma: a.gamma,
+                            bias: a.bias,
+                            n_sv: sv_count(a.coefs.len())?,
+                        });
+                        data.push(wire::Block::F32(lane_major_values(k, a, self.dim)?));
                     }
+                    None
                 }
                 Some(q) => {
-                    p.extend_from_slice(&q.gamma.to_le_bytes());
-                    p.extend_from_slice(&q.scale.to_le_bytes());
-                    p.push(q.shift);
-                    p.push(q.coef_frac);
                     if q.offsets.len() != self.dim {
                         return Err(ModelError::BadDimension {
                             dim: q.offsets.len(),
                         });
                     }
-                    for o in &q.offsets {
-                        p.extend_from_slice(&o.to_le_bytes());
-                    }
                     for (k, a) in q.actions.iter().enumerate() {
-                        push_varint(&mut p, a.coefs.len() as u64);
-                        data.push(i16_rows(k, a, self.dim)?);
+                        heads.push(wire::ActionHead::I16 {
+                            n_sv: sv_count(a.coefs.len())?,
+                        });
+                        data.push(wire::Block::I16(i16_rows(k, a, self.dim)?));
                     }
+                    Some(wire::Quantization {
+                        gamma: q.gamma,
+                        scale: q.scale,
+                        shift: q.shift,
+                        coef_frac: q.coef_frac,
+                        offsets: wire::Fixed(&q.offsets),
+                    })
                 }
+            };
+            let head = wire::Head {
+                dim,
+                n_actions: count,
+                encoding: self.encoding().code(),
+                world: &self.world,
+                observation_names: self.observation_names.iter().map(String::as_str).collect(),
+                action_names: self.action_names.iter().map(String::as_str).collect(),
+                method: &pr.method,
+                params: pr.params.iter().map(|(n, v)| (n.as_str(), *v)).collect(),
+                seed: pr.seed,
+                trials: pr.trials,
+                transitions: pr.transitions,
+            };
+            // The payload: postcard's encoding of each part in turn, the
+            // zero padding after the headers and after every data block as
+            // fixed-size fields (a tuple of zero bytes).
+            let mut p = wire::encode(&head)?;
+            if let Some(q) = &quantization {
+                p.extend(wire::encode(q)?);
             }
-            pad4(&mut p);
+            p.extend(wire::encode(&wire::Fixed(&heads))?);
+            wire::pad4(&mut p)?;
             for block in &data {
-                p.extend_from_slice(block);
-                pad4(&mut p);
+                p.extend(wire::encode(block)?);
+                wire::pad4(&mut p)?;
             }
             let len = u32::try_from(p.len()).map_err(|_| ModelError::TooLarge)?;
             let mut out = Vec::with_capacity(HEADER_LEN + p.len());
@@ -1829,49 +1840,14 @@ mod writer {
         }
     }
 
-    fn push_varint(out: &mut Vec<u8>, mut v: u64) {
-        loop {
-            let byte = (v & 0x7f) as u8;
-            v >>= 7;
-            if v == 0 {
-                out.push(byte);
-                return;
-            }
-            out.push(byte | 0x80);
-        }
+    /// A support-vector count as the `u32` varint of the action headers.
+    fn sv_count(n: usize) -> Result<u32, ModelError> {
+        u32::try_from(n).map_err(|_| ModelError::TooLarge)
     }
 
-    fn push_str(out: &mut Vec<u8>, s: &str) {
-        push_varint(out, s.len() as u64);
-        out.extend_from_slice(s.as_bytes());
-    }
-
-    fn push_names(out: &mut Vec<u8>, names: &[String]) {
-        push_varint(out, names.len() as u64);
-        for n in names {
-            push_str(out, n);
-        }
-    }
-
-    fn push_option(out: &mut Vec<u8>, v: Option<u64>) {
-        match v {
-            None => out.push(0),
-            Some(v) => {
-                out.push(1);
-                push_varint(out, v);
-            }
-        }
-    }
-
-    /// Zero bytes up to the next multiple of 4 of the file offset (the
-    /// 16-byte header keeps payload and file offsets congruent).
-    fn pad4(out: &mut Vec<u8>) {
-        while !out.len().is_multiple_of(4) {
-            out.push(0);
-        }
-    }
-
-    fn lane_major_bytes(k: usize, a: &ActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+    /// An f32 action's rows `(sv, coef)` in the lane-major order of
+    /// [`kernel::lane_len`], as one list of values.
+    fn lane_major_values(k: usize, a: &ActionSpec, dim: usize) -> Result<Vec<f32>, ModelError> {
         let n = a.coefs.len();
         if a.support_vectors.len() != n * dim {
             return Err(ModelError::SupportVectorLength {
@@ -1885,18 +1861,22 @@ mod writer {
             .chunks_exact(dim)
             .zip(a.coefs.iter().copied())
             .collect();
-        let mut out = Vec::with_capacity(4 * n * (dim + 1));
+        let mut out = Vec::with_capacity(n * (dim + 1));
         for lane in 0..kernel::LANES {
             for (sv, c) in rows.iter().skip(lane).step_by(kernel::LANES) {
-                for v in sv.iter().chain(core::iter::once(c)) {
-                    out.extend_from_slice(&v.to_le_bytes());
-                }
+                out.extend(sv.iter().chain(core::iter::once(c)));
             }
         }
         Ok(out)
     }
 
-    fn i16_rows(k: usize, a: &QuantizedActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+    /// An i16 action's data block: the bias, then its rows `(v, c)` in
+    /// index order.
+    fn i16_rows(
+        k: usize,
+        a: &QuantizedActionSpec,
+        dim: usize,
+    ) -> Result<wire::I16Block, ModelError> {
         let n = a.coefs.len();
         if a.support_vectors.len() != n * dim {
             return Err(ModelError::SupportVectorLength {
@@ -1905,14 +1885,132 @@ mod writer {
                 expected: 2 * n * dim,
             });
         }
-        let mut out = Vec::with_capacity(I16_BIAS_BYTES + 2 * n * (dim + 1));
-        out.extend_from_slice(&a.bias.to_le_bytes());
-        for (row, c) in a.support_vectors.chunks_exact(dim.max(1)).zip(&a.coefs) {
-            for v in row.iter().chain(core::iter::once(c)) {
-                out.extend_from_slice(&v.to_le_bytes());
+        let mut rows = Vec::with_capacity(n * (dim + 1));
+        for (row, &c) in a.support_vectors.chunks_exact(dim.max(1)).zip(&a.coefs) {
+            rows.extend(
+                row.iter()
+                    .chain(core::iter::once(&c))
+                    .map(|v| v.to_le_bytes()),
+            );
+        }
+        Ok(wire::I16Block {
+            bias: a.bias.to_le_bytes(),
+            rows,
+        })
+    }
+
+    /// The payload's parts as serde types, encoded by `postcard`: the
+    /// layout of the module docs is exactly postcard's encoding of these, in
+    /// order (`Head`, the `Quantization` of an i16 model, the action
+    /// headers, then padding and the data blocks). What postcard has no
+    /// native form for is written as fixed-size fields, which postcard
+    /// encodes as their bytes with no length: the padding (a tuple of zero
+    /// bytes), the f32 data (a tuple of f32, 4 bytes LE each) and the i16
+    /// data (the bias and each value as LE byte arrays, since postcard's own
+    /// integers are varints and the chip reads the data in place).
+    pub(super) mod wire {
+        use alloc::vec::Vec;
+        use serde::ser::{Serialize, SerializeTuple, Serializer};
+
+        use super::ModelError;
+
+        /// Everything before the quantization and the action headers.
+        #[derive(serde::Serialize)]
+        pub struct Head<'a> {
+            pub dim: u8,
+            pub n_actions: u8,
+            pub encoding: u8,
+            pub world: &'a str,
+            pub observation_names: Vec<&'a str>,
+            pub action_names: Vec<&'a str>,
+            pub method: &'a str,
+            pub params: Vec<(&'a str, f32)>,
+            pub seed: Option<u64>,
+            pub trials: Option<u32>,
+            pub transitions: Option<u32>,
+        }
+
+        /// An i16 model's common parameters (`dim` offsets, no count).
+        #[derive(serde::Serialize)]
+        pub struct Quantization<'a> {
+            pub gamma: f32,
+            pub scale: f32,
+            pub shift: u8,
+            pub coef_frac: u8,
+            pub offsets: Fixed<'a, f32>,
+        }
+
+        /// One action's header (the variant is the file's encoding, not a
+        /// tag: it serialises as its fields only).
+        pub enum ActionHead {
+            F32 { gamma: f32, bias: f32, n_sv: u32 },
+            I16 { n_sv: u32 },
+        }
+
+        impl Serialize for ActionHead {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                match *self {
+                    Self::F32 { gamma, bias, n_sv } => (gamma, bias, n_sv).serialize(s),
+                    Self::I16 { n_sv } => (n_sv,).serialize(s),
+                }
             }
         }
-        Ok(out)
+
+        /// An i16 action's data block.
+        #[derive(serde::Serialize)]
+        pub struct I16Block {
+            pub bias: [u8; 8],
+            pub rows: Vec<[u8; 2]>,
+        }
+
+        /// One action's data block, serialised without a length or tag.
+        pub enum Block {
+            F32(Vec<f32>),
+            I16(I16Block),
+        }
+
+        impl Serialize for Block {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                match self {
+                    Self::F32(v) => Fixed(v).serialize(s),
+                    Self::I16(b) => {
+                        let mut t = s.serialize_tuple(2)?;
+                        t.serialize_element(&b.bias)?;
+                        t.serialize_element(&Fixed(&b.rows))?;
+                        t.end()
+                    }
+                }
+            }
+        }
+
+        /// A run of values whose count the reader knows from earlier
+        /// fields: a tuple, which postcard writes without a length.
+        pub struct Fixed<'a, T>(pub &'a [T]);
+
+        impl<T: Serialize> Serialize for Fixed<'_, T> {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                let mut t = s.serialize_tuple(self.0.len())?;
+                for v in self.0 {
+                    t.serialize_element(v)?;
+                }
+                t.end()
+            }
+        }
+
+        /// `value` in postcard's encoding.
+        pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>, ModelError> {
+            postcard::to_allocvec(value).map_err(|_| ModelError::TooLarge)
+        }
+
+        /// Appends the zero padding up to the next multiple of 4 of the
+        /// file offset (the 16-byte header keeps payload and file offsets
+        /// congruent), as a tuple of zero bytes.
+        pub fn pad4(out: &mut Vec<u8>) -> Result<(), ModelError> {
+            let zeros = [0u8; 3];
+            let pad = zeros.get(..(4 - out.len() % 4) % 4).unwrap_or(&[]);
+            out.extend(encode(&Fixed(pad))?);
+            Ok(())
+        }
     }
 
     impl Model<'_> {
