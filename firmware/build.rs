@@ -3,8 +3,10 @@
 //! * Puts the board's memory layout where the linker finds it as
 //!   `memory.x` (cortex-m-rt's `link.x` includes it): `memory-mps2.x` (MPS2-AN386,
 //!   Cortex-M4F) for `thumbv7em-none-eabihf`, `memory-microbit.x` (nRF51,
-//!   Cortex-M0) for `thumbv6m-none-eabi`, and sets `cfg(svrl_board =
-//!   "mps2")` or `cfg(svrl_board = "microbit")` for the board's timer.
+//!   Cortex-M0) for `thumbv6m-none-eabi`, `memory-nrf52840dk.x` with the
+//!   feature `board-nrf52840dk`, and sets `cfg(svrl_board = "mps2" |
+//!   "microbit" | "nrf52840dk")` for the board's timer. With the feature
+//!   `defmt` it adds defmt's linker script.
 //!   `SVRL_FLASH_KIB` overrides the FLASH length, for models that do not fit
 //!   the default 256 KiB budget.
 //! * Chooses the model embedded in flash: `SVRL_MODEL` (a path; a relative
@@ -32,19 +34,36 @@ fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
 
     // Linker script and board.
-    println!("cargo::rustc-check-cfg=cfg(svrl_board, values(\"mps2\", \"microbit\"))");
+    println!(
+        "cargo::rustc-check-cfg=cfg(svrl_board, values(\"mps2\", \"microbit\", \"nrf52840dk\"))"
+    );
     let target = env::var("TARGET").unwrap_or_default();
+    let nrf52840dk = env::var_os("CARGO_FEATURE_BOARD_NRF52840DK").is_some();
     let (layout, board) = if target.starts_with("thumbv6m") {
+        assert!(
+            !nrf52840dk,
+            "board-nrf52840dk is a Cortex-M4F: build for thumbv7em-none-eabihf"
+        );
         ("memory-microbit.x", "microbit")
+    } else if nrf52840dk {
+        ("memory-nrf52840dk.x", "nrf52840dk")
     } else {
         ("memory-mps2.x", "mps2")
     };
+    // defmt's linker script (its symbols and the `.defmt` section).
+    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
+        println!("cargo:rustc-link-arg=-Tdefmt.x");
+    }
     println!("cargo:rustc-cfg=svrl_board=\"{board}\"");
     println!("cargo:rerun-if-changed={layout}");
     println!("cargo:rerun-if-env-changed=SVRL_FLASH_KIB");
     let mut memory = fs::read_to_string(manifest.join(layout)).expect("read the memory layout");
     if let Some(kib) = env_parse::<u32>("SVRL_FLASH_KIB") {
-        let default = "LENGTH = 256K";
+        let default = if nrf52840dk {
+            "LENGTH = 1024K"
+        } else {
+            "LENGTH = 256K"
+        };
         assert!(
             memory.contains(default),
             "{layout} no longer contains `{default}`; update build.rs"

@@ -33,28 +33,59 @@
 
 use core::ptr;
 
+#[cfg(all(feature = "defmt-semihosting", feature = "defmt-rtt"))]
+compile_error!("choose one defmt transport: `defmt-semihosting` or `defmt-rtt`");
+#[cfg(all(
+    feature = "defmt",
+    not(any(feature = "defmt-semihosting", feature = "defmt-rtt"))
+))]
+compile_error!("the feature `defmt` needs a transport: `defmt-semihosting` or `defmt-rtt`");
+// The global defmt logger of the chosen transport.
+#[cfg(feature = "defmt-rtt")]
+use defmt_rtt as _;
+#[cfg(feature = "defmt-semihosting")]
+use defmt_semihosting as _;
+
 use cortex_m_rt::entry;
+#[cfg(not(feature = "defmt-rtt"))]
 use cortex_m_semihosting::debug;
 use rand::SeedableRng;
 use svrl_core::control::{self, Clock, ControlError};
 use svrl_core::{Model, NavConfig, NavWorld, ObservationError, Policy, SvrlRng};
 
-/// Prints one line to the host's stdout over semihosting: `hprintln!`,
-/// except in the `panic-never` build, where it writes to the semihosting
-/// stream directly ([`raw_println`]): `hprintln!` keeps its stream in a
-/// `RefCell` whose borrow check is the one panic left in the firmware.
+/// Prints one line: through defmt with the feature `defmt` (the host
+/// formats), else as text over semihosting: `hprintln!`, except in the
+/// `panic-never` build, where it writes to the semihosting stream directly
+/// ([`raw_println`]): `hprintln!` keeps its stream in a `RefCell` whose
+/// borrow check is the one panic left in the firmware. Format strings are
+/// the subset both accept (`{}` of integers and `&str`); other values go
+/// through [`shown!`].
 macro_rules! say {
     ($($arg:tt)*) => {{
-        #[cfg(not(feature = "panic-never"))]
+        #[cfg(feature = "defmt")]
+        defmt::println!($($arg)*);
+        #[cfg(all(not(feature = "defmt"), not(feature = "panic-never")))]
         cortex_m_semihosting::hprintln!($($arg)*);
-        #[cfg(feature = "panic-never")]
+        #[cfg(all(not(feature = "defmt"), feature = "panic-never"))]
         raw_println(format_args!($($arg)*));
+    }};
+}
+
+/// A `Display` value for [`say!`]: itself, or with defmt formatted on the
+/// chip (`defmt::Display2Format`; only error paths use it).
+macro_rules! shown {
+    ($e:expr) => {{
+        #[cfg(feature = "defmt")]
+        let v = defmt::Display2Format(&$e);
+        #[cfg(not(feature = "defmt"))]
+        let v = &$e;
+        v
     }};
 }
 
 /// `println!` over a freshly opened semihosting stdout, without the
 /// `RefCell` of `hprintln!` (used by the `panic-never` build).
-#[cfg(feature = "panic-never")]
+#[cfg(all(not(feature = "defmt"), feature = "panic-never"))]
 fn raw_println(args: core::fmt::Arguments<'_>) {
     use core::fmt::Write;
     if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
@@ -94,17 +125,119 @@ const POLICIES: [(&str, Policy); 2] = [
 const INSTR_PER_TICK: (u64, u64) = (40, 1);
 #[cfg(svrl_board = "microbit")]
 const INSTR_PER_TICK: (u64, u64) = (125, 2);
+/// On the nRF52840 (64 MHz core, TIMER0 at 16 MHz): 4 cycles per tick.
+#[cfg(svrl_board = "nrf52840dk")]
+const INSTR_PER_TICK: (u64, u64) = (4, 1);
 
-/// Instructions in `ticks` counter ticks (see [`INSTR_PER_TICK`]).
-fn instructions(ticks: u64) -> u64 {
-    ticks.saturating_mul(INSTR_PER_TICK.0) / INSTR_PER_TICK.1
-}
+const _: () = assert!(
+    INSTR_PER_TICK.1.is_power_of_two(),
+    "the tick fraction's denominator is a power of two (a shift, not a 64-bit division)"
+);
 
 /// The decision timer of this board.
 #[cfg(svrl_board = "mps2")]
 type BoardClock = FpgaCounter;
-#[cfg(svrl_board = "microbit")]
+#[cfg(any(svrl_board = "microbit", svrl_board = "nrf52840dk"))]
 type BoardClock = Timer0;
+
+/// The decision clock: the DWT cycle counter where the core has one and it
+/// counts (a real Cortex-M4F), else the board's timer ([`BoardClock`]):
+/// QEMU implements no DWT (its `CYCCNT` reads 0), and the Cortex-M0 has
+/// none. [`CycleClock::units_per_tick`] converts ticks to cycles (DWT) or,
+/// under QEMU's `-icount`, to instructions.
+struct CycleClock {
+    dwt: bool,
+    last: u32,
+    wraps: u32,
+    board: BoardClock,
+}
+
+impl CycleClock {
+    fn new() -> Self {
+        let dwt = dwt_cycle_counter_runs();
+        Self {
+            dwt,
+            last: 0,
+            wraps: 0,
+            board: BoardClock::new(),
+        }
+    }
+
+    /// What the ticks count: `"dwt"` (core cycles) or the board's timer.
+    fn source(&self) -> &'static str {
+        if self.dwt {
+            "dwt"
+        } else if cfg!(svrl_board = "mps2") {
+            "fpgaio"
+        } else {
+            "timer0"
+        }
+    }
+
+    /// Cycles (DWT) or instructions (QEMU `-icount`) per tick, as a fraction.
+    fn units_per_tick(&self) -> (u64, u64) {
+        if self.dwt { (1, 1) } else { INSTR_PER_TICK }
+    }
+
+    /// Cycles or instructions in `ticks` ticks.
+    fn units(&self, ticks: u64) -> u64 {
+        let (num, den) = self.units_per_tick();
+        ticks.saturating_mul(num) >> den.trailing_zeros()
+    }
+}
+
+impl Clock for CycleClock {
+    #[inline]
+    fn now(&mut self) -> u64 {
+        if !self.dwt {
+            return self.board.now();
+        }
+        let v = dwt_cycles();
+        if v < self.last {
+            self.wraps = self.wraps.wrapping_add(1);
+        }
+        self.last = v;
+        (u64::from(self.wraps) << 32) | u64::from(v)
+    }
+}
+
+/// Enables the DWT cycle counter and reports whether it counts: the core
+/// has one (`DWT_CTRL.NOCYCCNT` clear) and two reads around some work
+/// differ (under QEMU both read 0).
+#[cfg(not(svrl_board = "microbit"))]
+fn dwt_cycle_counter_runs() -> bool {
+    use cortex_m::peripheral::DWT;
+    // SAFETY: the only users of DCB and DWT in this program, before any
+    // other code touches them; enabling trace and the counter has no other
+    // effect.
+    let mut p = unsafe { cortex_m::Peripherals::steal() };
+    p.DCB.enable_trace();
+    if !DWT::has_cycle_counter() {
+        return false;
+    }
+    p.DWT.enable_cycle_counter();
+    let a = DWT::cycle_count();
+    cortex_m::asm::delay(64);
+    DWT::cycle_count() != a
+}
+
+/// The Cortex-M0 has no cycle counter.
+#[cfg(svrl_board = "microbit")]
+fn dwt_cycle_counter_runs() -> bool {
+    false
+}
+
+#[cfg(not(svrl_board = "microbit"))]
+#[inline]
+fn dwt_cycles() -> u32 {
+    cortex_m::peripheral::DWT::cycle_count()
+}
+
+#[cfg(svrl_board = "microbit")]
+#[inline]
+fn dwt_cycles() -> u32 {
+    0
+}
 
 /// The MPS2 FPGAIO free-running 32-bit counter (25 MHz), extended to 64 bits.
 ///
@@ -151,13 +284,13 @@ impl Clock for FpgaCounter {
 /// The nRF51's TIMER0 as a free-running 32-bit counter at 16 MHz (prescaler
 /// 0), extended to 64 bits. Under `-icount shift=0,sleep=off` one tick is
 /// exactly 62.5 instructions.
-#[cfg(svrl_board = "microbit")]
+#[cfg(any(svrl_board = "microbit", svrl_board = "nrf52840dk"))]
 struct Timer0 {
     last: u32,
     wraps: u32,
 }
 
-#[cfg(svrl_board = "microbit")]
+#[cfg(any(svrl_board = "microbit", svrl_board = "nrf52840dk"))]
 impl Timer0 {
     const BASE: usize = 0x4000_8000;
     const TASKS_START: usize = 0x000;
@@ -193,7 +326,7 @@ impl Timer0 {
     }
 }
 
-#[cfg(svrl_board = "microbit")]
+#[cfg(any(svrl_board = "microbit", svrl_board = "nrf52840dk"))]
 impl Clock for Timer0 {
     #[inline]
     fn now(&mut self) -> u64 {
@@ -224,7 +357,7 @@ impl Stats {
 
 /// Mean ticks, in thousandths, between two back-to-back [`Clock::now`]
 /// calls: the timing overhead included in every `decision_ticks`.
-fn clock_overhead_milliticks(clock: &mut BoardClock) -> u64 {
+fn clock_overhead_milliticks(clock: &mut CycleClock) -> u64 {
     const N: u64 = 4096;
     let mut sum = 0u64;
     for _ in 0..N {
@@ -279,12 +412,26 @@ fn stack_high_water() -> (usize, usize) {
 
 #[entry]
 fn main() -> ! {
-    let status = if run() {
+    let ok = run();
+    finish(ok)
+}
+
+/// Ends the program: under QEMU (and any semihosting debugger) exits with
+/// success or failure; with `defmt-rtt` (a probe, no semihosting) stops at
+/// a breakpoint, where `probe-rs run` ends (the last line printed, `done`
+/// or `error: …`, says which).
+fn finish(ok: bool) -> ! {
+    #[cfg(feature = "defmt-rtt")]
+    {
+        let _ = ok;
+        cortex_m::asm::bkpt();
+    }
+    #[cfg(not(feature = "defmt-rtt"))]
+    debug::exit(if ok {
         debug::EXIT_SUCCESS
     } else {
         debug::EXIT_FAILURE
-    };
-    debug::exit(status);
+    });
     loop {
         cortex_m::asm::wfi();
     }
@@ -301,20 +448,16 @@ fn run() -> bool {
             if cfg!(feature = "policy-only") {
                 // No message table in the deployable image (~0.3 KiB): the
                 // host's `trainer inspect` on the same file names the check.
-                Line::new()
-                    .str("error: model: rejected by Model::from_bytes")
-                    .print();
+                text_line("error: model: rejected by Model::from_bytes");
             } else {
-                say!("error: model: {}", e);
+                say!("error: model: {}", shown!(e));
             }
             return false;
         }
     };
     if let Err(e) = control::check_model::<NavWorld>(&model) {
         if cfg!(feature = "policy-only") {
-            Line::new()
-                .str("error: check: model does not fit the navigation world")
-                .print();
+            text_line("error: check: model does not fit the navigation world");
         } else {
             report_control_error("check", &e);
         }
@@ -327,6 +470,73 @@ fn run() -> bool {
     }
 }
 
+/// Prints the replay's report line, the text of [`svrl_core::ReportLine`]
+/// (with defmt, the same text formatted by the host).
+fn report_line(r: &svrl_core::ReplayReport, policy: Policy) {
+    #[cfg(feature = "defmt")]
+    defmt::println!(
+        "policy={=str} episodes={=u32} successes={=u32} total_steps={=u64} max_steps={=u32} action_hash={=u64:016x}",
+        policy.name(),
+        r.episodes,
+        r.successes,
+        r.total_steps,
+        r.max_steps,
+        r.action_hash
+    );
+    #[cfg(not(feature = "defmt"))]
+    say!("{}", r.line(policy));
+}
+
+/// Prints a fixed line of text.
+fn text_line(s: &str) {
+    #[cfg(feature = "defmt")]
+    defmt::println!("{=str}", s);
+    #[cfg(not(feature = "defmt"))]
+    Line::new().str(s).print();
+}
+
+/// The `policy-only` result line. The sums, not the means: a mean would
+/// need a 64-bit division (`__aeabi_uldivmod`, ~0.9 KiB); the scripts
+/// divide.
+fn policy_only_line(decisions: u64, hash: u64, sum: u64, max: u64) {
+    #[cfg(feature = "defmt")]
+    defmt::println!(
+        "policy-only decisions={=u64} action_hash={=u64:016x} instr_sum={=u64} instr_max={=u64}",
+        decisions,
+        hash,
+        sum,
+        max
+    );
+    #[cfg(not(feature = "defmt"))]
+    Line::new()
+        .str("policy-only decisions=")
+        .u64(decisions)
+        .str(" action_hash=")
+        .hex64(hash)
+        .str(" instr_sum=")
+        .u64(sum)
+        .str(" instr_max=")
+        .u64(max)
+        .print();
+}
+
+/// The `ram` line of the `policy-only` text build.
+#[cfg(not(feature = "defmt"))]
+fn ram_line(static_bytes: usize, hwm: usize, region: usize) {
+    Line::new()
+        .str("ram static_bytes=")
+        .u64(static_bytes as u64)
+        .str(" stack_hwm_bytes=")
+        .u64(hwm as u64)
+        .str(" stack_region_bytes=")
+        .u64(region as u64)
+        .print();
+}
+
+#[cfg(feature = "defmt")]
+fn ram_line(_: usize, _: usize, _: usize) {}
+
+#[cfg(not(feature = "defmt"))]
 /// 10^0 … 10^19: every power of ten in a `u64`.
 const POWERS_OF_TEN: [u64; 20] = {
     let mut t = [1u64; 20];
@@ -342,11 +552,13 @@ const POWERS_OF_TEN: [u64; 20] = {
 /// decimal and hexadecimal integers into a fixed buffer (a longer line is
 /// cut), written with one `SYS_WRITE`. The `policy-only` build reports
 /// through it, so that its footprint holds no formatting machinery.
+#[cfg(not(feature = "defmt"))]
 struct Line {
     buf: [u8; 120],
     len: usize,
 }
 
+#[cfg(not(feature = "defmt"))]
 impl Line {
     #[inline(never)]
     fn new() -> Self {
@@ -424,19 +636,27 @@ fn replay_all(model: &Model<'_>) -> bool {
     say!(
         "svrl-firmware model_bytes={} encoding={} support_vectors={} actions={} seed={} episodes={} cap={}",
         MODEL_LEN,
-        model.encoding(),
+        model.encoding().name(),
         model.total_support_vectors(),
         model.n_actions(),
         seed,
         episodes,
         nav.trial_cap
     );
-    let mut clock = BoardClock::new();
+    let mut clock = CycleClock::new();
+    let overhead = clock_overhead_milliticks(&mut clock);
+    let (num, den) = clock.units_per_tick();
     say!(
-        "clock overhead_milliticks={} instr_per_tick={}/{}",
-        clock_overhead_milliticks(&mut clock),
-        INSTR_PER_TICK.0,
-        INSTR_PER_TICK.1
+        "clock source={} overhead_milliticks={} units_per_tick={}/{} unit={}",
+        clock.source(),
+        overhead,
+        num,
+        den,
+        if clock.source() == "dwt" {
+            "cycles"
+        } else {
+            "instructions under qemu -icount"
+        }
     );
     if !kernel_self_test(model, seed) {
         return false;
@@ -445,7 +665,7 @@ fn replay_all(model: &Model<'_>) -> bool {
         let mut world = match NavWorld::new(nav) {
             Ok(w) => w,
             Err(e) => {
-                say!("error: world: {}", e);
+                say!("error: world: {}", shown!(e));
                 return false;
             }
         };
@@ -468,8 +688,9 @@ fn replay_all(model: &Model<'_>) -> bool {
                 return false;
             }
         };
-        say!("{}", r.line(policy));
-        let mean_instr = instructions(stats.ticks)
+        report_line(&r, policy);
+        let mean_instr = clock
+            .units(stats.ticks)
             .checked_div(stats.decisions)
             .unwrap_or(0);
         say!(
@@ -479,7 +700,7 @@ fn replay_all(model: &Model<'_>) -> bool {
             stats.ticks,
             stats.max_ticks,
             mean_instr,
-            instructions(stats.max_ticks)
+            clock.units(stats.max_ticks)
         );
     }
     report_ram_and_finish()
@@ -538,7 +759,7 @@ fn run_policy_only(model: &Model<'_>) -> bool {
     let seed = core::hint::black_box(config::SEED);
     let n = core::hint::black_box(config::EPISODES).saturating_mul(100);
     let mut rng = SvrlRng::seed_from_u64(seed);
-    let mut clock = BoardClock::new();
+    let mut clock = CycleClock::new();
     let mut hash = ActionHash::new();
     let mut stats = Stats::default();
     for i in 0..n {
@@ -554,23 +775,19 @@ fn run_policy_only(model: &Model<'_>) -> bool {
         match d {
             Ok(d) => hash.push(d.action),
             Err(_) => {
-                Line::new().str("error: invalid observation").print();
+                text_line("error: invalid observation");
                 return false;
             }
         }
     }
     // The sums, not the means: a mean would need a 64-bit division
     // (`__aeabi_uldivmod`, ~0.9 KiB); the scripts divide.
-    Line::new()
-        .str("policy-only decisions=")
-        .u64(stats.decisions)
-        .str(" action_hash=")
-        .hex64(hash.value())
-        .str(" instr_sum=")
-        .u64(instructions(stats.ticks))
-        .str(" instr_max=")
-        .u64(instructions(stats.max_ticks))
-        .print();
+    policy_only_line(
+        stats.decisions,
+        hash.value(),
+        clock.units(stats.ticks),
+        clock.units(stats.max_ticks),
+    );
     report_ram_and_finish()
 }
 
@@ -592,16 +809,9 @@ fn random_observation(rng: &mut SvrlRng) -> [f32; 4] {
 /// the closing `done` line; returns success.
 fn report_ram_and_finish() -> bool {
     let (hwm, region) = stack_high_water();
-    if cfg!(feature = "policy-only") {
-        Line::new()
-            .str("ram static_bytes=")
-            .u64(static_ram_bytes() as u64)
-            .str(" stack_hwm_bytes=")
-            .u64(hwm as u64)
-            .str(" stack_region_bytes=")
-            .u64(region as u64)
-            .print();
-        Line::new().str("done").print();
+    if cfg!(all(feature = "policy-only", not(feature = "defmt"))) {
+        ram_line(static_ram_bytes(), hwm, region);
+        text_line("done");
         return true;
     }
     say!(
@@ -636,7 +846,7 @@ fn report_control_error(what: &str, e: &ControlError) {
             what,
             index
         ),
-        ControlError::World(w) => say!("error: {}: {}", what, w),
+        ControlError::World(w) => say!("error: {}: {}", what, shown!(w)),
         ControlError::ModelMismatch {
             model_dim,
             world_dim,
@@ -654,19 +864,27 @@ fn report_control_error(what: &str, e: &ControlError) {
     }
 }
 
-/// Prints the panic over semihosting (without the `hprintln!` stream, which
-/// may be the thing that panicked) and exits QEMU with failure.
+/// Prints the panic (over semihosting without the `hprintln!` stream,
+/// which may be the thing that panicked; or through defmt) and ends the
+/// program with failure ([`finish`]).
 #[cfg(not(feature = "panic-never"))]
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    use core::fmt::Write;
-    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
-        let _ = writeln!(out, "panic: {info}");
+    // The location only: formatting the message on the chip would link
+    // `core::fmt`.
+    #[cfg(feature = "defmt")]
+    match info.location() {
+        Some(l) => defmt::println!("panic: at {=str}:{=u32}", l.file(), l.line()),
+        None => defmt::println!("panic"),
     }
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::wfi();
+    #[cfg(not(feature = "defmt"))]
+    {
+        use core::fmt::Write;
+        if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+            let _ = writeln!(out, "panic: {info}");
+        }
     }
+    finish(false)
 }
 
 /// Link-time panic freedom: this symbol is defined nowhere, so the release
