@@ -184,6 +184,46 @@ footprint deploy-m4f-i16 thumbv7em-none-eabihf mps2-an386 "$MODEL_I16" --no-defa
 footprint deploy-m0-i16 thumbv6m-none-eabi microbit "$MODEL_I16" --no-default-features --features int16 ||
     fail "policy-only int16 image (Cortex-M0) did not build or run"
 
+# --- 2c. defmt and the nRF52840-DK ------------------------------------------------
+# The replay image reporting through defmt over semihosting, run under QEMU
+# and decoded by `defmt-print` (installed if missing): its policy lines are
+# compared with the host's below. Then the nRF52840-DK images (defmt over
+# RTT, for `probe-rs run`): no board here, so everything up to the probe is
+# checked: they build for its target and memory layout, hold the RTT control
+# block and the defmt section, and fit its flash and RAM.
+build m4f-defmt thumbv7em-none-eabihf "$MODEL_F32" --features defmt-semihosting || true
+if ! command -v defmt-print >/dev/null; then
+    cargo install defmt-print --version 1.2.0 --locked >"$WORK/defmt-print-install.log" 2>&1 ||
+        tail -n 20 "$WORK/defmt-print-install.log"
+fi
+board_check() { # name elf: layout and symbols of an nRF52840-DK image
+    local name=$1 elf=$2 syms sizes
+    syms=$(llvm-nm "$elf")
+    sizes=$(llvm-size -A "$elf")
+    local stack reset rtt flash ram
+    stack=$(awk '$3=="_stack_start"{print $1}' <<<"$syms")
+    reset=$(awk '$3=="Reset"{print $1}' <<<"$syms")
+    rtt=$(awk '$3=="_SEGGER_RTT"{print $1}' <<<"$syms")
+    flash=$(awk '$1==".vector_table"||$1==".text"||$1==".rodata"||$1==".svrl_model"||$1==".data"{s+=$2} END{print s}' <<<"$sizes")
+    ram=$(awk '$1==".data"||$1==".bss"||$1==".uninit"{s+=$2} END{print s}' <<<"$sizes")
+    echo "$name: Reset at 0x$reset, stack top 0x$stack, _SEGGER_RTT at 0x$rtt, flash $flash B, static RAM $ram B, .defmt $(awk '$1==".defmt"{print $2}' <<<"$sizes") B"
+    if [ "$stack" = 20040000 ] && [ -n "$rtt" ] && [ "$((16#$rtt))" -ge $((16#20000000)) ] &&
+        [ "$((16#$reset))" -lt $((1024 * 1024)) ] && [ "$flash" -le $((1024 * 1024)) ] &&
+        grep -q '^\.defmt ' <<<"$sizes"; then
+        pass "$name: nRF52840 layout (1 MiB flash at 0, 256 KiB RAM at 0x2000_0000), RTT block and defmt section present"
+    else
+        fail "$name: not a valid nRF52840-DK image (see above)"
+    fi
+}
+if build nrf52840dk thumbv7em-none-eabihf "$MODEL_F32" --no-default-features --features board-nrf52840dk,defmt-rtt; then
+    board_check nrf52840dk "$WORK/nrf52840dk.elf"
+fi
+if build nrf52840dk-deploy thumbv7em-none-eabihf "$MODEL_F32" --no-default-features \
+        --features board-nrf52840dk,defmt-rtt,policy-only; then
+    board_check nrf52840dk-deploy "$WORK/nrf52840dk-deploy.elf"
+    echo "nrf52840dk-deploy: code $(llvm-size -A "$WORK/nrf52840dk-deploy.elf" | awk '$1==".text"||$1==".rodata"{s+=$2} END{print s}') B (.text + .rodata, with defmt-rtt)"
+fi
+
 # --- 3. Host reference ----------------------------------------------------------
 # The host side is firmware-sim itself (svrl-core only, the same `replay`):
 # its text report ends with the firmware's own `policy=...` line.
@@ -256,6 +296,32 @@ if [ -f "$WORK/m4f-f32.out" ]; then
         pass "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs = $(awk -v w="$worst" -v n="$svs" 'BEGIN{printf "%.1f", w/n}') per SV <= $sv_limit"
     else
         fail "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs exceeds $sv_limit per SV"
+    fi
+fi
+# The defmt image: QEMU's stdout is defmt's binary stream; defmt-print
+# turns it back into the same lines.
+if [ -f "$WORK/m4f-defmt.elf" ]; then
+    if command -v defmt-print >/dev/null; then
+        set +e
+        timeout 300 qemu-system-arm -machine mps2-an386 -nographic \
+            -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+            -kernel "$WORK/m4f-defmt.elf" >"$WORK/m4f-defmt.bin" 2>"$WORK/m4f-defmt.err"
+        status=$?
+        defmt-print -e "$WORK/m4f-defmt.elf" --log-format '{s}' <"$WORK/m4f-defmt.bin" >"$WORK/m4f-defmt.out" 2>&1
+        set -e
+        echo "m4f-defmt on mps2-an386 (decoded by defmt-print):"
+        cat "$WORK/m4f-defmt.out"
+        for policy in greedy paper; do
+            fw_line=$(grep "^policy=$policy " "$WORK/m4f-defmt.out" || true)
+            host_line=$(grep "^policy=$policy " "$WORK/host-f32.out" || true)
+            if [ "$status" -eq 0 ] && [ -n "$fw_line" ] && [ "$fw_line" = "$host_line" ]; then
+                pass "parity m4f-defmt $policy (defmt over semihosting, decoded): ${fw_line##* }"
+            else
+                fail "parity m4f-defmt $policy: exit $status, chip '${fw_line:-none}' vs host '${host_line:-none}'"
+            fi
+        done
+    else
+        fail "defmt-print is not installed and could not be installed (see $WORK/defmt-print-install.log)"
     fi
 fi
 run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
