@@ -66,6 +66,19 @@
 // every older one svrl-core reads).
 #define SVRL_FORMAT_VERSION 2
 
+// Longest name in a model file, in bytes (`svrl_model_info.world` holds
+// one more for the terminating NUL).
+#define SVRL_NAME_MAX 32
+
+// Bytes of `svrl_model_info.world`: `SVRL_NAME_MAX` and the NUL.
+#define SVRL_WORLD_BYTES 33
+
+// `svrl_model_info.encoding` of an f32 model.
+#define SVRL_ENCODING_F32 0
+
+// `svrl_model_info.encoding` of an int16 (quantized) model.
+#define SVRL_ENCODING_I16 1
+
 // Size of `svrl_model` in `size_t` words (pointer-sized on the targets
 // svrl supports): 512 bytes on 32-bit targets, 1024 on 64-bit ones.
 #define SVRL_MODEL_WORDS 128
@@ -99,8 +112,14 @@ typedef struct svrl_model_info {
   uint32_t n_actions;
   // Support vectors over all actions (decision cost is proportional).
   uint32_t n_support_vectors;
-  // Format version of the model file.
+  // Format version of the model file (1 or 2).
   uint32_t format_version;
+  // How the decision functions are stored: `SVRL_ENCODING_F32` or
+  // `SVRL_ENCODING_I16`.
+  uint32_t encoding;
+  // The world the model was trained on (`"navigation"` for version-1
+  // files), NUL-terminated.
+  char world[SVRL_WORLD_BYTES];
 } svrl_model_info;
 
 // The generator of the paper's rule: caller-allocated, `SVRL_RNG_WORDS`

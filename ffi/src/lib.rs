@@ -145,6 +145,15 @@ pub const SVRL_MAX_DIM: u32 = 16;
 /// The newest model format version this library reads (it also reads
 /// every older one svrl-core reads).
 pub const SVRL_FORMAT_VERSION: u32 = 2;
+/// Longest name in a model file, in bytes (`svrl_model_info.world` holds
+/// one more for the terminating NUL).
+pub const SVRL_NAME_MAX: u32 = 32;
+/// Bytes of `svrl_model_info.world`: `SVRL_NAME_MAX` and the NUL.
+pub const SVRL_WORLD_BYTES: usize = 33;
+/// `svrl_model_info.encoding` of an f32 model.
+pub const SVRL_ENCODING_F32: u32 = 0;
+/// `svrl_model_info.encoding` of an int16 (quantized) model.
+pub const SVRL_ENCODING_I16: u32 = 1;
 
 /// Size of `svrl_model` in `size_t` words (pointer-sized on the targets
 /// svrl supports): 512 bytes on 32-bit targets, 1024 on 64-bit ones.
@@ -155,6 +164,8 @@ pub const SVRL_RNG_WORDS: usize = 3;
 const _: () = assert!(SVRL_MAX_ACTIONS as usize == MAX_ACTIONS);
 const _: () = assert!(SVRL_MAX_DIM as usize == MAX_DIM);
 const _: () = assert!(SVRL_FORMAT_VERSION == FORMAT_VERSION as u32);
+const _: () = assert!(SVRL_NAME_MAX as usize == svrl_core::model::NAME_MAX);
+const _: () = assert!(SVRL_WORLD_BYTES == SVRL_NAME_MAX as usize + 1);
 
 /// A loaded model: caller-allocated storage (static, stack or inside a
 /// struct; no heap), `SVRL_MODEL_WORDS` words. Its contents are private.
@@ -196,7 +207,7 @@ pub struct SvrlPolicy {
 
 /// What a loaded model is.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SvrlModelInfo {
     /// Observation dimension: the length `svrl_decide` expects.
     pub dim: u32,
@@ -204,8 +215,14 @@ pub struct SvrlModelInfo {
     pub n_actions: u32,
     /// Support vectors over all actions (decision cost is proportional).
     pub n_support_vectors: u32,
-    /// Format version of the model file.
+    /// Format version of the model file (1 or 2).
     pub format_version: u32,
+    /// How the decision functions are stored: `SVRL_ENCODING_F32` or
+    /// `SVRL_ENCODING_I16`.
+    pub encoding: u32,
+    /// The world the model was trained on (`"navigation"` for version-1
+    /// files), NUL-terminated.
+    pub world: [c_char; SVRL_WORLD_BYTES],
 }
 
 /// "SVRL" in the handle's first word marks a loaded model.
@@ -342,11 +359,26 @@ pub unsafe extern "C" fn svrl_model_get_info(
     if !aligned(info, align_of::<SvrlModelInfo>()) {
         return SVRL_ERR_MISALIGNED;
     }
+    let mut world = [0 as c_char; SVRL_WORLD_BYTES];
+    // The loader checked the name: 1 to SVRL_NAME_MAX bytes, no NUL (a
+    // control character), so the last byte stays the terminator.
+    for (slot, &b) in world
+        .iter_mut()
+        .zip(m.world().as_bytes())
+        .take(SVRL_NAME_MAX as usize)
+    {
+        *slot = b as c_char;
+    }
     let out = SvrlModelInfo {
         dim: m.dim() as u32,
         n_actions: m.n_actions() as u32,
         n_support_vectors: u32::try_from(m.total_support_vectors()).unwrap_or(u32::MAX),
-        format_version: SVRL_FORMAT_VERSION,
+        format_version: u32::from(m.version()),
+        encoding: match m.encoding() {
+            svrl_core::model::Encoding::F32 => SVRL_ENCODING_F32,
+            svrl_core::model::Encoding::I16 => SVRL_ENCODING_I16,
+        },
+        world,
     };
     // Safety: `info` is non-null, aligned and writable (caller contract).
     unsafe { info.write(out) };

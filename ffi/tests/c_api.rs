@@ -332,7 +332,178 @@ fn corrupt_models() -> Vec<Corrupt> {
         SVRL_ERR_MODEL_DECISION_OVERFLOW,
         |e| matches!(e, ModelError::DecisionOverflow { action: 1 }),
     ));
+    v.extend(corrupt_v2_models());
     v
+}
+
+/// A version-2 file's fields for [`v2_file`]: actions without support
+/// vectors, so that each check of the format's own fields can be reached.
+struct V2 {
+    dim: u8,
+    count: u8,
+    encoding: u8,
+    world: Vec<u8>,
+    observation_names: Vec<Vec<u8>>,
+    shift: u8,
+    padding: u8,
+    bias: i64,
+}
+
+impl V2 {
+    fn ok(encoding: u8) -> Self {
+        V2 {
+            dim: 4,
+            count: 4,
+            encoding,
+            world: b"navigation".to_vec(),
+            observation_names: Vec::new(),
+            shift: 12,
+            padding: 0,
+            bias: -5,
+        }
+    }
+}
+
+fn str_field(out: &mut Vec<u8>, s: &[u8]) {
+    varint(out, s.len() as u64);
+    out.extend(s);
+}
+
+/// A version-2 file (postcard rules spelled out, as in the module docs of
+/// `svrl_core::model`): method "paper" without parameters, no provenance
+/// numbers, no action names; for encoding 1 a quantization with zero
+/// offsets and each action's bias block.
+fn v2_file(v: &V2) -> Vec<u8> {
+    let mut p = vec![v.dim, v.count, v.encoding];
+    str_field(&mut p, &v.world);
+    varint(&mut p, v.observation_names.len() as u64);
+    for n in &v.observation_names {
+        str_field(&mut p, n);
+    }
+    varint(&mut p, 0);
+    str_field(&mut p, b"paper");
+    varint(&mut p, 0);
+    p.extend([0, 0, 0]);
+    if v.encoding == 1 {
+        p.extend(1.0f32.to_le_bytes());
+        p.extend(64.0f32.to_le_bytes());
+        p.extend([v.shift, 8]);
+        for _ in 0..v.dim {
+            p.extend(0.0f32.to_le_bytes());
+        }
+    }
+    for _ in 0..v.count {
+        if v.encoding != 1 {
+            p.extend(1.0f32.to_le_bytes());
+            p.extend(0.5f32.to_le_bytes());
+        }
+        varint(&mut p, 0);
+    }
+    while (HEADER_LEN + p.len()) % 4 != 0 {
+        p.push(v.padding);
+    }
+    if v.encoding == 1 {
+        for _ in 0..v.count {
+            p.extend(v.bias.to_le_bytes());
+        }
+    }
+    let mut out = file(&p);
+    out[4] = 2;
+    out
+}
+
+/// One corrupt version-2 file per check of the format's own fields.
+fn corrupt_v2_models() -> Vec<Corrupt> {
+    for e in [0, 1] {
+        assert!(
+            Model::from_bytes(&v2_file(&V2::ok(e))).is_ok(),
+            "the encoder's valid version-2 file (encoding {e}) loads"
+        );
+    }
+    let mut padded = V2::ok(0);
+    padded.padding = 1;
+    // A world name whose length leaves padding before the data (without
+    // any, the padding byte changes nothing).
+    while v2_file(&padded)
+        == v2_file(&V2 {
+            world: padded.world.clone(),
+            ..V2::ok(0)
+        })
+    {
+        padded.world.push(b'x');
+    }
+    let edit = |f: fn(&mut V2)| {
+        let mut v = V2::ok(0);
+        f(&mut v);
+        v2_file(&v)
+    };
+    vec![
+        (
+            "unknown_encoding",
+            edit(|v| v.encoding = 2),
+            SVRL_ERR_MODEL_UNKNOWN_ENCODING,
+            |e| matches!(e, ModelError::UnknownEncoding { code: 2 }),
+        ),
+        (
+            "name_not_utf8",
+            edit(|v| v.world = vec![b'n', 0xff]),
+            SVRL_ERR_MODEL_NAME_NOT_UTF8,
+            |e| matches!(e, ModelError::NameNotUtf8 { .. }),
+        ),
+        (
+            "name_length",
+            edit(|v| v.world = Vec::new()),
+            SVRL_ERR_MODEL_NAME_LENGTH,
+            |e| matches!(e, ModelError::NameLength { len: 0, .. }),
+        ),
+        (
+            "name_character",
+            edit(|v| v.world = b"nav,igation".to_vec()),
+            SVRL_ERR_MODEL_NAME_CHARACTER,
+            |e| matches!(e, ModelError::NameCharacter { .. }),
+        ),
+        (
+            "name_count",
+            edit(|v| v.observation_names = vec![b"d1".to_vec(), b"th1".to_vec()]),
+            SVRL_ERR_MODEL_NAME_COUNT,
+            |e| {
+                matches!(
+                    e,
+                    ModelError::NameCount {
+                        found: 2,
+                        expected: 4,
+                        ..
+                    }
+                )
+            },
+        ),
+        (
+            "non_zero_padding",
+            v2_file(&padded),
+            SVRL_ERR_MODEL_NON_ZERO_PADDING,
+            |e| matches!(e, ModelError::NonZeroPadding),
+        ),
+        (
+            "bad_quantization",
+            {
+                let mut v = V2::ok(1);
+                v.shift = 0;
+                v2_file(&v)
+            },
+            SVRL_ERR_MODEL_BAD_QUANTIZATION,
+            |e| matches!(e, ModelError::BadQuantization),
+        ),
+        (
+            "bias_range",
+            {
+                let mut v = V2::ok(1);
+                v.bias = i64::MAX;
+                v2_file(&v)
+            },
+            SVRL_ERR_MODEL_BIAS_RANGE,
+            |e| matches!(e, ModelError::BiasRange { action: 0 }),
+        ),
+    ]
 }
 
 /// `key=value` fields of an output line.
@@ -340,6 +511,51 @@ fn fields(line: &str) -> HashMap<&str, &str> {
     line.split_whitespace()
         .filter_map(|f| f.split_once('='))
         .collect()
+}
+
+/// Every decision line of host_check's output, bit for bit, and both
+/// action hashes equal svrl-core's on the same observations.
+fn check_decisions(lines: &[&str], model: &Model<'_>, rows: &[[f32; 4]]) {
+    // Every decision, bit for bit.
+    let row_lines: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| l.starts_with("row "))
+        .collect();
+    assert_eq!(row_lines.len(), rows.len());
+    let mut paper_rng = SvrlRng::seed_from_u64(PAPER_SEED);
+    let paper = Policy::paper(0.3).unwrap();
+    let mut unused = SvrlRng::seed_from_u64(0);
+    let (mut h_greedy, mut h_paper) = (ActionHash::new(), ActionHash::new());
+    for (i, (line, x)) in row_lines.iter().zip(rows).enumerate() {
+        let g = policy::select(Policy::Greedy, Some(model), 4, x, &mut unused).unwrap();
+        let p = policy::select(paper, Some(model), 4, x, &mut paper_rng).unwrap();
+        let bits: Vec<String> = g
+            .values
+            .as_slice()
+            .iter()
+            .map(|v| format!("{:08x}", v.to_bits()))
+            .collect();
+        let want = format!(
+            "row {i} greedy={} g={} paper={}",
+            g.action,
+            bits.join(","),
+            p.action
+        );
+        assert_eq!(*line, want, "observation {x:?}");
+        h_greedy.push(g.action);
+        h_paper.push(p.action);
+    }
+    let hash = lines.iter().find(|l| l.starts_with("hash ")).unwrap();
+    assert_eq!(
+        *hash,
+        format!(
+            "hash rows={} greedy={:016x} paper={:016x}",
+            rows.len(),
+            h_greedy.value(),
+            h_paper.value()
+        )
+    );
 }
 
 #[test]
@@ -392,51 +608,11 @@ fn c_program_decides_as_svrl_core_and_reports_every_error() {
     assert_eq!(info["dim"], "4");
     assert_eq!(info["n_actions"], model.n_actions().to_string());
     assert_eq!(info["n_sv"], model.total_support_vectors().to_string());
-    assert_eq!(
-        info["version"],
-        svrl_core::model::FORMAT_VERSION.to_string()
-    );
+    assert_eq!(info["version"], model.version().to_string());
+    assert_eq!(info["encoding"], SVRL_ENCODING_F32.to_string());
+    assert_eq!(info["world"], model.world());
 
-    // Every decision, bit for bit.
-    let row_lines: Vec<&str> = lines
-        .iter()
-        .copied()
-        .filter(|l| l.starts_with("row "))
-        .collect();
-    assert_eq!(row_lines.len(), rows.len());
-    let mut paper_rng = SvrlRng::seed_from_u64(PAPER_SEED);
-    let paper = Policy::paper(0.3).unwrap();
-    let mut unused = SvrlRng::seed_from_u64(0);
-    let (mut h_greedy, mut h_paper) = (ActionHash::new(), ActionHash::new());
-    for (i, (line, x)) in row_lines.iter().zip(&rows).enumerate() {
-        let g = policy::select(Policy::Greedy, Some(&model), 4, x, &mut unused).unwrap();
-        let p = policy::select(paper, Some(&model), 4, x, &mut paper_rng).unwrap();
-        let bits: Vec<String> = g
-            .values
-            .as_slice()
-            .iter()
-            .map(|v| format!("{:08x}", v.to_bits()))
-            .collect();
-        let want = format!(
-            "row {i} greedy={} g={} paper={}",
-            g.action,
-            bits.join(","),
-            p.action
-        );
-        assert_eq!(*line, want, "observation {x:?}");
-        h_greedy.push(g.action);
-        h_paper.push(p.action);
-    }
-    let hash = lines.iter().find(|l| l.starts_with("hash ")).unwrap();
-    assert_eq!(
-        *hash,
-        format!(
-            "hash rows={} greedy={:016x} paper={:016x}",
-            rows.len(),
-            h_greedy.value(),
-            h_paper.value()
-        )
-    );
+    check_decisions(&lines, &model, &rows);
 
     // Every corrupt file: its kind's code, and the handle left not loaded.
     let loads: Vec<&str> = lines
@@ -529,6 +705,49 @@ fn c_program_decides_as_svrl_core_and_reports_every_error() {
             .map_or("unknown status code", |(_, m)| m.to_str().unwrap());
         assert_eq!(text, want, "message of {code}");
     }
+}
+
+#[test]
+fn c_program_decides_as_svrl_core_on_an_int16_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build_host_check(dir.path());
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../firmware/models/default-i16.bin"
+    );
+    let model_bytes = std::fs::read(path).unwrap();
+    let model = Model::from_bytes(&model_bytes).unwrap();
+    assert_eq!(model.encoding(), svrl_core::model::Encoding::I16);
+    let rows = episode_observations(&model);
+    let obs_path = dir.path().join("observations.f32");
+    std::fs::write(
+        &obs_path,
+        rows.iter()
+            .flatten()
+            .flat_map(|v| v.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let out = Command::new(&exe)
+        .arg(path)
+        .arg(&obs_path)
+        .arg(PAPER_SEED.to_string())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "host_check failed ({}):\n{stdout}",
+        out.status
+    );
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.last(), Some(&"done"));
+    let info = fields(lines[0]);
+    assert_eq!(info["encoding"], SVRL_ENCODING_I16.to_string());
+    assert_eq!(info["world"], "navigation");
+    assert_eq!(info["version"], "2");
+    assert_eq!(info["n_sv"], model.total_support_vectors().to_string());
+    check_decisions(&lines, &model, &rows);
 }
 
 #[test]

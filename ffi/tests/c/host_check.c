@@ -103,8 +103,10 @@ int main(int argc, char **argv) {
     svrl_model_info info;
     s = svrl_model_get_info(&model, &info);
     if (s != SVRL_OK) return 1;
-    printf("info dim=%" PRIu32 " n_actions=%" PRIu32 " n_sv=%" PRIu32 " version=%" PRIu32 "\n",
-           info.dim, info.n_actions, info.n_support_vectors, info.format_version);
+    printf("info dim=%" PRIu32 " n_actions=%" PRIu32 " n_sv=%" PRIu32 " version=%" PRIu32
+           " encoding=%" PRIu32 " world=%s\n",
+           info.dim, info.n_actions, info.n_support_vectors, info.format_version, info.encoding,
+           info.world);
 
     /* Decisions on every observation row: greedy, and the paper's rule from
      * one generator seeded once, rows in order. */
@@ -247,7 +249,7 @@ int main(int argc, char **argv) {
         decide_case("ok_no_values", &model, x, 4, GREEDY, NULL, &action, NULL, 0);
         decide_case("ok_greedy_ignores_rng", &model, x, 4, GREEDY, &rng, &action, values, 8);
 
-        svrl_model_info info2 = {0, 0, 0, 0};
+        svrl_model_info info2 = {0};
         printf("case info_unloaded status=%d untouched=1\n",
                (int)svrl_model_get_info(&unloaded, &info2));
         printf("case info_null status=%d untouched=1\n", (int)svrl_model_get_info(&model, NULL));
