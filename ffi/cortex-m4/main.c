@@ -114,7 +114,7 @@ static void observation(uint32_t row, float x[4]) {
 
 int main(void) {
     svrl_status s = svrl_model_load(&model, svrl_model_data, svrl_model_data_len);
-    svrl_model_info info = {0, 0, 0, 0};
+    svrl_model_info info = {0};
     if (s == SVRL_OK) s = svrl_model_get_info(&model, &info);
     put("svrl-ffi-c model_status=");
     put_u32((uint32_t)s);
