@@ -389,7 +389,8 @@ pub struct PathCost {
     /// Instructions per support vector (worst case: no term skipped).
     pub per_sv: f64,
     /// Code bytes (`.text` + `.rodata`) of the deployable image
-    /// (`--features policy-only`).
+    /// (`--no-default-features --features policy-only`, with `int16` for
+    /// an i16 path).
     pub code_bytes: u64,
 }
 
@@ -399,34 +400,37 @@ pub struct PathCost {
 // models of 1000 and 4000 SVs (Cortex-M4F f32) and to the trained 444- and
 // 2325-SV models (int16; each bound is at or above both measurements); the
 // f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
-// Code: `.text` + `.rodata` of the `policy-only` image for that target.
+// Code: `.text` + `.rodata` of the deployable image for that target and
+// encoding (`policy-only`, `--no-default-features`, plus `int16` for i16),
+// measured by `.ci/firmware.sh` at commit e571362 (the f32 Cortex-M0 image by
+// hand, the same build for thumbv6m-none-eabi).
 /// Cortex-M4F, f32 model.
 pub const M4F_F32: PathCost = PathCost {
     name: "Cortex-M4F f32",
     fixed: 947,
     per_sv: 37.2,
-    code_bytes: 20_848,
+    code_bytes: 7_908,
 };
 /// Cortex-M0, f32 model (soft float).
 pub const M0_F32: PathCost = PathCost {
     name: "Cortex-M0 f32 (soft float)",
     fixed: 0,
     per_sv: 4145.0,
-    code_bytes: 23_932,
+    code_bytes: 9_996,
 };
 /// Cortex-M4F, i16 model.
 pub const M4F_I16: PathCost = PathCost {
     name: "Cortex-M4F i16",
     fixed: 1446,
     per_sv: 35.4,
-    code_bytes: 20_848,
+    code_bytes: 10_440,
 };
 /// Cortex-M0, i16 model.
 pub const M0_I16: PathCost = PathCost {
     name: "Cortex-M0 i16",
     fixed: 5400,
     per_sv: 58.5,
-    code_bytes: 23_932,
+    code_bytes: 12_812,
 };
 
 /// What a model costs on the chip.
