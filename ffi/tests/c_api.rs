@@ -399,7 +399,7 @@ fn v2_file(v: &V2) -> Vec<u8> {
         }
         varint(&mut p, 0);
     }
-    while (HEADER_LEN + p.len()) % 4 != 0 {
+    while !(HEADER_LEN + p.len()).is_multiple_of(4) {
         p.push(v.padding);
     }
     if v.encoding == 1 {
