@@ -72,8 +72,9 @@ use crate::{MAX_ACTIONS, MAX_DIM, fixed};
 pub const MAGIC: [u8; 4] = *b"SVRL";
 /// The format version this crate writes (and the newest it reads).
 pub const FORMAT_VERSION: u16 = 2;
-/// The oldest format version this crate reads.
-pub const OLDEST_FORMAT_VERSION: u16 = 1;
+/// The oldest format version this build reads: 1 with the feature
+/// `format-v1` (default), else 2.
+pub const OLDEST_FORMAT_VERSION: u16 = if cfg!(feature = "format-v1") { 1 } else { 2 };
 /// Size of the fixed header in bytes.
 pub const HEADER_LEN: usize = 16;
 /// Longest name (world, observation, action, method, parameter) in bytes.
@@ -83,7 +84,11 @@ pub const NAVIGATION: &str = "navigation";
 /// The method name of the paper-exact learning mode (and of every version-1 file).
 pub const PAPER_METHOD: &str = "paper";
 
-const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+/// The CRC-32 without a lookup table (`crc::NoTable`): bit by bit, 8 steps
+/// per byte, so the loader carries no 1 KiB table into flash; a model is
+/// checked once, at load.
+const CRC32: crc::Crc<u32, crc::NoTable> =
+    crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
 
 /// The CRC-32 (ISO-HDLC, the zlib/PNG one) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
@@ -173,7 +178,8 @@ pub enum ModelError {
     UnsupportedVersion {
         /// Version in the file.
         found: u16,
-        /// Newest version this build reads (it reads 1 up to this one).
+        /// Newest version this build reads (it reads
+        /// [`OLDEST_FORMAT_VERSION`] up to this one).
         supported: u16,
     },
     /// Reserved header flags are set.
@@ -339,7 +345,12 @@ impl fmt::Display for ModelError {
             ),
             Self::UnknownEncoding { code } => write!(
                 f,
-                "model encoding {code} is unknown (this build reads 0 = f32 and 1 = i16)"
+                "model encoding {code} is unknown (this build reads {})",
+                if cfg!(feature = "int16") {
+                    "0 = f32 and 1 = i16"
+                } else {
+                    "0 = f32 only: i16 needs the feature `int16`"
+                }
             ),
             Self::NameNotUtf8 { field, index } => {
                 write!(f, "model {field} {index} is not valid UTF-8")
@@ -465,6 +476,18 @@ impl TrainParams {
     }
 }
 
+/// The payload ended early or a varint, tag or length is out of range: the
+/// cursor's one error, a unit so that passing it up costs no copies
+/// (becomes [`ModelError::Malformed`]).
+#[derive(Debug, Clone, Copy)]
+struct Malformed;
+
+impl From<Malformed> for ModelError {
+    fn from(_: Malformed) -> Self {
+        Self::Malformed
+    }
+}
+
 /// Reads the payload field by field, in postcard's encoding.
 #[derive(Debug, Clone, Copy)]
 struct Cursor<'a> {
@@ -472,42 +495,41 @@ struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], ModelError> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], Malformed> {
         if n > self.rest.len() {
-            return Err(ModelError::Malformed);
+            return Err(Malformed);
         }
         let (head, tail) = self.rest.split_at(n);
         self.rest = tail;
         Ok(head)
     }
 
-    fn u8(&mut self) -> Result<u8, ModelError> {
-        let (&b, tail) = self.rest.split_first().ok_or(ModelError::Malformed)?;
+    fn u8(&mut self) -> Result<u8, Malformed> {
+        let (&b, tail) = self.rest.split_first().ok_or(Malformed)?;
         self.rest = tail;
         Ok(b)
     }
 
-    fn f32(&mut self) -> Result<f32, ModelError> {
-        let (b, tail) = self
-            .rest
-            .split_first_chunk::<4>()
-            .ok_or(ModelError::Malformed)?;
+    fn f32(&mut self) -> Result<f32, Malformed> {
+        let (b, tail) = self.rest.split_first_chunk::<4>().ok_or(Malformed)?;
         self.rest = tail;
         Ok(f32::from_le_bytes(*b))
     }
 
     /// An unsigned LEB128 varint of at most `max_bits` bits (postcard
-    /// refuses values beyond the type, and so does this).
-    fn varint(&mut self, max_bits: u32) -> Result<u64, ModelError> {
+    /// refuses values beyond the type, and so does this). The group that
+    /// starts fewer than 7 bits below `max_bits` is the last one possible:
+    /// it may neither continue nor carry bits beyond `max_bits`.
+    fn varint(&mut self, max_bits: u32) -> Result<u64, Malformed> {
         let mut v = 0u64;
         let mut shift = 0u32;
         loop {
             let b = self.u8()?;
-            let bits = u64::from(b & 0x7f);
-            if shift >= max_bits || (shift > 0 && bits >> (max_bits - shift).min(63) != 0) {
-                return Err(ModelError::Malformed);
+            let room = max_bits.saturating_sub(shift);
+            if room < 7 && u32::from(b) >> room != 0 {
+                return Err(Malformed);
             }
-            v |= bits << shift;
+            v |= u64::from(b & 0x7f) << shift;
             if b & 0x80 == 0 {
                 return Ok(v);
             }
@@ -515,23 +537,23 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    fn u32(&mut self) -> Result<u32, ModelError> {
-        u32::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    fn u32(&mut self) -> Result<u32, Malformed> {
+        u32::try_from(self.varint(32)?).map_err(|_| Malformed)
     }
 
-    fn len(&mut self) -> Result<usize, ModelError> {
-        usize::try_from(self.varint(32)?).map_err(|_| ModelError::Malformed)
+    fn len(&mut self) -> Result<usize, Malformed> {
+        usize::try_from(self.varint(32)?).map_err(|_| Malformed)
     }
 
-    fn option_tag(&mut self) -> Result<bool, ModelError> {
+    fn option_tag(&mut self) -> Result<bool, Malformed> {
         match self.u8()? {
             0 => Ok(false),
             1 => Ok(true),
-            _ => Err(ModelError::Malformed),
+            _ => Err(Malformed),
         }
     }
 
-    fn bytes(&mut self) -> Result<&'a [u8], ModelError> {
+    fn bytes(&mut self) -> Result<&'a [u8], Malformed> {
         let n = self.len()?;
         self.take(n)
     }
@@ -551,7 +573,7 @@ fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelErr
             len: b.len(),
         });
     }
-    let s = core::str::from_utf8(b).map_err(|_| ModelError::NameNotUtf8 { field, index })?;
+    let s = utf8(b).ok_or(ModelError::NameNotUtf8 { field, index })?;
     // ASCII control characters, comma and double quote are single bytes
     // that occur in no other character's UTF-8 encoding.
     if b.iter()
@@ -560,6 +582,48 @@ fn check_name(b: &[u8], field: NameField, index: usize) -> Result<&str, ModelErr
         return Err(ModelError::NameCharacter { field, index });
     }
     Ok(s)
+}
+
+/// `b` as a `str` if it is valid UTF-8: the same answer as
+/// `core::str::from_utf8` (the tests compare the two on every sequence of up
+/// to three bytes and on every four-byte lead), in about a fifth of its code
+/// on the chip and without its 256-byte table.
+fn utf8(b: &[u8]) -> Option<&str> {
+    let mut i = 0;
+    while let Some(&lead) = b.get(i) {
+        i += 1;
+        if lead < 0x80 {
+            continue;
+        }
+        // Decode one scalar value, then reject what is not one: a stray
+        // continuation byte or a lead above 0xF4, an overlong form, a
+        // surrogate, a value above U+10FFFF.
+        let n = 1 + usize::from(lead >= 0xe0) + usize::from(lead >= 0xf0);
+        let mut cp = u32::from(lead & (0x3f >> n));
+        for _ in 0..n {
+            let c = *b.get(i)?;
+            if c & 0xc0 != 0x80 {
+                return None;
+            }
+            cp = (cp << 6) | u32::from(c & 0x3f);
+            i += 1;
+        }
+        let min = match n {
+            1 => 0x80,
+            2 => 0x800,
+            _ => 0x1_0000,
+        };
+        if !(0xc0..=0xf4).contains(&lead)
+            || cp < min
+            || cp > 0x10_ffff
+            || (0xd800..0xe000).contains(&cp)
+        {
+            return None;
+        }
+    }
+    // SAFETY: the loop accepted only well-formed UTF-8 encodings of scalar
+    // values (Unicode Table 3-7), so the whole slice is valid UTF-8.
+    Some(unsafe { core::str::from_utf8_unchecked(b) })
 }
 
 /// A list of names borrowed from the file (checked at load).
@@ -923,14 +987,19 @@ impl<'a> ActionSvm<'a> {
     #[inline(always)]
     pub fn decision_unchecked(&self, x: &[f32]) -> f32 {
         match self.data {
-            Data::F32Split { sv, coef } => kernel::decision(sv, coef, self.gamma, self.bias, x),
-            Data::F32Rows(bytes) => match aligned_f32(bytes) {
-                Some(rows) => {
-                    kernel::decision_lane_major(rows, self.n_sv, self.gamma, self.bias, x)
+            Data::F32Split { sv, coef } if cfg!(feature = "format-v1") => {
+                kernel::decision(sv, coef, self.gamma, self.bias, x)
+            }
+            Data::F32Split { .. } => self.bias,
+            // Dimension 4 from aligned data: the fast kernel; anything else
+            // (another dimension, or a file at an odd address) the byte-wise
+            // lane-major loop, which gives the same bits. One general loop
+            // instead of two keeps the chip's image small.
+            Data::F32Rows(bytes) => match (aligned_f32(bytes), <&[f32; 4]>::try_from(x)) {
+                (Some(rows), Ok(x4)) => {
+                    kernel::decision_lane_major_dim4(rows, self.n_sv, self.gamma, self.bias, x4)
                 }
-                None => {
-                    kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x)
-                }
+                _ => kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x),
             },
             Data::I16Rows(_) => self.bias,
         }
@@ -1157,7 +1226,7 @@ impl<'a> Model<'a> {
         check_action_count(count)?;
         let encoding = match c.u8()? {
             0 => Encoding::F32,
-            1 => Encoding::I16,
+            1 if cfg!(feature = "int16") => Encoding::I16,
             code => return Err(ModelError::UnknownEncoding { code }),
         };
         let world = c.name(NameField::World, 0)?;
@@ -1350,7 +1419,7 @@ impl<'a> Model<'a> {
     /// ([`Model::quantize_observation`]).
     pub fn decisions(&self, x: &[f32]) -> Result<DecisionValues, ObservationError> {
         kernel::validate_observation(x, self.dim)?;
-        if let Some(q) = &self.quantization {
+        if let (true, Some(q)) = (cfg!(feature = "int16"), &self.quantization) {
             return Ok(self.fixed_decisions(&quantize(q, x), q));
         }
         let mut out = DecisionValues::EMPTY;
@@ -1491,7 +1560,13 @@ fn check_f32_action(
     stride: usize,
 ) -> Result<(), ModelError> {
     let le = |b: &[u8]| <[u8; 4]>::try_from(b).map_or(0.0, f32::from_le_bytes);
-    let coefs = coefs.chunks_exact(4).skip(first).step_by(stride.max(1));
+    // Coefficient `i` is value `first + i·stride` (an index loop: smaller
+    // on the chip than `skip().step_by()`).
+    let stride = stride.max(1);
+    let coefs = (0..a.n_sv).map_while(|i| {
+        let at = i.checked_mul(stride)?.checked_add(first)?.checked_mul(4)?;
+        coefs.get(at..at.checked_add(4)?)
+    });
     let finite = a.bias.is_finite()
         && a.gamma.is_finite()
         && values
@@ -1690,56 +1765,67 @@ mod writer {
                 .ok()
                 .filter(|&c| usize::from(c) <= MAX_ACTIONS)
                 .ok_or(ModelError::BadActionCount { count: n_actions })?;
-            let mut p = Vec::new();
-            p.push(dim);
-            p.push(count);
-            p.push(self.encoding().code());
-            push_str(&mut p, &self.world);
-            push_names(&mut p, &self.observation_names);
-            push_names(&mut p, &self.action_names);
             let pr = &self.provenance;
-            push_str(&mut p, &pr.method);
-            push_varint(&mut p, pr.params.len() as u64);
-            for (name, value) in &pr.params {
-                push_str(&mut p, name);
-                p.extend_from_slice(&value.to_le_bytes());
-            }
-            push_option(&mut p, pr.seed);
-            push_option(&mut p, pr.trials.map(u64::from));
-            push_option(&mut p, pr.transitions.map(u64::from));
-            let mut data: Vec<Vec<u8>> = Vec::new();
-            match &self.quantized {
+            let mut data: Vec<wire::Block> = Vec::new();
+            let mut heads: Vec<wire::ActionHead> = Vec::new();
+            let quantization = match &self.quantized {
                 None => {
                     for (k, a) in self.actions.iter().enumerate() {
-                        p.extend_from_slice(&a.gamma.to_le_bytes());
-                        p.extend_from_slice(&a.bias.to_le_bytes());
-                        push_varint(&mut p, a.coefs.len() as u64);
-                        data.push(lane_major_bytes(k, a, self.dim)?);
+                        heads.push(wire::ActionHead::F32 {
+                            gamma: a.gamma,
+                            bias: a.bias,
+                            n_sv: sv_count(a.coefs.len())?,
+                        });
+                        data.push(wire::Block::F32(lane_major_values(k, a, self.dim)?));
                     }
+                    None
                 }
                 Some(q) => {
-                    p.extend_from_slice(&q.gamma.to_le_bytes());
-                    p.extend_from_slice(&q.scale.to_le_bytes());
-                    p.push(q.shift);
-                    p.push(q.coef_frac);
                     if q.offsets.len() != self.dim {
                         return Err(ModelError::BadDimension {
                             dim: q.offsets.len(),
                         });
                     }
-                    for o in &q.offsets {
-                        p.extend_from_slice(&o.to_le_bytes());
-                    }
                     for (k, a) in q.actions.iter().enumerate() {
-                        push_varint(&mut p, a.coefs.len() as u64);
-                        data.push(i16_rows(k, a, self.dim)?);
+                        heads.push(wire::ActionHead::I16 {
+                            n_sv: sv_count(a.coefs.len())?,
+                        });
+                        data.push(wire::Block::I16(i16_rows(k, a, self.dim)?));
                     }
+                    Some(wire::Quantization {
+                        gamma: q.gamma,
+                        scale: q.scale,
+                        shift: q.shift,
+                        coef_frac: q.coef_frac,
+                        offsets: wire::Fixed(&q.offsets),
+                    })
                 }
+            };
+            let head = wire::Head {
+                dim,
+                n_actions: count,
+                encoding: self.encoding().code(),
+                world: &self.world,
+                observation_names: self.observation_names.iter().map(String::as_str).collect(),
+                action_names: self.action_names.iter().map(String::as_str).collect(),
+                method: &pr.method,
+                params: pr.params.iter().map(|(n, v)| (n.as_str(), *v)).collect(),
+                seed: pr.seed,
+                trials: pr.trials,
+                transitions: pr.transitions,
+            };
+            // The payload: postcard's encoding of each part in turn, the
+            // zero padding after the headers and after every data block as
+            // fixed-size fields (a tuple of zero bytes).
+            let mut p = wire::encode(&head)?;
+            if let Some(q) = &quantization {
+                p.extend(wire::encode(q)?);
             }
-            pad4(&mut p);
+            p.extend(wire::encode(&wire::Fixed(&heads))?);
+            wire::pad4(&mut p)?;
             for block in &data {
-                p.extend_from_slice(block);
-                pad4(&mut p);
+                p.extend(wire::encode(block)?);
+                wire::pad4(&mut p)?;
             }
             let len = u32::try_from(p.len()).map_err(|_| ModelError::TooLarge)?;
             let mut out = Vec::with_capacity(HEADER_LEN + p.len());
@@ -1754,49 +1840,14 @@ mod writer {
         }
     }
 
-    fn push_varint(out: &mut Vec<u8>, mut v: u64) {
-        loop {
-            let byte = (v & 0x7f) as u8;
-            v >>= 7;
-            if v == 0 {
-                out.push(byte);
-                return;
-            }
-            out.push(byte | 0x80);
-        }
+    /// A support-vector count as the `u32` varint of the action headers.
+    fn sv_count(n: usize) -> Result<u32, ModelError> {
+        u32::try_from(n).map_err(|_| ModelError::TooLarge)
     }
 
-    fn push_str(out: &mut Vec<u8>, s: &str) {
-        push_varint(out, s.len() as u64);
-        out.extend_from_slice(s.as_bytes());
-    }
-
-    fn push_names(out: &mut Vec<u8>, names: &[String]) {
-        push_varint(out, names.len() as u64);
-        for n in names {
-            push_str(out, n);
-        }
-    }
-
-    fn push_option(out: &mut Vec<u8>, v: Option<u64>) {
-        match v {
-            None => out.push(0),
-            Some(v) => {
-                out.push(1);
-                push_varint(out, v);
-            }
-        }
-    }
-
-    /// Zero bytes up to the next multiple of 4 of the file offset (the
-    /// 16-byte header keeps payload and file offsets congruent).
-    fn pad4(out: &mut Vec<u8>) {
-        while !out.len().is_multiple_of(4) {
-            out.push(0);
-        }
-    }
-
-    fn lane_major_bytes(k: usize, a: &ActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+    /// An f32 action's rows `(sv, coef)` in the lane-major order of
+    /// [`kernel::lane_len`], as one list of values.
+    fn lane_major_values(k: usize, a: &ActionSpec, dim: usize) -> Result<Vec<f32>, ModelError> {
         let n = a.coefs.len();
         if a.support_vectors.len() != n * dim {
             return Err(ModelError::SupportVectorLength {
@@ -1810,18 +1861,22 @@ mod writer {
             .chunks_exact(dim)
             .zip(a.coefs.iter().copied())
             .collect();
-        let mut out = Vec::with_capacity(4 * n * (dim + 1));
+        let mut out = Vec::with_capacity(n * (dim + 1));
         for lane in 0..kernel::LANES {
             for (sv, c) in rows.iter().skip(lane).step_by(kernel::LANES) {
-                for v in sv.iter().chain(core::iter::once(c)) {
-                    out.extend_from_slice(&v.to_le_bytes());
-                }
+                out.extend(sv.iter().chain(core::iter::once(c)));
             }
         }
         Ok(out)
     }
 
-    fn i16_rows(k: usize, a: &QuantizedActionSpec, dim: usize) -> Result<Vec<u8>, ModelError> {
+    /// An i16 action's data block: the bias, then its rows `(v, c)` in
+    /// index order.
+    fn i16_rows(
+        k: usize,
+        a: &QuantizedActionSpec,
+        dim: usize,
+    ) -> Result<wire::I16Block, ModelError> {
         let n = a.coefs.len();
         if a.support_vectors.len() != n * dim {
             return Err(ModelError::SupportVectorLength {
@@ -1830,14 +1885,132 @@ mod writer {
                 expected: 2 * n * dim,
             });
         }
-        let mut out = Vec::with_capacity(I16_BIAS_BYTES + 2 * n * (dim + 1));
-        out.extend_from_slice(&a.bias.to_le_bytes());
-        for (row, c) in a.support_vectors.chunks_exact(dim.max(1)).zip(&a.coefs) {
-            for v in row.iter().chain(core::iter::once(c)) {
-                out.extend_from_slice(&v.to_le_bytes());
+        let mut rows = Vec::with_capacity(n * (dim + 1));
+        for (row, &c) in a.support_vectors.chunks_exact(dim.max(1)).zip(&a.coefs) {
+            rows.extend(
+                row.iter()
+                    .chain(core::iter::once(&c))
+                    .map(|v| v.to_le_bytes()),
+            );
+        }
+        Ok(wire::I16Block {
+            bias: a.bias.to_le_bytes(),
+            rows,
+        })
+    }
+
+    /// The payload's parts as serde types, encoded by `postcard`: the
+    /// layout of the module docs is exactly postcard's encoding of these, in
+    /// order (`Head`, the `Quantization` of an i16 model, the action
+    /// headers, then padding and the data blocks). What postcard has no
+    /// native form for is written as fixed-size fields, which postcard
+    /// encodes as their bytes with no length: the padding (a tuple of zero
+    /// bytes), the f32 data (a tuple of f32, 4 bytes LE each) and the i16
+    /// data (the bias and each value as LE byte arrays, since postcard's own
+    /// integers are varints and the chip reads the data in place).
+    pub(super) mod wire {
+        use alloc::vec::Vec;
+        use serde::ser::{Serialize, SerializeTuple, Serializer};
+
+        use super::ModelError;
+
+        /// Everything before the quantization and the action headers.
+        #[derive(serde::Serialize)]
+        pub struct Head<'a> {
+            pub dim: u8,
+            pub n_actions: u8,
+            pub encoding: u8,
+            pub world: &'a str,
+            pub observation_names: Vec<&'a str>,
+            pub action_names: Vec<&'a str>,
+            pub method: &'a str,
+            pub params: Vec<(&'a str, f32)>,
+            pub seed: Option<u64>,
+            pub trials: Option<u32>,
+            pub transitions: Option<u32>,
+        }
+
+        /// An i16 model's common parameters (`dim` offsets, no count).
+        #[derive(serde::Serialize)]
+        pub struct Quantization<'a> {
+            pub gamma: f32,
+            pub scale: f32,
+            pub shift: u8,
+            pub coef_frac: u8,
+            pub offsets: Fixed<'a, f32>,
+        }
+
+        /// One action's header (the variant is the file's encoding, not a
+        /// tag: it serialises as its fields only).
+        pub enum ActionHead {
+            F32 { gamma: f32, bias: f32, n_sv: u32 },
+            I16 { n_sv: u32 },
+        }
+
+        impl Serialize for ActionHead {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                match *self {
+                    Self::F32 { gamma, bias, n_sv } => (gamma, bias, n_sv).serialize(s),
+                    Self::I16 { n_sv } => (n_sv,).serialize(s),
+                }
             }
         }
-        Ok(out)
+
+        /// An i16 action's data block.
+        #[derive(serde::Serialize)]
+        pub struct I16Block {
+            pub bias: [u8; 8],
+            pub rows: Vec<[u8; 2]>,
+        }
+
+        /// One action's data block, serialised without a length or tag.
+        pub enum Block {
+            F32(Vec<f32>),
+            I16(I16Block),
+        }
+
+        impl Serialize for Block {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                match self {
+                    Self::F32(v) => Fixed(v).serialize(s),
+                    Self::I16(b) => {
+                        let mut t = s.serialize_tuple(2)?;
+                        t.serialize_element(&b.bias)?;
+                        t.serialize_element(&Fixed(&b.rows))?;
+                        t.end()
+                    }
+                }
+            }
+        }
+
+        /// A run of values whose count the reader knows from earlier
+        /// fields: a tuple, which postcard writes without a length.
+        pub struct Fixed<'a, T>(pub &'a [T]);
+
+        impl<T: Serialize> Serialize for Fixed<'_, T> {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                let mut t = s.serialize_tuple(self.0.len())?;
+                for v in self.0 {
+                    t.serialize_element(v)?;
+                }
+                t.end()
+            }
+        }
+
+        /// `value` in postcard's encoding.
+        pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>, ModelError> {
+            postcard::to_allocvec(value).map_err(|_| ModelError::TooLarge)
+        }
+
+        /// Appends the zero padding up to the next multiple of 4 of the
+        /// file offset (the 16-byte header keeps payload and file offsets
+        /// congruent), as a tuple of zero bytes.
+        pub fn pad4(out: &mut Vec<u8>) -> Result<(), ModelError> {
+            let zeros = [0u8; 3];
+            let pad = zeros.get(..(4 - out.len() % 4) % 4).unwrap_or(&[]);
+            out.extend(encode(&Fixed(pad))?);
+            Ok(())
+        }
     }
 
     impl Model<'_> {
@@ -1897,6 +2070,49 @@ mod writer {
                 provenance: ProvenanceSpec::from(&self.provenance),
                 actions,
                 quantized,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::utf8;
+
+    fn agree(b: &[u8]) {
+        assert_eq!(
+            utf8(b),
+            core::str::from_utf8(b).ok(),
+            "UTF-8 verdicts differ on {b:02x?}"
+        );
+    }
+
+    #[test]
+    fn utf8_agrees_with_core_on_every_short_sequence() {
+        for a in 0..=255u8 {
+            agree(&[a]);
+            for b in 0..=255u8 {
+                agree(&[a, b]);
+                for c in 0..=255u8 {
+                    agree(&[a, b, c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn utf8_agrees_with_core_on_four_byte_sequences() {
+        // Every lead and second byte, with the third and fourth bytes at the
+        // edges of and just outside the continuation range.
+        let edges = [0x00, 0x7f, 0x80, 0x8f, 0x90, 0x9f, 0xa0, 0xbf, 0xc0, 0xff];
+        for a in 0..=255u8 {
+            for b in 0..=255u8 {
+                for &c in &edges {
+                    for &d in &edges {
+                        agree(&[a, b, c, d]);
+                        agree(&[b'x', a, b, c, d, b'y']);
+                    }
+                }
             }
         }
     }
