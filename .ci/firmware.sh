@@ -311,7 +311,7 @@ if [ -f "$WORK/m4f-defmt.elf" ]; then
         set -e
         echo "m4f-defmt on mps2-an386 (decoded by defmt-print):"
         cat "$WORK/m4f-defmt.out"
-        for policy in greedy paper; do
+        for policy in greedy paper epsilon-greedy; do
             fw_line=$(grep "^policy=$policy " "$WORK/m4f-defmt.out" || true)
             host_line=$(grep "^policy=$policy " "$WORK/host-f32.out" || true)
             if [ "$status" -eq 0 ] && [ -n "$fw_line" ] && [ "$fw_line" = "$host_line" ]; then
