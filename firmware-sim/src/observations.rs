@@ -91,8 +91,10 @@ pub enum CsvError {
 }
 
 /// Parses an observation file's text; `columns` are the observation
-/// components' names, in order.
+/// components' names, in order (a leading UTF-8 byte-order mark is
+/// skipped, as every CSV reader of svrl does).
 pub fn parse<S: AsRef<str>>(text: &str, columns: &[S]) -> Result<Vec<ObservationRow>, CsvError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let expected = columns
         .iter()
         .map(AsRef::as_ref)

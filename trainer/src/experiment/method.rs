@@ -2,10 +2,16 @@
 //!
 //! [`Method`] names a method; [`MethodSpec`] is a method with its resolved
 //! parameters, and [`MethodSpec::run`] runs it once from scratch: every
-//! arm of its match builds its own learner (the paper's [`Learner`] loop, or
-//! a baseline [`Agent`]) and evaluates its final policy greedily.
+//! arm of its match builds its own learner (the paper's [`Learner`] loop,
+//! the `svm-q` mode's [`QLearner`] loop, or a baseline [`Agent`]) and
+//! evaluates its final policy greedily ([`GreedyEval`]) and as deployed
+//! ([`DeployEval`], SPEC §6).
 //!
 //! [`Learner`]: crate::method::Learner
+//! [`QLearner`]: crate::svm_q::QLearner
+
+use svrl_core::rng::{below, unit_f32};
+use svrl_core::{Policy, SvrlRng};
 
 use super::baselines::tiles::task_dims;
 use super::baselines::{
@@ -14,6 +20,7 @@ use super::baselines::{
 };
 use super::evaluate::{self, EvalError, EvalReport};
 use crate::method::{self, LearnError, ValidParams};
+use crate::svm_q;
 use crate::trial_record::TrialRecord;
 use crate::world::WorldSpec;
 
@@ -25,6 +32,8 @@ use crate::world::WorldSpec;
 pub enum Method {
     /// The paper's method.
     Svm,
+    /// The `svm-q` mode, the extension of the paper's method.
+    SvmQ,
     /// Tabular Q-learning on a grid.
     QlearnGrid,
     /// Linear Sarsa(λ) with tile coding.
@@ -35,8 +44,9 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order the help lists them.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Svm,
+        Method::SvmQ,
         Method::QlearnGrid,
         Method::TileSarsa,
         Method::Random,
@@ -46,6 +56,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Self::Svm => "svm",
+            Self::SvmQ => "svm-q",
             Self::QlearnGrid => "qlearn-grid",
             Self::TileSarsa => "tile-sarsa",
             Self::Random => "random",
@@ -58,6 +69,10 @@ impl Method {
             Self::Svm => {
                 "The paper's method (SPEC §2): staged value estimation and per-action \
                  generalization SVMs"
+            }
+            Self::SvmQ => {
+                "The extension (`trainer learn`'s default mode): value iteration on every \
+                 collected transition, per-action LS-SVM regressions, deployed greedily"
             }
             Self::QlearnGrid => {
                 "Tabular Q-learning on a uniform grid of the observation (6 bins per dimension)"
@@ -73,7 +88,7 @@ impl Method {
     /// summary reports.
     pub fn trains_svms(self) -> bool {
         match self {
-            Self::Svm => true,
+            Self::Svm | Self::SvmQ => true,
             Self::QlearnGrid | Self::TileSarsa | Self::Random => false,
         }
     }
@@ -98,6 +113,8 @@ impl std::fmt::Display for Method {
 pub enum MethodSpec {
     /// The paper's method.
     Svm(ValidParams),
+    /// The `svm-q` mode (its `[svm_q]` parameters and the run's).
+    SvmQ(ValidParams),
     /// Tabular Q-learning on a grid.
     QlearnGrid(QGridParams),
     /// Linear Sarsa(λ) with tile coding.
@@ -114,6 +131,9 @@ pub struct RunOutcome {
     /// Greedy evaluation of the final policy; `None` for an SVM run that
     /// never reached the goal (no model).
     pub greedy: Option<EvalReport>,
+    /// The deployed evaluation of the final policy (SPEC §6); `None` for
+    /// an SVM run without a model.
+    pub deployed: Option<EvalReport>,
     /// The final model file (SVM runs that produced one).
     pub model: Option<Vec<u8>>,
 }
@@ -143,11 +163,48 @@ pub struct GreedyEval {
     pub seed: u64,
 }
 
+/// How a run's final policy is evaluated as deployed (SPEC §6): with the
+/// deploy rule `policy` (by default greedy, the default of `firmware-sim
+/// replay` and the firmware) on `episodes` fresh start states drawn from
+/// `seed`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeployEval {
+    /// Episodes (1000).
+    pub episodes: u32,
+    /// Seed of the evaluation's generator (`1_000_000 + run seed`).
+    pub seed: u64,
+    /// The deploy rule: [`Policy::Greedy`] or [`Policy::EpsilonGreedy`].
+    pub policy: Policy,
+}
+
+impl DeployEval {
+    /// A baseline's action among `n_actions` under the deploy rule,
+    /// drawing from `rng` in the order svrl-core's policy does (the ε draw,
+    /// then the random action; the greedy action otherwise).
+    fn act(
+        &self,
+        rng: &mut SvrlRng,
+        n_actions: usize,
+        greedy: impl FnOnce(&mut SvrlRng) -> usize,
+    ) -> usize {
+        match self.policy {
+            Policy::EpsilonGreedy { epsilon } | Policy::Paper { epsilon } => {
+                if unit_f32(rng) < epsilon {
+                    return below(rng, n_actions as u32) as usize;
+                }
+                greedy(rng)
+            }
+            Policy::Greedy => greedy(rng),
+        }
+    }
+}
+
 impl MethodSpec {
     /// `method` with its parameters resolved from `params`.
     pub fn new(method: Method, params: &ValidParams) -> MethodSpec {
         match method {
             Method::Svm => MethodSpec::Svm(params.clone()),
+            Method::SvmQ => MethodSpec::SvmQ(params.clone()),
             Method::QlearnGrid => MethodSpec::QlearnGrid(QGridParams {
                 epsilon: params.epsilon,
                 ..QGridParams::default()
@@ -164,6 +221,7 @@ impl MethodSpec {
     pub fn method(&self) -> Method {
         match self {
             MethodSpec::Svm(_) => Method::Svm,
+            MethodSpec::SvmQ(_) => Method::SvmQ,
             MethodSpec::QlearnGrid(_) => Method::QlearnGrid,
             MethodSpec::TileSarsa(_) => Method::TileSarsa,
             MethodSpec::Random(_) => Method::Random,
@@ -174,6 +232,14 @@ impl MethodSpec {
     pub fn params_json(&self) -> serde_json::Result<serde_json::Value> {
         match self {
             MethodSpec::Svm(p) => serde_json::to_value(&**p),
+            MethodSpec::SvmQ(p) => Ok(serde_json::json!({
+                "trials": p.trials,
+                "seed": p.seed,
+                "step": p.step,
+                "trial_cap": p.trial_cap,
+                "start_heading": p.start_heading,
+                "svm_q": serde_json::to_value(&p.svm_q)?,
+            })),
             MethodSpec::QlearnGrid(p) => serde_json::to_value(p),
             MethodSpec::TileSarsa(p) => serde_json::to_value(p),
             MethodSpec::Random(p) => serde_json::to_value(p),
@@ -182,68 +248,83 @@ impl MethodSpec {
 
     /// One run from scratch: `trials` trials on the world `spec`,
     /// everything drawn from `seed`, `on_trial` after each; then the greedy
-    /// evaluation `eval` of the final policy. `spec` and `trials` are the
-    /// experiment's; the paper's method reads the same from its parameters,
-    /// which are the experiment's.
+    /// evaluation `eval` and the deployed evaluation `deploy` of the final
+    /// policy. `spec` and `trials` are the experiment's; the SVM methods
+    /// read the same from their parameters, which are the experiment's.
     pub fn run(
         &self,
         spec: &WorldSpec,
         trials: u32,
         seed: u64,
         eval: GreedyEval,
+        deploy: DeployEval,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<RunOutcome, RunError> {
         let task = spec.task().map_err(LearnError::from)?;
         let n = task.n_actions();
         let dims = |d_max| task_dims(&task, d_max).ok_or(BaselineError::NoBounds);
+        let evals = (eval, deploy);
         match self {
-            MethodSpec::Svm(p) => run_svm(&p.with_seed(seed), spec, eval, on_trial),
+            MethodSpec::Svm(p) => {
+                let out = method::run(&p.with_seed(seed), on_trial)?;
+                let model = out.model_bytes().map(<[u8]>::to_vec);
+                evaluate_model(out.records, model, spec, evals)
+            }
+            MethodSpec::SvmQ(p) => {
+                let out = svm_q::run(&p.with_seed(seed), on_trial)?;
+                let model = out.model_bytes().map(<[u8]>::to_vec);
+                evaluate_model(out.records, model, spec, evals)
+            }
             MethodSpec::QlearnGrid(p) => {
                 let agent = QGrid::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(agent, spec, trials, seed, eval, on_trial)
+                run_agent(agent, spec, n, trials, seed, evals, on_trial)
             }
             MethodSpec::TileSarsa(p) => {
                 let agent = TileSarsa::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(agent, spec, trials, seed, eval, on_trial)
+                run_agent(agent, spec, n, trials, seed, evals, on_trial)
             }
             MethodSpec::Random(p) => {
                 let agent = RandomAgent::for_task(*p, n);
-                run_agent(agent, spec, trials, seed, eval, on_trial)
+                run_agent(agent, spec, n, trials, seed, evals, on_trial)
             }
         }
     }
 }
 
-/// The paper's method: its learning loop ([`method::run`], whose world and
-/// trial count are in `params`), then the final model file evaluated
-/// exactly as a deployed controller runs it.
-fn run_svm(
-    params: &ValidParams,
+/// An SVM method's final model file (if its run made one) evaluated
+/// exactly as a deployed controller runs it: greedily, and with the deploy
+/// rule.
+fn evaluate_model(
+    records: Vec<TrialRecord>,
+    model: Option<Vec<u8>>,
     spec: &WorldSpec,
-    eval: GreedyEval,
-    on_trial: impl FnMut(&TrialRecord),
+    (eval, deploy): (GreedyEval, DeployEval),
 ) -> Result<RunOutcome, RunError> {
-    let out = method::run(params, on_trial)?;
-    let model = out.model_bytes().map(<[u8]>::to_vec);
-    let greedy = model
-        .as_deref()
-        .map(|bytes| evaluate::greedy_eval(bytes, spec, eval.episodes, eval.seed))
-        .transpose()?;
+    let run = |episodes: u32, seed: u64, policy: Policy| {
+        model
+            .as_deref()
+            .map(|bytes| evaluate::policy_eval(bytes, spec, episodes, seed, policy))
+            .transpose()
+    };
+    let greedy = run(eval.episodes, eval.seed, Policy::Greedy)?;
+    let deployed = run(deploy.episodes, deploy.seed, deploy.policy)?;
     Ok(RunOutcome {
-        records: out.records,
+        records,
         greedy,
+        deployed,
         model,
     })
 }
 
 /// A baseline: [`baselines::run_agent`], then its greedy policy evaluated
-/// under the same protocol.
+/// under the same protocols.
 fn run_agent(
     mut agent: impl Agent,
     spec: &WorldSpec,
+    n_actions: usize,
     trials: u32,
     seed: u64,
-    eval: GreedyEval,
+    (eval, deploy): (GreedyEval, DeployEval),
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
     let mut world = spec.build().map_err(BaselineError::from)?;
@@ -251,9 +332,13 @@ fn run_agent(
     let greedy = evaluate::eval_policy(spec, eval.episodes, eval.seed, |s, rng| {
         agent.greedy(s, rng)
     })?;
+    let deployed = evaluate::eval_policy(spec, deploy.episodes, deploy.seed, |s, rng| {
+        deploy.act(rng, n_actions, |rng| agent.greedy(s, rng))
+    })?;
     Ok(RunOutcome {
         records,
         greedy: Some(greedy),
+        deployed: Some(deployed),
         model: None,
     })
 }
@@ -269,7 +354,8 @@ mod tests {
             assert_eq!(serde_json::to_value(m).unwrap(), m.name());
             assert_eq!(m.to_string(), m.name());
         }
-        assert_eq!(Method::from_name("svm-q"), None);
+        assert_eq!(Method::from_name("svm-q"), Some(Method::SvmQ));
+        assert_eq!(Method::from_name("svmq"), None);
     }
 
     #[test]

@@ -415,13 +415,28 @@ pub fn policy_map(
     Ok(map)
 }
 
+/// The bytes of the model file at `path`: its header first, never past the
+/// declared length, within what is left of the memory budget.
+pub fn read_model_file(path: &Path) -> Result<Vec<u8>, PlotError> {
+    let limit = crate::budget::get().saturating_sub(crate::budget::in_use());
+    svrl_io::read::read_model(
+        path,
+        limit,
+        "a model file may have in the memory budget (--memory)",
+    )
+    .map_err(|e| PlotError::Read {
+        path: path.to_path_buf(),
+        source: match e {
+            svrl_io::read::ReadError::Io { source, .. } => source,
+            other => std::io::Error::other(other.to_string()),
+        },
+    })
+}
+
 /// `trainer plot-policy`: reads the model file of `job` and draws its
 /// [`policy_map`] with [`plot_policy`].
 pub fn plot_policy_file(job: &PolicyPlot) -> Result<(), PlotError> {
-    let bytes = std::fs::read(&job.model).map_err(|source| PlotError::Read {
-        path: job.model.clone(),
-        source,
-    })?;
+    let bytes = read_model_file(&job.model)?;
     let model = Model::from_bytes(&bytes)?;
     let map = policy_map(&model, NavConfig::default(), job.heading, job.resolution)?;
     let title = format!(

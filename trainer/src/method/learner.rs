@@ -40,6 +40,9 @@ pub enum LearnError {
     /// An SVM training failed.
     #[error("SVM training failed: {0}")]
     Svm(#[from] SvmError),
+    /// A least-squares SVM regression (mode `svm-q`) failed.
+    #[error("LS-SVM regression failed: {0}")]
+    LsSvm(#[from] crate::svm_q::lssvm::LsSvmError),
     /// The trained model could not be encoded.
     #[error("model encoding failed: {0}")]
     Model(#[from] ModelError),
@@ -52,6 +55,9 @@ pub enum LearnError {
     /// The control loop failed.
     #[error("control loop failed: {0}")]
     Control(#[from] svrl_core::ControlError),
+    /// The learning mode does not learn the parameters' world.
+    #[error(transparent)]
+    Method(#[from] super::ParamError),
 }
 
 /// What one retraining produced.

@@ -130,10 +130,53 @@ struct Layout {
     t: Vec<usize>,
     action: usize,
     goal: usize,
+    /// Position of each extra column a reader asked for, if present.
+    extra: Vec<Option<usize>>,
     header: Vec<String>,
 }
 
-fn layout(header: &csv::StringRecord, file: &str, line: u64) -> Result<Layout, CsvError> {
+/// The extra columns of one row that the caller of [`parse_log_with`]
+/// asked for, by their index in its list.
+pub(crate) struct ExtraFields<'a> {
+    file: &'a str,
+    line: u64,
+    layout: &'a Layout,
+    record: &'a csv::StringRecord,
+}
+
+impl ExtraFields<'_> {
+    /// The (trimmed) text of extra column `j`, if the header has it.
+    pub(crate) fn get(&self, j: usize) -> Option<&str> {
+        let i = self.layout.extra.get(j).copied().flatten()?;
+        Some(self.record.get(i).unwrap_or(""))
+    }
+
+    /// A row error at extra column `j`, named `name` (a line error if the
+    /// header lacks that column).
+    pub(crate) fn error(&self, j: usize, name: &str, problem: String) -> CsvError {
+        match self.layout.extra.get(j).copied().flatten() {
+            Some(i) => CsvError::Row {
+                file: self.file.to_string(),
+                line: self.line,
+                column: i + 1,
+                field: name.to_string(),
+                problem,
+            },
+            None => CsvError::Malformed {
+                file: self.file.to_string(),
+                line: self.line,
+                problem: format!("no column `{name}`: {problem}"),
+            },
+        }
+    }
+}
+
+fn layout(
+    header: &csv::StringRecord,
+    file: &str,
+    line: u64,
+    extra: &[&str],
+) -> Result<Layout, CsvError> {
     let bad = |column: Option<usize>, problem: String| CsvError::Header {
         file: file.to_string(),
         line,
@@ -154,7 +197,11 @@ fn layout(header: &csv::StringRecord, file: &str, line: u64) -> Result<Layout, C
         .collect();
     let mut seen = std::collections::HashSet::new();
     for (i, c) in cols.iter().enumerate() {
-        let ours = c == "action" || c == "goal" || c.starts_with("s_") || c.starts_with("t_");
+        let ours = c == "action"
+            || c == "goal"
+            || c.starts_with("s_")
+            || c.starts_with("t_")
+            || extra.contains(&c.as_str());
         if ours && !seen.insert(c.as_str()) {
             return Err(bad(Some(i + 1), format!("column `{c}` is named twice")));
         }
@@ -203,12 +250,26 @@ fn layout(header: &csv::StringRecord, file: &str, line: u64) -> Result<Layout, C
             ),
         ));
     }
+    let extra_at: Vec<Option<usize>> = extra.iter().map(|e| find(e)).collect();
+    if extra_at.iter().any(Option::is_some)
+        && let Some(j) = extra_at.iter().position(Option::is_none)
+    {
+        return Err(bad(
+            None,
+            format!(
+                "the columns `{}` come together: `{}` is missing",
+                extra.join(","),
+                extra[j]
+            ),
+        ));
+    }
     Ok(Layout {
         names,
         s,
         t,
         action,
         goal,
+        extra: extra_at,
         header: cols,
     })
 }
@@ -236,6 +297,34 @@ pub fn parse_log(
     file: &str,
     max_actions: usize,
 ) -> Result<TransitionLog, CsvError> {
+    let mut transitions = Vec::new();
+    let observation_names = parse_log_with(reader, file, max_actions, &[], |t, _| {
+        transitions.push(t);
+        Ok(())
+    })?;
+    Ok(TransitionLog {
+        observation_names,
+        transitions,
+    })
+}
+
+/// The observation names of a log's header (its `s_` columns), from the
+/// text of its header line; see [`parse_log`] for what is refused.
+pub fn parse_header(header: &[u8], file: &str) -> Result<Vec<String>, CsvError> {
+    parse_log_with(header, file, 0, &[], |_, _| Ok(()))
+}
+
+/// [`parse_log`] with the columns `extra` found by name too, all of them
+/// or none (a header with only some is refused): `each` gets every row's
+/// transition and those fields (`None` without them), in file order.
+/// Returns the observation names.
+pub(crate) fn parse_log_with(
+    reader: impl Read,
+    file: &str,
+    max_actions: usize,
+    extra: &[&str],
+    mut each: impl FnMut(Transition, &ExtraFields<'_>) -> Result<(), CsvError>,
+) -> Result<Vec<String>, CsvError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .trim(csv::Trim::All)
@@ -274,8 +363,7 @@ pub fn parse_log(
         }
     };
     let header_line = header.position().map_or(1, csv::Position::line);
-    let l = layout(&header, file, header_line)?;
-    let mut transitions = Vec::new();
+    let l = layout(&header, file, header_line, extra)?;
     for rec in records {
         let rec = rec.map_err(malformed)?;
         let line = rec.position().map_or(0, csv::Position::line);
@@ -311,27 +399,40 @@ pub fn parse_log(
             "1" => true,
             other => return Err(bad(l.goal, format!("`{other}` is not 0 or 1"))),
         };
-        transitions.push(Transition {
+        let fields = ExtraFields {
+            file,
+            line,
+            layout: &l,
+            record: &rec,
+        };
+        let t = Transition {
             s,
             action,
             s2,
             goal,
-        });
+        };
+        each(t, &fields)?;
     }
-    Ok(TransitionLog {
-        observation_names: l.names,
-        transitions,
-    })
+    Ok(l.names)
 }
 
 /// Reads a transition log file (see [`parse_log`]).
 pub fn read_log(path: &Path, max_actions: usize) -> Result<TransitionLog, CsvError> {
+    read_with(path, |r, name| parse_log(r, name, max_actions))
+}
+
+/// Opens `path` and hands it, buffered, with its name for errors, to
+/// `parse` (a reader of this module's log or of the `svm-q` mode's).
+pub(crate) fn read_with<T>(
+    path: &Path,
+    parse: impl FnOnce(std::io::BufReader<std::fs::File>, &str) -> Result<T, CsvError>,
+) -> Result<T, CsvError> {
     let name = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|source| CsvError::Read {
         file: name.clone(),
         source,
     })?;
-    parse_log(std::io::BufReader::new(f), &name, max_actions)
+    parse(std::io::BufReader::new(f), &name)
 }
 
 /// [`parse_log`]'s transitions only.

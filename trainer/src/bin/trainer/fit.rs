@@ -1,19 +1,23 @@
-//! `trainer fit`: value estimation and generalization from a transition
-//! log, replaying the learning loop's retrainings (one per trial of the
-//! log), the model written atomically.
+//! `trainer fit`: a model from a transition log, replaying the selected
+//! mode's learning loop on it (the paper mode: one retraining per trial of
+//! the log; `svm-q`: one step per trial and part), the model written
+//! atomically.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, kernel_cache, transition_csv};
 use svrl_trainer::quantize::Fidelity;
-use svrl_trainer::task::{TaskInfo, WorldKind};
+use svrl_trainer::svm_q;
+use svrl_trainer::task::{TaskInfo, Transition, WorldKind};
 use svrl_trainer::world::WorldSpec;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
+use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
 
 /// `trainer fit`.
@@ -21,7 +25,9 @@ use crate::terminal;
 pub struct FitArgs {
     /// Transition log: CSV with columns `s_<name>…`, `action`,
     /// `t_<name>…`, `goal` by name in any order (extra columns ignored),
-    /// e.g. from `trainer learn --transitions` or a real robot.
+    /// e.g. from `trainer learn --transitions` or a real robot (mode
+    /// `svm-q` also reads its `trial,part` columns; a log without them is
+    /// split into trials at its goal rows).
     #[arg(long, value_name = "FILE")]
     pub transitions: PathBuf,
     /// The world name recorded in the model [default: the built-in world
@@ -49,11 +55,17 @@ pub struct FitArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     #[arg(long, allow_negative_numbers = true,
-          help = help("Seed recorded in the model (that of the run that logged the transitions)", defaults().seed))]
+          help = help("Seed of the fidelity check of --quantize (a fitted model records its seed and trials as unknown)", defaults().seed))]
     pub seed: Option<u64>,
-    /// The method's parameters.
+    /// The learning mode.
+    #[command(flatten)]
+    pub mode: MethodChoice,
+    /// The paper mode's parameters.
     #[command(flatten)]
     pub method: MethodFlags,
+    /// The `svm-q` mode's parameters.
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
 }
 
 /// What `trainer fit` did.
@@ -70,20 +82,127 @@ struct FitSummary {
     support_vectors_per_action: Vec<usize>,
     /// Model file size.
     model_bytes: usize,
-    /// Where the model was written.
-    model: PathBuf,
+    /// Where the model was written (a path that is not UTF-8 with
+    /// replacement characters, so the JSON can always be written).
+    model: String,
     /// With `--quantize`: the quantized model against the f32 one.
     fidelity: Option<Fidelity>,
+    /// SVM fits that stopped at the iteration cap (0 when all converged).
+    iteration_cap_hits: u64,
 }
 
-/// The task of a log: a built-in world's when its observation names are
-/// the log's (or `world` names it), else a `custom` (or `world`) task with
-/// the log's names and `actions` (or the actions seen) actions `a0…`.
-fn log_task(
-    log: &transition_csv::TransitionLog,
+/// The longest header line a log may have (1 MiB).
+const MAX_HEADER: u64 = 1 << 20;
+
+/// A log opened once (so that a FIFO works too): its header line, read
+/// first to choose the mode and the world, and the rest of the file.
+struct OpenLog {
+    path: PathBuf,
+    header: Vec<u8>,
+    rest: std::io::BufReader<std::fs::File>,
+}
+
+impl OpenLog {
+    /// Opens `path` and reads its header line (at most [`MAX_HEADER`]
+    /// bytes, so that `/dev/zero` ends at once).
+    fn open(path: &Path) -> anyhow::Result<Self> {
+        use std::io::{BufRead, Read};
+        let f = std::fs::File::open(path)
+            .with_context(|| format!("--transitions: cannot read {}", path.display()))?;
+        let mut rest = std::io::BufReader::new(f);
+        let mut header = Vec::new();
+        (&mut rest)
+            .take(MAX_HEADER)
+            .read_until(b'\n', &mut header)
+            .with_context(|| format!("--transitions: cannot read {}", path.display()))?;
+        if header.len() as u64 >= MAX_HEADER && header.last() != Some(&b'\n') {
+            bail!(
+                "--transitions {}: the header line is more than {MAX_HEADER} bytes, the most a log may have in its header",
+                path.display()
+            );
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            header,
+            rest,
+        })
+    }
+
+    /// The observation names of the header.
+    fn observation_names(&self) -> anyhow::Result<Vec<String>> {
+        Ok(transition_csv::parse_header(
+            &self.header,
+            &self.path.display().to_string(),
+        )?)
+    }
+
+    /// The whole log through a limit of 1 KiB (ten SPEC §5 rows) per row
+    /// of the largest log that fits in the memory budget, `rows`, so that
+    /// `/dev/zero` or an endless FIFO ends at once.
+    fn limited(self, rows: u64) -> impl std::io::Read {
+        use std::io::Read;
+        let limit = rows.saturating_mul(1024).max(1 << 20);
+        let what = format!("a log may have in the memory budget (about {rows} rows fit, --memory)");
+        let whole = std::io::Cursor::new(self.header).chain(self.rest);
+        std::io::BufReader::new(svrl_io::read::Limited::new(whole, limit, what))
+    }
+}
+
+/// The paper mode's log, its action indices below `max_actions` (the
+/// caches grow with the square of its rows: see
+/// [`kernel_cache::max_log_rows`]).
+fn read_log(log: OpenLog, max_actions: usize) -> anyhow::Result<transition_csv::TransitionLog> {
+    let name = log.path.display().to_string();
+    let reader = log.limited(kernel_cache::max_log_rows());
+    Ok(transition_csv::parse_log(reader, &name, max_actions)?)
+}
+
+/// Bytes the `svm-q` mode holds per row of its log: two nodes, each with
+/// a neighbour list of `neighbors` (index, weight) pairs per action, and
+/// the row itself (an estimate; its regressions are bounded by
+/// `max_support_vectors`, counted apart).
+fn svm_q_bytes_per_row(p: &svrl_trainer::svm_q::QParams, n_actions: usize) -> u64 {
+    2 * n_actions as u64 * (p.neighbors as u64).saturating_mul(16) + 256
+}
+
+/// The `svm-q` mode's log (of `task`, the navigation task), checked
+/// against the budget.
+fn read_svm_q_log(
+    log: OpenLog,
+    p: &svrl_trainer::svm_q::QParams,
+    task: &TaskInfo,
+) -> anyhow::Result<Vec<svm_q::log::LogRow>> {
+    let per_row = svm_q_bytes_per_row(p, task.n_actions());
+    let sv = (p.max_support_vectors as u64 + 1).saturating_pow(2) * 16;
+    let left = svrl_trainer::budget::get()
+        .saturating_sub(svrl_trainer::budget::in_use())
+        .saturating_sub(sv);
+    let name = log.path.display().to_string();
+    let reader = log.limited(left / per_row);
+    let rows = svm_q::log::parse_csv(reader, &name, task.n_actions())?;
+    let n = rows.len() as u64;
+    svrl_trainer::budget::check(
+        || format!("the svm-q values of a log of {n} rows"),
+        n.saturating_mul(per_row).saturating_add(sv),
+        |left| {
+            Some(format!(
+                "a log of at most about {} rows fits (raise --memory, or use a shorter log)",
+                left.saturating_sub(sv) / per_row
+            ))
+        },
+    )?;
+    Ok(rows)
+}
+
+/// The built-in world's task whose observation names are the log's
+/// `names` (and that `world` names, if given), with the action count
+/// checked against `actions`; `None` for a log of another task (refused
+/// when `world` names a built-in world).
+fn builtin_task(
+    names: &[String],
     world: Option<&str>,
     actions: Option<usize>,
-) -> anyhow::Result<TaskInfo> {
+) -> anyhow::Result<Option<TaskInfo>> {
     let builtin = WorldKind::ALL.into_iter().find_map(|k| {
         let spec = match k {
             WorldKind::Navigation => WorldSpec::Navigation(svrl_core::NavConfig::default()),
@@ -93,7 +212,7 @@ fn log_task(
         };
         let task = spec.task().ok()?;
         let named = world.is_none_or(|w| w == k.name());
-        (named && task.observation_names == log.observation_names).then_some(task)
+        (named && task.observation_names == names).then_some(task)
     });
     if let Some(mut task) = builtin {
         if let Some(n) = actions
@@ -106,83 +225,144 @@ fn log_task(
             );
         }
         task.bounds.clear();
-        return Ok(task);
+        return Ok(Some(task));
     }
     if let Some(k) = world.and_then(WorldKind::from_name) {
         bail!(
             "the log's observation columns ({}) are not those of the world `{}`",
-            log.observation_names.join(","),
+            names.join(","),
             k.name()
         );
     }
+    Ok(None)
+}
+
+/// The task of a log of no built-in world: `world` (or `custom`) with the
+/// log's observation names and `actions` (or the actions seen) actions
+/// `a0…`.
+fn custom_task(
+    log: &transition_csv::TransitionLog,
+    world: Option<&str>,
+    actions: Option<usize>,
+) -> TaskInfo {
     let n = actions.unwrap_or_else(|| log.actions_seen().max(1));
-    Ok(TaskInfo {
+    TaskInfo {
         world: world.unwrap_or("custom").to_string(),
         observation_names: log.observation_names.clone(),
         action_names: (0..n).map(|k| format!("a{k}")).collect(),
         bounds: Vec::new(),
-    })
+    }
 }
 
 /// Runs `trainer fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--transitions", Some(&args.transitions))
+        .input("--config", args.config.as_deref())
+        .output("--out", Some(&args.out))
+        .check()?;
     let params = resolve(args.config.as_deref(), None, |p| {
         if let Some(seed) = args.seed {
             p.seed = seed;
         }
+        args.mode.apply(p);
         args.method.apply(p);
+        args.svm_q.apply(p);
     })?;
-    let log = transition_csv::read_log(&args.transitions, svrl_core::MAX_ACTIONS)?;
-    let task = log_task(
-        &log,
-        args.world.as_deref(),
-        args.actions.map(|n| n as usize),
-    )
-    .with_context(|| format!("{}", args.transitions.display()))?;
-    if log.transitions.iter().any(|t| t.action >= task.n_actions()) {
-        // Read again with the model's action count: the error names the
-        // file, line and column of the first row past it.
-        transition_csv::read_log(&args.transitions, task.n_actions())?;
+    // The header names the log's task, and so the mode (refused if it
+    // cannot learn that task) before any row is read.
+    let log = OpenLog::open(&args.transitions)?;
+    let names = log.observation_names()?;
+    let actions = args.actions.map(|n| n as usize);
+    let builtin = builtin_task(&names, args.world.as_deref(), actions)
+        .with_context(|| format!("{}", args.transitions.display()))?;
+    let world = builtin.as_ref().map_or_else(
+        || args.world.clone().unwrap_or_else(|| "custom".into()),
+        |t| t.world.clone(),
+    );
+    let mode = LearnMethod::resolve(params.method, &world)?;
+    let (rows, model, transitions, retrainings, support_vectors) = match (mode, builtin) {
+        (LearnMethod::Paper, builtin) => {
+            let max_actions = builtin
+                .as_ref()
+                .map(TaskInfo::n_actions)
+                .or(actions)
+                .unwrap_or(svrl_core::MAX_ACTIONS);
+            let log = read_log(log, max_actions)?;
+            let task = builtin.unwrap_or_else(|| custom_task(&log, args.world.as_deref(), actions));
+            let rows = log.transitions;
+            if !rows.iter().any(|t| t.goal) {
+                bail!(
+                    "--transitions {}: no row reaches the goal (goal = 1), so the collection rule keeps nothing: no model written",
+                    args.transitions.display()
+                );
+            }
+            kernel_cache::check_log(&rows, task.n_actions())?;
+            let (learner, retrainings) = method::fit(&params, task, &rows)?;
+            let model = learner.model_bytes().map(<[u8]>::to_vec);
+            let ts: Vec<Transition> = learner.data().transitions().to_vec();
+            (
+                rows.len(),
+                model,
+                ts,
+                retrainings,
+                learner.support_vectors(),
+            )
+        }
+        (LearnMethod::SvmQ, builtin) => {
+            // `resolve` lets svm-q through only for the navigation task.
+            let task = builtin.unwrap_or_else(TaskInfo::navigation);
+            let rows = read_svm_q_log(log, &params.svm_q, &task)?;
+            let (learner, retrainings) = svm_q::fit(&params, &rows)?;
+            let model = learner.model_bytes().map(<[u8]>::to_vec);
+            let ts = learner.data().transitions().to_vec();
+            (
+                rows.len(),
+                model,
+                ts,
+                retrainings,
+                learner.support_vectors(),
+            )
+        }
+    };
+    let Some(bytes) = model else {
+        let what = match mode {
+            LearnMethod::Paper => "transition",
+            LearnMethod::SvmQ => "goal transition",
+        };
         bail!(
-            "{}: an action index is not one of the {} actions of the model",
-            args.transitions.display(),
-            task.n_actions()
-        );
-    }
-    let rows = log.transitions;
-    let (learner, retrainings) = method::fit(&params, task, &rows)?;
-    let Some(bytes) = learner.model_bytes() else {
-        bail!(
-            "{} holds no transition: no model written",
+            "{} holds no {what}: no model written",
             args.transitions.display()
         );
     };
-    let samples: Vec<_> = learner.data().transitions().iter().map(|t| t.s).collect();
-    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    let samples: Vec<_> = transitions.iter().map(|t| t.s).collect();
+    let (bytes, fidelity) = finish_model(&bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
     let s = FitSummary {
-        rows: rows.len(),
-        transitions: learner.data().len(),
+        rows,
+        transitions: transitions.len(),
         retrainings,
-        support_vectors_per_action: learner.support_vectors(),
+        support_vectors_per_action: support_vectors,
         model_bytes: bytes.len(),
-        model: args.out.clone(),
+        model: args.out.to_string_lossy().into_owned(),
         fidelity,
+        iteration_cap_hits: terminal::iteration_cap_hits(),
     };
     if args.json {
         return terminal::print_json(&s);
     }
-    println!(
-        "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes)",
+    outln!(
+        "{} rows, {} transitions kept, {} retrainings, support vectors {:?}, model {} ({} bytes), {} fits stopped at the iteration cap",
         s.rows,
         s.transitions,
         s.retrainings,
         s.support_vectors_per_action,
-        s.model.display(),
-        s.model_bytes
+        s.model,
+        s.model_bytes,
+        s.iteration_cap_hits
     );
     if let Some(f) = s.fidelity {
-        println!("{}", f.render());
+        outln!("{}", f.render());
     }
     Ok(())
 }

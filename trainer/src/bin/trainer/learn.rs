@@ -1,5 +1,6 @@
-//! `trainer learn`: the learning loop of SPEC §2 with the given parameters,
-//! its model written atomically, a summary printed.
+//! `trainer learn`: the learning loop of the selected mode (`svm-q` by
+//! default, `--method paper` for SPEC §2 exactly) with the given
+//! parameters, its model written atomically, a summary printed.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -7,14 +8,17 @@ use std::time::Instant;
 use anyhow::bail;
 use serde::Serialize;
 use svrl_trainer::io::{write_atomic, write_atomic_with};
-use svrl_trainer::method::{self, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, Transition, transition_csv};
 use svrl_trainer::quantize::Fidelity;
+use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
-use svrl_trainer::task::WorldKind;
+use svrl_trainer::task::{TaskInfo, WorldKind};
 
 use crate::flags::{MethodFlags, RunFlags, choice, resolve};
+use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
+use crate::svm_q_flags::{MethodChoice, SvmQFlags};
 use crate::terminal;
 
 /// `trainer learn`.
@@ -27,7 +31,8 @@ pub struct LearnArgs {
     /// Write one CSV row per trial here.
     #[arg(long, value_name = "FILE")]
     pub curve: Option<PathBuf>,
-    /// Write the collected transitions here (SPEC §5 CSV).
+    /// Write the collected transitions here (SPEC §5 CSV; mode `svm-q`
+    /// adds the columns `trial,part`, which `fit` replays by).
     #[arg(long, value_name = "FILE")]
     pub transitions: Option<PathBuf>,
     /// Print the summary as one JSON object.
@@ -48,12 +53,27 @@ pub struct LearnArgs {
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// The learning mode.
+    #[command(flatten)]
+    pub mode: MethodChoice,
     /// The run's parameters.
     #[command(flatten)]
     pub run: RunFlags,
-    /// The method's parameters.
+    /// The paper mode's parameters.
     #[command(flatten)]
     pub method: MethodFlags,
+    /// The `svm-q` mode's parameters.
+    #[command(flatten)]
+    pub svm_q: SvmQFlags,
+}
+
+/// What a learning run of either mode hands to the output.
+struct Learned {
+    records: Vec<TrialRecord>,
+    model: Option<Vec<u8>>,
+    transitions: Vec<Transition>,
+    support_vectors: Vec<usize>,
+    action_names: Vec<String>,
 }
 
 /// The summary of `trainer learn` (printed, or as JSON with `--json`).
@@ -77,8 +97,9 @@ struct LearnSummary {
     transitions: usize,
     /// Model file size in bytes.
     model_bytes: usize,
-    /// Where the model was written.
-    model: PathBuf,
+    /// Where the model was written (a path that is not UTF-8 with
+    /// replacement characters, so the JSON can always be written).
+    model: String,
     /// Wall time of the whole run in seconds.
     wall_time_s: f64,
     /// With `--quantize`: the quantized model against the f32 one.
@@ -86,17 +107,39 @@ struct LearnSummary {
     /// The world's action names (for the text summary).
     #[serde(skip)]
     action_names: Vec<String>,
+    /// SVM fits that stopped at the iteration cap (0 when all converged).
+    iteration_cap_hits: u64,
 }
 
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("--config", args.config.as_deref())
+        .output("--out", Some(&args.out))
+        .output("--curve", args.curve.as_deref())
+        .output("--transitions", args.transitions.as_deref())
+        .check()?;
     let params = resolve(args.config.as_deref(), args.world, |p| {
+        args.mode.apply(p);
         args.run.apply(p);
         args.method.apply(p);
+        args.svm_q.apply(p);
     })?;
+    let mode = params.learn_method()?;
+    let records = u64::from(params.trials).saturating_mul(size_of::<TrialRecord>() as u64);
+    svrl_trainer::budget::check(
+        || format!("the records of --trials {}", params.trials),
+        records,
+        |left| {
+            Some(format!(
+                "at most {} trials fit",
+                left / size_of::<TrialRecord>() as u64
+            ))
+        },
+    )?;
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
-    let out = method::run(&params, |r| {
+    let tick = |r: &TrialRecord| {
         pb.set_message(format!(
             "steps {:>4} {} data {:>5} SVs {:>5}",
             r.steps,
@@ -105,48 +148,90 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             r.support_vectors
         ));
         pb.inc(1);
-    })?;
+    };
+    // The side outputs are written whatever happens to the model, and a
+    // failed one does not keep the model from being written.
+    let mut side_errors = Vec::new();
+    let out = match mode {
+        LearnMethod::Paper => {
+            let out = method::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let ts = out.learner.data().transitions();
+                let names = &out.learner.task().observation_names;
+                if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, names, ts))
+                {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                action_names: out.learner.task().action_names.clone(),
+                records: out.records,
+            }
+        }
+        LearnMethod::SvmQ => {
+            let out = svm_q::run(&params, tick)?;
+            if let Some(path) = &args.transitions {
+                let rows = out.learner.log_rows();
+                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows)) {
+                    side_errors.push(format!("--transitions: {e}"));
+                }
+            }
+            Learned {
+                model: out.model_bytes().map(<[u8]>::to_vec),
+                transitions: out.learner.data().transitions().to_vec(),
+                support_vectors: out.learner.support_vectors(),
+                action_names: TaskInfo::navigation().action_names,
+                records: out.records,
+            }
+        }
+    };
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    if let Some(path) = &args.curve {
-        write_atomic_with(path, |w| write_curve(w, &out.records))?;
+    if let Some(path) = &args.curve
+        && let Err(e) = write_atomic_with(path, |w| write_curve(w, &out.records))
+    {
+        side_errors.push(format!("--curve: {e}"));
     }
-    if let Some(path) = &args.transitions {
-        let ts = out.learner.data().transitions();
-        let names = &out.learner.task().observation_names;
-        write_atomic_with(path, |w| transition_csv::write_csv(w, names, ts))?;
-    }
-    let Some(bytes) = out.model_bytes() else {
-        bail!(
-            "no trial reached the goal in {} trials: no model written ({} left as it was)",
-            params.trials,
-            args.out.display()
+    let Some(bytes) = out.model.as_deref() else {
+        side_errors.insert(
+            0,
+            format!(
+                "no trial reached the goal in {} trials: no model written ({} left as it was)",
+                params.trials,
+                args.out.display()
+            ),
         );
+        bail!("{}", side_errors.join("; "));
     };
-    let samples: Vec<_> = out
-        .learner
-        .data()
-        .transitions()
-        .iter()
-        .map(|t| t.s)
-        .collect();
+    let samples: Vec<_> = out.transitions.iter().map(|t| t.s).collect();
     let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
     write_atomic(&args.out, &bytes)?;
+    if !side_errors.is_empty() {
+        bail!(
+            "the model was written to {}, but {}",
+            args.out.display(),
+            side_errors.join("; ")
+        );
+    }
     let mut summary = summarize(
         &out.records,
         params.seed,
-        out.learner.support_vectors(),
-        out.learner.data().len(),
+        out.support_vectors,
+        out.transitions.len(),
         bytes.len(),
         &args.out,
         wall,
     );
     summary.fidelity = fidelity;
-    summary.action_names = out.learner.task().action_names.clone();
+    summary.action_names = out.action_names;
+    summary.iteration_cap_hits = terminal::iteration_cap_hits();
     if args.json {
         terminal::print_json(&summary)
     } else {
-        println!("{}", summary.render());
+        outln!("{}", summary.render());
         Ok(())
     }
 }
@@ -176,10 +261,11 @@ fn summarize(
         support_vectors_per_action: svs,
         transitions,
         model_bytes,
-        model: model.to_path_buf(),
+        model: model.to_string_lossy().into_owned(),
         wall_time_s: wall,
         fidelity: None,
         action_names: Vec::new(),
+        iteration_cap_hits: 0,
     }
 }
 
@@ -198,6 +284,7 @@ impl LearnSummary {
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
+             fits stopped at the iteration cap: {}\n\
              wall time: {:.1} s{fidelity}",
             self.trials,
             self.seed,
@@ -211,8 +298,9 @@ impl LearnSummary {
                 .map(|(n, a)| format!("{a} {n}"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            self.model.display(),
+            self.model,
             self.model_bytes,
+            self.iteration_cap_hits,
             self.wall_time_s
         )
     }

@@ -8,14 +8,32 @@
 //! any work starts), the call into the library, and what it prints.
 //! Nothing here is part of the library.
 
+/// `println!` that returns its error (a closed pipe, a full device) from
+/// the enclosing function instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        svrl_io::stdio::outln(&format!($($arg)*))?
+    };
+}
+
+/// `print!` that returns its error from the enclosing function instead of
+/// panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        svrl_io::stdio::out(&format!($($arg)*))?
+    };
+}
+
 mod experiment;
 mod export;
 mod fit;
 mod flags;
 mod inspect;
 mod learn;
+mod outputs;
 mod plot_policy;
 mod quantize;
+mod svm_q_flags;
 mod svm_tools;
 mod terminal;
 
@@ -29,6 +47,12 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Memory budget for everything that grows with the input (kernel
+    /// caches, records, files read), e.g. `8GiB`; a larger input is refused
+    /// before it is allocated [default: half of this machine's memory, at
+    /// most what is available at start]
+    #[arg(long, global = true, value_name = "SIZE", value_parser = svrl_trainer::budget::parse_size)]
+    memory: Option<u64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -55,6 +79,17 @@ enum Command {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(bytes) = cli.memory {
+        svrl_trainer::budget::set(bytes);
+    }
+    // The global pool (kernel caches of `learn` and `fit`), started here so
+    // that a bad RAYON_NUM_THREADS or a pool that cannot start is an error,
+    // not a panic or thousands of threads.
+    let threads = svrl_trainer::experiment::env_threads()?;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))?;
     match cli.command {
         Command::Learn(args) => learn::run(&args),
         Command::Fit(args) => fit::run(&args),
@@ -69,12 +104,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    use svrl_io::stdio;
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
         Err(e) => {
-            // `{:#}` joins the context chain on one line.
-            eprintln!("error: {e:#}");
+            // Help and version go to stdout: a failed write of them is a
+            // failure (a closed pipe ends by SIGPIPE). A usage error keeps
+            // its status 2 whether or not stderr took the message.
+            let code = u8::try_from(e.exit_code()).unwrap_or(2);
+            return match e.print() {
+                Err(err) if code == 0 && err.kind() == std::io::ErrorKind::BrokenPipe => {
+                    stdio::die_of_broken_pipe()
+                }
+                Err(_) if code == 0 => ExitCode::FAILURE,
+                _ => ExitCode::from(code),
+            };
+        }
+    };
+    if let Err(e) = svrl_io::cleanup::install() {
+        stdio::err(&format!("error: cannot install the signal handlers: {e}"));
+        return ExitCode::FAILURE;
+    }
+    match run(cli) {
+        // A warning that could not be written to stderr is a failure too.
+        Ok(()) if stdio::stderr_failed() => ExitCode::FAILURE,
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if stdio::is_broken_pipe(e.as_ref()) => stdio::die_of_broken_pipe(),
+        Err(e) => {
+            stdio::err(&format!("error: {}", svrl_io::error_line(e.as_ref())));
             ExitCode::FAILURE
         }
     }

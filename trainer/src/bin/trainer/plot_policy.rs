@@ -6,8 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use svrl_core::Model;
-use svrl_trainer::experiment::plot::{PolicyPlot, plot_policy_file};
+use svrl_trainer::experiment::plot::{PolicyPlot, plot_policy_file, read_model_file};
 use svrl_trainer::experiment::state_map::{Slice, plot_state_map, state_map};
+
+use crate::outputs::Paths;
 
 /// `trainer plot-policy`.
 #[derive(Debug, Clone, clap::Args)]
@@ -44,8 +46,11 @@ pub struct PlotPolicyArgs {
 
 /// Runs `trainer plot-policy`.
 pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
-    let bytes = std::fs::read(&args.model)
-        .with_context(|| format!("cannot read {}", args.model.display()))?;
+    Paths::new()
+        .input("--model", Some(&args.model))
+        .output("--out", Some(&args.out))
+        .check()?;
+    let bytes = read_model_file(&args.model)?;
     let model = Model::from_bytes(&bytes)
         .with_context(|| format!("invalid model {}", args.model.display()))?;
     if model.world() != svrl_core::model::NAVIGATION {
@@ -71,7 +76,7 @@ pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
                 .map_or_else(|| "?".to_string(), |t| t.to_string())
         );
         plot_state_map(&map, &title, &args.out)?;
-        println!("wrote {}", args.out.display());
+        outln!("wrote {}", args.out.display());
         return Ok(());
     }
     plot_policy_file(&PolicyPlot {
@@ -80,7 +85,7 @@ pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
         resolution: args.resolution as usize,
         out: args.out.clone(),
     })?;
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }
 

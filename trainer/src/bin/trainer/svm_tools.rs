@@ -9,6 +9,8 @@ use svrl_trainer::svm::libsvm_format::{
 };
 use svrl_trainer::svm::{StopReason, SvmParams, train};
 
+use crate::outputs::{Paths, check_input_size};
+
 /// The solver's defaults, the one source of the flags' defaults.
 fn defaults() -> SvmParams {
     SvmParams::default()
@@ -61,27 +63,38 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
         cache_mb: args.cache_mb,
     };
     params.validate()?;
+    Paths::new()
+        .input("DATA", Some(&args.data))
+        .output("MODEL", Some(&args.model))
+        .check()?;
+    check_input_size("DATA", &args.data, 8)?;
+    svrl_trainer::budget::check(
+        || format!("the kernel cache of --cache-mb {}", args.cache_mb),
+        (args.cache_mb * 1024.0 * 1024.0) as u64,
+        |left| Some(format!("at most {} MB fit", left >> 20)),
+    )?;
     let (points, labels) = read_training_data(&args.data)?;
     let trained = train(&points, &labels, &params)?;
     let (model, sol) = (&trained.model, &trained.solution);
     write_model(&args.model, model)?;
     match sol.stop {
-        StopReason::SingleClass => println!(
+        StopReason::SingleClass => outln!(
             "training data in only one class: constant model {}",
             model.bias
         ),
-        StopReason::MaxIterations => {
-            println!("WARNING: reached the iteration cap before converging")
-        }
+        StopReason::MaxIterations => svrl_io::stdio::err(&format!(
+            "warning: reached the iteration cap ({} iterations) before converging",
+            sol.iterations
+        )),
         StopReason::Converged => {}
     }
-    println!("optimization finished, #iter = {}", sol.iterations);
-    println!(
+    outln!("optimization finished, #iter = {}", sol.iterations);
+    outln!(
         "obj = {}, rho = {}",
         fmt_f64(sol.objective),
         fmt_f64(-model.bias)
     );
-    println!("nSV = {}", model.n_sv());
+    outln!("nSV = {}", model.n_sv());
     Ok(())
 }
 
@@ -89,8 +102,24 @@ pub fn train_cmd(args: &SvmTrainArgs) -> anyhow::Result<()> {
 /// line (label `1` if the decision value is > 0, else `-1`) and prints the
 /// accuracy when the file's labels are all ±1.
 pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
+    Paths::new()
+        .input("DATA", Some(&args.data))
+        .input("MODEL", Some(&args.model))
+        .output("OUT", Some(&args.out))
+        .check()?;
+    check_input_size("MODEL", &args.model, 8)?;
+    check_input_size("DATA", &args.data, 8)?;
     let model = read_model(&args.model)?;
     let (points, labels) = read_data(&args.data, model.dim)?;
+    // |decision| ≤ Σ|coef| + |bias| (an RBF kernel value is at most 1):
+    // a model whose sum overflows f64 could answer ±inf or NaN.
+    let bound = model.coef.iter().map(|c| c.abs()).sum::<f64>() + model.bias.abs();
+    if !bound.is_finite() {
+        anyhow::bail!(
+            "MODEL {}: its coefficients sum to more than f64 can hold, so its decision values could overflow",
+            args.model.display()
+        );
+    }
     let decisions = model.decision_batch(&points);
     write_predictions(&args.out, &decisions)?;
     if labels.iter().all(|&l| l == 1.0 || l == -1.0) && !labels.is_empty() {
@@ -99,7 +128,7 @@ pub fn predict(args: &SvmPredictArgs) -> anyhow::Result<()> {
             .zip(&labels)
             .filter(|&(&d, &l)| (if d > 0.0 { 1.0 } else { -1.0 }) == l)
             .count();
-        println!(
+        outln!(
             "Accuracy = {}% ({correct}/{})",
             100.0 * correct as f64 / labels.len() as f64,
             labels.len()
