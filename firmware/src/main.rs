@@ -460,8 +460,11 @@ fn run() -> bool {
         }
     };
     if cfg!(feature = "policy-only") {
-        let fits = NavWorld::new(NavConfig::default())
-            .is_ok_and(|w| control::check_model(&w, &model).is_ok());
+        // `control::check_model`'s test without building a world (whose
+        // constructor the deployable image leaves out).
+        let fits = same_name(model.world(), svrl_core::model::NAVIGATION)
+            && model.dim() == NavWorld::OBS_DIM
+            && model.n_actions() == NavWorld::N_ACTIONS;
         if !fits {
             // Text only: the errors' messages would pull formatting in.
             text_line("error: check: model does not fit the navigation world");
@@ -475,6 +478,19 @@ fn run() -> bool {
     } else {
         replay_all(&model, || NavWorld::new(NavConfig::default()))
     }
+}
+
+/// `a == b`, byte by byte: for names of a few bytes this loop is smaller
+/// than the `memcmp` that `==` on `str` links (116 B in the deployable
+/// image).
+#[inline(never)]
+fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    // `black_box` keeps the loop from being turned back into `memcmp`.
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| core::hint::black_box(*x) == *y)
 }
 
 /// Prints the replay's report line, the text of [`svrl_core::ReportLine`]

@@ -407,35 +407,36 @@ pub struct PathCost {
 // f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
 // Code: `.text` + `.rodata` of the deployable image for that target and
 // encoding (`policy-only`, `--no-default-features`, plus `int16` for i16),
-// measured by `.ci/firmware.sh` at commit e571362 (the f32 Cortex-M0 image by
-// hand, the same build for thumbv6m-none-eabi).
+// measured by `.ci/firmware.sh` with the image's check of the model's world
+// by name (the f32 Cortex-M0 image by hand, the same build for
+// thumbv6m-none-eabi).
 /// Cortex-M4F, f32 model.
 pub const M4F_F32: PathCost = PathCost {
     name: "Cortex-M4F f32",
     fixed: 947,
     per_sv: 37.2,
-    code_bytes: 7_908,
+    code_bytes: 8_048,
 };
 /// Cortex-M0, f32 model (soft float).
 pub const M0_F32: PathCost = PathCost {
     name: "Cortex-M0 f32 (soft float)",
     fixed: 0,
     per_sv: 4145.0,
-    code_bytes: 9_996,
+    code_bytes: 10_088,
 };
 /// Cortex-M4F, i16 model.
 pub const M4F_I16: PathCost = PathCost {
     name: "Cortex-M4F i16",
     fixed: 1446,
     per_sv: 35.4,
-    code_bytes: 10_440,
+    code_bytes: 10_540,
 };
 /// Cortex-M0, i16 model.
 pub const M0_I16: PathCost = PathCost {
     name: "Cortex-M0 i16",
     fixed: 5400,
     per_sv: 58.5,
-    code_bytes: 12_812,
+    code_bytes: 12_912,
 };
 
 /// What a model costs on the chip.
