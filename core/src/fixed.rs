@@ -5,23 +5,26 @@
 //! # Units
 //!
 //! A quantized model stores, per support vector, `dim` coordinates and one
-//! coefficient as `i16`. Coordinates are in *kernel units* of the model:
-//! a real coordinate `x_j` is `u_j = round((x_j − o_j)·m)` with the model's
-//! per-dimension offset `o_j` and its scale `m = √γ·2^P`, so that the RBF
-//! argument is `γ‖x − s‖² = Σ_j (u_j − v_j)² · 2^−2P`: integer squares and
-//! sums, no per-dimension multiply (the RBF is isotropic, so one scale per
-//! model keeps it that way; the offsets centre each coordinate's range).
+//! coefficient as `i16`. Each dimension `j` has its own offset `o_j` and
+//! scale `s_j = √γ·2^(E_j/2)` (an exponent `E_j` in half-bits, so the
+//! scales step by √2 and each dimension's range fills as much of `i16` as
+//! it can): a real coordinate `x_j` is `u_j = round((x_j − o_j)·s_j)`, and
+//! with `E = min_j E_j` (the *base exponent*) and `h_j = E_j − E` the RBF
+//! argument is `γ‖x − s‖² = Σ_j (u_j − v_j)²·2^−h_j · 2^−E`: integer
+//! squares, one shift per dimension (the weighting of the distance), sums.
 //!
-//! * `z = Σ_j (u_j − v_j)²` as `u32` (each square of a difference of two
-//!   `i16` is below 2^32). If the sum overflows, or `z ≥ 12·2^2P`, the
-//!   kernel value is **defined** to be 0 and the support vector is skipped:
-//!   a true argument ≥ 12 gives `e^−12·2^15 < 0.2`, below the output's
-//!   resolution. `P ≤ 14` makes an overflowing sum mean an argument ≥ 16.
-//! * Otherwise `q = (z + 2^(s−1)) >> s`, `s = 2P − 12`, is the argument in
-//!   Q12 rounded to nearest (`P ≥ 6`), and `K = exp_q16(q)` is `e^(−q/4096)`
-//!   in Q16 from three small tables: `e^−a · e^(−b/64) · e^(−c/4096)` for
-//!   `q = 4096a + 64b + c`, each product rounded to Q16 (at most 2.5·2^−16
-//!   from the true value, tested).
+//! * `z = Σ_j (u_j − v_j)² >> h_j` as `u32` (each square of a difference of
+//!   two `i16` is below 2^32; the shift drops bits below the argument's
+//!   resolution `2^−E`). If the sum overflows, or `z ≥ 12·2^E`, the kernel
+//!   value is **defined** to be 0 and the support vector is skipped: a true
+//!   argument ≥ 12 gives `e^−12·2^16 < 0.5`, below the output's
+//!   resolution. `E ≤ 28` makes an overflowing sum mean an argument ≥ 16.
+//! * Otherwise `q = (z + 2^(t−1)) >> t`, `t = E − 16`, is the argument in
+//!   Q16 rounded to nearest (`E ≥ 16`), and `K = exp_q16(q)` is
+//!   `e^(−q/65536)` in Q16 from three small tables and a linear step:
+//!   `e^−a · e^(−b/64) · e^(−c/4096) · (1 − r/65536)` for
+//!   `q = 65536a + 1024b + 16c + r`, each product rounded to Q16 (at most
+//!   3·2^−16 from the true value, tested).
 //! * Coefficients are `c_i·2^−F` (`|c_i| ≤ 32767`, model-wide `F`), the bias
 //!   is `b·2^−(F+16)`, and the decision value is `Σ c_i·K_i + b` as `i64` in
 //!   units of `2^−(F+16)`: exact, in any summation order, and far from
@@ -34,16 +37,18 @@
 //! can feed [`Model::decisions_quantized`](crate::Model::decisions_quantized)
 //! directly.
 
-/// Fraction bits of the kernel argument `q` (Q12).
-pub const Z_FRAC: u32 = 12;
+/// Fraction bits of the kernel argument `q` (Q16).
+pub const Z_FRAC: u32 = 16;
 /// Arguments (in real units) from which the kernel value is 0.
 pub const Z_LIMIT: u32 = 12;
 /// Fraction bits of a kernel value (Q16: 1.0 is 65536).
 pub const K_FRAC: u32 = 16;
-/// Smallest kernel-unit exponent `P` a quantized model may use.
-pub const MIN_SHIFT: u8 = 6;
-/// Largest kernel-unit exponent `P` a quantized model may use.
-pub const MAX_SHIFT: u8 = 14;
+/// Smallest base exponent `E` (half-bits) a quantized model may use.
+pub const MIN_EXPONENT: u8 = 16;
+/// Largest base exponent `E` (half-bits) a quantized model may use.
+pub const MAX_EXPONENT: u8 = 28;
+/// Largest per-dimension shift `h_j = E_j − E` of a quantized model.
+pub const MAX_DIM_SHIFT: u8 = 31;
 /// Largest coefficient fraction-bit count `F` a quantized model may use.
 pub const MAX_COEF_FRAC: u8 = 30;
 /// Largest bias magnitude (in units of `2^−(F+16)`) a quantized model may use.
@@ -84,9 +89,11 @@ const EXP_LOW: [u16; 64] = [
     32323, 32315, 32307, 32299, 32291, 32284, 32276, 32268,
 ];
 
-/// `e^(−q/4096)` in Q16 for a Q12 argument `q < 12·4096` (0 beyond):
+/// `e^(−q/65536)` in Q16 for a Q16 argument `q < 12·65536` (0 beyond):
 /// `e^−a` (Q16) times `e^(−b/64)` and `e^(−c/4096)` (Q15), each product
-/// rounded back to Q16 (below 2^31 before the shift, so `u32` holds it).
+/// rounded back to Q16 (below 2^31 before the shift, so `u32` holds it),
+/// then times `1 − r/65536` for the last 4 bits `r` (`e^−ε = 1 − ε` to
+/// within `ε²/2 < 2^−24`).
 #[inline(always)]
 pub fn exp_q16(q: u32) -> u32 {
     const HALF: u32 = 1 << 14;
@@ -94,52 +101,57 @@ pub fn exp_q16(q: u32) -> u32 {
         return 0;
     }
     // The masks keep every index in range, so the lookups cannot fail.
-    let a = EXP_INT.get((q >> 12) as usize & 15).copied().unwrap_or(0);
+    let a = EXP_INT.get((q >> 16) as usize & 15).copied().unwrap_or(0);
     let at = |t: &[u16], i: u32| u32::from(t.get(i as usize).copied().unwrap_or(0));
-    let b = at(&EXP_MID, (q >> 6) & 63);
-    let c = at(&EXP_LOW, q & 63);
+    let b = at(&EXP_MID, (q >> 10) & 63);
+    let c = at(&EXP_LOW, (q >> 4) & 63);
     let ab = (a * b + HALF) >> 15;
-    (ab * c + HALF) >> 15
+    let abc = (ab * c + HALF) >> 15;
+    // abc ≤ 65536 and r ≤ 15: the product is below 2^20.
+    abc - ((abc * (q & 15) + (1 << 15)) >> 16)
 }
 
-/// One support vector's `(u − v)²` summed over the dimensions, `None` when
-/// the sum leaves `u32` or reaches `limit` (the kernel value is then 0).
+/// One support vector's `(u_j − v_j)² >> h_j` summed over the dimensions,
+/// `None` when the sum leaves `u32` or reaches `limit` (the kernel value is
+/// then 0).
 #[inline(always)]
-fn argument<I: Iterator<Item = i32>>(u: &[i32], v: I, limit: u32) -> Option<u32> {
+fn argument<I: Iterator<Item = i32>>(u: &[i32], h: &[u8], v: I, limit: u32) -> Option<u32> {
     let mut z = 0u32;
-    for (uj, vj) in u.iter().zip(v) {
+    for ((uj, &hj), vj) in u.iter().zip(h).zip(v) {
         let d = uj.wrapping_sub(vj);
-        // |d| ≤ 65535, so d² < 2^32 is exact as u32.
-        z = z.checked_add(d.wrapping_mul(d) as u32)?;
+        // |d| ≤ 65534, so d² < 2^32 is exact as u32.
+        z = z.checked_add((d.wrapping_mul(d) as u32) >> (hj & 31))?;
     }
     (z < limit).then_some(z)
 }
 
-/// For kernel-unit exponent `p`: the argument limit `12·2^2p`, the shift
-/// to Q12 and half its unit (the argument is rounded to nearest; `z + half`
-/// stays below 2^32 as `z < 12·2^28`).
+/// For base exponent `e`: the argument limit `12·2^e`, the shift to Q16
+/// and half its unit (the argument is rounded to nearest; `z + half` stays
+/// below 2^32 as `z < 12·2^28`).
 #[inline(always)]
-fn limits(p: u8) -> (u32, u32, u32) {
-    let p = u32::from(p).clamp(u32::from(MIN_SHIFT), u32::from(MAX_SHIFT));
-    let shift = 2 * p - Z_FRAC;
-    (Z_LIMIT << (2 * p), shift, (1u32 << shift) >> 1)
+fn limits(e: u8) -> (u32, u32, u32) {
+    let e = u32::from(e).clamp(u32::from(MIN_EXPONENT), u32::from(MAX_EXPONENT));
+    let shift = e - Z_FRAC;
+    (Z_LIMIT << e, shift, (1u32 << shift) >> 1)
 }
 
 /// The decision value `Σ c_i·K_i + bias` (units `2^−(F+16)`) of `rows`:
 /// `dim + 1` values `(v_0, …, v_{dim−1}, c)` per support vector, `u` the
-/// observation in kernel units (`u.len() = dim`), `p` the model's exponent.
-pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
-    let (limit, shift, half) = limits(p);
-    if let Ok(u4) = <&[i32; 4]>::try_from(u) {
+/// observation in kernel units (`u.len() = dim`), `h` the per-dimension
+/// shifts `h_j` (`h.len() = dim`, each ≤ 31) and `e` the base exponent.
+pub fn decision_i16(rows: &[i16], u: &[i32], h: &[u8], e: u8, bias: i64) -> i64 {
+    let (limit, shift, half) = limits(e);
+    if let (Ok(u4), Ok(h4)) = (<&[i32; 4]>::try_from(u), <&[u8; 4]>::try_from(h)) {
         let (rows, _) = rows.as_chunks::<5>();
-        return bias + sum_4(rows, u4, limit, shift, half);
+        let h4 = h4.map(|x| u32::from(x & 31));
+        return bias + sum_4(rows, u4, &h4, limit, shift, half);
     }
     let mut acc = bias;
     for row in rows.chunks_exact(u.len() + 1) {
         let Some((&c, v)) = row.split_last() else {
             continue;
         };
-        let Some(z) = argument(u, v.iter().map(|&x| i32::from(x)), limit) else {
+        let Some(z) = argument(u, h, v.iter().map(|&x| i32::from(x)), limit) else {
             continue;
         };
         acc += i64::from(i32::from(c) * exp_q16((z + half) >> shift) as i32);
@@ -150,19 +162,20 @@ pub fn decision_i16(rows: &[i16], u: &[i32], p: u8, bias: i64) -> i64 {
 /// `Σ c_i·K_i` over dimension-4 rows (the navigation task), written out so
 /// that the observation stays in registers.
 #[inline(never)]
-fn sum_4(rows: &[[i16; 5]], u: &[i32; 4], limit: u32, shift: u32, half: u32) -> i64 {
+fn sum_4(rows: &[[i16; 5]], u: &[i32; 4], h: &[u32; 4], limit: u32, shift: u32, half: u32) -> i64 {
     let [u0, u1, u2, u3] = *u;
+    let [h0, h1, h2, h3] = *h;
     let mut acc = 0i64;
     for &[v0, v1, v2, v3, c] in rows {
-        let sq = |a: i32, v: i16| {
+        let sq = |a: i32, v: i16, h: u32| {
             let d = a.wrapping_sub(i32::from(v));
-            d.wrapping_mul(d) as u32
+            (d.wrapping_mul(d) as u32) >> h
         };
-        // Each square is below 2^32; an overflowing sum means K = 0.
-        let Some(z) = sq(u0, v0)
-            .checked_add(sq(u1, v1))
-            .and_then(|z| z.checked_add(sq(u2, v2)))
-            .and_then(|z| z.checked_add(sq(u3, v3)))
+        // Each term is below 2^32; an overflowing sum means K = 0.
+        let Some(z) = sq(u0, v0, h0)
+            .checked_add(sq(u1, v1, h1))
+            .and_then(|z| z.checked_add(sq(u2, v2, h2)))
+            .and_then(|z| z.checked_add(sq(u3, v3, h3)))
         else {
             continue;
         };
@@ -174,9 +187,18 @@ fn sum_4(rows: &[[i16; 5]], u: &[i32; 4], limit: u32, shift: u32, half: u32) -> 
     acc
 }
 
+/// One support vector's kernel value `K` (Q16) at `u`, as
+/// [`decision_i16`] weighs its coefficient (0 where it skips the vector):
+/// `v` its `dim` coordinates, `h` and `e` as there.
+pub fn kernel_q16(v: &[i16], u: &[i32], h: &[u8], e: u8) -> u32 {
+    let (limit, shift, half) = limits(e);
+    argument(u, h, v.iter().map(|&x| i32::from(x)), limit)
+        .map_or(0, |z| exp_q16((z + half) >> shift))
+}
+
 /// [`decision_i16`] over little-endian bytes at any alignment.
-pub fn decision_i16_bytes(rows: &[u8], u: &[i32], p: u8, bias: i64) -> i64 {
-    let (limit, shift, half) = limits(p);
+pub fn decision_i16_bytes(rows: &[u8], u: &[i32], h: &[u8], e: u8, bias: i64) -> i64 {
+    let (limit, shift, half) = limits(e);
     let mut acc = bias;
     for row in rows.chunks_exact((u.len() + 1) * 2) {
         let Some((v, c)) = row.split_last_chunk::<2>() else {
@@ -186,7 +208,7 @@ pub fn decision_i16_bytes(rows: &[u8], u: &[i32], p: u8, bias: i64) -> i64 {
             Ok(b) => i32::from(i16::from_le_bytes(b)),
             Err(_) => 0,
         });
-        let Some(z) = argument(u, v, limit) else {
+        let Some(z) = argument(u, h, v, limit) else {
             continue;
         };
         acc += i64::from(i32::from(i16::from_le_bytes(*c)) * exp_q16((z + half) >> shift) as i32);
@@ -278,14 +300,16 @@ mod tests {
     fn exp_q16_is_within_its_error_bound() {
         let mut worst = 0.0f64;
         for q in 0..(Z_LIMIT << Z_FRAC) + 100 {
-            let want = (-(f64::from(q)) / 4096.0).exp() * 65536.0;
+            let want = (-(f64::from(q)) / 65536.0).exp() * 65536.0;
             let got = f64::from(exp_q16(q));
             let want = if q >= Z_LIMIT << Z_FRAC { 0.0 } else { want };
             worst = worst.max((got - want).abs());
         }
-        assert!(worst <= 2.5, "worst error {worst} (units of 2^-16)");
+        assert!(worst <= 3.0, "worst error {worst} (units of 2^-16)");
         assert!(worst > 0.5, "the bound is not vacuous: {worst}");
         assert_eq!(exp_q16(0), 65536);
+        // The linear step moves the value between table points.
+        assert!(exp_q16(16) < exp_q16(8) && exp_q16(8) < exp_q16(0));
     }
 
     #[test]
@@ -333,27 +357,35 @@ mod tests {
             }
             let bytes: Vec<u8> = rows.iter().flat_map(|v| v.to_le_bytes()).collect();
             let u: Vec<i32> = (0..dim as i32).map(|j| 1000 * j - 1500).collect();
-            for p in [MIN_SHIFT, 10, 12, MAX_SHIFT] {
-                let a = decision_i16(&rows, &u, p, -77);
-                assert_eq!(a, decision_i16_bytes(&bytes, &u, p, -77));
-                // The same sum term by term, without any skip shortcut.
-                let mut want = -77i64;
-                for row in rows.chunks_exact(dim + 1) {
-                    let z: u64 = u
-                        .iter()
-                        .zip(row)
-                        .map(|(&x, &v)| ((x - i32::from(v)) as i64).pow(2) as u64)
-                        .sum();
-                    let real = z as f64 / f64::from(1u32 << (2 * p));
-                    let s = 2 * u32::from(p) - 12;
-                    let k = if real >= 12.0 {
-                        0
-                    } else {
-                        exp_q16(((z + ((1 << s) >> 1)) >> s) as u32)
-                    };
-                    want += i64::from(row[dim]) * i64::from(k);
+            for e in [MIN_EXPONENT, 21, 24, MAX_EXPONENT] {
+                for h in [[0u8, 0, 0, 0], [0, 1, 3, 2], [2, 0, 5, 31]] {
+                    let h = &h[..dim];
+                    let a = decision_i16(&rows, &u, h, e, -77);
+                    assert_eq!(a, decision_i16_bytes(&bytes, &u, h, e, -77));
+                    // The same sum term by term in u64, without any skip
+                    // shortcut: the kernel is 0 from an argument of 12 on.
+                    let mut want = -77i64;
+                    for row in rows.chunks_exact(dim + 1) {
+                        let z: u64 = u
+                            .iter()
+                            .zip(row)
+                            .zip(h)
+                            .map(|((&x, &v), &hj)| {
+                                (((x - i32::from(v)) as i64).pow(2) as u64) >> hj
+                            })
+                            .sum();
+                        let real = z as f64 / f64::from(1u32 << e);
+                        let t = u32::from(e) - 16;
+                        let k = if real >= 12.0 {
+                            0
+                        } else {
+                            exp_q16(((z + ((1 << t) >> 1)) >> t) as u32)
+                        };
+                        assert_eq!(kernel_q16(&row[..dim], &u, h, e), k);
+                        want += i64::from(row[dim]) * i64::from(k);
+                    }
+                    assert_eq!(a, want, "dim {dim} e {e} h {h:?}");
                 }
-                assert_eq!(a, want, "dim {dim} p {p}");
             }
         }
     }

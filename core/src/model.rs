@@ -30,8 +30,9 @@
 //! * provenance: `method: str` (`"paper"`, …), `varint count` and that many
 //!   `(name: str, value: f32)` parameters, `seed: Option<u64>`,
 //!   `trials: Option<u32>`, `transitions: Option<u32>` (absent = unknown);
-//! * for i16 only, the quantization: `gamma: f32`, `scale: f32`,
-//!   `shift: u8`, `coef_frac: u8`, `dim × offset: f32` (see [`crate::fixed`]);
+//! * for i16 only, the quantization: `gamma: f32`, `coef_frac: u8`, then
+//!   per dimension `offset: f32`, `scale: f32`, `exponent: u8` (see
+//!   [`crate::fixed`]);
 //! * per action: f32 — `gamma: f32, bias: f32, n_sv: varint`; i16 —
 //!   `n_sv: varint`;
 //! * zero bytes up to the next multiple of 4 from the start of the file;
@@ -389,7 +390,7 @@ impl fmt::Display for ModelError {
                 "action {action}: coefficients and bias are so large that a decision value could overflow"
             ),
             Self::BadQuantization => f.write_str(
-                "model quantization is invalid (scale must be > 0, kernel exponent 6..=14, coefficient fraction bits ≤ 30)",
+                "model quantization is invalid (scales must be > 0, the smallest exponent 16..=28 and the others at most 31 above it, coefficient fraction bits ≤ 30)",
             ),
             Self::BiasRange { action } => {
                 write!(f, "action {action}: quantized bias is beyond ±2^62")
@@ -696,25 +697,44 @@ impl<'a> Provenance<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantization<'a> {
     gamma: f32,
-    scale: f32,
-    shift: u8,
     coef_frac: u8,
-    /// `dim` little-endian f32, borrowed from the file.
-    offsets: &'a [u8],
+    /// The base exponent `E = min_j E_j`.
+    base: u8,
+    /// The per-dimension shifts `h_j = E_j − E`.
+    shifts: [u8; MAX_DIM],
+    /// Per dimension [`QUANT_DIM_BYTES`] bytes borrowed from the file:
+    /// offset (f32 LE), scale (f32 LE), exponent `E_j`.
+    dims: &'a [u8],
 }
+
+/// Bytes of one dimension's quantization record.
+const QUANT_DIM_BYTES: usize = 9;
 
 impl Quantization<'_> {
     /// The kernel γ the model was quantized for (all actions share it).
     pub fn gamma(&self) -> f32 {
         self.gamma
     }
-    /// Kernel units per observation unit, `m = √γ·2^P`.
-    pub fn scale(&self) -> f32 {
-        self.scale
+    /// Kernel units per observation unit of dimension `j`, `s_j =
+    /// √γ·2^(E_j/2)` (0 beyond the dimension).
+    pub fn scale(&self, j: usize) -> f32 {
+        self.dim_f32(j, 4)
     }
-    /// The kernel-unit exponent `P`.
-    pub fn shift(&self) -> u8 {
-        self.shift
+    /// The exponent `E_j` (half-bits) of dimension `j` (0 beyond it).
+    pub fn exponent(&self, j: usize) -> u8 {
+        self.dims
+            .get(QUANT_DIM_BYTES * j + 8)
+            .copied()
+            .unwrap_or(0)
+    }
+    /// The base exponent `E = min_j E_j` (the argument is in units `2^−E`).
+    pub fn base_exponent(&self) -> u8 {
+        self.base
+    }
+    /// The per-dimension shifts `h_j = E_j − E`, `dim` values.
+    pub fn dim_shifts(&self) -> &[u8] {
+        let dim = self.dims.len() / QUANT_DIM_BYTES;
+        self.shifts.get(..dim).unwrap_or(&[])
     }
     /// Fraction bits `F` of the coefficients (decisions have `F + 16`).
     pub fn coef_frac(&self) -> u8 {
@@ -726,14 +746,18 @@ impl Quantization<'_> {
     }
     /// Per-dimension offset `o_j` (0 beyond the dimension).
     pub fn offset(&self, j: usize) -> f32 {
-        self.offsets
-            .get(4 * j..4 * j + 4)
+        self.dim_f32(j, 0)
+    }
+    fn dim_f32(&self, j: usize, at: usize) -> f32 {
+        let i = QUANT_DIM_BYTES * j + at;
+        self.dims
+            .get(i..i + 4)
             .and_then(|b| <[u8; 4]>::try_from(b).ok())
             .map_or(0.0, f32::from_le_bytes)
     }
     /// Observation component `j` in kernel units.
     pub fn quantize(&self, j: usize, x: f32) -> i32 {
-        fixed::quantize_coordinate(x, self.offset(j), self.scale)
+        fixed::quantize_coordinate(x, self.offset(j), self.scale(j))
     }
 }
 
@@ -938,14 +962,16 @@ impl<'a> ActionSvm<'a> {
 
     /// The fixed-point decision value at `u` (kernel units; no validation).
     #[inline(always)]
-    fn decision_fixed(&self, u: &[i32], shift: u8) -> i64 {
+    fn decision_fixed(&self, u: &[i32], q: &Quantization<'_>) -> i64 {
         match self.data {
             Data::I16Rows(block) => {
                 let bias = i16_block_bias(block);
                 let rows = block.get(I16_BIAS_BYTES..).unwrap_or(&[]);
                 match aligned_i16(rows) {
-                    Some(rows) => fixed::decision_i16(rows, u, shift, bias),
-                    None => fixed::decision_i16_bytes(rows, u, shift, bias),
+                    Some(rows) => {
+                        fixed::decision_i16(rows, u, q.dim_shifts(), q.base, bias)
+                    }
+                    None => fixed::decision_i16_bytes(rows, u, q.dim_shifts(), q.base, bias),
                 }
             }
             _ => 0,
@@ -1384,7 +1410,7 @@ impl<'a> Model<'a> {
         let mut out = DecisionValues::EMPTY;
         let frac = q.decision_frac();
         for (v, a) in out.values.iter_mut().zip(self.actions.iter()) {
-            *v = fixed::fixed_to_f32(a.decision_fixed(u.as_slice(), q.shift), frac);
+            *v = fixed::fixed_to_f32(a.decision_fixed(u.as_slice(), q), frac);
         }
         out.len = self.actions.len() as u8;
         out
@@ -1399,7 +1425,7 @@ impl<'a> Model<'a> {
         }
         let mut out = [0i64; MAX_ACTIONS];
         for (v, a) in out.iter_mut().zip(self.actions.iter()) {
-            *v = a.decision_fixed(u.as_slice(), q.shift);
+            *v = a.decision_fixed(u.as_slice(), q);
         }
         Some(out)
     }
@@ -1451,31 +1477,41 @@ fn skip_padding(c: &mut Cursor<'_>, at: usize) -> Result<(), ModelError> {
 
 fn read_quantization<'a>(c: &mut Cursor<'a>, dim: usize) -> Result<Quantization<'a>, ModelError> {
     let gamma = c.f32()?;
-    let scale = c.f32()?;
-    let shift = c.u8()?;
     let coef_frac = c.u8()?;
-    let offsets = c.take(4 * dim)?;
-    let finite_offsets = offsets
-        .chunks_exact(4)
-        .all(|b| <[u8; 4]>::try_from(b).is_ok_and(|b| f32::from_le_bytes(b).is_finite()));
-    if !(gamma.is_finite() && scale.is_finite() && finite_offsets) {
+    let dims = c.take(QUANT_DIM_BYTES * dim)?;
+    let le = |b: &[u8], at: usize| {
+        b.get(at..at + 4)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map_or(f32::NAN, f32::from_le_bytes)
+    };
+    let records = dims.chunks_exact(QUANT_DIM_BYTES);
+    let finite = records
+        .clone()
+        .all(|r| le(r, 0).is_finite() && le(r, 4).is_finite());
+    if !(gamma.is_finite() && finite) {
         return Err(ModelError::NonFinite { action: None });
     }
     if gamma <= 0.0 {
         return Err(ModelError::BadGamma { action: 0 });
     }
-    if scale <= 0.0
-        || !(fixed::MIN_SHIFT..=fixed::MAX_SHIFT).contains(&shift)
-        || coef_frac > fixed::MAX_COEF_FRAC
-    {
+    let exponent = |r: &[u8]| r.get(8).copied().unwrap_or(0);
+    let base = records.clone().map(exponent).min().unwrap_or(0);
+    let mut shifts = [0u8; MAX_DIM];
+    let mut valid = coef_frac <= fixed::MAX_COEF_FRAC
+        && (fixed::MIN_EXPONENT..=fixed::MAX_EXPONENT).contains(&base);
+    for (h, r) in shifts.iter_mut().zip(records) {
+        *h = exponent(r).wrapping_sub(base);
+        valid &= le(r, 4) > 0.0 && *h <= fixed::MAX_DIM_SHIFT;
+    }
+    if !valid {
         return Err(ModelError::BadQuantization);
     }
     Ok(Quantization {
         gamma,
-        scale,
-        shift,
         coef_frac,
-        offsets,
+        base,
+        shifts,
+        dims,
     })
 }
 
@@ -1560,14 +1596,16 @@ mod writer {
     pub struct QuantizedSpec {
         /// The kernel γ all actions share.
         pub gamma: f32,
-        /// Kernel units per observation unit, `√γ·2^P`.
-        pub scale: f32,
-        /// The kernel-unit exponent `P` (6..=14).
-        pub shift: u8,
         /// Fraction bits `F` of the coefficients (≤ 30).
         pub coef_frac: u8,
-        /// Per-dimension offsets, `dim` values.
+        /// Per-dimension offsets `o_j`, `dim` values.
         pub offsets: Vec<f32>,
+        /// Per-dimension scales `s_j = √γ·2^(E_j/2)` (kernel units per
+        /// observation unit), `dim` values.
+        pub scales: Vec<f32>,
+        /// Per-dimension exponents `E_j` in half-bits (the smallest
+        /// 16..=28, the others at most 31 above it), `dim` values.
+        pub exponents: Vec<u8>,
         /// Per-action data.
         pub actions: Vec<QuantizedActionSpec>,
     }
@@ -1719,16 +1757,16 @@ mod writer {
                 }
                 Some(q) => {
                     p.extend_from_slice(&q.gamma.to_le_bytes());
-                    p.extend_from_slice(&q.scale.to_le_bytes());
-                    p.push(q.shift);
                     p.push(q.coef_frac);
-                    if q.offsets.len() != self.dim {
-                        return Err(ModelError::BadDimension {
-                            dim: q.offsets.len(),
-                        });
+                    for len in [q.offsets.len(), q.scales.len(), q.exponents.len()] {
+                        if len != self.dim {
+                            return Err(ModelError::BadDimension { dim: len });
+                        }
                     }
-                    for o in &q.offsets {
+                    for ((o, m), e) in q.offsets.iter().zip(&q.scales).zip(&q.exponents) {
                         p.extend_from_slice(&o.to_le_bytes());
+                        p.extend_from_slice(&m.to_le_bytes());
+                        p.push(*e);
                     }
                     for (k, a) in q.actions.iter().enumerate() {
                         push_varint(&mut p, a.coefs.len() as u64);
@@ -1843,16 +1881,16 @@ mod writer {
     impl Model<'_> {
         /// The model in owned form (e.g. to edit and write again). For a
         /// quantized model, `actions` holds the dequantized values (support
-        /// vectors `o_j + v/m`, coefficients `c·2^−F`, bias `b·2^−(F+16)`)
+        /// vectors `o_j + v/s_j`, coefficients `c·2^−F`, bias `b·2^−(F+16)`)
         /// and `quantized` the exact integers.
         pub fn to_spec(&self) -> ModelSpec {
             let names = |n: Names<'_>| n.iter().map(ToString::to_string).collect();
             let quantized = self.quantization.as_ref().map(|q| QuantizedSpec {
                 gamma: q.gamma,
-                scale: q.scale,
-                shift: q.shift,
                 coef_frac: q.coef_frac,
                 offsets: (0..self.dim).map(|j| q.offset(j)).collect(),
+                scales: (0..self.dim).map(|j| q.scale(j)).collect(),
+                exponents: (0..self.dim).map(|j| q.exponent(j)).collect(),
                 actions: self
                     .actions
                     .iter()
@@ -1882,7 +1920,7 @@ mod writer {
                             support_vectors: a
                                 .sv_values()
                                 .enumerate()
-                                .map(|(i, v)| q.offset(i % dim) + v / q.scale)
+                                .map(|(i, v)| q.offset(i % dim) + v / q.scale(i % dim))
                                 .collect(),
                             coefs: a.coefs().map(|c| c * coef_scale).collect(),
                         }

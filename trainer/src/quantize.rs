@@ -4,13 +4,15 @@
 //! firmware measures.
 //!
 //! * [`quantize`] — support vectors into kernel units (`v = round((x −
-//!   o_j)·√γ·2^P)`, per-dimension offsets `o_j` at the middle of the support
-//!   vectors' range, the largest `P` that keeps every support vector and the
-//!   kernel's reach inside `i16`), coefficients to `c·2^F` with the largest
-//!   `F` that fits `i16`, biases to `b·2^(F+16)`. Then the biases are refitted:
-//!   for each action, the least-squares bias (the mean residual) that brings
-//!   the quantized decision values closest to the f32 ones on sample
-//!   observations, when that reduces their squared error.
+//!   o_j)·s_j)`, per-dimension offsets `o_j` at the middle of the support
+//!   vectors' range and per-dimension scales `s_j = √γ·2^(E_j/2)` with the
+//!   largest `E_j` that keeps every support vector and the kernel's reach
+//!   inside `i16`), coefficients to `c·2^F` with the largest `F` that fits
+//!   `i16`, biases to `b·2^(F+16)`. The coefficients and biases are first
+//!   refitted by least squares ([`refit_least_squares`], `nalgebra`) to the
+//!   f32 decision values on sample observations, then rounded, then each
+//!   action's bias is refitted once more (the mean residual) when that
+//!   reduces the squared error ([`Refit`] chooses less).
 //! * [`fidelity`] — the fraction of decisions whose action equals the f32
 //!   model's, on the observations of the f32 model's deployment episodes,
 //!   and both models' deployment results on the same fresh starts.
@@ -62,10 +64,37 @@ impl From<ConfigError> for QuantizeError {
     }
 }
 
+/// How [`quantize`] refits the quantized model to the f32 model's decision
+/// values on sample observations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[non_exhaustive]
+pub enum Refit {
+    /// No refit: the rounded f32 parameters.
+    None,
+    /// Each action's bias only (closed form: the mean residual).
+    Bias,
+    /// The coefficients and the bias of each action, least squares with
+    /// `nalgebra` ([`refit_least_squares`]), then the bias again after the
+    /// coefficients are rounded.
+    #[default]
+    LeastSquares,
+}
+
+/// Distinct sample observations at most used by the least-squares refit.
+pub const REFIT_MAX_SAMPLES: usize = 12_000;
+/// Ridge weight of the least-squares refit relative to the mean diagonal of
+/// `AᵀA` (see [`refit_least_squares`]).
+pub const REFIT_RIDGE: f64 = 1e-7;
+
 /// The int16 model of f32 `model`, in owned form (write it with
-/// [`ModelSpec::to_bytes`]). `samples` are observations for the bias refit
-/// (e.g. the training data's states; none: no refit).
-pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, QuantizeError> {
+/// [`ModelSpec::to_bytes`]). `samples` are observations for the refit
+/// (e.g. the training data's states or the observations of deployment
+/// episodes; none: no refit), `refit` how.
+pub fn quantize(
+    model: &Model<'_>,
+    samples: &[[f32; 4]],
+    refit: Refit,
+) -> Result<ModelSpec, QuantizeError> {
     if model.encoding() != Encoding::F32 {
         return Err(QuantizeError::NotF32(model.encoding()));
     }
@@ -83,6 +112,7 @@ pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, Qu
     let gamma = gamma
         .or_else(|| spec.actions.first().map(|a| a.gamma))
         .unwrap_or(1.0);
+    let root_gamma = f64::from(gamma).sqrt();
     // Offsets: the middle of each dimension's support-vector range.
     let mut lo = vec![f32::INFINITY; dim];
     let mut hi = vec![f32::NEG_INFINITY; dim];
@@ -99,38 +129,90 @@ pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, Qu
         .zip(&hi)
         .map(|(&l, &h)| if l <= h { 0.5 * l + 0.5 * h } else { 0.0 })
         .collect();
-    let reach = spec
+    // Per dimension, the reach in kernel units from the offset.
+    let mut reach = vec![0.0f64; dim];
+    for row in spec
         .actions
         .iter()
         .flat_map(|a| a.support_vectors.chunks_exact(dim))
-        .flat_map(|row| {
-            row.iter()
-                .zip(&offsets)
-                .map(|(&v, &o)| f64::from(v - o).abs())
+    {
+        for ((r, &v), &o) in reach.iter_mut().zip(row).zip(&offsets) {
+            *r = r.max(f64::from(v - o).abs() * root_gamma);
+        }
+    }
+    // The largest exponent E_j (half-bits) with (reach_j + √12)·2^(E_j/2)
+    // + 1 ≤ 32767: every support vector fits, and an observation clamped at
+    // ±32767 is at least √12 kernel units from all of them in that
+    // dimension, where the kernel is 0 with or without the clamp.
+    let margin = f64::from(fixed::Z_LIMIT).sqrt();
+    let room = f64::from(fixed::COORD_LIMIT) - 1.0;
+    let mut exponents: Vec<u8> = reach
+        .iter()
+        .map(|&r| {
+            (2.0 * (room / (r + margin)).log2())
+                .floor()
+                .clamp(0.0, f64::from(fixed::MAX_EXPONENT)) as u8
         })
-        .fold(0.0f64, f64::max)
-        * f64::from(gamma).sqrt();
-    // The largest P with (reach + √12)·2^P + 1 ≤ 32767: every support vector
-    // fits, and an observation clamped at ±32767 is at least √12 kernel
-    // units from all of them, where the kernel is 0 with or without the clamp.
-    let room = (f64::from(fixed::COORD_LIMIT) - 1.0) / (reach + f64::from(fixed::Z_LIMIT).sqrt());
-    let p = room.log2().floor().min(f64::from(fixed::MAX_SHIFT));
-    if p < f64::from(fixed::MIN_SHIFT) {
+        .collect();
+    let base = exponents.iter().copied().min().unwrap_or(fixed::MAX_EXPONENT);
+    if base < fixed::MIN_EXPONENT {
+        let widest = reach.iter().copied().fold(0.0, f64::max);
         return Err(QuantizeError::RangeTooWide(
-            reach,
-            f64::from(fixed::COORD_LIMIT) / f64::from(1u32 << fixed::MIN_SHIFT),
+            widest,
+            room / f64::from(fixed::MIN_EXPONENT / 2).exp2() - margin,
         ));
     }
-    let shift = p as u8;
-    let scale = (f64::from(gamma).sqrt() * f64::from(1u32 << shift)) as f32;
-    // Coefficients: the largest F with max|c|·2^F ≤ 32767.
-    let max_coef = spec
+    for e in &mut exponents {
+        *e = (*e).min(base + fixed::MAX_DIM_SHIFT);
+    }
+    let scales: Vec<f32> = exponents
+        .iter()
+        .map(|&e| (root_gamma * (f64::from(e) / 2.0).exp2()) as f32)
+        .collect();
+    let support_vectors: Vec<Vec<i16>> = spec
         .actions
         .iter()
-        .flat_map(|a| a.coefs.iter())
-        .fold(0.0f32, |m, c| m.max(c.abs()));
+        .map(|a| {
+            a.support_vectors
+                .chunks_exact(dim)
+                .flat_map(|row| {
+                    row.iter()
+                        .zip(&offsets)
+                        .zip(&scales)
+                        .map(|((&v, &o), &m)| fixed::quantize_coordinate(v, o, m) as i16)
+                })
+                .collect()
+        })
+        .collect();
+    let mut quantized = QuantizedSpec {
+        gamma,
+        coef_frac: 0,
+        offsets,
+        scales,
+        exponents,
+        actions: Vec::new(),
+    };
+    // The parameters to round: the f32 model's, or the least-squares refit.
+    let mut params: Vec<(f64, Vec<f64>)> = spec
+        .actions
+        .iter()
+        .map(|a| {
+            (
+                f64::from(a.bias),
+                a.coefs.iter().map(|&c| f64::from(c)).collect(),
+            )
+        })
+        .collect();
+    if refit == Refit::LeastSquares && dim == 4 && !samples.is_empty() {
+        params = refit_least_squares(model, &quantized, &support_vectors, samples)?;
+    }
+    // Coefficients: the largest F with max|c|·2^F ≤ 32767.
+    let max_coef = params
+        .iter()
+        .flat_map(|(_, c)| c.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()));
     let coef_frac = if max_coef > 0.0 {
-        (32767.0 / f64::from(max_coef))
+        (32767.0 / max_coef)
             .log2()
             .floor()
             .clamp(0.0, f64::from(fixed::MAX_COEF_FRAC)) as u8
@@ -139,39 +221,112 @@ pub fn quantize(model: &Model<'_>, samples: &[[f32; 4]]) -> Result<ModelSpec, Qu
     };
     let coef_unit = f64::from(coef_frac).exp2();
     let bias_unit = (f64::from(coef_frac) + f64::from(fixed::K_FRAC)).exp2();
-    let actions = spec
-        .actions
+    quantized.coef_frac = coef_frac;
+    quantized.actions = params
         .iter()
-        .map(|a| QuantizedActionSpec {
-            bias: (f64::from(a.bias) * bias_unit).round() as i64,
-            support_vectors: a
-                .support_vectors
-                .chunks_exact(dim)
-                .flat_map(|row| {
-                    row.iter()
-                        .zip(&offsets)
-                        .map(|(&v, &o)| fixed::quantize_coordinate(v, o, scale) as i16)
-                })
-                .collect(),
-            coefs: a
-                .coefs
+        .zip(support_vectors)
+        .map(|((bias, coefs), sv)| QuantizedActionSpec {
+            bias: (bias * bias_unit)
+                .round()
+                .clamp(-(fixed::MAX_BIAS as f64), fixed::MAX_BIAS as f64) as i64,
+            support_vectors: sv,
+            coefs: coefs
                 .iter()
-                .map(|&c| (f64::from(c) * coef_unit).round().clamp(-32767.0, 32767.0) as i16)
+                .map(|&c| (c * coef_unit).round().clamp(-32767.0, 32767.0) as i16)
                 .collect(),
         })
         .collect();
-    spec.quantized = Some(QuantizedSpec {
-        gamma,
-        scale,
-        shift,
-        coef_frac,
-        offsets,
-        actions,
-    });
-    refit_biases(model, &mut spec, samples)?;
+    spec.quantized = Some(quantized);
+    if refit != Refit::None {
+        refit_biases(model, &mut spec, samples)?;
+    }
     // The written model's dequantized values, for `actions`.
     let bytes = spec.to_bytes()?;
     Ok(Model::from_bytes(&bytes)?.to_spec())
+}
+
+/// The least-squares refit of each action's coefficients and bias (real
+/// units) to the f32 decision values at the distinct `samples` (the first
+/// [`REFIT_MAX_SAMPLES`] in order): with `A` the quantized kernel values
+/// `K_i(x)` (exactly as the fixed-point kernel computes them, so the fit
+/// compensates the rounded positions and the kernel's tables) and a column
+/// of ones, `w₀` the f32 model's coefficients and bias and `t` its decision
+/// values, `w = w₀ + δ` with `δ` minimising `‖A(w₀ + δ) − t‖² + λ‖δ‖²`:
+/// the normal equations `(AᵀA + λI)δ = Aᵀ(t − Aw₀)`, solved by Cholesky
+/// (`λ = REFIT_RIDGE · trace(AᵀA)/(n + 1)` makes them positive definite and
+/// keeps `δ` small where the samples do not determine it: kernel columns
+/// of nearby support vectors are nearly collinear). Deterministic: a fixed
+/// sample order and sequential sums.
+pub fn refit_least_squares(
+    f32_model: &Model<'_>,
+    q: &QuantizedSpec,
+    support_vectors: &[Vec<i16>],
+    samples: &[[f32; 4]],
+) -> Result<Vec<(f64, Vec<f64>)>, QuantizeError> {
+    let dim = q.offsets.len();
+    let base = q.exponents.iter().copied().min().unwrap_or(0);
+    let shifts: Vec<u8> = q.exponents.iter().map(|&e| e - base).collect();
+    // Distinct samples, in order of first appearance.
+    let mut seen = std::collections::HashSet::new();
+    let mut xs: Vec<[f32; 4]> = Vec::new();
+    for x in samples {
+        if xs.len() < REFIT_MAX_SAMPLES && seen.insert(x.map(f32::to_bits)) {
+            xs.push(*x);
+        }
+    }
+    let mut us: Vec<[i32; 4]> = Vec::with_capacity(xs.len());
+    let mut targets: Vec<Vec<f64>> = Vec::with_capacity(xs.len());
+    for x in &xs {
+        let Ok(f) = f32_model.decisions(x) else {
+            continue;
+        };
+        let u: [i32; 4] = std::array::from_fn(|j| {
+            fixed::quantize_coordinate(x[j], q.offsets[j], q.scales[j])
+        });
+        us.push(u);
+        targets.push(f.as_slice().iter().map(|&v| f64::from(v)).collect());
+    }
+    let spec = f32_model.to_spec();
+    let n_samples = us.len();
+    let mut out = Vec::with_capacity(spec.actions.len());
+    for (k, (a, sv)) in spec.actions.iter().zip(support_vectors).enumerate() {
+        let n = a.coefs.len();
+        let w0 = nalgebra::DVector::from_iterator(
+            n + 1,
+            a.coefs
+                .iter()
+                .map(|&c| f64::from(c))
+                .chain([f64::from(a.bias)]),
+        );
+        if n_samples == 0 {
+            out.push((w0[n], w0.as_slice()[..n].to_vec()));
+            continue;
+        }
+        let mut m = nalgebra::DMatrix::<f64>::zeros(n_samples, n + 1);
+        let t = nalgebra::DVector::from_iterator(
+            n_samples,
+            targets.iter().map(|v| v.get(k).copied().unwrap_or(0.0)),
+        );
+        for (r, u) in us.iter().enumerate() {
+            for (i, v) in sv.chunks_exact(dim).enumerate() {
+                m[(r, i)] = f64::from(fixed::kernel_q16(v, u, &shifts, base)) / 65536.0;
+            }
+            m[(r, n)] = 1.0;
+        }
+        let residual = &t - &m * &w0;
+        let mut normal = m.tr_mul(&m);
+        let rhs = m.tr_mul(&residual);
+        let ridge = REFIT_RIDGE * normal.trace() / (n + 1) as f64;
+        for i in 0..=n {
+            normal[(i, i)] += ridge.max(f64::MIN_POSITIVE);
+        }
+        let w = match normal.cholesky() {
+            Some(c) => &w0 + c.solve(&rhs),
+            None => w0,
+        };
+        out.push((w[n], w.as_slice()[..n].to_vec()));
+    }
+    Ok(out)
 }
 
 /// Replaces each quantized bias by the least-squares one over `samples`:
@@ -537,7 +692,7 @@ mod tests {
     fn quantized_values_follow_the_f32_model() {
         let bytes = f32_model(3, 60);
         let m = Model::from_bytes(&bytes).unwrap();
-        let q = quantize(&m, &[]).unwrap();
+        let q = quantize(&m, &[], Refit::None).unwrap();
         let qb = q.to_bytes().unwrap();
         let qm = Model::from_bytes(&qb).unwrap();
         assert_eq!(qm.encoding(), Encoding::I16);
@@ -592,8 +747,8 @@ mod tests {
                 })
                 .sum::<f64>()
         };
-        let plain = quantize(&m, &[]).unwrap();
-        let refit = quantize(&m, &samples).unwrap();
+        let plain = quantize(&m, &[], Refit::None).unwrap();
+        let refit = quantize(&m, &samples, Refit::Bias).unwrap();
         assert!(
             err(&refit) <= err(&plain),
             "{} > {}",
@@ -609,10 +764,10 @@ mod tests {
         let mut spec = m.to_spec();
         spec.actions[2].gamma = 3.0;
         let b = spec.to_bytes().unwrap();
-        let e = quantize(&Model::from_bytes(&b).unwrap(), &[]).unwrap_err();
+        let e = quantize(&Model::from_bytes(&b).unwrap(), &[], Refit::None).unwrap_err();
         assert!(matches!(e, QuantizeError::MixedGamma(..)), "{e}");
-        let q = quantize(&m, &[]).unwrap().to_bytes().unwrap();
-        let e = quantize(&Model::from_bytes(&q).unwrap(), &[]).unwrap_err();
+        let q = quantize(&m, &[], Refit::None).unwrap().to_bytes().unwrap();
+        let e = quantize(&Model::from_bytes(&q).unwrap(), &[], Refit::None).unwrap_err();
         assert!(matches!(e, QuantizeError::NotF32(Encoding::I16)), "{e}");
     }
 

@@ -82,7 +82,13 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         );
     };
     let samples: Vec<_> = learner.data().transitions().iter().map(|t| t.s).collect();
-    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    let (bytes, fidelity) = finish_model(
+        bytes,
+        args.quantize,
+        &samples,
+        params.seed,
+        crate::quantize::RefitArg::Lsq,
+    )?;
     write_atomic(&args.out, &bytes)?;
     let s = FitSummary {
         rows: rows.len(),

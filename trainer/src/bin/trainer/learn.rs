@@ -121,7 +121,13 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         .iter()
         .map(|t| t.s)
         .collect();
-    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    let (bytes, fidelity) = finish_model(
+        bytes,
+        args.quantize,
+        &samples,
+        params.seed,
+        crate::quantize::RefitArg::Lsq,
+    )?;
     write_atomic(&args.out, &bytes)?;
     let mut summary = summarize(
         &out.records,

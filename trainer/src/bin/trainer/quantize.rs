@@ -19,29 +19,53 @@ pub enum QuantizeFormat {
     I16,
 }
 
+/// How `trainer quantize` refits the quantized model (see
+/// [`quantize::Refit`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum RefitArg {
+    /// No refit: the rounded f32 parameters.
+    None,
+    /// Each action's bias only.
+    Bias,
+    /// Coefficients and biases by least squares, then the biases.
+    #[default]
+    Lsq,
+}
+
+impl From<RefitArg> for quantize::Refit {
+    fn from(r: RefitArg) -> Self {
+        match r {
+            RefitArg::None => Self::None,
+            RefitArg::Bias => Self::Bias,
+            RefitArg::Lsq => Self::LeastSquares,
+        }
+    }
+}
+
 /// Fresh starts of the deployment comparison (SPEC §6).
 const FIDELITY_EPISODES: u32 = 1000;
 /// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
 const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
-/// Greedy episodes whose observations refit the biases in `trainer quantize`.
+/// Greedy episodes whose observations refit the model in `trainer quantize`.
 const SAMPLE_EPISODES: u32 = 100;
 /// Offset of their seed from the model's seed (apart from the comparison's).
 const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
 
 /// The model to write: `f32_bytes` as learned, or quantized (with its
 /// fidelity against the f32 model on fresh starts seeded `1_000_000 +
-/// seed`; `samples` for the bias refit).
+/// seed`; `samples` for the refit).
 pub fn finish_model(
     f32_bytes: &[u8],
     format: Option<QuantizeFormat>,
     samples: &[Obs],
     seed: u64,
+    refit: RefitArg,
 ) -> anyhow::Result<(Vec<u8>, Option<Fidelity>)> {
     let Some(QuantizeFormat::I16) = format else {
         return Ok((f32_bytes.to_vec(), None));
     };
     let model = Model::from_bytes(f32_bytes)?;
-    let q = quantize::quantize(&model, samples)?.to_bytes()?;
+    let q = quantize::quantize(&model, samples, refit.into())?.to_bytes()?;
     let f = quantize::fidelity(
         f32_bytes,
         &q,
@@ -63,9 +87,12 @@ pub struct QuantizeArgs {
     /// Print the fidelity as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// How to refit the quantized model to the f32 decision values.
+    #[arg(long, value_enum, default_value_t = RefitArg::Lsq)]
+    pub refit: RefitArg,
 }
 
-/// Runs `trainer quantize`: quantizes (the bias refit on the observations
+/// Runs `trainer quantize`: quantizes (the refit on the observations
 /// of 100 greedy episodes of the f32 model, seeded `2_000_000 + seed`),
 /// writes the model and measures its fidelity on 1000 other fresh starts
 /// (seeded `1_000_000 + seed`, SPEC §6), `seed` the model's learning seed
@@ -83,7 +110,13 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
         SAMPLE_EPISODES,
         SAMPLE_SEED_OFFSET.wrapping_add(seed),
     )?;
-    let (q, fidelity) = finish_model(&bytes, Some(QuantizeFormat::I16), &samples, seed)?;
+    let (q, fidelity) = finish_model(
+        &bytes,
+        Some(QuantizeFormat::I16),
+        &samples,
+        seed,
+        args.refit,
+    )?;
     let fidelity = fidelity.context("no fidelity measured")?;
     write_atomic(&args.out, &q)?;
     if args.json {
