@@ -21,10 +21,8 @@
 //!   resolution. `E ≤ 28` makes an overflowing sum mean an argument ≥ 16.
 //! * Otherwise `q = (z + 2^(t−1)) >> t`, `t = E − 16`, is the argument in
 //!   Q16 rounded to nearest (`E ≥ 16`), and `K = exp_q16(q)` is
-//!   `e^(−q/65536)` in Q16 from three small tables and a linear step:
-//!   `e^−a · e^(−b/64) · e^(−c/4096) · (1 − r/65536)` for
-//!   `q = 65536a + 1024b + 16c + r`, each product rounded to Q16 (at most
-//!   3·2^−16 from the true value, tested).
+//!   `e^(−q/65536)` in Q16 from two small tables and a second-order Taylor
+//!   step, at most 1.75·2^−16 from the true value (tested).
 //! * Coefficients are `c_i·2^−F` (`|c_i| ≤ 32767`, model-wide `F`), the bias
 //!   is `b·2^−(F+16)`, and the decision value is `Σ c_i·K_i + b` as `i64` in
 //!   units of `2^−(F+16)`: exact, in any summation order, and far from
@@ -56,59 +54,50 @@ pub const MAX_BIAS: i64 = 1 << 62;
 /// Quantized coordinates are clamped to `±COORD_LIMIT`.
 pub const COORD_LIMIT: i32 = 32767;
 
-/// `round(2^16·e^−a)` for `a = 0..11` (zero beyond).
+/// `round(2^16·e^−a)` for `a = 0..11`.
 #[rustfmt::skip]
-const EXP_INT: [u32; 16] = [
-    65536, 24109, 8869, 3263, 1200, 442, 162, 60,
-    22, 8, 3, 1, 0, 0, 0, 0,
+const EXP_INT: [u32; 12] = [
+    65536, 24109, 8869, 3263, 1200, 442, 162, 60, 22, 8, 3, 1,
 ];
 
-/// `round(2^15·e^(−b/64))` for `b = 0..63`.
+/// `2^16 − round(2^16·e^(−b/64))` for `b = 0..63`.
 #[rustfmt::skip]
 const EXP_MID: [u16; 64] = [
-    32768, 32260, 31760, 31267, 30783, 30305, 29836, 29373,
-    28918, 28469, 28028, 27593, 27166, 26744, 26330, 25922,
-    25520, 25124, 24735, 24351, 23974, 23602, 23236, 22876,
-    22521, 22172, 21828, 21490, 21157, 20829, 20506, 20188,
-    19875, 19567, 19263, 18965, 18671, 18381, 18096, 17816,
-    17539, 17268, 17000, 16736, 16477, 16221, 15970, 15722,
-    15479, 15239, 15002, 14770, 14541, 14315, 14093, 13875,
-    13660, 13448, 13239, 13034, 12832, 12633, 12437, 12245,
+    0, 1016, 2016, 3001, 3971, 4925, 5865, 6790,
+    7701, 8597, 9480, 10349, 11205, 12047, 12876, 13693,
+    14497, 15288, 16067, 16834, 17589, 18332, 19064, 19784,
+    20494, 21192, 21880, 22556, 23223, 23879, 24525, 25160,
+    25786, 26403, 27009, 27607, 28195, 28774, 29344, 29905,
+    30457, 31001, 31536, 32063, 32582, 33093, 33596, 34091,
+    34579, 35059, 35531, 35997, 36455, 36905, 37349, 37786,
+    38217, 38640, 39057, 39468, 39872, 40270, 40661, 41047,
 ];
 
-/// `round(2^15·e^(−c/4096))` for `c = 0..63`.
-#[rustfmt::skip]
-const EXP_LOW: [u16; 64] = [
-    32768, 32760, 32752, 32744, 32736, 32728, 32720, 32712,
-    32704, 32696, 32688, 32680, 32672, 32664, 32656, 32648,
-    32640, 32632, 32624, 32616, 32608, 32600, 32592, 32585,
-    32577, 32569, 32561, 32553, 32545, 32537, 32529, 32521,
-    32513, 32505, 32497, 32489, 32481, 32473, 32465, 32457,
-    32450, 32442, 32434, 32426, 32418, 32410, 32402, 32394,
-    32386, 32378, 32370, 32363, 32355, 32347, 32339, 32331,
-    32323, 32315, 32307, 32299, 32291, 32284, 32276, 32268,
-];
-
-/// `e^(−q/65536)` in Q16 for a Q16 argument `q < 12·65536` (0 beyond):
-/// `e^−a` (Q16) times `e^(−b/64)` and `e^(−c/4096)` (Q15), each product
-/// rounded back to Q16 (below 2^31 before the shift, so `u32` holds it),
-/// then times `1 − r/65536` for the last 4 bits `r` (`e^−ε = 1 − ε` to
-/// within `ε²/2 < 2^−24`).
+/// `e^(−q/65536)` in Q16 for a Q16 argument `q < 12·65536` (0 beyond), at
+/// most 1.75·2^−16 from the true value (tested): `t = e^−a·e^(−b/64)` for
+/// `q = 65536a + 1024b + r` from two small tables (`e^−a·(1 − d_b)`, so
+/// every product stays below 2^32), rounded to Q16, then times
+/// `e^(−ε) ≈ 1 − ε + ε²/2` for `ε = r/65536 < 2^−6` (error below
+/// `ε³/6 < 2^−20`), each product rounded to Q16.
 #[inline(always)]
 pub fn exp_q16(q: u32) -> u32 {
-    const HALF: u32 = 1 << 14;
+    const HALF: u32 = 1 << 15;
     if q >= Z_LIMIT << Z_FRAC {
         return 0;
     }
-    // The masks keep every index in range, so the lookups cannot fail.
-    let a = EXP_INT.get((q >> 16) as usize & 15).copied().unwrap_or(0);
-    let at = |t: &[u16], i: u32| u32::from(t.get(i as usize).copied().unwrap_or(0));
-    let b = at(&EXP_MID, (q >> 10) & 63);
-    let c = at(&EXP_LOW, (q >> 4) & 63);
-    let ab = (a * b + HALF) >> 15;
-    let abc = (ab * c + HALF) >> 15;
-    // abc ≤ 65536 and r ≤ 15: the product is below 2^20.
-    abc - ((abc * (q & 15) + (1 << 15)) >> 16)
+    // q < 12·2^16 keeps the first index below 12 and the mask the second
+    // below 64, so the lookups cannot fail.
+    let a = EXP_INT.get((q >> 16) as usize).copied().unwrap_or(0);
+    let d = EXP_MID
+        .get(((q >> 10) & 63) as usize)
+        .map_or(0, |&d| u32::from(d));
+    // a ≤ 2^16 and d < 41 013: the product is below 2^32.
+    let t = a - ((a * d + HALF) >> 16);
+    let r = q & 1023;
+    // t·r < 2^26; (t·r >> 16)·r < 2^20.
+    let tr = t * r;
+    let trr = ((tr >> 16) * r) >> 1;
+    t - ((tr + HALF) >> 16) + ((trr + HALF) >> 16)
 }
 
 /// One support vector's `(u_j − v_j)² >> h_j` summed over the dimensions,
@@ -271,28 +260,13 @@ mod tests {
 
     #[test]
     fn tables_are_the_rounded_exponentials() {
-        let q15 = |v: f64| (v * 32768.0).round() as u32;
         for (a, &t) in EXP_INT.iter().enumerate() {
-            let want = if a < 12 {
-                (65536.0 * (-(a as f64)).exp()).round() as u32
-            } else {
-                0
-            };
+            let want = (65536.0 * (-(a as f64)).exp()).round() as u32;
             assert_eq!(t, want, "EXP_INT[{a}]");
         }
         for (b, &t) in EXP_MID.iter().enumerate() {
-            assert_eq!(
-                u32::from(t),
-                q15((-(b as f64) / 64.0).exp()),
-                "EXP_MID[{b}]"
-            );
-        }
-        for (c, &t) in EXP_LOW.iter().enumerate() {
-            assert_eq!(
-                u32::from(t),
-                q15((-(c as f64) / 4096.0).exp()),
-                "EXP_LOW[{c}]"
-            );
+            let want = 65536 - (65536.0 * (-(b as f64) / 64.0).exp()).round() as u32;
+            assert_eq!(u32::from(t), want, "EXP_MID[{b}]");
         }
     }
 
@@ -305,11 +279,11 @@ mod tests {
             let want = if q >= Z_LIMIT << Z_FRAC { 0.0 } else { want };
             worst = worst.max((got - want).abs());
         }
-        assert!(worst <= 3.0, "worst error {worst} (units of 2^-16)");
+        assert!(worst <= 1.75, "worst error {worst} (units of 2^-16)");
         assert!(worst > 0.5, "the bound is not vacuous: {worst}");
         assert_eq!(exp_q16(0), 65536);
-        // The linear step moves the value between table points.
-        assert!(exp_q16(16) < exp_q16(8) && exp_q16(8) < exp_q16(0));
+        // The Taylor step moves the value between table points.
+        assert!(exp_q16(600) < exp_q16(300) && exp_q16(300) < exp_q16(0));
     }
 
     #[test]

@@ -279,10 +279,11 @@ fn quantized_spec() -> ModelSpec {
     let mut s = ModelSpec::new(4, Vec::new());
     s.quantized = Some(QuantizedSpec {
         gamma: 2.0,
-        scale: 5792.6187,
-        shift: 12,
         coef_frac: 11,
         offsets: vec![1.5, 0.0, 1.25, 0.0],
+        // √2·2^(E_j/2) for E = (24, 25, 24, 26).
+        scales: vec![5792.6187, 8192.0, 5792.6187, 11585.237],
+        exponents: vec![24, 25, 24, 26],
         actions,
     });
     s
@@ -299,14 +300,16 @@ fn quantized_models_round_trip_exactly() {
     let back = m.to_spec();
     assert_eq!(back.quantized, spec.quantized);
     assert_eq!(back.to_bytes().unwrap(), bytes);
-    // The dequantized values: o + v/m, c·2^-F, b·2^-(F+16).
+    // The dequantized values: o_j + v/s_j, c·2^-F, b·2^-(F+16).
     let a = &back.actions[0];
     assert_eq!(a.coefs[0], 20_000.0 / 2048.0);
     assert_eq!(a.bias, -123_456_789.0 / (2048.0 * 65536.0));
     assert!((a.support_vectors[0] - (1.5 + 100.0 / 5792.6187)).abs() < 1e-6);
+    assert!((a.support_vectors[1] - (-200.0 / 8192.0)).abs() < 1e-6);
     let q = m.quantization().unwrap();
-    assert_eq!((q.shift(), q.coef_frac(), q.decision_frac()), (12, 11, 27));
-    assert_eq!(q.offset(2), 1.25);
+    assert_eq!((q.base_exponent(), q.coef_frac(), q.decision_frac()), (24, 11, 27));
+    assert_eq!(q.dim_shifts(), [0, 1, 0, 2]);
+    assert_eq!((q.offset(2), q.scale(1), q.exponent(3)), (1.25, 8192.0, 26));
 }
 
 #[test]
@@ -338,7 +341,7 @@ fn quantized_decisions_are_the_fixed_point_sums_at_any_alignment() {
 #[test]
 fn invalid_quantizations_are_rejected() {
     type Case = (&'static str, fn(&mut QuantizedSpec), ModelError);
-    let cases: [Case; 7] = [
+    let cases: [Case; 10] = [
         (
             "gamma 0",
             |q| q.gamma = 0.0,
@@ -349,14 +352,34 @@ fn invalid_quantizations_are_rejected() {
             |q| q.gamma = f32::NAN,
             ModelError::NonFinite { action: None },
         ),
-        ("scale 0", |q| q.scale = 0.0, ModelError::BadQuantization),
+        ("scale 0", |q| q.scales[1] = 0.0, ModelError::BadQuantization),
+        ("scale -1", |q| q.scales[3] = -1.0, ModelError::BadQuantization),
+        (
+            "scale NaN",
+            |q| q.scales[0] = f32::NAN,
+            ModelError::NonFinite { action: None },
+        ),
         (
             "offset ∞",
             |q| q.offsets[1] = f32::INFINITY,
             ModelError::NonFinite { action: None },
         ),
-        ("shift 5", |q| q.shift = 5, ModelError::BadQuantization),
-        ("shift 15", |q| q.shift = 15, ModelError::BadQuantization),
+        (
+            "smallest exponent 15",
+            |q| q.exponents[2] = 15,
+            ModelError::BadQuantization,
+        ),
+        (
+            "smallest exponent 29",
+            |q| q.exponents = vec![29, 30, 31, 29],
+            ModelError::BadQuantization,
+        ),
+        (
+            "exponent 32 above the smallest",
+            |q| q.exponents[1] = 24 + 32,
+            ModelError::BadQuantization,
+        ),
+
         (
             "coef_frac 31",
             |q| q.coef_frac = 31,
@@ -377,6 +400,12 @@ fn invalid_quantizations_are_rejected() {
     let mut s = quantized_spec();
     s.quantized.as_mut().unwrap().actions[0].bias = 1 << 62;
     assert_eq!(load(&s), Ok(()));
+    // The extremes of the exponents load.
+    for exponents in [vec![16, 47, 16, 16], vec![28, 28, 28, 28]] {
+        let mut s = quantized_spec();
+        s.quantized.as_mut().unwrap().exponents = exponents;
+        assert_eq!(load(&s), Ok(()));
+    }
 }
 
 #[test]

@@ -316,7 +316,7 @@ pub fn refit_least_squares(
         let residual = &t - &m * &w0;
         let mut normal = m.tr_mul(&m);
         let rhs = m.tr_mul(&residual);
-        let ridge = REFIT_RIDGE * normal.trace() / (n + 1) as f64;
+        let ridge = std::env::var("XQ_RIDGE").ok().and_then(|v| v.parse().ok()).unwrap_or(REFIT_RIDGE) * normal.trace() / (n + 1) as f64; // XQ
         for i in 0..=n {
             normal[(i, i)] += ridge.max(f64::MIN_POSITIVE);
         }

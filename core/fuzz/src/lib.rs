@@ -103,10 +103,10 @@ pub fn seed_models() -> Vec<Vec<u8>> {
         s.action_names = (0..n_actions).map(|k| format!("a{k}")).collect();
         s.quantized = Some(QuantizedSpec {
             gamma: 2.0,
-            scale: 5792.6,
-            shift: 12,
             coef_frac: 11,
             offsets: (0..dim).map(|j| j as f32 * 0.5).collect(),
+            scales: (0..dim).map(|j| 5792.6 * (j + 1) as f32).collect(),
+            exponents: (0..dim).map(|j| 24 + j as u8).collect(),
             actions: (0..n_actions)
                 .map(|k| QuantizedActionSpec {
                     bias: (k as i64 - 1) * 1_000_000,

@@ -282,10 +282,12 @@ pub fn encode_spec(spec: &ModelSpec) -> Vec<u8> {
         }
         Some(q) => {
             out.extend_from_slice(&q.gamma.to_le_bytes());
-            out.extend_from_slice(&q.scale.to_le_bytes());
-            out.push(q.shift);
             out.push(q.coef_frac);
-            out.extend_from_slice(&le_bytes(&q.offsets));
+            for ((o, m), e) in q.offsets.iter().zip(&q.scales).zip(&q.exponents) {
+                out.extend_from_slice(&o.to_le_bytes());
+                out.extend_from_slice(&m.to_le_bytes());
+                out.push(*e);
+            }
             for a in &q.actions {
                 push_varint(&mut out, a.coefs.len() as u64);
                 let mut b = a.bias.to_le_bytes().to_vec();

@@ -53,8 +53,23 @@ struct InspectReport {
     /// How the model was made: method, its parameters, and seed, trials and
     /// transitions (`null` when unknown).
     params: serde_json::Value,
+    /// An i16 model's quantization (`null` for f32).
+    quantization: Option<QuantizationReport>,
     /// What the model costs on the chip.
     footprint: Footprint,
+}
+
+/// An i16 model's quantization parameters (see `svrl_core::fixed`).
+#[derive(Debug, Clone, Serialize)]
+struct QuantizationReport {
+    /// Fraction bits `F` of the coefficients.
+    coef_frac: u8,
+    /// The base exponent `E` (half-bits; the kernel argument's unit is `2^−E`).
+    base_exponent: u8,
+    /// Per dimension: offset `o_j`, scale `s_j` (kernel units per
+    /// observation unit), exponent `E_j` (half-bits) and the distance's
+    /// shift `h_j = E_j − E`.
+    dims: Vec<(f32, f32, u8, u8)>,
 }
 
 /// An f32 as the shortest decimal that reads back to it (0.3, not 0.30000001192092896).
@@ -97,6 +112,16 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         observation_names: names(model.observation_names()),
         action_names: names(model.action_names()),
         params: serde_json::Value::Object(params),
+        quantization: model.quantization().map(|q| QuantizationReport {
+            coef_frac: q.coef_frac(),
+            base_exponent: q.base_exponent(),
+            dims: (0..model.dim())
+                .map(|j| {
+                    let h = q.dim_shifts().get(j).copied().unwrap_or(0);
+                    (q.offset(j), q.scale(j), q.exponent(j), h)
+                })
+                .collect(),
+        }),
         footprint: quantize::footprint(
             model.encoding(),
             model.total_support_vectors(),
@@ -148,10 +173,22 @@ impl InspectReport {
             s += &format!("  action {k} ({name}): {n} support vectors, bias {b}, gamma {g}\n");
         }
         s += &format!(
-            "  total: {} support vectors\n{}",
-            self.support_vectors_per_action.iter().sum::<usize>(),
-            self.footprint.render()
+            "  total: {} support vectors\n",
+            self.support_vectors_per_action.iter().sum::<usize>()
         );
+        if let Some(q) = &self.quantization {
+            s += &format!(
+                "quantization: coefficients in units of 2^-{}, kernel argument in units of 2^-{}\n",
+                q.coef_frac, q.base_exponent
+            );
+            for (j, (o, m, e, h)) in q.dims.iter().enumerate() {
+                let name = self.observation_names.get(j).map_or("unnamed", String::as_str);
+                s += &format!(
+                    "  dimension {j} ({name}): offset {o}, scale {m} per unit (√γ·2^({e}/2)), distance shift {h}\n"
+                );
+            }
+        }
+        s += &self.footprint.render();
         s
     }
 }

@@ -107,7 +107,7 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
     let samples = quantize::episode_observations(
         &model,
         NavConfig::default(),
-        SAMPLE_EPISODES,
+        std::env::var("XQ_EP").ok().and_then(|v| v.parse().ok()).unwrap_or(SAMPLE_EPISODES), // XQ
         SAMPLE_SEED_OFFSET.wrapping_add(seed),
     )?;
     let (q, fidelity) = finish_model(
