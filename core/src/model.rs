@@ -722,10 +722,7 @@ impl Quantization<'_> {
     }
     /// The exponent `E_j` (half-bits) of dimension `j` (0 beyond it).
     pub fn exponent(&self, j: usize) -> u8 {
-        self.dims
-            .get(QUANT_DIM_BYTES * j + 8)
-            .copied()
-            .unwrap_or(0)
+        self.dims.get(QUANT_DIM_BYTES * j + 8).copied().unwrap_or(0)
     }
     /// The base exponent `E = min_j E_j` (the argument is in units `2^−E`).
     pub fn base_exponent(&self) -> u8 {
@@ -968,9 +965,7 @@ impl<'a> ActionSvm<'a> {
                 let bias = i16_block_bias(block);
                 let rows = block.get(I16_BIAS_BYTES..).unwrap_or(&[]);
                 match aligned_i16(rows) {
-                    Some(rows) => {
-                        fixed::decision_i16(rows, u, q.dim_shifts(), q.base, bias)
-                    }
+                    Some(rows) => fixed::decision_i16(rows, u, q.dim_shifts(), q.base, bias),
                     None => fixed::decision_i16_bytes(rows, u, q.dim_shifts(), q.base, bias),
                 }
             }

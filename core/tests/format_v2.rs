@@ -307,7 +307,10 @@ fn quantized_models_round_trip_exactly() {
     assert!((a.support_vectors[0] - (1.5 + 100.0 / 5792.6187)).abs() < 1e-6);
     assert!((a.support_vectors[1] - (-200.0 / 8192.0)).abs() < 1e-6);
     let q = m.quantization().unwrap();
-    assert_eq!((q.base_exponent(), q.coef_frac(), q.decision_frac()), (24, 11, 27));
+    assert_eq!(
+        (q.base_exponent(), q.coef_frac(), q.decision_frac()),
+        (24, 11, 27)
+    );
     assert_eq!(q.dim_shifts(), [0, 1, 0, 2]);
     assert_eq!((q.offset(2), q.scale(1), q.exponent(3)), (1.25, 8192.0, 26));
 }
@@ -352,8 +355,16 @@ fn invalid_quantizations_are_rejected() {
             |q| q.gamma = f32::NAN,
             ModelError::NonFinite { action: None },
         ),
-        ("scale 0", |q| q.scales[1] = 0.0, ModelError::BadQuantization),
-        ("scale -1", |q| q.scales[3] = -1.0, ModelError::BadQuantization),
+        (
+            "scale 0",
+            |q| q.scales[1] = 0.0,
+            ModelError::BadQuantization,
+        ),
+        (
+            "scale -1",
+            |q| q.scales[3] = -1.0,
+            ModelError::BadQuantization,
+        ),
         (
             "scale NaN",
             |q| q.scales[0] = f32::NAN,
@@ -379,7 +390,6 @@ fn invalid_quantizations_are_rejected() {
             |q| q.exponents[1] = 24 + 32,
             ModelError::BadQuantization,
         ),
-
         (
             "coef_frac 31",
             |q| q.coef_frac = 31,

@@ -154,7 +154,11 @@ pub fn quantize(
                 .clamp(0.0, f64::from(fixed::MAX_EXPONENT)) as u8
         })
         .collect();
-    let base = exponents.iter().copied().min().unwrap_or(fixed::MAX_EXPONENT);
+    let base = exponents
+        .iter()
+        .copied()
+        .min()
+        .unwrap_or(fixed::MAX_EXPONENT);
     if base < fixed::MIN_EXPONENT {
         let widest = reach.iter().copied().fold(0.0, f64::max);
         return Err(QuantizeError::RangeTooWide(
@@ -280,9 +284,8 @@ pub fn refit_least_squares(
         let Ok(f) = f32_model.decisions(x) else {
             continue;
         };
-        let u: [i32; 4] = std::array::from_fn(|j| {
-            fixed::quantize_coordinate(x[j], q.offsets[j], q.scales[j])
-        });
+        let u: [i32; 4] =
+            std::array::from_fn(|j| fixed::quantize_coordinate(x[j], q.offsets[j], q.scales[j]));
         us.push(u);
         targets.push(f.as_slice().iter().map(|&v| f64::from(v)).collect());
     }
@@ -316,7 +319,7 @@ pub fn refit_least_squares(
         let residual = &t - &m * &w0;
         let mut normal = m.tr_mul(&m);
         let rhs = m.tr_mul(&residual);
-        let ridge = std::env::var("XQ_RIDGE").ok().and_then(|v| v.parse().ok()).unwrap_or(REFIT_RIDGE) * normal.trace() / (n + 1) as f64; // XQ
+        let ridge = REFIT_RIDGE * normal.trace() / (n + 1) as f64;
         for i in 0..=n {
             normal[(i, i)] += ridge.max(f64::MIN_POSITIVE);
         }
@@ -755,6 +758,85 @@ mod tests {
             err(&refit),
             err(&plain)
         );
+    }
+
+    #[test]
+    fn the_least_squares_refit_lowers_the_error_and_is_deterministic() {
+        let bytes = f32_model(6, 40);
+        let m = Model::from_bytes(&bytes).unwrap();
+        let draw = |seed: u64, n: usize| -> Vec<[f32; 4]> {
+            let mut r = SvrlRng::seed_from_u64(seed);
+            (0..n)
+                .map(|_| {
+                    [
+                        uniform_f32(&mut r, 0.0, 4.0),
+                        uniform_f32(&mut r, -3.1, 3.1),
+                        uniform_f32(&mut r, 0.0, 4.0),
+                        uniform_f32(&mut r, -3.1, 3.1),
+                    ]
+                })
+                .collect()
+        };
+        let (fit_on, held_out) = (draw(11, 3000), draw(12, 3000));
+        let err = |spec: &ModelSpec, xs: &[[f32; 4]]| {
+            let b = spec.to_bytes().unwrap();
+            let q = Model::from_bytes(&b).unwrap();
+            xs.iter()
+                .map(|x| {
+                    let (a, c) = (m.decisions(x).unwrap(), q.decisions(x).unwrap());
+                    a.as_slice()
+                        .iter()
+                        .zip(c.as_slice())
+                        .map(|(u, v)| f64::from(u - v).powi(2))
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+        };
+        let plain = quantize(&m, &[], Refit::None).unwrap();
+        let bias = quantize(&m, &fit_on, Refit::Bias).unwrap();
+        let lsq = quantize(&m, &fit_on, Refit::LeastSquares).unwrap();
+        // Lower on the samples; on observations it did not see, not much
+        // higher (these random models leave the fit little to gain there).
+        let (e0, e1, e2) = (
+            err(&plain, &fit_on),
+            err(&bias, &fit_on),
+            err(&lsq, &fit_on),
+        );
+        assert!(e2 < 0.95 * e1 && e1 <= e0, "{e0} {e1} {e2}");
+        let (e1, e2) = (err(&bias, &held_out), err(&lsq, &held_out));
+        assert!(e2 < 1.1 * e1, "{e1} {e2}");
+        // The coefficients moved; the support vectors did not.
+        let (pq, lq) = (plain.quantized.unwrap(), lsq.quantized.clone().unwrap());
+        assert_ne!(pq.actions[0].coefs, lq.actions[0].coefs);
+        assert_eq!(pq.actions[0].support_vectors, lq.actions[0].support_vectors);
+        let again = quantize(&m, &fit_on, Refit::LeastSquares).unwrap();
+        assert_eq!(again.to_bytes().unwrap(), lsq.to_bytes().unwrap());
+    }
+
+    #[test]
+    fn each_dimension_fills_its_range() {
+        let bytes = f32_model(7, 30);
+        let m = Model::from_bytes(&bytes).unwrap();
+        let q = quantize(&m, &[], Refit::None).unwrap().quantized.unwrap();
+        // γ = 2; half-ranges about 2 and 3.1: (reach·√2 + √12)·2^(E/2) ≤ 32766.
+        for (j, &e) in q.exponents.iter().enumerate() {
+            let reach = q
+                .actions
+                .iter()
+                .flat_map(|a| a.support_vectors.iter().skip(j).step_by(4))
+                .map(|&v| i32::from(v).abs())
+                .max()
+                .unwrap();
+            let margin = (12f64.sqrt() * (f64::from(e) / 2.0).exp2()) as i32;
+            assert!(reach + margin <= 32767, "dimension {j}: {reach} + {margin}");
+            // One half-bit more would not fit.
+            let wider = f64::from(reach + margin) * 2f64.sqrt();
+            assert!(wider > 32_700.0, "dimension {j}: {reach} + {margin}");
+            assert_eq!(
+                q.scales[j],
+                (2f64.sqrt() * (f64::from(e) / 2.0).exp2()) as f32
+            );
+        }
     }
 
     #[test]

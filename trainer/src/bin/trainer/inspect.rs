@@ -182,7 +182,10 @@ impl InspectReport {
                 q.coef_frac, q.base_exponent
             );
             for (j, (o, m, e, h)) in q.dims.iter().enumerate() {
-                let name = self.observation_names.get(j).map_or("unnamed", String::as_str);
+                let name = self
+                    .observation_names
+                    .get(j)
+                    .map_or("unnamed", String::as_str);
                 s += &format!(
                     "  dimension {j} ({name}): offset {o}, scale {m} per unit (√γ·2^({e}/2)), distance shift {h}\n"
                 );

@@ -47,7 +47,7 @@ const FIDELITY_EPISODES: u32 = 1000;
 /// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
 const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
 /// Greedy episodes whose observations refit the model in `trainer quantize`.
-const SAMPLE_EPISODES: u32 = 100;
+const SAMPLE_EPISODES: u32 = 300;
 /// Offset of their seed from the model's seed (apart from the comparison's).
 const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
 
@@ -93,7 +93,7 @@ pub struct QuantizeArgs {
 }
 
 /// Runs `trainer quantize`: quantizes (the refit on the observations
-/// of 100 greedy episodes of the f32 model, seeded `2_000_000 + seed`),
+/// of 300 greedy episodes of the f32 model, seeded `2_000_000 + seed`),
 /// writes the model and measures its fidelity on 1000 other fresh starts
 /// (seeded `1_000_000 + seed`, SPEC §6), `seed` the model's learning seed
 /// (0 if unknown).
@@ -107,7 +107,7 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
     let samples = quantize::episode_observations(
         &model,
         NavConfig::default(),
-        std::env::var("XQ_EP").ok().and_then(|v| v.parse().ok()).unwrap_or(SAMPLE_EPISODES), // XQ
+        SAMPLE_EPISODES,
         SAMPLE_SEED_OFFSET.wrapping_add(seed),
     )?;
     let (q, fidelity) = finish_model(
