@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::world::World;
-use svrl_core::{NavConfig, NavWorld, SvrlRng};
+use svrl_core::{Model, NavConfig, NavWorld, SvrlRng};
 
 /// The hand-written "teacher" the synthetic models imitate: near the
 /// obstacle, turn until it is beside the robot and go round it while the goal
