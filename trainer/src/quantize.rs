@@ -558,6 +558,10 @@ pub struct PathCost {
 // 2325-SV models (int16; each bound is at or above both measurements); the
 // f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
 // Code: `.text` + `.rodata` of the `policy-only` image for that target.
+// The int16 paths: the same script, 2 episodes per policy, 2026-12-15 on
+// branch `quant` (per-dimension scales, Q16 argument), the default and the
+// trained 200-trial models as quantized by `trainer quantize`; their code
+// from the `policy-only` images of that build.
 /// Cortex-M4F, f32 model.
 pub const M4F_F32: PathCost = PathCost {
     name: "Cortex-M4F f32",
@@ -575,16 +579,16 @@ pub const M0_F32: PathCost = PathCost {
 /// Cortex-M4F, i16 model.
 pub const M4F_I16: PathCost = PathCost {
     name: "Cortex-M4F i16",
-    fixed: 1446,
-    per_sv: 35.4,
-    code_bytes: 20_848,
+    fixed: 2100,
+    per_sv: 44.8,
+    code_bytes: 21_244,
 };
 /// Cortex-M0, i16 model.
 pub const M0_I16: PathCost = PathCost {
     name: "Cortex-M0 i16",
-    fixed: 5400,
-    per_sv: 58.5,
-    code_bytes: 23_932,
+    fixed: 6370,
+    per_sv: 63.8,
+    code_bytes: 24_116,
 };
 
 /// What a model costs on the chip.
@@ -861,10 +865,10 @@ mod tests {
             (Encoding::F32, 2325, 87_000, 0),
             (Encoding::F32, 4000, 149_000, 0),
             (Encoding::F32, 444, 1_840_125, 1),
-            (Encoding::I16, 444, 17_120, 0),
-            (Encoding::I16, 2325, 83_560, 0),
-            (Encoding::I16, 444, 31_312, 1),
-            (Encoding::I16, 2325, 141_250, 1),
+            (Encoding::I16, 444, 21_960, 0),
+            (Encoding::I16, 2325, 106_120, 0),
+            (Encoding::I16, 444, 34_687, 1),
+            (Encoding::I16, 2325, 154_687, 1),
         ] {
             let f = footprint(enc, n, 1000, Some(64 << 10));
             let (_, instr, flash) = f.paths[path];
