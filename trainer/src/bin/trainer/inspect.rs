@@ -84,8 +84,7 @@ fn short(v: f32) -> serde_json::Value {
 /// Runs `trainer inspect`.
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let path = &args.model;
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read model {}", path.display()))?;
+    let bytes = crate::outputs::read_model("MODEL", path)?;
     let model =
         Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
     let p = model.provenance();
@@ -132,7 +131,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     if args.json {
         terminal::print_json(&report)
     } else {
-        println!("{}", report.render());
+        outln!("{}", report.render());
         Ok(())
     }
 }
