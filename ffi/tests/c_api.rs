@@ -344,7 +344,8 @@ struct V2 {
     encoding: u8,
     world: Vec<u8>,
     observation_names: Vec<Vec<u8>>,
-    shift: u8,
+    /// Every dimension's kernel exponent `E_j` (half-bits).
+    exponent: u8,
     padding: u8,
     bias: i64,
 }
@@ -357,7 +358,7 @@ impl V2 {
             encoding,
             world: b"navigation".to_vec(),
             observation_names: Vec::new(),
-            shift: 12,
+            exponent: 16,
             padding: 0,
             bias: -5,
         }
@@ -372,7 +373,8 @@ fn str_field(out: &mut Vec<u8>, s: &[u8]) {
 /// A version-2 file (postcard rules spelled out, as in the module docs of
 /// `svrl_core::model`): method "paper" without parameters, no provenance
 /// numbers, no action names; for encoding 1 a quantization with zero
-/// offsets and each action's bias block.
+/// offsets, scale 256 and one exponent for every dimension, and each
+/// action's bias block.
 fn v2_file(v: &V2) -> Vec<u8> {
     let mut p = vec![v.dim, v.count, v.encoding];
     str_field(&mut p, &v.world);
@@ -386,10 +388,11 @@ fn v2_file(v: &V2) -> Vec<u8> {
     p.extend([0, 0, 0]);
     if v.encoding == 1 {
         p.extend(1.0f32.to_le_bytes());
-        p.extend(64.0f32.to_le_bytes());
-        p.extend([v.shift, 8]);
+        p.push(8);
         for _ in 0..v.dim {
             p.extend(0.0f32.to_le_bytes());
+            p.extend(256.0f32.to_le_bytes());
+            p.push(v.exponent);
         }
     }
     for _ in 0..v.count {
@@ -487,7 +490,7 @@ fn corrupt_v2_models() -> Vec<Corrupt> {
             "bad_quantization",
             {
                 let mut v = V2::ok(1);
-                v.shift = 0;
+                v.exponent = 0;
                 v2_file(&v)
             },
             SVRL_ERR_MODEL_BAD_QUANTIZATION,
