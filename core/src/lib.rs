@@ -14,8 +14,9 @@
 //! * [`kernel`] — the RBF decision function `f_k(x) = Σ coef_i·exp(−γ‖x − sv_i‖²) + b`
 //!   evaluated over the borrowed bytes, with one portable `exp`.
 //! * [`fixed`] — the float-free fixed-point kernel of int16 models.
-//! * [`policy`] — action selection: the paper's ε-random-among-positives rule
-//!   and a deterministic greedy mode.
+//! * [`policy`] — action selection: the recommended deploy rule
+//!   [`Policy::RECOMMENDED`] (ε-greedy, ε = 0.1), the paper's
+//!   ε-random-among-positives rule and a deterministic greedy mode.
 //! * [`control`] — the fixed-step `observe → decide → act` loop shared by the
 //!   trainer, `firmware-sim` and the firmware, plus the action-sequence hash.
 //! * [`rng`] — the portable random number generator and the exact mapping of

@@ -9,6 +9,11 @@
 //! * [`Policy::EpsilonGreedy`]: with probability ε a uniformly random
 //!   action, otherwise the greedy one.
 //!
+//! [`Policy::RECOMMENDED`] (ε-greedy, ε = 0.1) is the rule to deploy a
+//! trained model with: the default of `firmware-sim replay`, the first rule
+//! of the firmware and the rule of its deployable image, the default of the
+//! Cortex-M example; the C API names it `SVRL_POLICY_EPSILON_GREEDY`.
+//!
 //! Random draws happen in a fixed order (first the ε draw, then the choice),
 //! from the caller's generator, so host and chip make the same choices.
 
@@ -66,6 +71,25 @@ impl Policy {
     /// The paper's exploration probability ε (§5.2): the default of the
     /// learning loop and of a deployed `paper` policy.
     pub const PAPER_EPSILON: f32 = 0.3;
+
+    /// ε of [`Policy::RECOMMENDED`]: one action in ten at random.
+    pub const RECOMMENDED_EPSILON: f32 = 0.1;
+
+    /// The recommended deploy rule: ε-greedy with ε = 0.1
+    /// ([`Policy::RECOMMENDED_EPSILON`]).
+    ///
+    /// Why (docs/results/ablation.md, "The deploy rule"): on the final
+    /// models of the `svm-q` mode (the trainer's default), 10 runs × 1000
+    /// fresh starts each, this rule succeeds in 100 % of the episodes of
+    /// every run, where greedy succeeds in 98.79 % on average and 94.7 %
+    /// in the worst run. Greedy's failures are episodes caught in a loop to
+    /// the trial cap; the random tenth of the actions breaks every one of
+    /// them, for a few steps more in the successful episodes. It draws from
+    /// the caller's generator, so host and chip still decide the same with
+    /// the same seed.
+    pub const RECOMMENDED: Policy = Policy::EpsilonGreedy {
+        epsilon: Self::RECOMMENDED_EPSILON,
+    };
 
     /// The policy's name in reports and on the command line: `greedy`,
     /// `paper` or `epsilon-greedy`.
@@ -237,6 +261,16 @@ mod tests {
         assert_eq!(argmax(&[1.0, 3.0, 3.0, -1.0]), 1);
         assert_eq!(argmax(&[-1.0, -1.0]), 0);
         assert_eq!(argmax(&[]), 0);
+    }
+
+    #[test]
+    fn recommended_is_epsilon_greedy_one_tenth() {
+        assert_eq!(
+            Policy::epsilon_greedy(Policy::RECOMMENDED_EPSILON),
+            Ok(Policy::RECOMMENDED)
+        );
+        assert_eq!(Policy::RECOMMENDED.name(), "epsilon-greedy");
+        assert_eq!(Policy::RECOMMENDED_EPSILON, 0.1);
     }
 
     #[test]

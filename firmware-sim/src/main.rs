@@ -3,11 +3,15 @@
 //!
 //! ```text
 //! firmware-sim replay --model model.bin [--episodes 100] [--seed 1]
-//!     [--policy greedy|paper] [--epsilon 0.3] [--hz 50] [--trace trace.csv]
-//!     [--trial-cap 3000] [--step 0.1] [--heading random|north] [--json]
+//!     [--policy epsilon-greedy|greedy|paper] [--epsilon E] [--hz 50]
+//!     [--trace trace.csv] [--trial-cap 3000] [--step 0.1]
+//!     [--heading random|north] [--json]
 //! firmware-sim replay --model model.bin --observations obs.csv
-//!     [--policy greedy|paper] [--epsilon 0.3] [--seed 1] [--json]
+//!     [--policy epsilon-greedy|greedy|paper] [--epsilon E] [--seed 1] [--json]
 //! ```
+//!
+//! The default policy is svrl-core's recommended deploy rule,
+//! [`Policy::RECOMMENDED`]: ε-greedy with ε = 0.1.
 //!
 //! The model file is read into one byte buffer and loaded zero-copy with
 //! [`svrl_core::Model::from_bytes`], then checked against the navigation world
@@ -105,14 +109,17 @@ struct ReplayArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
 
-    /// Action selection: `greedy` (largest decision value) or `paper`
-    /// (ε-random among the actions with a positive decision value).
-    #[arg(long, value_enum, default_value_t = PolicyKind::Greedy)]
+    /// Action selection: `epsilon-greedy` (the recommended deploy rule:
+    /// ε-random, else the largest decision value), `greedy` (the largest
+    /// decision value, no randomness) or `paper` (ε-random, else random
+    /// among the actions with a positive decision value).
+    #[arg(long, value_enum, default_value_t = PolicyKind::EpsilonGreedy)]
     policy: PolicyKind,
 
     #[arg(long, help = format!(
-        "ε of `--policy paper`, in [0, 1] [default: {DEFAULT_EPSILON}]. Rejected with \
-         `--policy greedy`, which has no randomness"
+        "ε of `--policy epsilon-greedy` [default: {DEFAULT_EPSILON_GREEDY}] or `--policy \
+         paper` [default: {DEFAULT_EPSILON}], in [0, 1]. Rejected with `--policy greedy`, \
+         which has no randomness"
     ))]
     epsilon: Option<f32>,
 
@@ -150,17 +157,20 @@ struct ReplayArgs {
 /// `--policy`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum PolicyKind {
+    /// The recommended deploy rule (the default): with probability
+    /// `--epsilon` (default 0.1) a uniformly random action, otherwise the
+    /// greedy one.
+    EpsilonGreedy,
     /// The largest decision value, ties to the lowest index; deterministic.
     Greedy,
-    /// The paper's rule (SPEC §2, §4.4) with ε = `--epsilon`.
+    /// The paper's rule (SPEC §2, §4.4) with ε = `--epsilon` (default 0.3).
     Paper,
-    /// With probability `--epsilon` (default 0.1) a uniformly random
-    /// action, otherwise the greedy one.
-    EpsilonGreedy,
 }
 
-/// ε of `--policy epsilon-greedy` when `--epsilon` is not given.
-const DEFAULT_EPSILON_GREEDY: f32 = 0.1;
+/// ε of `--policy epsilon-greedy` when `--epsilon` is not given: that of
+/// svrl-core's recommended deploy rule, so the default policy is
+/// [`Policy::RECOMMENDED`].
+const DEFAULT_EPSILON_GREEDY: f32 = Policy::RECOMMENDED_EPSILON;
 
 /// `--heading`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -375,7 +385,19 @@ mod tests {
                 Err(e) => panic!("{e}"),
             }
         };
-        assert_eq!(parse(&[]).policy().ok(), Some(Policy::Greedy));
+        assert_eq!(parse(&[]).policy().ok(), Some(Policy::RECOMMENDED));
+        assert_eq!(
+            parse(&[]).policy().ok(),
+            Some(Policy::EpsilonGreedy { epsilon: 0.1 })
+        );
+        assert_eq!(
+            parse(&["--epsilon", "0.2"]).policy().ok(),
+            Some(Policy::EpsilonGreedy { epsilon: 0.2 })
+        );
+        assert_eq!(
+            parse(&["--policy", "greedy"]).policy().ok(),
+            Some(Policy::Greedy)
+        );
         assert_eq!(
             parse(&["--policy", "paper"]).policy().ok(),
             Some(Policy::Paper { epsilon: 0.3 })
@@ -385,7 +407,12 @@ mod tests {
                 .policy()
                 .is_err()
         );
-        assert!(parse(&["--epsilon", "0.1"]).policy().is_err());
+        assert!(parse(&["--epsilon", "1.5"]).policy().is_err());
+        assert!(
+            parse(&["--policy", "greedy", "--epsilon", "0.1"])
+                .policy()
+                .is_err()
+        );
         let nav = parse(&["--heading", "north", "--step", "0.2", "--trial-cap", "7"]).nav_config();
         assert_eq!(nav.start_heading, StartHeading::Fixed(FRAC_PI_2));
         assert_eq!(nav.step, 0.2);

@@ -2,9 +2,10 @@
 //! each recorded observation (`replay --observations obs.csv`).
 //!
 //! Each row goes through [`svrl_core::policy::select`], the same call the
-//! control loop makes: with `greedy` (the default) the action is the argmax
-//! of the decision values; with `paper` the random choices are drawn from one
-//! `SvrlRng::seed_from_u64(seed)`, row after row in file order.
+//! control loop makes: with `greedy` the action is the argmax of the
+//! decision values; with `epsilon-greedy` (the default) and `paper` the
+//! random choices are drawn from one `SvrlRng::seed_from_u64(seed)`, row
+//! after row in file order.
 //!
 //! The whole file is parsed and evaluated before anything is printed, so the
 //! output is all or nothing. A row the model cannot take (NaN, ±∞, or a

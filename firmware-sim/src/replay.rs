@@ -53,9 +53,9 @@ pub struct Report {
     pub actions: usize,
     /// Support vectors over all actions.
     pub support_vectors: usize,
-    /// `greedy` or `paper`.
+    /// `epsilon-greedy`, `greedy` or `paper`.
     pub policy: &'static str,
-    /// ε of `paper` (`null` for greedy).
+    /// ε of `epsilon-greedy` or `paper` (`null` for greedy).
     pub epsilon: Option<f32>,
     /// Seed of the generator.
     pub seed: u64,

@@ -182,7 +182,8 @@ fn json_report_has_the_keys() {
     ]));
     svrl_tests::assert_keys(&v, svrl_tests::keys::REPLAY_REPORT, "replay --json");
     assert_eq!(v["episodes"], 5);
-    assert_eq!(v["policy"], "greedy");
+    assert_eq!(v["policy"], "epsilon-greedy");
+    assert_eq!(v["epsilon"], 0.1);
     assert_eq!(v["seed"], 1);
     assert_eq!(v["hz"], 50.0);
     assert_eq!(v["support_vectors"], 24);
@@ -244,8 +245,74 @@ fn text_report_ends_with_the_firmware_line() {
         action_hash: u64::from_str_radix(v["action_hash"].as_str().unwrap(), 16).unwrap(),
     };
     let last = text.lines().last().unwrap();
-    assert_eq!(last, totals.line(svrl_core::Policy::Greedy).to_string());
-    assert!(last.starts_with("policy=greedy episodes=3 "), "{last}");
+    assert_eq!(
+        last,
+        totals.line(svrl_core::Policy::RECOMMENDED).to_string()
+    );
+    assert!(
+        last.starts_with("policy=epsilon-greedy episodes=3 "),
+        "{last}"
+    );
+}
+
+#[test]
+fn the_default_policy_is_the_recommended_rule() {
+    // svrl-core's recommended deploy rule, ε-greedy with ε = 0.1: no
+    // `--policy` decides exactly as `--policy epsilon-greedy --epsilon 0.1`,
+    // and not as greedy, in closed and in open loop.
+    use std::fmt::Write as _;
+    assert_eq!(
+        svrl_core::Policy::RECOMMENDED,
+        svrl_core::Policy::EpsilonGreedy { epsilon: 0.1 }
+    );
+    let f = Fixture::new();
+    let m = f.file("m.bin", &small_model());
+    let cap = ["--trial-cap", "300"];
+    let with = |extra: &[&str]| {
+        let mut a = cap.to_vec();
+        a.extend_from_slice(extra);
+        hash_of(&m, &a)
+    };
+    let default = with(&[]);
+    assert_eq!(
+        default,
+        with(&["--policy", "epsilon-greedy", "--epsilon", "0.1"])
+    );
+    assert_eq!(default, with(&["--policy", "epsilon-greedy"]));
+    assert_ne!(default, with(&["--policy", "greedy"]));
+    assert_ne!(
+        default,
+        with(&["--policy", "epsilon-greedy", "--epsilon", "0.3"])
+    );
+
+    // Open loop: 200 observations from the task's ranges, one generator.
+    let mut csv = String::from("d1,th1,d2,th2\n");
+    for i in 0..200u32 {
+        let t = i as f32;
+        let _ = writeln!(
+            csv,
+            "{},{},{},{}",
+            (t * 0.37) % 4.0,
+            ((t * 0.91) % 6.2) - 3.1,
+            (t * 0.53) % 4.0,
+            ((t * 1.27) % 6.2) - 3.1
+        );
+    }
+    let obs = f.file("obs.csv", csv.as_bytes());
+    let open = |extra: &[&str]| {
+        let mut a = vec!["replay", "--model", s(&m), "--observations", s(&obs), "--json"];
+        a.extend_from_slice(extra);
+        json(&run(&a))
+    };
+    let v = open(&[]);
+    assert_eq!(v["policy"], "epsilon-greedy");
+    assert_eq!(v["epsilon"], 0.1);
+    let explicit = open(&["--policy", "epsilon-greedy", "--epsilon", "0.1"]);
+    assert_eq!(v["action_hash"], explicit["action_hash"]);
+    assert_ne!(
+        v["action_hash"],
+        open(&["--policy", "greedy"])["action_hash"]
+    );
 }
 
 fn hash_of(model: &Path, extra: &[&str]) -> String {
@@ -261,7 +328,12 @@ fn hash_of(model: &Path, extra: &[&str]) -> String {
 fn same_seed_same_hash_different_seed_different() {
     let f = Fixture::new();
     let m = f.file("m.bin", &small_model());
-    for policy in [&["--policy", "greedy"][..], &["--policy", "paper"]] {
+    for policy in [
+        &["--policy", "greedy"][..],
+        &["--policy", "paper"],
+        &["--policy", "epsilon-greedy"],
+        &[],
+    ] {
         let cap = ["--trial-cap", "300"];
         let with = |seed: &str| {
             let mut a = policy.to_vec();
@@ -313,6 +385,7 @@ fn hash_matches_core_replay_in_process() {
     for (name, policy) in [
         ("greedy", Policy::Greedy),
         ("paper", Policy::Paper { epsilon: 0.3 }),
+        ("epsilon-greedy", Policy::RECOMMENDED),
     ] {
         let nav = NavConfig::default();
         let mut world = NavWorld::new(nav).unwrap();
@@ -466,6 +539,8 @@ fn open_loop_prints_decisions_per_row() {
         s(&m),
         "--observations",
         s(&obs),
+        "--policy",
+        "greedy",
     ]));
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines[0], "row,g0,g1,g2,g3,action");
@@ -496,6 +571,8 @@ fn open_loop_prints_decisions_per_row() {
         s(&m),
         "--observations",
         s(&obs),
+        "--policy",
+        "greedy",
         "--json",
     ]));
     assert_eq!(v["policy"], "greedy");
@@ -541,15 +618,20 @@ fn trace_fed_back_open_loop_gives_the_same_decisions() {
         "2",
         "--trial-cap",
         "100",
+        "--policy",
+        "greedy",
         "--trace",
         s(&trace),
     ]));
+    // Greedy: the recorded actions depend on the observations alone.
     let out = ok(&run(&[
         "replay",
         "--model",
         s(&m),
         "--observations",
         s(&trace),
+        "--policy",
+        "greedy",
     ]));
     let text = std::fs::read_to_string(&trace).unwrap();
     let trace_rows: Vec<Vec<&str>> = text
@@ -734,7 +816,8 @@ fn bad_flags() {
         (&["--policy", "paper", "--epsilon", "1.5"], "epsilon"),
         (&["--policy", "paper", "--epsilon", "-0.1"], "epsilon"),
         (&["--policy", "paper", "--epsilon", "NaN"], "epsilon"),
-        (&["--epsilon", "0.3"], "--epsilon"),
+        (&["--epsilon", "1.5"], "epsilon"),
+        (&["--policy", "greedy", "--epsilon", "0.3"], "--epsilon"),
         (&["--policy", "best"], "--policy"),
         (&["--heading", "south"], "--heading"),
         (&["--step", "0"], "--step"),
@@ -761,4 +844,8 @@ fn bad_flags() {
 fn help_works() {
     let out = ok(&run(&["replay", "--help"]));
     assert!(out.contains("--observations") && out.contains("--trace"));
+    assert!(
+        out.contains("[default: epsilon-greedy]") && out.contains("[default: 0.1]"),
+        "{out}"
+    );
 }

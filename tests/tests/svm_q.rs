@@ -24,7 +24,8 @@ fn the_default_mode_learns_a_policy_that_replays_to_the_goal() {
         Some(m.total_support_vectors() as u64)
     );
     assert!(m.total_support_vectors() <= 1500);
-    // firmware-sim's default rule (greedy), as the firmware runs it.
+    // firmware-sim's default rule (svrl-core's recommended one, ε-greedy
+    // with ε = 0.1), as the firmware runs it.
     let r = json(&stdout_ok(&run(
         "firmware-sim",
         &[
@@ -38,7 +39,8 @@ fn the_default_mode_learns_a_policy_that_replays_to_the_goal() {
             "--json",
         ],
     )));
-    assert_eq!(r["policy"], "greedy");
+    assert_eq!(r["policy"], "epsilon-greedy");
+    assert_eq!(r["epsilon"], 0.1);
     let rate = r["success_rate"].as_f64().unwrap();
     assert!(
         rate >= 0.9,
