@@ -300,7 +300,14 @@ fn the_default_policy_is_the_recommended_rule() {
     }
     let obs = f.file("obs.csv", csv.as_bytes());
     let open = |extra: &[&str]| {
-        let mut a = vec!["replay", "--model", s(&m), "--observations", s(&obs), "--json"];
+        let mut a = vec![
+            "replay",
+            "--model",
+            s(&m),
+            "--observations",
+            s(&obs),
+            "--json",
+        ];
         a.extend_from_slice(extra);
         json(&run(&a))
     };
