@@ -3,7 +3,8 @@
 # built with Debian's arm-none-eabi-gcc against the thumbv7em-none-eabihf
 # libsvrl_ffi.a, run on QEMU mps2-an386, must print the same action hashes as
 # the host (`firmware-sim replay --observations`) for the same model and the
-# same observations of real episodes, greedy and with the paper's rule.
+# same observations of real episodes, with the recommended rule (epsilon-greedy,
+# epsilon 0.1), greedy and with the paper's rule.
 #
 # The library is built with LTO and the `panic-never` feature, so the link
 # itself proves that no panic is reachable from the C API.
@@ -18,7 +19,7 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 TARGET=thumbv7em-none-eabihf
 WORK=$(mktemp -d -t svrl-c-api-qemu.XXXXXX)
-SEED=2            # seed of the paper's rule on the observations
+SEED=2            # seed of the random rules on the observations
 TRACE_SEED=5      # seed of the closed-loop episodes that record them
 TRACE_EPISODES=3
 
@@ -113,9 +114,9 @@ for model in "${MODELS[@]}"; do
     else
         fail "$name: C image on QEMU: exit status $status (124 = timeout)"
     fi
-    for policy in greedy paper; do
+    for policy in epsilon-greedy greedy paper; do
         args=(--policy "$policy")
-        [ "$policy" = paper ] && args+=(--seed "$SEED")
+        [ "$policy" = greedy ] || args+=(--seed "$SEED")
         "$SIM" replay --model "$model" --observations "$dir/trace.csv" "${args[@]}" --json \
             >"$dir/host-$policy.json"
         host=$(hash_of "$dir/host-$policy.json")

@@ -46,7 +46,7 @@ else
     fail "example: fmt or clippy"
 fi
 
-for policy in paper greedy; do
+for policy in epsilon-greedy greedy paper; do
     if SVRL_POLICY=$policy SVRL_SEED=$SEED cargo build --release --locked -q \
             --target-dir "$EX/target/$policy"; then
         pass "example builds for $TARGET ($policy)"
@@ -65,7 +65,7 @@ for policy in paper greedy; do
     [ "$status" -eq 0 ] && pass "example ran on mps2-an386 ($policy)" ||
         fail "example on QEMU ($policy): exit status $status (124 = timeout)"
     args=(--policy "$policy")
-    [ "$policy" = paper ] && args+=(--seed "$SEED")
+    [ "$policy" = greedy ] || args+=(--seed "$SEED")
     host=$("$SIM" replay --model "$MODEL" --observations "$OBS" "${args[@]}" --json |
         sed -n 's/.*"action_hash":"\([0-9a-f]\{16\}\)".*/\1/p')
     chip=$(sed -n "s/^policy=$policy .*action_hash=\([0-9a-f]\{16\}\)$/\1/p" "$WORK/$policy.out")

@@ -229,7 +229,7 @@ fi
 # its text report ends with the firmware's own `policy=...` line.
 host_reference() { # model -> policy lines
     local policy
-    for policy in greedy paper epsilon-greedy; do
+    for policy in epsilon-greedy greedy paper; do
         cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
             replay --model "$1" --seed "$SVRL_SEED" --episodes "$SVRL_EPISODES" \
             --policy "$policy" | grep "^policy=$policy "
@@ -267,7 +267,7 @@ run_and_compare() { # name machine host-file
     else
         fail "$name under QEMU ($machine): exit status $status (124 = timeout)"
     fi
-    for policy in greedy paper epsilon-greedy; do
+    for policy in epsilon-greedy greedy paper; do
         local fw_line host_line
         fw_line=$(grep "^policy=$policy " "$WORK/$name.out" || true)
         host_line=$(grep "^policy=$policy " "$host" || true)
@@ -285,7 +285,7 @@ else
     fail "Cortex-M4F f32 kernel self-test: $(grep '^selftest' "$WORK/m4f-f32.out" || echo 'no line')"
 fi
 # The chip's decision cost: the f32 worst case per support vector (worst
-# decision of either policy over the model's support vectors, fixed costs
+# decision of any policy over the model's support vectors, fixed costs
 # included) at most SVRL_SV_LIMIT (40) instructions.
 sv_limit=${SVRL_SV_LIMIT:-40}
 if [ -f "$WORK/m4f-f32.out" ]; then
@@ -311,7 +311,7 @@ if [ -f "$WORK/m4f-defmt.elf" ]; then
         set -e
         echo "m4f-defmt on mps2-an386 (decoded by defmt-print):"
         cat "$WORK/m4f-defmt.out"
-        for policy in greedy paper epsilon-greedy; do
+        for policy in epsilon-greedy greedy paper; do
             fw_line=$(grep "^policy=$policy " "$WORK/m4f-defmt.out" || true)
             host_line=$(grep "^policy=$policy " "$WORK/host-f32.out" || true)
             if [ "$status" -eq 0 ] && [ -n "$fw_line" ] && [ "$fw_line" = "$host_line" ]; then

@@ -5,10 +5,12 @@
  *
  * The model comes from `trainer export --format c-array` (svrl_model_data.h)
  * and the observations of real episodes from `svrl-ffi`'s observations_c
- * example (svrl_observations.h). The program decides on every observation,
- * greedy and with the paper's rule from one generator seeded with
- * SVRL_SEED, and prints over semihosting
+ * example (svrl_observations.h). The program decides on every observation
+ * with the recommended rule (SVRL_POLICY_EPSILON_GREEDY with
+ * SVRL_RECOMMENDED_EPSILON), greedy, and the paper's rule, each random rule
+ * from its own generator seeded with SVRL_SEED, and prints over semihosting
  *
+ *     policy=epsilon-greedy seed=S rows=N action_hash=HHHHHHHHHHHHHHHH
  *     policy=greedy rows=N action_hash=HHHHHHHHHHHHHHHH
  *     policy=paper seed=S rows=N action_hash=HHHHHHHHHHHHHHHH
  *
@@ -136,9 +138,11 @@ int main(void) {
 
     const svrl_policy greedy = {SVRL_POLICY_GREEDY, 0.0f};
     const svrl_policy paper = {SVRL_POLICY_PAPER, 0.3f};
-    svrl_rng rng = {{0}};
+    const svrl_policy recommended = {SVRL_POLICY_EPSILON_GREEDY, SVRL_RECOMMENDED_EPSILON};
+    svrl_rng rng = {{0}}, eg_rng = {{0}};
     expect("rng_seed", svrl_rng_seed(&rng, SVRL_SEED), SVRL_OK);
-    uint64_t h_greedy = FNV_OFFSET, h_paper = FNV_OFFSET;
+    expect("rng_seed", svrl_rng_seed(&eg_rng, SVRL_SEED), SVRL_OK);
+    uint64_t h_greedy = FNV_OFFSET, h_paper = FNV_OFFSET, h_eg = FNV_OFFSET;
     uint64_t ticks = 0;
     uint32_t ticks_max = 0;
     for (uint32_t r = 0; r < SVRL_OBSERVATIONS_ROWS; r++) {
@@ -155,7 +159,17 @@ int main(void) {
         s = svrl_decide(&model, x, 4, paper, &rng, &a, NULL, 0);
         expect("paper", s, SVRL_OK);
         h_paper = fnv1a(h_paper, a);
+        s = svrl_decide(&model, x, 4, recommended, &eg_rng, &a, NULL, 0);
+        expect("epsilon-greedy", s, SVRL_OK);
+        h_eg = fnv1a(h_eg, a);
     }
+    put("policy=epsilon-greedy seed=");
+    put_u32(SVRL_SEED);
+    put(" rows=");
+    put_u32(SVRL_OBSERVATIONS_ROWS);
+    put(" action_hash=");
+    put_hex64(h_eg);
+    end_line();
     put("policy=greedy rows=");
     put_u32(SVRL_OBSERVATIONS_ROWS);
     put(" action_hash=");
@@ -208,13 +222,15 @@ int main(void) {
                SVRL_ERR_NULL_POINTER);
         expect("unloaded", svrl_decide(&unloaded, x, 4, greedy, NULL, &a, g, 8),
                SVRL_ERR_NOT_LOADED);
+        expect("epsilon_greedy_null_rng", svrl_decide(&model, x, 4, recommended, NULL, &a, g, 8),
+               SVRL_ERR_NULL_POINTER);
         memcpy(corrupt, svrl_model_data, sizeof corrupt);
         corrupt[sizeof corrupt - 1] ^= 1;
         expect("crc", svrl_model_load(&unloaded, corrupt, sizeof corrupt),
                SVRL_ERR_MODEL_CRC_MISMATCH);
         expect("truncated", svrl_model_load(&unloaded, svrl_model_data, svrl_model_data_len - 1),
                SVRL_ERR_MODEL_LENGTH_MISMATCH);
-        put("errors checked=9 failed=");
+        put("errors checked=10 failed=");
         put_u32((uint32_t)failures);
         end_line();
     }

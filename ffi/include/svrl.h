@@ -9,10 +9,13 @@
  *     static svrl_model model;                    // zeroed: not loaded
  *     svrl_status s = svrl_model_load(&model, svrl_model_data, svrl_model_data_len);
  *     if (s != SVRL_OK) { puts(svrl_status_message(s)); ... }
+ *     static svrl_rng rng;                        // zeroed: not seeded
+ *     svrl_rng_seed(&rng, 1);
+ *     // The recommended deploy rule: epsilon-greedy, epsilon 0.1.
+ *     const svrl_policy policy = { SVRL_POLICY_EPSILON_GREEDY, SVRL_RECOMMENDED_EPSILON };
  *     float obs[4] = { d1, th1, d2, th2 };
- *     svrl_policy greedy = { SVRL_POLICY_GREEDY, 0.0f };
  *     uint32_t action; float g[SVRL_MAX_ACTIONS];
- *     s = svrl_decide(&model, obs, 4, greedy, NULL, &action, g, SVRL_MAX_ACTIONS);
+ *     s = svrl_decide(&model, obs, 4, policy, &rng, &action, g, SVRL_MAX_ACTIONS);
  *
  * Contract (what the caller guarantees; everything else is checked):
  *
@@ -29,8 +32,8 @@
  *  - No allocation, no global state, no locks: every function is reentrant.
  *    A loaded svrl_model is read-only, so any number of threads or interrupt
  *    handlers may call svrl_decide on it at once, as long as nobody reloads it
- *    meanwhile. An svrl_rng is advanced by the paper's rule: one per thread,
- *    or serialise its use.
+ *    meanwhile. An svrl_rng is advanced by the random rules (epsilon-greedy,
+ *    the paper's): one per thread, or serialise its use.
  *  - Stack: no recursion; budget 2.5 KiB on a Cortex-M (the Cortex-M4F test
  *    image in ffi/cortex-m4 peaks at 2.1 KiB, its own frames included).
  *  - Outputs do not overlap inputs or each other.
@@ -54,6 +57,19 @@
 // uniformly, else a uniformly random one, drawing from the caller's
 // `svrl_rng`.
 #define SVRL_POLICY_PAPER 1
+
+// `svrl_policy.kind`: epsilon-greedy: with probability `epsilon` a uniformly
+// random action, else the largest decision value (ties to the lowest
+// index), drawing from the caller's `svrl_rng`. With `epsilon =
+// SVRL_RECOMMENDED_EPSILON` (0.1) it is the recommended deploy rule:
+// `{SVRL_POLICY_EPSILON_GREEDY, SVRL_RECOMMENDED_EPSILON}`.
+#define SVRL_POLICY_EPSILON_GREEDY 2
+
+// Epsilon of the recommended deploy rule (svrl-core's `Policy::RECOMMENDED`):
+// on the trainer's default (`svm-q`) models it succeeds in 100 % of 10 runs
+// x 1000 starts, where greedy succeeds in 98.79 % (94.7 % in the worst
+// run; the svrl repository's `docs/results/ablation.md`).
+#define SVRL_RECOMMENDED_EPSILON 0.1
 
 // The largest number of actions a model may have (size of a values buffer
 // that fits every model).
@@ -122,11 +138,13 @@ typedef struct svrl_model_info {
   char world[SVRL_WORLD_BYTES];
 } svrl_model_info;
 
-// The generator of the paper's rule: caller-allocated, `SVRL_RNG_WORDS`
+// The generator of the random rules: caller-allocated, `SVRL_RNG_WORDS`
 // 64-bit words, contents private. Seed it with `svrl_rng_seed`; each
-// `svrl_decide` with `SVRL_POLICY_PAPER` advances it. The same seed and the
-// same observations in the same order give the same actions as
-// `firmware-sim replay --observations FILE --policy paper --seed SEED`.
+// `svrl_decide` with `SVRL_POLICY_EPSILON_GREEDY` or `SVRL_POLICY_PAPER`
+// advances it. The same seed and the same observations in the same order
+// give the same actions as `firmware-sim replay --observations FILE
+// --policy epsilon-greedy|paper --epsilon E --seed SEED` (epsilon-greedy
+// with epsilon 0.1 is firmware-sim's default).
 typedef struct svrl_rng {
   // Private.
   uint64_t _opaque[SVRL_RNG_WORDS];
@@ -134,10 +152,12 @@ typedef struct svrl_rng {
 
 // How `svrl_decide` chooses an action.
 typedef struct svrl_policy {
-  // `SVRL_POLICY_GREEDY` or `SVRL_POLICY_PAPER`.
+  // `SVRL_POLICY_EPSILON_GREEDY` (recommended), `SVRL_POLICY_GREEDY` or
+  // `SVRL_POLICY_PAPER`.
   uint32_t kind;
-  // Exploration probability of `SVRL_POLICY_PAPER`, in [0, 1] (the paper:
-  // 0.3); ignored by greedy.
+  // Exploration probability of `SVRL_POLICY_EPSILON_GREEDY` (recommended:
+  // `SVRL_RECOMMENDED_EPSILON`, 0.1) or `SVRL_POLICY_PAPER` (the paper:
+  // 0.3), in [0, 1]; ignored by greedy.
   float epsilon;
 } svrl_policy;
 
@@ -165,10 +185,12 @@ typedef struct svrl_policy {
 // The `svrl_rng` was never seeded with `svrl_rng_seed`.
 #define SVRL_ERR_RNG_NOT_SEEDED 6
 
-// `svrl_policy.kind` is neither `SVRL_POLICY_GREEDY` nor `SVRL_POLICY_PAPER`.
+// `svrl_policy.kind` is not one of `SVRL_POLICY_GREEDY`,
+// `SVRL_POLICY_PAPER` and `SVRL_POLICY_EPSILON_GREEDY`.
 #define SVRL_ERR_BAD_POLICY 7
 
-// `svrl_policy.epsilon` of the paper's rule is NaN or outside [0, 1].
+// `svrl_policy.epsilon` of the paper's rule or of epsilon-greedy is NaN or
+// outside [0, 1].
 #define SVRL_ERR_BAD_EPSILON 8
 
 // Model: fewer bytes than the 16-byte header.
@@ -310,9 +332,9 @@ svrl_status svrl_rng_seed(struct svrl_rng *rng, uint64_t seed);
 // every action's decision value `g_k` and chooses with `policy`.
 //
 // * `observation[0..observation_len]`: the observation (`float`, aligned).
-// * `rng`: the generator for `SVRL_POLICY_PAPER` (seeded with
-//   `svrl_rng_seed`, advanced by the draws); ignored by greedy, may then be
-//   NULL.
+// * `rng`: the generator for `SVRL_POLICY_EPSILON_GREEDY` and
+//   `SVRL_POLICY_PAPER` (seeded with `svrl_rng_seed`, advanced by the
+//   draws); ignored by greedy, may then be NULL.
 // * `*action`: the chosen action, `0..n_actions`.
 // * `values[0..n_actions]`: the decision values `g_k` in action order, if
 //   `values` is not NULL; `values_len` is its capacity (at least the

@@ -9,10 +9,12 @@
 //! * [`svrl_model_load`]: every check of [`Model::from_bytes`] into a
 //!   caller-allocated [`SvrlModel`] that borrows the model bytes (no copy, no
 //!   heap); [`svrl_model_get_info`] tells its dimension and action count.
-//! * [`svrl_rng_seed`]: the caller-owned generator of the paper's rule
+//! * [`svrl_rng_seed`]: the caller-owned generator of the random rules
 //!   ([`SvrlRng`], PCG32 seeded as `SvrlRng::seed_from_u64`).
 //! * [`svrl_decide`]: validates the observation, evaluates every `g_k` and
-//!   selects an action with greedy or the paper's rule ([`SvrlPolicy`]).
+//!   selects an action ([`SvrlPolicy`]) with the recommended deploy rule
+//!   (`SVRL_POLICY_EPSILON_GREEDY` with `SVRL_RECOMMENDED_EPSILON`, svrl-core's
+//!   `Policy::RECOMMENDED`), greedy, or the paper's rule.
 //! * [`svrl_status_message`]: a static message per status code.
 //!
 //! Every function checks its pointers (null, alignment), lengths and
@@ -60,9 +62,11 @@ pub const SVRL_ERR_BUFFER_TOO_SMALL: SvrlStatus = 4;
 pub const SVRL_ERR_NOT_LOADED: SvrlStatus = 5;
 /// The `svrl_rng` was never seeded with `svrl_rng_seed`.
 pub const SVRL_ERR_RNG_NOT_SEEDED: SvrlStatus = 6;
-/// `svrl_policy.kind` is neither `SVRL_POLICY_GREEDY` nor `SVRL_POLICY_PAPER`.
+/// `svrl_policy.kind` is not one of `SVRL_POLICY_GREEDY`,
+/// `SVRL_POLICY_PAPER` and `SVRL_POLICY_EPSILON_GREEDY`.
 pub const SVRL_ERR_BAD_POLICY: SvrlStatus = 7;
-/// `svrl_policy.epsilon` of the paper's rule is NaN or outside [0, 1].
+/// `svrl_policy.epsilon` of the paper's rule or of epsilon-greedy is NaN or
+/// outside [0, 1].
 pub const SVRL_ERR_BAD_EPSILON: SvrlStatus = 8;
 
 /// Model: fewer bytes than the 16-byte header.
@@ -136,6 +140,17 @@ pub const SVRL_POLICY_GREEDY: u32 = 0;
 /// uniformly, else a uniformly random one, drawing from the caller's
 /// `svrl_rng`.
 pub const SVRL_POLICY_PAPER: u32 = 1;
+/// `svrl_policy.kind`: epsilon-greedy: with probability `epsilon` a uniformly
+/// random action, else the largest decision value (ties to the lowest
+/// index), drawing from the caller's `svrl_rng`. With `epsilon =
+/// SVRL_RECOMMENDED_EPSILON` (0.1) it is the recommended deploy rule:
+/// `{SVRL_POLICY_EPSILON_GREEDY, SVRL_RECOMMENDED_EPSILON}`.
+pub const SVRL_POLICY_EPSILON_GREEDY: u32 = 2;
+/// Epsilon of the recommended deploy rule (svrl-core's `Policy::RECOMMENDED`):
+/// on the trainer's default (`svm-q`) models it succeeds in 100 % of 10 runs
+/// x 1000 starts, where greedy succeeds in 98.79 % (94.7 % in the worst
+/// run; the svrl repository's `docs/results/ablation.md`).
+pub const SVRL_RECOMMENDED_EPSILON: f32 = 0.1;
 
 /// The largest number of actions a model may have (size of a values buffer
 /// that fits every model).
@@ -162,6 +177,7 @@ pub const SVRL_MODEL_WORDS: usize = 128;
 pub const SVRL_RNG_WORDS: usize = 3;
 
 const _: () = assert!(SVRL_MAX_ACTIONS as usize == MAX_ACTIONS);
+const _: () = assert!(SVRL_RECOMMENDED_EPSILON == Policy::RECOMMENDED_EPSILON);
 const _: () = assert!(SVRL_MAX_DIM as usize == MAX_DIM);
 const _: () = assert!(SVRL_FORMAT_VERSION == FORMAT_VERSION as u32);
 const _: () = assert!(SVRL_NAME_MAX as usize == svrl_core::model::NAME_MAX);
@@ -183,11 +199,13 @@ pub union SvrlModel {
     _align: u64,
 }
 
-/// The generator of the paper's rule: caller-allocated, `SVRL_RNG_WORDS`
+/// The generator of the random rules: caller-allocated, `SVRL_RNG_WORDS`
 /// 64-bit words, contents private. Seed it with `svrl_rng_seed`; each
-/// `svrl_decide` with `SVRL_POLICY_PAPER` advances it. The same seed and the
-/// same observations in the same order give the same actions as
-/// `firmware-sim replay --observations FILE --policy paper --seed SEED`.
+/// `svrl_decide` with `SVRL_POLICY_EPSILON_GREEDY` or `SVRL_POLICY_PAPER`
+/// advances it. The same seed and the same observations in the same order
+/// give the same actions as `firmware-sim replay --observations FILE
+/// --policy epsilon-greedy|paper --epsilon E --seed SEED` (epsilon-greedy
+/// with epsilon 0.1 is firmware-sim's default).
 #[repr(C)]
 pub struct SvrlRng {
     /// Private.
@@ -198,10 +216,12 @@ pub struct SvrlRng {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SvrlPolicy {
-    /// `SVRL_POLICY_GREEDY` or `SVRL_POLICY_PAPER`.
+    /// `SVRL_POLICY_EPSILON_GREEDY` (recommended), `SVRL_POLICY_GREEDY` or
+    /// `SVRL_POLICY_PAPER`.
     pub kind: u32,
-    /// Exploration probability of `SVRL_POLICY_PAPER`, in [0, 1] (the paper:
-    /// 0.3); ignored by greedy.
+    /// Exploration probability of `SVRL_POLICY_EPSILON_GREEDY` (recommended:
+    /// `SVRL_RECOMMENDED_EPSILON`, 0.1) or `SVRL_POLICY_PAPER` (the paper:
+    /// 0.3), in [0, 1]; ignored by greedy.
     pub epsilon: f32,
 }
 
@@ -416,9 +436,9 @@ pub unsafe extern "C" fn svrl_rng_seed(rng: *mut SvrlRng, seed: u64) -> SvrlStat
 /// every action's decision value `g_k` and chooses with `policy`.
 ///
 /// * `observation[0..observation_len]`: the observation (`float`, aligned).
-/// * `rng`: the generator for `SVRL_POLICY_PAPER` (seeded with
-///   `svrl_rng_seed`, advanced by the draws); ignored by greedy, may then be
-///   NULL.
+/// * `rng`: the generator for `SVRL_POLICY_EPSILON_GREEDY` and
+///   `SVRL_POLICY_PAPER` (seeded with `svrl_rng_seed`, advanced by the
+///   draws); ignored by greedy, may then be NULL.
 /// * `*action`: the chosen action, `0..n_actions`.
 /// * `values[0..n_actions]`: the decision values `g_k` in action order, if
 ///   `values` is not NULL; `values_len` is its capacity (at least the
@@ -472,6 +492,10 @@ pub unsafe extern "C" fn svrl_decide(
     let policy = match policy.kind {
         SVRL_POLICY_GREEDY => Policy::Greedy,
         SVRL_POLICY_PAPER => match Policy::paper(policy.epsilon) {
+            Ok(p) => p,
+            Err(e) => return policy_status(&e),
+        },
+        SVRL_POLICY_EPSILON_GREEDY => match Policy::epsilon_greedy(policy.epsilon) {
             Ok(p) => p,
             Err(e) => return policy_status(&e),
         },
@@ -618,11 +642,11 @@ pub const STATUSES: [(SvrlStatus, &core::ffi::CStr); 38] = [
     ),
     (
         SVRL_ERR_BAD_POLICY,
-        c"unknown policy kind (expected SVRL_POLICY_GREEDY or SVRL_POLICY_PAPER)",
+        c"unknown policy kind (expected SVRL_POLICY_GREEDY, SVRL_POLICY_PAPER or SVRL_POLICY_EPSILON_GREEDY)",
     ),
     (
         SVRL_ERR_BAD_EPSILON,
-        c"epsilon of the paper's rule must be within [0, 1]",
+        c"epsilon of the paper's rule or of epsilon-greedy must be within [0, 1]",
     ),
     (
         SVRL_ERR_MODEL_TOO_SHORT,

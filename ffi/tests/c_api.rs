@@ -5,8 +5,10 @@
 //! * the crate's example model (a trained one) and the observations of real
 //!   episodes (svrl-core's closed-loop `replay` with the paper's rule): every
 //!   greedy action and decision value (bit for bit), every action of the
-//!   paper's rule from one seeded generator, and both action hashes must be
-//!   svrl-core's own;
+//!   paper's rule and of the recommended rule (`SVRL_POLICY_EPSILON_GREEDY`
+//!   with `SVRL_RECOMMENDED_EPSILON`, svrl-core's `Policy::RECOMMENDED`),
+//!   each from its own seeded generator, and the three action hashes must
+//!   be svrl-core's own;
 //! * one corrupt model file per kind of `ModelError` the loader reports: the
 //!   status must be that kind's code (checked against svrl-core's verdict on
 //!   the same bytes), and the handle must be left not loaded;
@@ -344,7 +346,8 @@ struct V2 {
     encoding: u8,
     world: Vec<u8>,
     observation_names: Vec<Vec<u8>>,
-    shift: u8,
+    /// Every dimension's kernel exponent (16..=28 is valid).
+    exponent: u8,
     padding: u8,
     bias: i64,
 }
@@ -357,7 +360,7 @@ impl V2 {
             encoding,
             world: b"navigation".to_vec(),
             observation_names: Vec::new(),
-            shift: 12,
+            exponent: 20,
             padding: 0,
             bias: -5,
         }
@@ -371,8 +374,9 @@ fn str_field(out: &mut Vec<u8>, s: &[u8]) {
 
 /// A version-2 file (postcard rules spelled out, as in the module docs of
 /// `svrl_core::model`): method "paper" without parameters, no provenance
-/// numbers, no action names; for encoding 1 a quantization with zero
-/// offsets and each action's bias block.
+/// numbers, no action names; for encoding 1 a quantization (γ 1, 8
+/// coefficient fraction bits; per dimension offset 0, scale 64 and
+/// `exponent`) and each action's bias block.
 fn v2_file(v: &V2) -> Vec<u8> {
     let mut p = vec![v.dim, v.count, v.encoding];
     str_field(&mut p, &v.world);
@@ -386,10 +390,11 @@ fn v2_file(v: &V2) -> Vec<u8> {
     p.extend([0, 0, 0]);
     if v.encoding == 1 {
         p.extend(1.0f32.to_le_bytes());
-        p.extend(64.0f32.to_le_bytes());
-        p.extend([v.shift, 8]);
+        p.push(8);
         for _ in 0..v.dim {
             p.extend(0.0f32.to_le_bytes());
+            p.extend(64.0f32.to_le_bytes());
+            p.push(v.exponent);
         }
     }
     for _ in 0..v.count {
@@ -487,7 +492,7 @@ fn corrupt_v2_models() -> Vec<Corrupt> {
             "bad_quantization",
             {
                 let mut v = V2::ok(1);
-                v.shift = 0;
+                v.exponent = 0;
                 v2_file(&v)
             },
             SVRL_ERR_MODEL_BAD_QUANTIZATION,
@@ -513,7 +518,7 @@ fn fields(line: &str) -> HashMap<&str, &str> {
         .collect()
 }
 
-/// Every decision line of host_check's output, bit for bit, and both
+/// Every decision line of host_check's output, bit for bit, and the three
 /// action hashes equal svrl-core's on the same observations.
 fn check_decisions(lines: &[&str], model: &Model<'_>, rows: &[[f32; 4]]) {
     // Every decision, bit for bit.
@@ -525,11 +530,15 @@ fn check_decisions(lines: &[&str], model: &Model<'_>, rows: &[[f32; 4]]) {
     assert_eq!(row_lines.len(), rows.len());
     let mut paper_rng = SvrlRng::seed_from_u64(PAPER_SEED);
     let paper = Policy::paper(0.3).unwrap();
+    let mut eg_rng = SvrlRng::seed_from_u64(PAPER_SEED);
     let mut unused = SvrlRng::seed_from_u64(0);
-    let (mut h_greedy, mut h_paper) = (ActionHash::new(), ActionHash::new());
+    let (mut h_greedy, mut h_paper, mut h_eg) =
+        (ActionHash::new(), ActionHash::new(), ActionHash::new());
+    let mut eg_not_greedy = 0;
     for (i, (line, x)) in row_lines.iter().zip(rows).enumerate() {
         let g = policy::select(Policy::Greedy, Some(model), 4, x, &mut unused).unwrap();
         let p = policy::select(paper, Some(model), 4, x, &mut paper_rng).unwrap();
+        let e = policy::select(Policy::RECOMMENDED, Some(model), 4, x, &mut eg_rng).unwrap();
         let bits: Vec<String> = g
             .values
             .as_slice()
@@ -537,23 +546,32 @@ fn check_decisions(lines: &[&str], model: &Model<'_>, rows: &[[f32; 4]]) {
             .map(|v| format!("{:08x}", v.to_bits()))
             .collect();
         let want = format!(
-            "row {i} greedy={} g={} paper={}",
+            "row {i} greedy={} g={} paper={} epsilon-greedy={}",
             g.action,
             bits.join(","),
-            p.action
+            p.action,
+            e.action
         );
         assert_eq!(*line, want, "observation {x:?}");
         h_greedy.push(g.action);
         h_paper.push(p.action);
+        h_eg.push(e.action);
+        eg_not_greedy += usize::from(e.action != g.action);
     }
+    // The recommended rule's random tenth shows: it is not greedy.
+    assert!(
+        eg_not_greedy > 0,
+        "epsilon-greedy chose as greedy on every row"
+    );
     let hash = lines.iter().find(|l| l.starts_with("hash ")).unwrap();
     assert_eq!(
         *hash,
         format!(
-            "hash rows={} greedy={:016x} paper={:016x}",
+            "hash rows={} greedy={:016x} paper={:016x} epsilon-greedy={:016x}",
             rows.len(),
             h_greedy.value(),
-            h_paper.value()
+            h_paper.value(),
+            h_eg.value()
         )
     );
 }
@@ -663,6 +681,15 @@ fn c_program_decides_as_svrl_core_and_reports_every_error() {
         ("paper_null_rng", SVRL_ERR_NULL_POINTER),
         ("paper_unseeded_rng", SVRL_ERR_RNG_NOT_SEEDED),
         ("paper_misaligned_rng", SVRL_ERR_MISALIGNED),
+        (
+            "epsilon_greedy_nan_observation",
+            SVRL_ERR_OBSERVATION_NOT_FINITE,
+        ),
+        ("epsilon_greedy_epsilon_nan", SVRL_ERR_BAD_EPSILON),
+        ("epsilon_greedy_epsilon_above_one", SVRL_ERR_BAD_EPSILON),
+        ("epsilon_greedy_null_rng", SVRL_ERR_NULL_POINTER),
+        ("epsilon_greedy_unseeded_rng", SVRL_ERR_RNG_NOT_SEEDED),
+        ("epsilon_greedy_misaligned_rng", SVRL_ERR_MISALIGNED),
         ("ok_copied_handle", SVRL_OK),
         ("ok_no_values", SVRL_OK),
         ("ok_greedy_ignores_rng", SVRL_OK),

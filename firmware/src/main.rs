@@ -8,7 +8,8 @@
 //! 1. loads the model embedded in flash (`include_bytes!` of the file chosen
 //!    by `build.rs`, `SVRL_MODEL`, default `models/default.bin`) zero-copy
 //!    with [`Model::from_bytes`] and checks it fits [`NavWorld`];
-//! 2. for each policy (greedy, then the paper's rule with ε = 0.3) replays
+//! 2. for each policy (svrl-core's recommended rule, ε-greedy with ε = 0.1;
+//!    then greedy; then the paper's rule with ε = 0.3) replays
 //!    `EPISODES` episodes with [`control::replay`] from a fresh
 //!    `NavWorld::new(NavConfig::default())` and a fresh
 //!    `SvrlRng::seed_from_u64(SEED)`, the trial cap of `NavConfig::default()`,
@@ -112,11 +113,18 @@ struct Aligned<const N: usize>([u8; N]);
 #[unsafe(link_section = ".svrl_model")]
 static MODEL: Aligned<MODEL_LEN> = Aligned(*include_bytes!(env!("SVRL_MODEL_PATH")));
 
-/// The policies replayed, in order, with the names printed for them.
+/// The policies replayed, in order, with the names printed for them:
+/// first svrl-core's recommended deploy rule ([`Policy::RECOMMENDED`],
+/// ε-greedy with ε = 0.1), then greedy and the paper's rule (ε = 0.3).
 const POLICIES: [(&str, Policy); 3] = [
+    ("epsilon-greedy", Policy::RECOMMENDED),
     ("greedy", Policy::Greedy),
-    ("paper", Policy::Paper { epsilon: 0.3 }),
-    ("epsilon-greedy", Policy::EpsilonGreedy { epsilon: 0.1 }),
+    (
+        "paper",
+        Policy::Paper {
+            epsilon: Policy::PAPER_EPSILON,
+        },
+    ),
 ];
 
 /// Instructions per counter tick under `qemu -icount shift=0,sleep=off`
@@ -753,8 +761,11 @@ fn kernel_self_test(model: &Model<'_>, seed: u64) -> bool {
 /// model loading, decisions and reporting, to measure the footprint of what
 /// a robot's firmware would contain. Decides on `EPISODES × 100`
 /// observations drawn uniformly from the task's ranges (d ∈ [0, 4), angles in
-/// [−π, π)), alternating the two policies, and prints the action hash, the
-/// decision cost and the stack high-water mark.
+/// [−π, π)), alternating svrl-core's recommended rule
+/// ([`Policy::RECOMMENDED`], ε-greedy with ε = 0.1, whose code holds the
+/// greedy argmax) with the paper's (ε = 0.3), so that the footprint holds
+/// every rule's code, and prints the action hash, the decision cost and the
+/// stack high-water mark.
 fn run_policy_only(model: &Model<'_>) -> bool {
     use svrl_core::control::ActionHash;
     let seed = core::hint::black_box(config::SEED);
@@ -766,9 +777,11 @@ fn run_policy_only(model: &Model<'_>) -> bool {
     for i in 0..n {
         let obs = random_observation(&mut rng);
         let policy = if i % 2 == 0 {
-            Policy::Greedy
+            Policy::RECOMMENDED
         } else {
-            Policy::Paper { epsilon: 0.3 }
+            Policy::Paper {
+                epsilon: Policy::PAPER_EPSILON,
+            }
         };
         let t0 = clock.now();
         let d = svrl_core::policy::select(policy, Some(model), model.n_actions(), &obs, &mut rng);

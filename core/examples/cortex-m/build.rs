@@ -8,8 +8,10 @@
 //! * Turns the recorded observations that stand in for the sensor
 //!   (`SVRL_OBSERVATIONS`, a CSV with the columns `d1,th1,d2,th2`, default
 //!   `observations.csv`) into a table of exact `f32` bit patterns.
-//! * Writes the seed (`SVRL_SEED`, default 1) and the policy (`SVRL_POLICY`,
-//!   `paper` or `greedy`, default `paper`).
+//! * Writes the seed (`SVRL_SEED`, default 1) and the policy (`SVRL_POLICY`:
+//!   `epsilon-greedy`, svrl-core's recommended deploy rule
+//!   `Policy::RECOMMENDED` with ε = 0.1, the default; `greedy`; or `paper`,
+//!   the paper's rule with ε = 0.3).
 //!
 //! A bad value fails the build with a message naming the variable.
 
@@ -62,9 +64,12 @@ fn main() {
         .filter(|v| !v.is_empty())
         .as_deref()
     {
-        None | Some("paper") => "Policy::Paper { epsilon: 0.3 }",
+        None | Some("epsilon-greedy") => "Policy::RECOMMENDED",
         Some("greedy") => "Policy::Greedy",
-        Some(other) => panic!("SVRL_POLICY={other:?}: expected `paper` or `greedy`"),
+        Some("paper") => "Policy::Paper { epsilon: Policy::PAPER_EPSILON }",
+        Some(other) => {
+            panic!("SVRL_POLICY={other:?}: expected `epsilon-greedy`, `greedy` or `paper`")
+        }
     };
 
     let mut config = format!(

@@ -4,12 +4,12 @@
  *     host_check MODEL OBSERVATIONS SEED [CORRUPT_MODEL...]
  *
  * MODEL is a model file, OBSERVATIONS raw little-endian floats (rows of the
- * model's dimension), SEED the seed of the paper's rule. Prints, one per
- * line:
+ * model's dimension), SEED the seed of the random rules (the paper's and
+ * epsilon-greedy, one generator each). Prints, one per line:
  *
  *     info dim=D n_actions=N n_sv=S version=V
- *     row I greedy=A g=XXXXXXXX,... paper=A      (g: the float bits in hex)
- *     hash rows=R greedy=HHHHHHHHHHHHHHHH paper=HHHHHHHHHHHHHHHH
+ *     row I greedy=A g=XXXXXXXX,... paper=A epsilon-greedy=A   (g: float bits in hex)
+ *     hash rows=R greedy=H paper=H epsilon-greedy=H            (H: 16 hex digits)
  *     load FILE status=S
  *     case NAME status=S untouched=U              (U: outputs left as they were)
  *     message S TEXT
@@ -65,6 +65,8 @@ static uint32_t bits(float v) {
 
 static const svrl_policy GREEDY = {SVRL_POLICY_GREEDY, 0.0f};
 static const svrl_policy PAPER = {SVRL_POLICY_PAPER, 0.3f};
+/* The recommended deploy rule. */
+static const svrl_policy EPS_GREEDY = {SVRL_POLICY_EPSILON_GREEDY, SVRL_RECOMMENDED_EPSILON};
 
 /* Calls svrl_decide with sentinel outputs and reports the status and
  * whether the outputs (and the generator) were left untouched. */
@@ -108,18 +110,20 @@ int main(int argc, char **argv) {
            info.dim, info.n_actions, info.n_support_vectors, info.format_version, info.encoding,
            info.world);
 
-    /* Decisions on every observation row: greedy, and the paper's rule from
-     * one generator seeded once, rows in order. */
+    /* Decisions on every observation row: greedy, the paper's rule and
+     * epsilon-greedy, each random rule from its own generator seeded once
+     * with SEED, rows in order. */
     size_t rows = obs_bytes / (sizeof(float) * info.dim);
     float *obs = malloc(rows * info.dim * sizeof(float) + 1);
     if (!obs) return 1;
     memcpy(obs, obs_raw, rows * info.dim * sizeof(float));
-    svrl_rng rng = {{0}};
+    svrl_rng rng = {{0}}, eg_rng = {{0}};
     if (svrl_rng_seed(&rng, seed) != SVRL_OK) return 1;
-    uint64_t h_greedy = FNV_OFFSET, h_paper = FNV_OFFSET;
+    if (svrl_rng_seed(&eg_rng, seed) != SVRL_OK) return 1;
+    uint64_t h_greedy = FNV_OFFSET, h_paper = FNV_OFFSET, h_eg = FNV_OFFSET;
     for (size_t i = 0; i < rows; i++) {
         const float *x = obs + i * info.dim;
-        uint32_t a_greedy, a_paper;
+        uint32_t a_greedy, a_paper, a_eg;
         float g[SVRL_MAX_ACTIONS];
         s = svrl_decide(&model, x, info.dim, GREEDY, NULL, &a_greedy, g, SVRL_MAX_ACTIONS);
         if (s != SVRL_OK) {
@@ -131,15 +135,22 @@ int main(int argc, char **argv) {
             printf("row %zu paper status=%d %s\n", i, (int)s, svrl_status_message(s));
             return 1;
         }
+        s = svrl_decide(&model, x, info.dim, EPS_GREEDY, &eg_rng, &a_eg, NULL, 0);
+        if (s != SVRL_OK) {
+            printf("row %zu epsilon-greedy status=%d %s\n", i, (int)s, svrl_status_message(s));
+            return 1;
+        }
         printf("row %zu greedy=%" PRIu32 " g=", i, a_greedy);
         for (uint32_t k = 0; k < info.n_actions; k++)
             printf("%s%08" PRIx32, k ? "," : "", bits(g[k]));
-        printf(" paper=%" PRIu32 "\n", a_paper);
+        printf(" paper=%" PRIu32 " epsilon-greedy=%" PRIu32 "\n", a_paper, a_eg);
         h_greedy = fnv1a(h_greedy, a_greedy);
         h_paper = fnv1a(h_paper, a_paper);
+        h_eg = fnv1a(h_eg, a_eg);
     }
-    printf("hash rows=%zu greedy=%016" PRIx64 " paper=%016" PRIx64 "\n", rows, h_greedy,
-           h_paper);
+    printf("hash rows=%zu greedy=%016" PRIx64 " paper=%016" PRIx64 " epsilon-greedy=%016" PRIx64
+           "\n",
+           rows, h_greedy, h_paper, h_eg);
 
     /* Every corrupt model file given: the loader's status. */
     for (int i = 4; i < argc; i++) {
@@ -212,6 +223,8 @@ int main(int argc, char **argv) {
         svrl_policy eps_nan = {SVRL_POLICY_PAPER, NAN};
         svrl_policy eps_neg = {SVRL_POLICY_PAPER, -0.1f};
         svrl_policy eps_big = {SVRL_POLICY_PAPER, 1.5f};
+        svrl_policy eg_nan = {SVRL_POLICY_EPSILON_GREEDY, NAN};
+        svrl_policy eg_big = {SVRL_POLICY_EPSILON_GREEDY, 1.5f};
 
         decide_case("null_model", NULL, x, 4, GREEDY, NULL, &action, values, 8);
         decide_case("unloaded_model", &unloaded, x, 4, GREEDY, NULL, &action, values, 8);
@@ -242,6 +255,16 @@ int main(int argc, char **argv) {
         decide_case("paper_null_rng", &model, x, 4, PAPER, NULL, &action, values, 8);
         decide_case("paper_unseeded_rng", &model, x, 4, PAPER, &unseeded, &action, values, 8);
         decide_case("paper_misaligned_rng", &model, x, 4, PAPER,
+                    (svrl_rng *)(void *)(out.raw + 4), &action, values, 8);
+        decide_case("epsilon_greedy_nan_observation", &model, nan_x, 4, EPS_GREEDY, &rng, &action,
+                    values, 8);
+        decide_case("epsilon_greedy_epsilon_nan", &model, x, 4, eg_nan, &rng, &action, values, 8);
+        decide_case("epsilon_greedy_epsilon_above_one", &model, x, 4, eg_big, &rng, &action,
+                    values, 8);
+        decide_case("epsilon_greedy_null_rng", &model, x, 4, EPS_GREEDY, NULL, &action, values, 8);
+        decide_case("epsilon_greedy_unseeded_rng", &model, x, 4, EPS_GREEDY, &unseeded, &action,
+                    values, 8);
+        decide_case("epsilon_greedy_misaligned_rng", &model, x, 4, EPS_GREEDY,
                     (svrl_rng *)(void *)(out.raw + 4), &action, values, 8);
         /* Successes, for contrast: the copied handle works, values may be
          * skipped, a generator may be passed to greedy (and is not used). */

@@ -14,8 +14,13 @@
 //! replay --trace`) and the actuator shows the action on the board's user
 //! LEDs. At the end the program prints the FNV-1a hash of its actions, which
 //! `firmware-sim replay --model MODEL --observations observations.csv
-//! --policy paper --seed 1 --json` reports as `action_hash` on the host: the
-//! parity check.
+//! --seed 1 --json` reports as `action_hash` on the host: the parity check.
+//!
+//! The deploy rule is svrl-core's recommended one, [`Policy::RECOMMENDED`]
+//! (ε-greedy with ε = 0.1: 100 % success where greedy gets caught in loops,
+//! see the repository's `docs/results/ablation.md`), also `firmware-sim`'s
+//! default; build with `SVRL_POLICY=greedy` or `SVRL_POLICY=paper` for the
+//! others.
 //!
 //! No heap, no `core::fmt` (it prints integers with a few lines of its own,
 //! so the image stays small); with the feature `size-floor` nothing is
@@ -241,13 +246,9 @@ fn run() -> bool {
     if cfg!(feature = "size-floor") {
         return motors.stops == 0;
     }
-    let name = match config::POLICY {
-        Policy::Greedy => "greedy",
-        Policy::Paper { .. } => "paper",
-    };
     Line::new()
         .s("policy=")
-        .s(name)
+        .s(config::POLICY.name())
         .s(" seed=")
         .u(config::SEED)
         .s(" rows=")
