@@ -6,7 +6,7 @@
 # instruction = 1 ns; the counters tick every 40 / 62.5 instructions), checks
 # its `policy=` lines against `firmware-sim replay` (bit-for-bit parity) and prints a
 # table: instructions per decision and per support vector (mean and worst
-# over the greedy and paper replays), code (.text + .rodata), model bytes and
+# over the replays of all three rules), code (.text + .rodata), model bytes and
 # stack high-water mark.
 #
 # Env: MODELS (model files; default: a 0-SV model for the fixed cost, the
@@ -39,7 +39,8 @@ for model in $MODELS; do
     name=$(basename "$model" .bin)
     # The host reference is firmware-sim (from the root: firmware/.cargo/config.toml
     # would build it for the chip); its report ends with the firmware's own line.
-    for policy in greedy paper; do
+    # The firmware's order: the recommended rule, greedy, the paper's.
+    for policy in epsilon-greedy greedy paper; do
         (cd .. && cargo run --release --locked -q -p firmware-sim -- replay --model "$model" \
             --seed 1 --episodes "$EPISODES" --policy "$policy") | grep "^policy=$policy "
     done >"$OUT/host-$name.log"
@@ -73,7 +74,7 @@ for model in $MODELS; do
         msize=$(awk '$1==".svrl_model"{print $2}' <<<"$sizes")
         hwm=$(sed -n 's/.*stack_hwm_bytes=\([0-9]*\).*/\1/p' "$log")
         svs=$(sed -n 's/.* support_vectors=\([0-9]*\) .*/\1/p' "$log")
-        # mean over both policies' decisions, worst over both
+        # mean over every policy's decisions, worst over all
         read -r mean max < <(awk '/^cost /{for(i=2;i<=NF;i++){split($i,kv,"="); v[kv[1]]=kv[2]}
             d+=v["decisions"]; s+=v["instr_mean"]*v["decisions"]; if(v["instr_max"]>m)m=v["instr_max"]}
             END{printf "%d %d\n", s/d, m}' "$log")

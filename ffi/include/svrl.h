@@ -35,7 +35,7 @@
  *    meanwhile. An svrl_rng is advanced by the random rules (epsilon-greedy,
  *    the paper's): one per thread, or serialise its use.
  *  - Stack: no recursion; budget 2.5 KiB on a Cortex-M (the Cortex-M4F test
- *    image in ffi/cortex-m4 peaks at 2.1 KiB, its own frames included).
+ *    image in ffi/cortex-m4 peaks at 2520 bytes, its own frames included).
  *  - Outputs do not overlap inputs or each other.
  */
 

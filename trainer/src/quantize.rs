@@ -443,8 +443,8 @@ pub struct Fidelity {
 
 /// Compares `quantized` with `f32_model` on `episodes` fresh starts drawn
 /// from `SvrlRng::seed_from_u64(seed)` (SPEC §6: 1000 starts, seed
-/// `1_000_000 + run seed`), both deployed with the greedy rule (the
-/// default of `firmware-sim replay` and the firmware).
+/// `1_000_000 + run seed`), both deployed with the greedy rule (no random
+/// draws, so the two models' actions compare one for one).
 pub fn fidelity(
     f32_bytes: &[u8],
     quantized_bytes: &[u8],

@@ -163,9 +163,9 @@ pub struct GreedyEval {
 }
 
 /// How a run's final policy is evaluated as deployed (SPEC §6): with the
-/// deploy rule `policy` (by default greedy, the default of `firmware-sim
-/// replay` and the firmware) on `episodes` fresh start states drawn from
-/// `seed`.
+/// deploy rule `policy` (by default greedy; ε-greedy with ε = 0.1 is
+/// svrl-core's recommended rule and `firmware-sim replay`'s default) on
+/// `episodes` fresh start states drawn from `seed`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeployEval {
     /// Episodes (1000).

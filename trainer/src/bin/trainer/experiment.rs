@@ -48,8 +48,9 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = DEFAULT_DEPLOY_EPISODES)]
     pub deploy_episodes: u32,
     /// ε of the deploy rule of the deployed evaluation: 0 is greedy
-    /// (`firmware-sim replay`'s default), above 0 ε-greedy
-    /// (`firmware-sim replay --policy epsilon-greedy --epsilon ε`).
+    /// (`firmware-sim replay --policy greedy`), above 0 ε-greedy
+    /// (`firmware-sim replay --epsilon ε`; 0.1 is svrl-core's recommended
+    /// rule and `firmware-sim replay`'s default).
     #[arg(long, default_value_t = 0.0)]
     pub deploy_epsilon: f32,
     /// Worker threads [default: one per core]; results do not depend on it.
