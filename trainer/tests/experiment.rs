@@ -94,7 +94,8 @@ fn every_method_writes_curve_summary_and_figures() {
         assert!((0.0..=1.0).contains(&rate));
         let d = &obj["deployed"];
         assert_keys(d, DEPLOYED_SUMMARY, "deployed");
-        assert_eq!(d["rule"], "greedy");
+        // The deploy rule firmware-sim and the firmware use by default.
+        assert_eq!(d["rule"], "epsilon-greedy 0.1");
         assert_eq!(d["episodes"], 20);
         let per_run = d["per_run"].as_array().unwrap();
         assert_eq!(per_run.len(), runs as usize);

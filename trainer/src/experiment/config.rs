@@ -101,7 +101,7 @@ impl ExperimentConfig {
             methods: unique,
             greedy_episodes,
             deploy_episodes: DEFAULT_DEPLOY_EPISODES,
-            deploy_policy: Policy::Greedy,
+            deploy_policy: Policy::RECOMMENDED,
             threads,
         })
     }
@@ -122,7 +122,9 @@ impl ExperimentConfig {
     }
 
     /// The same experiment with the deploy rule ε-greedy with `epsilon`
-    /// (0: greedy, the default) in the deployed evaluation.
+    /// (0: greedy) in the deployed evaluation; the default is svrl-core's
+    /// [`Policy::RECOMMENDED`], the rule `firmware-sim replay` and the
+    /// firmware use by default (SPEC §6).
     pub fn with_deploy_epsilon(mut self, epsilon: f32) -> Result<Self, ExperimentError> {
         self.deploy_policy = if epsilon == 0.0 {
             Policy::Greedy

@@ -1,7 +1,8 @@
 //! The deployed evaluation of SPEC §6 in an experiment's summary: what a
 //! user would ship. Each run's final policy is run with the deploy rule
-//! (by default greedy; `--deploy-epsilon` for ε-greedy, whose ε = 0.1 is
-//! svrl-core's recommended rule and `firmware-sim replay`'s default) on
+//! (by default svrl-core's recommended one, ε-greedy with ε = 0.1, the
+//! default of `firmware-sim replay` and the firmware; `--deploy-epsilon`
+//! sets ε, 0 for greedy) on
 //! [`DEFAULT_DEPLOY_EPISODES`](super::DEFAULT_DEPLOY_EPISODES) fresh start
 //! states, evaluation seed `1_000_000 + run seed`, the trial cap of SPEC
 //! §1, through the replay protocol of [`super::evaluate`].

@@ -71,7 +71,7 @@ impl Method {
             }
             Self::SvmQ => {
                 "The extension (`trainer learn`'s default mode): value iteration on every \
-                 collected transition, per-action LS-SVM regressions, deployed greedily"
+                 collected transition, per-action LS-SVM regressions, deployed ε-greedy (ε = 0.1)"
             }
             Self::QlearnGrid => {
                 "Tabular Q-learning on a uniform grid of the observation (6 bins per dimension)"

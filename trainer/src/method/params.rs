@@ -57,7 +57,8 @@ impl std::fmt::Display for HeadingChoice {
 pub enum LearnMethod {
     /// The extension ([`crate::svm_q`]): value iteration on every
     /// collected transition, per-action least-squares SVM regressions,
-    /// deployed greedily. The default: the mode a user should deploy.
+    /// deployed with svrl-core's recommended rule (ε-greedy, ε = 0.1).
+    /// The default: the mode a user should deploy.
     #[default]
     SvmQ,
     /// The paper's method exactly (SPEC §2, this module).
@@ -81,7 +82,7 @@ impl LearnMethod {
         match self {
             Self::SvmQ => {
                 "The extension: value iteration on every collected transition, per-action \
-                 LS-SVM regressions, deployed greedily (docs/extension.md)"
+                 LS-SVM regressions, deployed ε-greedy with ε = 0.1 (docs/extension.md)"
             }
             Self::Paper => "The paper's method exactly (SPEC §2)",
         }

@@ -43,15 +43,15 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = DEFAULT_GREEDY_EPISODES)]
     pub greedy_episodes: u32,
     /// Fresh start states of the deployed evaluation (SPEC §6) of each
-    /// final policy, with the default deploy rule (greedy), seed
+    /// final policy, with the deploy rule of `--deploy-epsilon`, seed
     /// `1_000_000 + run seed`.
     #[arg(long, default_value_t = DEFAULT_DEPLOY_EPISODES)]
     pub deploy_episodes: u32,
-    /// ε of the deploy rule of the deployed evaluation: 0 is greedy
-    /// (`firmware-sim replay --policy greedy`), above 0 ε-greedy
-    /// (`firmware-sim replay --epsilon ε`; 0.1 is svrl-core's recommended
-    /// rule and `firmware-sim replay`'s default).
-    #[arg(long, default_value_t = 0.0)]
+    /// ε of the deploy rule of the deployed evaluation: above 0 ε-greedy
+    /// (`firmware-sim replay --epsilon ε`), 0 greedy (`firmware-sim replay
+    /// --policy greedy`). The default is svrl-core's recommended rule, the
+    /// one `firmware-sim replay` and the firmware use by default.
+    #[arg(long, default_value_t = svrl_core::Policy::RECOMMENDED_EPSILON)]
     pub deploy_epsilon: f32,
     /// Worker threads [default: one per core]; results do not depend on it.
     #[arg(long)]
