@@ -152,6 +152,7 @@ pub struct CurveSeries<'a> {
 /// The colour of a method (fixed for the known ones, so figures compare).
 fn series_color(label: &str, i: usize) -> RGBColor {
     match label {
+        "svm-q" => RGBColor(214, 39, 40),
         "svm" => RGBColor(31, 119, 180),
         "qlearn-grid" => RGBColor(255, 127, 14),
         "tile-sarsa" => RGBColor(44, 160, 44),
@@ -627,6 +628,22 @@ mod tests {
             })
             .collect();
         ModelSpec::new(4, actions).to_bytes().unwrap()
+    }
+
+    #[test]
+    fn every_method_of_the_experiment_has_its_own_colour() {
+        use crate::experiment::Method;
+        let colours: Vec<(u8, u8, u8)> = Method::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let c = series_color(m.name(), i);
+                (c.0, c.1, c.2)
+            })
+            .collect();
+        for (i, a) in colours.iter().enumerate() {
+            assert!(!colours[i + 1..].contains(a), "{colours:?}");
+        }
     }
 
     #[test]
