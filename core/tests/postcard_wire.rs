@@ -33,12 +33,11 @@ struct Head<'a> {
     transitions: Option<u32>,
 }
 
-/// An i16 model's common parameters (the `dim` offsets follow).
+/// An i16 model's common parameters (the `dim` records of offset, scale
+/// and exponent follow).
 #[derive(Deserialize, Debug)]
 struct QuantHead {
     gamma: f32,
-    scale: f32,
-    shift: u8,
     coef_frac: u8,
 }
 
@@ -202,14 +201,12 @@ fn check_against_postcard(file: &[u8]) -> usize {
             let q = m.quantization().expect("an i16 model has a quantization");
             let qh: QuantHead = take(&mut rest, "quantization");
             assert_eq!(qh.gamma.to_bits(), q.gamma().to_bits());
-            assert_eq!(qh.scale.to_bits(), q.scale().to_bits());
-            assert_eq!(qh.shift, q.shift());
             assert_eq!(qh.coef_frac, q.coef_frac());
             for j in 0..dim {
-                assert_eq!(
-                    take::<f32>(&mut rest, "offset").to_bits(),
-                    q.offset(j).to_bits()
-                );
+                let (o, m, e): (f32, f32, u8) = take(&mut rest, "dimension record");
+                assert_eq!(o.to_bits(), q.offset(j).to_bits());
+                assert_eq!(m.to_bits(), q.scale(j).to_bits());
+                assert_eq!(e, q.exponent(j));
             }
             let n_sv: Vec<u32> = (0..m.n_actions())
                 .map(|_| take(&mut rest, "i16 action header"))
@@ -280,10 +277,10 @@ fn random_quantized(r: &mut svrl_core::SvrlRng, dim: usize, n_actions: usize) ->
     let mut s = ModelSpec::new(dim, Vec::new());
     s.quantized = Some(QuantizedSpec {
         gamma: uniform_f32(r, 0.5, 4.0),
-        scale: uniform_f32(r, 100.0, 6000.0),
-        shift: 6 + below(r, 9) as u8,
         coef_frac: below(r, 31) as u8,
         offsets: (0..dim).map(|_| uniform_f32(r, -2.0, 2.0)).collect(),
+        scales: (0..dim).map(|_| uniform_f32(r, 100.0, 6000.0)).collect(),
+        exponents: (0..dim).map(|_| 16 + below(r, 13) as u8).collect(),
         actions,
     });
     s

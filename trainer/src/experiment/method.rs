@@ -72,7 +72,7 @@ impl Method {
             }
             Self::SvmQ => {
                 "The extension (`trainer learn`'s default mode): value iteration on every \
-                 collected transition, per-action LS-SVM regressions, deployed greedily"
+                 collected transition, per-action LS-SVM regressions, deployed ε-greedy (ε = 0.1)"
             }
             Self::QlearnGrid => {
                 "Tabular Q-learning on a uniform grid of the observation (6 bins per dimension)"
@@ -164,9 +164,9 @@ pub struct GreedyEval {
 }
 
 /// How a run's final policy is evaluated as deployed (SPEC §6): with the
-/// deploy rule `policy` (by default greedy, the default of `firmware-sim
-/// replay` and the firmware) on `episodes` fresh start states drawn from
-/// `seed`.
+/// deploy rule `policy` (by default greedy; ε-greedy with ε = 0.1 is
+/// svrl-core's recommended rule and `firmware-sim replay`'s default) on
+/// `episodes` fresh start states drawn from `seed`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeployEval {
     /// Episodes (1000).

@@ -67,8 +67,9 @@ impl std::fmt::Display for HeadingChoice {
 pub enum LearnMethod {
     /// The extension ([`crate::svm_q`]): value iteration on every
     /// collected transition, per-action least-squares SVM regressions,
-    /// deployed greedily. The default for the navigation task: the mode a
-    /// user should deploy there.
+    /// deployed with svrl-core's recommended rule (ε-greedy, ε = 0.1).
+    /// The default for the navigation task: the mode a user should deploy
+    /// there.
     #[default]
     SvmQ,
     /// The paper's method exactly (SPEC §2, this module).
@@ -92,7 +93,7 @@ impl LearnMethod {
         match self {
             Self::SvmQ => {
                 "The extension: value iteration on every collected transition, per-action \
-                 LS-SVM regressions, deployed greedily (docs/extension.md)"
+                 LS-SVM regressions, deployed ε-greedy with ε = 0.1 (docs/extension.md)"
             }
             Self::Paper => "The paper's method exactly (SPEC §2)",
         }

@@ -207,7 +207,13 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         bail!("{}", side_errors.join("; "));
     };
     let samples: Vec<_> = out.transitions.iter().map(|t| t.s).collect();
-    let (bytes, fidelity) = finish_model(bytes, args.quantize, &samples, params.seed)?;
+    let (bytes, fidelity) = finish_model(
+        bytes,
+        args.quantize,
+        &samples,
+        params.seed,
+        crate::quantize::RefitArg::Lsq,
+    )?;
     write_atomic(&args.out, &bytes)?;
     if !side_errors.is_empty() {
         bail!(
