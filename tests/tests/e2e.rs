@@ -1,12 +1,13 @@
 //! End to end, through the real binaries: `trainer learn` → `model.bin` →
 //! `firmware-sim replay`, the `fit` reproduction of a learning run,
 //! determinism across runs and thread counts, the bad-input and
-//! no-data-loss behaviour, the experiment and the LIBSVM tools. One test
-//! binary; a module per area.
+//! no-data-loss behaviour, external simulators (`learn --env-cmd`), the
+//! experiment and the LIBSVM tools. One test binary; a module per area.
 
 mod any_world;
 mod bad_input;
 mod experiment;
+mod external_env;
 mod learn_fit_replay;
 mod svm_tools;
 

@@ -15,6 +15,7 @@
 //! * [`trial_record`]: the per-trial record every learner reports.
 //! * [`io`]: atomic file output.
 //! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
+//! * [`external`]: a world simulated by another process (`learn --env-cmd`).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
@@ -25,6 +26,7 @@
 
 pub mod experiment;
 pub mod export;
+pub mod external;
 pub mod io;
 pub mod method;
 pub mod quantize;

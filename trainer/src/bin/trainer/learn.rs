@@ -2,10 +2,11 @@
 //! its model written atomically, a summary printed.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use serde::Serialize;
+use svrl_trainer::external::{self, ExternalWorld};
 use svrl_trainer::io::{write_atomic, write_atomic_with};
 use svrl_trainer::method::{self, transition_csv};
 use svrl_trainer::quantize::Fidelity;
@@ -42,8 +43,19 @@ pub struct LearnArgs {
     pub quantize: Option<QuantizeFormat>,
     /// The world to learn in [default: navigation, or the config's
     /// `world`]; its parameter defaults apply under the config and flags.
-    #[arg(long, value_parser = choice::<WorldKind>())]
+    #[arg(long, value_parser = choice::<WorldKind>(), conflicts_with = "env_cmd")]
     pub world: Option<WorldKind>,
+    /// Learn in a simulator run as this command (split into words like a
+    /// shell, without expansions), over the line protocol of
+    /// docs/env-protocol.md; the model records the world and names it
+    /// declares. Its trial cap, if declared, replaces the default.
+    #[arg(long, value_name = "\"CMD ARGS\"")]
+    pub env_cmd: Option<String>,
+    /// Seconds the simulator may take for its declaration and for each
+    /// reply before the run ends with an error.
+    #[arg(long, value_name = "SECS", default_value_t = external::DEFAULT_TIMEOUT.as_secs_f64(),
+          value_parser = parse_timeout, requires = "env_cmd")]
+    pub env_timeout: f64,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
@@ -90,13 +102,30 @@ struct LearnSummary {
 
 /// Runs `trainer learn`.
 pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
-    let params = resolve(args.config.as_deref(), args.world, |p| {
+    let mut params = resolve(args.config.as_deref(), args.world, |p| {
         args.run.apply(p);
         args.method.apply(p);
     })?;
+    let mut sim = match &args.env_cmd {
+        Some(cmd) => {
+            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout))?;
+            if let Some(cap) = w.declaration().trial_cap
+                && args.run.trial_cap.is_none()
+                && !config_sets(args.config.as_deref(), "trial_cap")
+            {
+                params = resolve(args.config.as_deref(), None, |p| {
+                    p.trial_cap = cap;
+                    args.run.apply(p);
+                    args.method.apply(p);
+                })?;
+            }
+            Some(w)
+        }
+        None => None,
+    };
     let t0 = Instant::now();
     let pb = terminal::trials(params.trials, args.quiet || args.json);
-    let out = method::run(&params, |r| {
+    let on_trial = |r: &TrialRecord| {
         pb.set_message(format!(
             "steps {:>4} {} data {:>5} SVs {:>5}",
             r.steps,
@@ -105,8 +134,18 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             r.support_vectors
         ));
         pb.inc(1);
-    })?;
+    };
+    let out = match sim.as_mut() {
+        // A simulator's failure is kept in full by the world.
+        Some(w) => method::learning_loop::run_in(w, &params, on_trial)
+            .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new)),
+        None => method::run(&params, on_trial).map_err(anyhow::Error::new),
+    };
     pb.finish_and_clear();
+    let out = out?;
+    if let Some(w) = sim {
+        w.close();
+    }
     let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.curve {
         write_atomic_with(path, |w| write_curve(w, &out.records))?;
@@ -149,6 +188,23 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         println!("{}", summary.render());
         Ok(())
     }
+}
+
+/// `--env-timeout`: positive seconds.
+fn parse_timeout(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t > 0.0 && t <= 86_400.0 => Ok(t),
+        _ => Err(format!("`{s}` is not a number of seconds in (0, 86400]")),
+    }
+}
+
+/// Whether the TOML file `config` sets `key` (an unreadable file was
+/// already reported by [`resolve`]).
+fn config_sets(config: Option<&Path>, key: &str) -> bool {
+    config
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key(key))
 }
 
 fn summarize(

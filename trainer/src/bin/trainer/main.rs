@@ -33,7 +33,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Learn a policy on the navigation task and write the model.
+    /// Learn a policy in a world (built in, or a simulator with --env-cmd)
+    /// and write the model.
     Learn(learn::LearnArgs),
     /// Fit a model from a transition log (SPEC §5 CSV), replaying the
     /// learning loop's retrainings (one per trial of the log).
