@@ -121,6 +121,42 @@ fn the_python_example_learns_and_its_six_d_five_action_log_fits_and_replays_open
     assert_eq!(learned, replay(&fitted));
 }
 
+#[test]
+fn the_declared_trial_cap_applies_unless_the_flag_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let curve = dir.path().join("curve.csv");
+    let model = dir.path().join("m.bin");
+    // The goal is at least 4 steps away: with a cap of 3 (declared) or 2
+    // (the flag over the declaration) no trial reaches it.
+    for (flag, cap) in [(None, "3"), (Some("2"), "2")] {
+        let cmd = py(&example("examples/env/point_world.py"), "--trial-cap 3");
+        let mut args = vec![
+            "learn",
+            "--env-cmd",
+            &cmd,
+            "--trials",
+            "4",
+            "--out",
+            model.to_str().unwrap(),
+            "--curve",
+            curve.to_str().unwrap(),
+        ];
+        if let Some(f) = flag {
+            args.extend(["--trial-cap", f]);
+        }
+        let out = trainer(&args);
+        assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+        let text = std::fs::read_to_string(&curve).unwrap();
+        let steps: Vec<&str> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap())
+            .collect();
+        assert_eq!(steps, [cap; 4], "{flag:?}");
+        assert!(!model.exists());
+    }
+}
+
 /// The faulty simulator in `mode`, misbehaving at trial 2, step 3.
 fn faulty(mode: &str, trial: u32, step: u32) -> String {
     py(
