@@ -174,16 +174,22 @@ pub struct ExternalError {
 }
 
 impl fmt::Display for ExternalError {
+    /// One line: control characters from the simulator's text (an `error`
+    /// message, a quoted line, stderr) are shown as spaces.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
+        let mut text = format!(
             "simulator `{}` {}: {}",
             self.command, self.stage, self.failure
-        )?;
+        );
         if let Some(line) = &self.stderr {
-            write!(f, "; its stderr ended with: {line}")?;
+            text.push_str("; its stderr ended with: ");
+            text.push_str(line);
         }
-        Ok(())
+        let one_line: String = text
+            .chars()
+            .map(|c| if c.is_control() { ' ' } else { c })
+            .collect();
+        f.write_str(&one_line)
     }
 }
 
@@ -929,6 +935,25 @@ mod tests {
     }
 
     #[test]
+    fn errors_are_one_line() {
+        let e = ExternalError {
+            command: "sim".into(),
+            stage: Stage::Step {
+                trial: 2,
+                step: 3,
+                action: 1,
+            },
+            failure: Failure::Simulator("two\nlines\r".into()),
+            stderr: Some("tab\there".into()),
+        };
+        assert_eq!(
+            e.to_string(),
+            "simulator `sim` at trial 2, step 3 (action 1): the simulator reported an error: \
+             two lines ; its stderr ended with: tab here"
+        );
+    }
+
+    #[test]
     fn replies_are_checked() {
         let r = Reply::parse(r#"{"observation":[1,2.5],"goal":true}"#, 2, true).unwrap();
         assert_eq!(r.observation.as_slice(), [1.0, 2.5]);
@@ -944,6 +969,7 @@ mod tests {
             (r#"{"observation":[1,2]}"#, "no `goal`"),
             (r#"{"goal":true}"#, "no `observation`"),
             (r#"{"error":"motor fault"}"#, "motor fault"),
+            (r#"{"error":"two\nlines"}"#, "two\nlines"),
             ("hello", "malformed"),
             (r#"{"observation":"NaN","goal":false}"#, "invalid type"),
         ] {
