@@ -251,6 +251,24 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
         assert_eq!(std::fs::read(&out_path).unwrap(), old, "{mode}");
         assert!(!transitions.exists(), "{mode}");
     }
+    // --env-log keeps all of its stderr.
+    let log = dir.path().join("sim.log");
+    let out = trainer(&[
+        "learn",
+        "--env-cmd",
+        &faulty("crash", 2, 3),
+        "--env-log",
+        log.to_str().unwrap(),
+        "--out",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, "RuntimeError: simulated crash");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        text.starts_with("Traceback (most recent call last):")
+            && text.trim_end().ends_with("RuntimeError: simulated crash"),
+        "{text}"
+    );
     // The same simulator without a fault runs to the end.
     let s = json(&stdout_ok(&trainer(&[
         "learn",

@@ -564,8 +564,15 @@ fn read_lines(out: impl Read, tx: mpsc::Sender<Line>) {
     }
 }
 
-/// Keeps the last [`STDERR_TAIL`] bytes of `err`; sets `done` at its end.
-fn keep_tail(err: impl Read, tail: Arc<Mutex<VecDeque<u8>>>, done: Arc<AtomicBool>) {
+/// Keeps the last [`STDERR_TAIL`] bytes of `err` (and copies all of it to
+/// `copy`, if given, as long as that can be written); sets `done` at its
+/// end.
+fn keep_tail(
+    err: impl Read,
+    tail: Arc<Mutex<VecDeque<u8>>>,
+    done: Arc<AtomicBool>,
+    mut copy: Option<std::fs::File>,
+) {
     let mut r = BufReader::new(err);
     let mut buf = [0u8; 1024];
     loop {
@@ -573,6 +580,11 @@ fn keep_tail(err: impl Read, tail: Arc<Mutex<VecDeque<u8>>>, done: Arc<AtomicBoo
         if n == 0 {
             done.store(true, Ordering::Release);
             return;
+        }
+        if let Some(f) = copy.as_mut()
+            && f.write_all(&buf[..n]).is_err()
+        {
+            copy = None;
         }
         let Ok(mut t) = tail.lock() else { return };
         t.extend(&buf[..n]);
@@ -602,8 +614,12 @@ pub struct ExternalWorld {
 impl ExternalWorld {
     /// Starts `command` (split by [`split_command`]) and reads its
     /// declaration, waiting at most `timeout` for it (and for each reply
-    /// later).
-    pub fn spawn(command: &str, timeout: Duration) -> Result<Self, ExternalError> {
+    /// later). The simulator's stderr is copied to `stderr_copy` if given.
+    pub fn spawn(
+        command: &str,
+        timeout: Duration,
+        stderr_copy: Option<std::fs::File>,
+    ) -> Result<Self, ExternalError> {
         let fail = |failure| ExternalError {
             command: command.to_string(),
             stage: Stage::Start,
@@ -626,7 +642,7 @@ impl ExternalWorld {
         }
         if let Some(err) = child.stderr.take() {
             let (tail, done) = (Arc::clone(&stderr), Arc::clone(&stderr_done));
-            thread::spawn(move || keep_tail(err, tail, done));
+            thread::spawn(move || keep_tail(err, tail, done, stderr_copy));
         }
         let mut w = Self {
             command: command.to_string(),

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::external::{self, ExternalWorld};
 use svrl_trainer::io::{write_atomic, write_atomic_with};
@@ -56,6 +56,10 @@ pub struct LearnArgs {
     #[arg(long, value_name = "SECS", default_value_t = external::DEFAULT_TIMEOUT.as_secs_f64(),
           value_parser = parse_timeout, requires = "env_cmd")]
     pub env_timeout: f64,
+    /// Copy the simulator's stderr to this file (by default only its last
+    /// line is shown, in an error message).
+    #[arg(long, value_name = "FILE", requires = "env_cmd")]
+    pub env_log: Option<PathBuf>,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
@@ -108,7 +112,12 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     })?;
     let mut sim = match &args.env_cmd {
         Some(cmd) => {
-            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout))?;
+            let log = args
+                .env_log
+                .as_ref()
+                .map(|p| std::fs::File::create(p).with_context(|| p.display().to_string()))
+                .transpose()?;
+            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
             if let Some(cap) = w.declaration().trial_cap
                 && args.run.trial_cap.is_none()
                 && !config_sets(args.config.as_deref(), "trial_cap")
