@@ -10,6 +10,11 @@
 #   4. Cortex-M4F, f32 model of the Mountain Car world (the firmware replays
 #      in the world the model records).
 #
+# It also measures the deployable image (`policy-only`, f32 format 2 only):
+# code <= SVRL_CODE_LIMIT (8192) bytes, static RAM + stack <= SVRL_RAM_LIMIT
+# (3072), with its largest symbols; and the f32 worst decision on the
+# Cortex-M4F <= SVRL_SV_LIMIT (40) instructions per support vector.
+#
 # Each run's `policy=… action_hash=…` lines must equal the host's
 # (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
 # run's on-chip comparison of its Thumb-2 kernel with the portable one must
@@ -123,12 +128,116 @@ if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
     fi
 fi
 
+# --- 2b. The deployable image: size, RAM, per-symbol accounting ----------------
+# `policy-only` (loader, decisions, policy, reporting; no simulated world),
+# f32 format 2 only (`--no-default-features`): at most CODE_LIMIT bytes of
+# code (.text + .rodata; the model has its own section, the vector table is
+# listed apart) and RAM_LIMIT of static RAM + measured stack. The same image
+# with every format (default features) must decide the same actions. The
+# int16 images are measured too (no limit: they carry both kernels).
+CODE_LIMIT=${SVRL_CODE_LIMIT:-8192}
+RAM_LIMIT=${SVRL_RAM_LIMIT:-3072}
+# footprint NAME TARGET MACHINE MODEL [cargo args]: builds, runs under QEMU,
+# prints the sizes and the largest symbols, leaves $WORK/NAME.{elf,out,syms}.
+footprint() {
+    local name=$1 target=$2 machine=$3 model=$4
+    shift 4
+    build "$name" "$target" "$model" --features policy-only "$@" || return 1
+    timeout 300 qemu-system-arm -machine "$machine" -nographic \
+        -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+        -kernel "$WORK/$name.elf" >"$WORK/$name.out" 2>&1 || true
+    llvm-nm --size-sort -S -C --radix=d "$WORK/$name.elf" | sort -k2 -n -r |
+        awk '$3 ~ /^[tTrR]$/ && $4 != "svrl_firmware::MODEL" {printf "%6d %s %s\n", $2, $3, substr($0, index($0, $4))}' \
+        | grep -v 'svrl_firmware::MODEL::' >"$WORK/$name.syms"
+    local sizes code vt ram
+    sizes=$(llvm-size -A "$WORK/$name.elf")
+    code=$(awk '$1==".text"||$1==".rodata"{s+=$2} END{print s}' <<<"$sizes")
+    vt=$(awk '$1==".vector_table"{print $2}' <<<"$sizes")
+    ram=$(sed -n 's/^ram static_bytes=\([0-9]*\) stack_hwm_bytes=\([0-9]*\).*/\1 + \2/p' "$WORK/$name.out")
+    echo "$name: code $code B (.text + .rodata; vector table $vt B), static + stack RAM ${ram:-?} B; $(grep '^policy-only' "$WORK/$name.out" || echo 'no policy-only line')"
+    echo "$name: largest symbols (bytes, kind, name):"
+    head -n 12 "$WORK/$name.syms" | sed 's/^/    /'
+    echo "$code" >"$WORK/$name.code"
+    grep -qx done "$WORK/$name.out"
+}
+if footprint deploy-f32 thumbv7em-none-eabihf mps2-an386 "$MODEL_F32" --no-default-features; then
+    code=$(cat "$WORK/deploy-f32.code")
+    read -r st hwm < <(sed -n 's/^ram static_bytes=\([0-9]*\) stack_hwm_bytes=\([0-9]*\).*/\1 \2/p' "$WORK/deploy-f32.out")
+    if [ "$code" -le "$CODE_LIMIT" ]; then
+        pass "deployable image (policy-only, f32): $code B of code <= $CODE_LIMIT"
+    else
+        fail "deployable image (policy-only, f32): $code B of code > $CODE_LIMIT"
+    fi
+    if [ $((st + hwm)) -le "$RAM_LIMIT" ]; then
+        pass "deployable image RAM: $st static + $hwm stack = $((st + hwm)) B <= $RAM_LIMIT"
+    else
+        fail "deployable image RAM: $st static + $hwm stack = $((st + hwm)) B > $RAM_LIMIT"
+    fi
+else
+    fail "deployable image (policy-only, f32) did not build or run (see $WORK/deploy-f32.out)"
+fi
+if footprint deploy-all thumbv7em-none-eabihf mps2-an386 "$MODEL_F32"; then
+    a=$(grep -o 'action_hash=[0-9a-f]*' "$WORK/deploy-f32.out" || true)
+    b=$(grep -o 'action_hash=[0-9a-f]*' "$WORK/deploy-all.out" || true)
+    if [ -n "$a" ] && [ "$a" = "$b" ]; then
+        pass "policy-only f32 image decides as the all-formats image ($a)"
+    else
+        fail "policy-only images disagree: f32-only '${a:-none}' vs all formats '${b:-none}'"
+    fi
+else
+    fail "policy-only image with every format did not build or run"
+fi
+footprint deploy-m4f-i16 thumbv7em-none-eabihf mps2-an386 "$MODEL_I16" --no-default-features --features int16 ||
+    fail "policy-only int16 image (Cortex-M4F) did not build or run"
+footprint deploy-m0-i16 thumbv6m-none-eabi microbit "$MODEL_I16" --no-default-features --features int16 ||
+    fail "policy-only int16 image (Cortex-M0) did not build or run"
+
+# --- 2c. defmt and the nRF52840-DK ------------------------------------------------
+# The replay image reporting through defmt over semihosting, run under QEMU
+# and decoded by `defmt-print` (installed if missing): its policy lines are
+# compared with the host's below. Then the nRF52840-DK images (defmt over
+# RTT, for `probe-rs run`): no board here, so everything up to the probe is
+# checked: they build for its target and memory layout, hold the RTT control
+# block and the defmt section, and fit its flash and RAM.
+build m4f-defmt thumbv7em-none-eabihf "$MODEL_F32" --features defmt-semihosting || true
+if ! command -v defmt-print >/dev/null; then
+    cargo install defmt-print --version 1.2.0 --locked >"$WORK/defmt-print-install.log" 2>&1 ||
+        tail -n 20 "$WORK/defmt-print-install.log"
+fi
+board_check() { # name elf: layout and symbols of an nRF52840-DK image
+    local name=$1 elf=$2 syms sizes
+    syms=$(llvm-nm "$elf")
+    sizes=$(llvm-size -A "$elf")
+    local stack reset rtt flash ram
+    stack=$(awk '$3=="_stack_start"{print $1}' <<<"$syms")
+    reset=$(awk '$3=="Reset"{print $1}' <<<"$syms")
+    rtt=$(awk '$3=="_SEGGER_RTT"{print $1}' <<<"$syms")
+    flash=$(awk '$1==".vector_table"||$1==".text"||$1==".rodata"||$1==".svrl_model"||$1==".data"{s+=$2} END{print s}' <<<"$sizes")
+    ram=$(awk '$1==".data"||$1==".bss"||$1==".uninit"{s+=$2} END{print s}' <<<"$sizes")
+    echo "$name: Reset at 0x$reset, stack top 0x$stack, _SEGGER_RTT at 0x$rtt, flash $flash B, static RAM $ram B, .defmt $(awk '$1==".defmt"{print $2}' <<<"$sizes") B"
+    if [ "$stack" = 20040000 ] && [ -n "$rtt" ] && [ "$((16#$rtt))" -ge $((16#20000000)) ] &&
+        [ "$((16#$reset))" -lt $((1024 * 1024)) ] && [ "$flash" -le $((1024 * 1024)) ] &&
+        grep -q '^\.defmt ' <<<"$sizes"; then
+        pass "$name: nRF52840 layout (1 MiB flash at 0, 256 KiB RAM at 0x2000_0000), RTT block and defmt section present"
+    else
+        fail "$name: not a valid nRF52840-DK image (see above)"
+    fi
+}
+if build nrf52840dk thumbv7em-none-eabihf "$MODEL_F32" --no-default-features --features board-nrf52840dk,defmt-rtt; then
+    board_check nrf52840dk "$WORK/nrf52840dk.elf"
+fi
+if build nrf52840dk-deploy thumbv7em-none-eabihf "$MODEL_F32" --no-default-features \
+        --features board-nrf52840dk,defmt-rtt,policy-only; then
+    board_check nrf52840dk-deploy "$WORK/nrf52840dk-deploy.elf"
+    echo "nrf52840dk-deploy: code $(llvm-size -A "$WORK/nrf52840dk-deploy.elf" | awk '$1==".text"||$1==".rodata"{s+=$2} END{print s}') B (.text + .rodata, with defmt-rtt)"
+fi
+
 # --- 3. Host reference ----------------------------------------------------------
 # The host side is firmware-sim itself (svrl-core only, the same `replay`):
 # its text report ends with the firmware's own `policy=...` line.
 host_reference() { # model [episodes] -> policy lines
     local policy
-    for policy in greedy paper; do
+    for policy in greedy paper epsilon-greedy; do
         cargo run --release --locked -q --manifest-path "$ROOT/Cargo.toml" -p firmware-sim -- \
             replay --model "$1" --seed "$SVRL_SEED" --episodes "${2:-$SVRL_EPISODES}" \
             --policy "$policy" | grep "^policy=$policy "
@@ -167,7 +276,7 @@ run_and_compare() { # name machine host-file
     else
         fail "$name under QEMU ($machine): exit status $status (124 = timeout)"
     fi
-    for policy in greedy paper; do
+    for policy in greedy paper epsilon-greedy; do
         local fw_line host_line
         fw_line=$(grep "^policy=$policy " "$WORK/$name.out" || true)
         host_line=$(grep "^policy=$policy " "$host" || true)
@@ -183,6 +292,46 @@ if grep -q '^selftest kernel decisions=[1-9][0-9]* mismatches=0$' "$WORK/m4f-f32
     pass "Cortex-M4F f32 kernel routine equals the portable kernel on the chip"
 else
     fail "Cortex-M4F f32 kernel self-test: $(grep '^selftest' "$WORK/m4f-f32.out" || echo 'no line')"
+fi
+# The chip's decision cost: the f32 worst case per support vector (worst
+# decision of either policy over the model's support vectors, fixed costs
+# included) at most SVRL_SV_LIMIT (40) instructions.
+sv_limit=${SVRL_SV_LIMIT:-40}
+if [ -f "$WORK/m4f-f32.out" ]; then
+    read -r svs worst < <(awk '/^svrl-firmware /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="support_vectors")n=kv[2]}}
+        /^cost /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="instr_max" && kv[2]>m)m=kv[2]}}
+        END{print n+0, m+0}' "$WORK/m4f-f32.out")
+    if [ "$svs" -gt 0 ] && [ "$worst" -le $((sv_limit * svs)) ]; then
+        pass "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs = $(awk -v w="$worst" -v n="$svs" 'BEGIN{printf "%.1f", w/n}') per SV <= $sv_limit"
+    else
+        fail "Cortex-M4F f32 worst decision: $worst instructions for $svs SVs exceeds $sv_limit per SV"
+    fi
+fi
+# The defmt image: QEMU's stdout is defmt's binary stream; defmt-print
+# turns it back into the same lines.
+if [ -f "$WORK/m4f-defmt.elf" ]; then
+    if command -v defmt-print >/dev/null; then
+        set +e
+        timeout 300 qemu-system-arm -machine mps2-an386 -nographic \
+            -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+            -kernel "$WORK/m4f-defmt.elf" >"$WORK/m4f-defmt.bin" 2>"$WORK/m4f-defmt.err"
+        status=$?
+        defmt-print -e "$WORK/m4f-defmt.elf" --log-format '{s}' <"$WORK/m4f-defmt.bin" >"$WORK/m4f-defmt.out" 2>&1
+        set -e
+        echo "m4f-defmt on mps2-an386 (decoded by defmt-print):"
+        cat "$WORK/m4f-defmt.out"
+        for policy in greedy paper epsilon-greedy; do
+            fw_line=$(grep "^policy=$policy " "$WORK/m4f-defmt.out" || true)
+            host_line=$(grep "^policy=$policy " "$WORK/host-f32.out" || true)
+            if [ "$status" -eq 0 ] && [ -n "$fw_line" ] && [ "$fw_line" = "$host_line" ]; then
+                pass "parity m4f-defmt $policy (defmt over semihosting, decoded): ${fw_line##* }"
+            else
+                fail "parity m4f-defmt $policy: exit $status, chip '${fw_line:-none}' vs host '${host_line:-none}'"
+            fi
+        done
+    else
+        fail "defmt-print is not installed and could not be installed (see $WORK/defmt-print-install.log)"
+    fi
 fi
 run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
 run_and_compare m0-i16 microbit "$WORK/host-i16.out"

@@ -39,6 +39,9 @@ fn mountain_car_learns_replays_in_its_world_and_is_refused_elsewhere() {
         mc.observation_names().iter().collect::<Vec<_>>(),
         ["position", "velocity"]
     );
+    // Without --method, a world other than navigation learns by the paper's
+    // method, and the model says so.
+    assert_eq!(mc.provenance().method(), "paper");
     // The replay runs in the world the model records.
     let r = json(&stdout_ok(&run(
         "firmware-sim",
@@ -74,6 +77,101 @@ fn mountain_car_learns_replays_in_its_world_and_is_refused_elsewhere() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("not `mountain-car`"));
+}
+
+/// `svm-q` (navigation only) refused for Mountain Car by `learn`, `fit` and
+/// `experiment` before any work: nothing is written.
+#[test]
+fn svm_q_is_refused_for_another_world_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("mc.bin");
+    let m = model.to_str().unwrap();
+    let want = "the svm-q mode is implemented for the navigation task; use --method paper for mountain-car";
+    let out = run(
+        "trainer",
+        &[
+            "learn",
+            "--world",
+            "mountain-car",
+            "--method",
+            "svm-q",
+            "--out",
+            m,
+        ],
+    );
+    assert_eq!(
+        svrl_tests::assert_clean_failure(&out, want),
+        format!("error: {want}")
+    );
+    // The same through the config file's keys.
+    let config = dir.path().join("mc.toml");
+    std::fs::write(&config, "world = \"mountain-car\"\nmethod = \"svm-q\"\n").unwrap();
+    let out = run(
+        "trainer",
+        &["learn", "--config", config.to_str().unwrap(), "--out", m],
+    );
+    svrl_tests::assert_clean_failure(&out, want);
+    // `fit` knows the log's world from its header.
+    let log = dir.path().join("mc.csv");
+    std::fs::write(
+        &log,
+        "s_position,s_velocity,action,t_position,t_velocity,goal\n-0.5,0,2,-0.49,0.001,0\n",
+    )
+    .unwrap();
+    let l = log.to_str().unwrap();
+    let out = run(
+        "trainer",
+        &["fit", "--transitions", l, "--method", "svm-q", "--out", m],
+    );
+    svrl_tests::assert_clean_failure(&out, want);
+    // The experiment names the paper's method `svm`.
+    let exp = dir.path().join("exp");
+    let out = run(
+        "trainer",
+        &[
+            "experiment",
+            "--world",
+            "mountain-car",
+            "--method",
+            "svm-q",
+            "--runs",
+            "1",
+            "--trials",
+            "1",
+            "--out-dir",
+            exp.to_str().unwrap(),
+        ],
+    );
+    svrl_tests::assert_clean_failure(
+        &out,
+        "the svm-q mode is implemented for the navigation task; use --method svm for mountain-car",
+    );
+    assert!(!model.exists() && !exp.exists());
+    // Navigation keeps svm-q as the default of `fit` (a plain log is split
+    // at its goal rows) and of `learn`.
+    let nav_log = dir.path().join("nav.csv");
+    std::fs::write(
+        &nav_log,
+        "s_d1,s_th1,s_d2,s_th2,action,t_d1,t_th1,t_d2,t_th2,goal\n\
+         1.5,0.1,2,0.2,0,1.4,0.1,1.9,0.2,0\n1.4,0.1,1.9,0.2,0,0.3,0.1,0.8,0.2,1\n",
+    )
+    .unwrap();
+    stdout_ok(&run(
+        "trainer",
+        &[
+            "fit",
+            "--transitions",
+            nav_log.to_str().unwrap(),
+            "--out",
+            m,
+        ],
+    ));
+    let bytes = std::fs::read(&model).unwrap();
+    let nav = Model::from_bytes(&bytes).unwrap();
+    assert_eq!(
+        (nav.world(), nav.provenance().method()),
+        ("navigation", "svm-q")
+    );
 }
 
 /// A log of a 6-D task with 5 actions: a point in [−1, 1]^6; action k < 5
@@ -184,6 +282,7 @@ fn a_log_with_an_action_past_the_limit_is_refused_with_file_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("bad.csv");
     std::fs::write(&log, "s_a,action,t_a,goal\n0.5,1,0.4,0\n0.4,8,0.3,1\n").unwrap();
+    let model = dir.path().join("x.bin");
     let out = run(
         "trainer",
         &[
@@ -191,7 +290,7 @@ fn a_log_with_an_action_past_the_limit_is_refused_with_file_line_and_column() {
             "--transitions",
             log.to_str().unwrap(),
             "--out",
-            "/nonexistent/x.bin",
+            model.to_str().unwrap(),
         ],
     );
     assert!(!out.status.success());
@@ -200,4 +299,5 @@ fn a_log_with_an_action_past_the_limit_is_refused_with_file_line_and_column() {
         err.contains("bad.csv:3: column 2 `action`: action 8 is not in 0..8"),
         "{err}"
     );
+    assert!(!model.exists());
 }

@@ -295,6 +295,17 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
     );
     let out = trainer(&["learn", "--env-cmd", "python3 'sim.py", "--out", "m.bin"]);
     assert_clean_failure(&out, "a single quote is not closed");
+    // The navigation task's svm-q mode is refused; the paper's is the method.
+    let out = trainer(&[
+        "learn",
+        "--env-cmd",
+        &faulty("none", 0, 0),
+        "--method",
+        "svm-q",
+        "--out",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, "use --method paper for faulty");
     // Flags that do not go with it.
     let out = trainer(&[
         "learn",

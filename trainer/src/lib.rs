@@ -4,6 +4,10 @@
 //! * [`method`]: the paper's method (SPEC §2): parameters, collected data,
 //!   kernel caches, value estimation, generalization, the learner and the
 //!   learning loop (`trainer learn`, `trainer fit`).
+//! * [`svm_q`]: the `svm-q` learning mode, an extension of the paper's
+//!   method (value iteration on the collected transitions, per-action
+//!   least-squares SVM regressions, the greedy deploy rule); the default
+//!   of `trainer learn`.
 //! * [`svm`]: C-SVC with the RBF kernel trained by SMO (LIBSVM's
 //!   algorithm), with precomputed, growable kernel matrices for repeated
 //!   fits, and LIBSVM's file formats.
@@ -13,7 +17,9 @@
 //! * [`task`]: the world the trainer learns (svrl-core's navigation task)
 //!   and the transition every learner learns from.
 //! * [`trial_record`]: the per-trial record every learner reports.
-//! * [`io`]: atomic file output.
+//! * [`io`]: file output (atomic for regular files, through for devices).
+//! * [`budget`]: the memory budget every input-sized structure is checked
+//!   against before it is allocated.
 //! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
 //! * [`external`]: a world simulated by another process (`learn --env-cmd`).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
@@ -24,6 +30,7 @@
 //! library's entry points take.
 #![warn(missing_docs)]
 
+pub mod budget;
 pub mod experiment;
 pub mod export;
 pub mod external;
@@ -32,6 +39,7 @@ pub mod method;
 pub mod quantize;
 mod simd;
 pub mod svm;
+pub mod svm_q;
 pub mod task;
 #[cfg(test)]
 mod test_support;

@@ -3,12 +3,47 @@
 
 use super::error::ExperimentError;
 use super::method::Method;
-use crate::method::ValidParams;
+use crate::method::{ParamError, ValidParams};
+use crate::task::WorldKind;
+use svrl_core::Policy;
 
 /// Runs per method of SPEC §4's protocol (10).
 pub const DEFAULT_RUNS: u32 = 10;
 /// Fresh start states of each final policy's greedy evaluation (100).
 pub const DEFAULT_GREEDY_EPISODES: u32 = 100;
+/// Fresh start states of each final policy's deployed evaluation (SPEC §6:
+/// 1000).
+pub const DEFAULT_DEPLOY_EPISODES: u32 = 1000;
+/// The most worker threads an experiment starts (256): more cannot help
+/// (an experiment has one task per run) and thousands would exhaust the
+/// process's threads.
+pub const MAX_THREADS: usize = 256;
+
+/// The worker threads of the environment: `RAYON_NUM_THREADS` when set (0
+/// or empty meaning one per core, as rayon reads it), checked against
+/// [`MAX_THREADS`].
+///
+/// # Errors
+///
+/// [`ExperimentError::Threads`] for a value that is not a count in range.
+pub fn env_threads() -> Result<Option<usize>, ExperimentError> {
+    let Some(v) = std::env::var_os("RAYON_NUM_THREADS") else {
+        return Ok(None);
+    };
+    let text = v.to_string_lossy().trim().to_string();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    match text.parse::<usize>() {
+        Ok(0) => Ok(None),
+        Ok(n) if n <= MAX_THREADS => Ok(Some(n)),
+        _ => Err(ExperimentError::Threads {
+            what: "RAYON_NUM_THREADS",
+            value: text,
+            max: MAX_THREADS,
+        }),
+    }
+}
 
 /// A checked experiment: what to run, and how. Made by
 /// [`ExperimentConfig::new`], the only way to one.
@@ -18,12 +53,16 @@ pub struct ExperimentConfig {
     runs: u32,
     methods: Vec<Method>,
     greedy_episodes: u32,
+    deploy_episodes: u32,
+    deploy_policy: Policy,
     threads: Option<usize>,
 }
 
 impl ExperimentConfig {
-    /// A configuration, checked: at least one run and one method; a method
-    /// given twice runs once, at its first place.
+    /// A configuration, checked: at least one run, one method and one
+    /// greedy episode, `threads` in `1..=MAX_THREADS` (`None`:
+    /// `RAYON_NUM_THREADS`, checked the same way, or one per core); a
+    /// method given twice runs once, at its first place.
     pub fn new(
         params: ValidParams,
         runs: u32,
@@ -34,6 +73,20 @@ impl ExperimentConfig {
         if runs == 0 {
             return Err(ExperimentError::NoRuns);
         }
+        if greedy_episodes == 0 {
+            return Err(ExperimentError::NoGreedyEpisodes);
+        }
+        let threads = match threads {
+            Some(n) if (1..=MAX_THREADS).contains(&n) => Some(n),
+            Some(n) => {
+                return Err(ExperimentError::Threads {
+                    what: "--threads",
+                    value: n.to_string(),
+                    max: MAX_THREADS,
+                });
+            }
+            None => env_threads()?,
+        };
         let mut unique = Vec::new();
         for &m in methods {
             if !unique.contains(&m) {
@@ -43,13 +96,52 @@ impl ExperimentConfig {
         if unique.is_empty() {
             return Err(ExperimentError::NoMethods);
         }
+        if unique.contains(&Method::SvmQ) && params.world != WorldKind::Navigation {
+            return Err(ExperimentError::MethodWorld(ParamError::MethodWorld {
+                world: params.world.name().to_string(),
+                paper: Method::Svm.name(),
+            }));
+        }
         Ok(Self {
             params,
             runs,
             methods: unique,
             greedy_episodes,
+            deploy_episodes: DEFAULT_DEPLOY_EPISODES,
+            deploy_policy: Policy::Greedy,
             threads,
         })
+    }
+
+    /// The same experiment with `episodes` fresh start states in each
+    /// deployed evaluation (at least 1).
+    pub fn with_deploy_episodes(mut self, episodes: u32) -> Result<Self, ExperimentError> {
+        if episodes == 0 {
+            return Err(ExperimentError::NoDeployEpisodes);
+        }
+        self.deploy_episodes = episodes;
+        Ok(self)
+    }
+
+    /// Fresh start states of each final policy's deployed evaluation.
+    pub fn deploy_episodes(&self) -> u32 {
+        self.deploy_episodes
+    }
+
+    /// The same experiment with the deploy rule ε-greedy with `epsilon`
+    /// (0: greedy, the default) in the deployed evaluation.
+    pub fn with_deploy_epsilon(mut self, epsilon: f32) -> Result<Self, ExperimentError> {
+        self.deploy_policy = if epsilon == 0.0 {
+            Policy::Greedy
+        } else {
+            Policy::epsilon_greedy(epsilon).map_err(ExperimentError::DeployRule)?
+        };
+        Ok(self)
+    }
+
+    /// The deploy rule of the deployed evaluation.
+    pub fn deploy_policy(&self) -> Policy {
+        self.deploy_policy
     }
 
     /// Learning and world parameters of every run (`trials`, the seed of

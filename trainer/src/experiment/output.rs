@@ -5,6 +5,7 @@
 //!   over runs, and the success rate over runs;
 //! * `summary.json`: one object per method ([`MethodSummary`]);
 //! * `runs.csv`: every trial record of every run (raw data);
+//! * `deployed.csv`: the deployed evaluation (SPEC §6) of every run;
 //! * `curve.svg`, `curve.png`: the mean curves with interquartile bands
 //!   ([`plot::plot_curves`]);
 //! * `models/<method>-seed<S>.bin`: the final model of each run that has
@@ -44,6 +45,35 @@ fn write_curve_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErr
                     w,
                     "{},{},{:.3},{:.3},{:.3},{:.3},{:.3}",
                     m.summary.method, c.trial, c.mean, c.median, c.p25, c.p75, c.success_rate
+                )?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The header of `deployed.csv`.
+pub const DEPLOYED_CSV_HEADER: &str = "method,run,seed,eval_seed,rule,episodes,success_rate,mean_steps,mean_steps_success,worst_steps";
+
+fn write_deployed_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteError> {
+    write_atomic_with(path, |w| {
+        writeln!(w, "{DEPLOYED_CSV_HEADER}")?;
+        for m in methods {
+            let d = &m.summary.deployed;
+            for (run, r) in d.per_run.iter().enumerate() {
+                writeln!(
+                    w,
+                    "{},{run},{},{},{},{},{:.4},{:.2},{},{}",
+                    m.summary.method,
+                    r.seed,
+                    r.eval_seed,
+                    d.rule,
+                    r.episodes,
+                    r.success_rate,
+                    r.mean_steps,
+                    r.mean_steps_success
+                        .map_or(String::new(), |v| format!("{v:.2}")),
+                    r.worst_steps
                 )?;
             }
         }
@@ -106,15 +136,18 @@ fn write_figures(
 /// Reads a `curve.csv` written by [`write_all`]: the curves per
 /// method, in file order.
 pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let limit = crate::budget::get() / 8;
+    let text = svrl_io::read::read_to_string_limited(path, limit, "an eighth of the memory budget")
+        .map_err(|source| ExperimentError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let bad = |line: usize, message: String| ExperimentError::BadCurve {
         path: path.to_path_buf(),
         line,
         message,
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim() == CURVE_CSV_HEADER => {}
@@ -159,9 +192,13 @@ pub fn read_curve_csv(path: &Path) -> Result<Vec<(String, Vec<CurvePoint>)>, Exp
 /// `out/summary.json` when it is there).
 pub fn replot(out: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     let curves = read_curve_csv(&out.join("curve.csv"))?;
-    let summary: Option<serde_json::Value> = std::fs::read(out.join("summary.json"))
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok());
+    let summary: Option<serde_json::Value> = svrl_io::read::read_limited(
+        &out.join("summary.json"),
+        crate::budget::get() / 8,
+        "an eighth of the memory budget",
+    )
+    .ok()
+    .and_then(|b| serde_json::from_slice(&b).ok());
     let first = summary.as_ref().and_then(|v| v.get(0));
     let field = |k: &str| {
         first
@@ -202,6 +239,9 @@ pub fn write_all(
     let runs_csv = out.join("runs.csv");
     write_runs_csv(&runs_csv, methods)?;
     files.push(runs_csv);
+    let deployed_csv = out.join("deployed.csv");
+    write_deployed_csv(&deployed_csv, methods)?;
+    files.push(deployed_csv);
     let summary_path = out.join("summary.json");
     let summaries: Vec<&MethodSummary> = methods.iter().map(|m| &m.summary).collect();
     let mut json = serde_json::to_vec_pretty(&summaries)?;

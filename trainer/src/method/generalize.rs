@@ -128,6 +128,23 @@ pub fn generalize(
 /// mode's parameters (`trials` 0, as `fit` records it, means no trials were
 /// run: seed and trials are then unknown).
 pub fn model_spec(gens: &[SvmModel], params: TrainParams, task: &TaskInfo) -> ModelSpec {
+    let mut provenance = ProvenanceSpec::paper(&params);
+    if params.trials == 0 {
+        provenance.seed = None;
+        provenance.trials = None;
+    }
+    deployable_spec(gens, provenance, task)
+}
+
+/// The model file's contents for per-action decision functions `gens`
+/// (each in f32) made as `provenance` says: `task`'s world, its
+/// observation and action names. Every learning mode's model goes through
+/// here.
+pub fn deployable_spec(
+    gens: &[SvmModel],
+    provenance: ProvenanceSpec,
+    task: &TaskInfo,
+) -> ModelSpec {
     let actions = gens
         .iter()
         .map(|g| ActionSpec {
@@ -137,11 +154,6 @@ pub fn model_spec(gens: &[SvmModel], params: TrainParams, task: &TaskInfo) -> Mo
             coefs: g.coef.iter().map(|&x| x as f32).collect(),
         })
         .collect();
-    let mut provenance = ProvenanceSpec::paper(&params);
-    if params.trials == 0 {
-        provenance.seed = None;
-        provenance.trials = None;
-    }
     let mut spec = ModelSpec::new(task.dim(), actions).with_provenance(provenance);
     spec.world = task.world.clone();
     spec.observation_names = task.observation_names.clone();

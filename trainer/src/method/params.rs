@@ -61,6 +61,72 @@ impl std::fmt::Display for HeadingChoice {
     }
 }
 
+/// Which learning mode `trainer learn` and `trainer fit` run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnMethod {
+    /// The extension ([`crate::svm_q`]): value iteration on every
+    /// collected transition, per-action least-squares SVM regressions,
+    /// deployed greedily. The default for the navigation task: the mode a
+    /// user should deploy there.
+    #[default]
+    SvmQ,
+    /// The paper's method exactly (SPEC §2, this module).
+    Paper,
+}
+
+impl LearnMethod {
+    /// Every mode, in the order the help lists them.
+    pub const ALL: [LearnMethod; 2] = [Self::SvmQ, Self::Paper];
+
+    /// The name in flags and config files (`svm-q`, `paper`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SvmQ => "svm-q",
+            Self::Paper => "paper",
+        }
+    }
+
+    /// A one-line description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::SvmQ => {
+                "The extension: value iteration on every collected transition, per-action \
+                 LS-SVM regressions, deployed greedily (docs/extension.md)"
+            }
+            Self::Paper => "The paper's method exactly (SPEC §2)",
+        }
+    }
+}
+
+impl LearnMethod {
+    /// The mode for a task of world `world`: `chosen` if given (mode
+    /// `svm-q` only for the navigation task, whose metric its values use),
+    /// else `svm-q` for navigation and `paper` for every other world.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::MethodWorld`] for `svm-q` with another world.
+    pub fn resolve(chosen: Option<LearnMethod>, world: &str) -> Result<LearnMethod, ParamError> {
+        let navigation = world == svrl_core::model::NAVIGATION;
+        match chosen {
+            Some(LearnMethod::SvmQ) if !navigation => Err(ParamError::MethodWorld {
+                world: world.to_string(),
+                paper: LearnMethod::Paper.name(),
+            }),
+            Some(m) => Ok(m),
+            None if navigation => Ok(LearnMethod::SvmQ),
+            None => Ok(LearnMethod::Paper),
+        }
+    }
+}
+
+impl std::fmt::Display for LearnMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Every parameter of the method and the task. [`Default`] is the SPEC.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -93,6 +159,17 @@ pub struct LearnParams {
     pub trial_cap: u32,
     /// Start heading (random, SPEC choice).
     pub start_heading: HeadingChoice,
+    /// The learning mode of `trainer learn` and `trainer fit`; unset, the
+    /// task's default ([`LearnMethod::resolve`]: `svm-q` for navigation,
+    /// `paper` for SPEC §2 exactly and for every other world; the
+    /// experiment names its methods itself).
+    #[serde(skip_serializing)]
+    pub method: Option<LearnMethod>,
+    /// The parameters of mode `svm-q` (TOML table `[svm_q]`); the keys
+    /// above are the paper mode's, and the run's (`trials`, `seed`, `step`,
+    /// `trial_cap`, `start_heading`) both modes'.
+    #[serde(skip_serializing)]
+    pub svm_q: crate::svm_q::QParams,
 }
 
 impl Default for LearnParams {
@@ -112,6 +189,8 @@ impl Default for LearnParams {
             step: 0.1,
             trial_cap: 3000,
             start_heading: HeadingChoice::Random,
+            method: None,
+            svm_q: crate::svm_q::QParams::default(),
         }
     }
 }
@@ -121,7 +200,7 @@ impl Default for LearnParams {
 #[non_exhaustive]
 pub enum ParamError {
     /// A parameter is out of range.
-    #[error("parameter `{name}` = {value} is invalid: {rule}")]
+    #[error("parameter `{name}` ({}) = {value} is invalid: {rule}", flag_of(name))]
     OutOfRange {
         /// The parameter.
         name: &'static str,
@@ -138,6 +217,17 @@ pub enum ParamError {
         /// Why.
         #[source]
         source: std::io::Error,
+    },
+    /// A learning mode chosen for a world it does not learn.
+    #[error(
+        "the svm-q mode is implemented for the navigation task; use --method {paper} for {world}"
+    )]
+    MethodWorld {
+        /// The world.
+        world: String,
+        /// The name of the paper's method where the message is shown
+        /// (`paper` for `learn` and `fit`, `svm` for `experiment`).
+        paper: &'static str,
     },
     /// The config file is not valid TOML for these parameters.
     #[error("config {path}: {message}")]
@@ -157,6 +247,15 @@ impl std::ops::Deref for ValidParams {
     type Target = LearnParams;
     fn deref(&self) -> &LearnParams {
         &self.0
+    }
+}
+
+/// The command-line flag of a parameter's config key: `sigma_gen` is
+/// `--sigma-gen`, `svm_q.sigma_gen` is `--q-sigma-gen`.
+pub fn flag_of(key: &str) -> String {
+    match key.strip_prefix("svm_q.") {
+        Some(rest) => format!("--q-{}", rest.replace('_', "-")),
+        None => format!("--{}", key.replace('_', "-")),
     }
 }
 
@@ -213,7 +312,9 @@ impl LearnParams {
     /// the file's own `world` key (navigation if it has none). Keys not in
     /// the file keep those defaults; `world` overrides the file's key.
     pub fn from_toml_file_for(path: &Path, world: Option<WorldKind>) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
+        // A parameter file is a few lines; 1 MiB is far more than any.
+        let text = svrl_io::read::read_to_string_limited(path, 1 << 20, "a config file may have")
+            .map_err(|source| ParamError::Read {
             path: path.display().to_string(),
             source,
         })?;
@@ -260,12 +361,13 @@ impl LearnParams {
         ];
         for (name, v) in pos_f64 {
             if !v.is_finite() || v <= 0.0 {
-                return Err(bad(name, v, "must be a finite number > 0"));
+                return Err(bad(name, format!("{v:?}"), "must be a finite number > 0"));
             }
         }
         if !self.d_th.is_finite() || self.d_th < 0.0 {
             return Err(bad("d_th", self.d_th, "must be a finite number ≥ 0"));
         }
+        self.check_representable()?;
         if !(0.0..=1.0).contains(&self.epsilon) {
             return Err(bad("epsilon", self.epsilon, "must be within [0, 1]"));
         }
@@ -284,11 +386,88 @@ impl LearnParams {
         if self.trials == 0 {
             return Err(bad("trials", self.trials, "must be ≥ 1"));
         }
+        self.svm_q.validate()?;
         Ok(ValidParams(self))
     }
 }
 
+/// The largest C: the model stores coefficients `α_i y_i` (|·| ≤ C) in
+/// f32, and a decision value sums up to 2^24 of them without overflowing
+/// (f32::MAX / 2^24 ≈ 2·10^31).
+pub const C_MAX: f64 = f32::MAX as f64 / 16_777_216.0;
+/// The smallest SMO tolerance (10^-12): the KKT violation is computed from
+/// f64 gradients of magnitude about 1 to C, whose rounding is about
+/// 10^-16 · C; a smaller tolerance is never reached and every fit runs
+/// to the iteration cap.
+pub const SVM_EPS_MIN: f64 = 1e-12;
+
+impl LearnParams {
+    /// The ranges that the f32 model and the f64 solver can represent (the
+    /// model records σ_v, σ_g, C and d_th as f32 and each g_k's
+    /// γ = 1/(2σ_g²) as f32; the solver uses γ_v = 1/(2σ_v²) in f64).
+    fn check_representable(&self) -> Result<(), ParamError> {
+        if self.svm_eps < SVM_EPS_MIN {
+            return Err(bad(
+                "svm_eps",
+                format!("{:?}", self.svm_eps),
+                "must be at least 1e-12 (below it f64 rounding keeps the solver from ever stopping)",
+            ));
+        }
+        let f32_ok = |v: f64| (v as f32).is_finite() && (v == 0.0 || (v as f32).is_normal());
+        for (name, v) in [
+            ("sigma_value", self.sigma_value),
+            ("sigma_gen", self.sigma_gen),
+            ("c", self.c),
+            ("svm_eps", self.svm_eps),
+            ("d_th", self.d_th),
+        ] {
+            if !f32_ok(v) {
+                return Err(bad(
+                    name,
+                    format!("{v:?}"),
+                    "is outside what the model's f32 can hold (about 1.2e-38 to 3.4e38)",
+                ));
+            }
+        }
+        let gamma_gen = ValidParams::gamma(self.sigma_gen) as f32;
+        if !(gamma_gen.is_finite() && gamma_gen.is_normal()) {
+            return Err(bad(
+                "sigma_gen",
+                format!("{:?}", self.sigma_gen),
+                "gives a kernel γ = 1/(2σ²) outside the model's f32 (σ_g must be within about 3.9e-20 to 6.5e18)",
+            ));
+        }
+        let gamma_value = ValidParams::gamma(self.sigma_value);
+        if !(gamma_value.is_finite() && gamma_value.is_normal()) {
+            return Err(bad(
+                "sigma_value",
+                format!("{:?}", self.sigma_value),
+                "gives a kernel γ = 1/(2σ²) outside f64",
+            ));
+        }
+        if self.c > C_MAX {
+            return Err(bad(
+                "c",
+                format!("{:?}", self.c),
+                "must be at most 2e31 (the model's f32 coefficients of up to 2^24 support vectors must sum without overflow)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl ValidParams {
+    /// The learning mode of `trainer learn` in these parameters' world
+    /// ([`LearnMethod::resolve`]).
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::MethodWorld`] for `svm-q` with a world other than
+    /// navigation.
+    pub fn learn_method(&self) -> Result<LearnMethod, ParamError> {
+        LearnMethod::resolve(self.method, self.world.name())
+    }
+
     /// The world these parameters describe.
     pub fn world_spec(&self) -> WorldSpec {
         match self.world {
@@ -404,5 +583,37 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn the_svm_q_table_and_the_method_key_are_read() {
+        let p = LearnParams::from_toml_str("method = \"paper\"\n[svm_q]\nneighbors = 5\n").unwrap();
+        assert_eq!(p.method, Some(LearnMethod::Paper));
+        assert_eq!(p.svm_q.neighbors, 5);
+        assert_eq!(LearnParams::default().method, None);
+        assert_eq!(
+            LearnMethod::resolve(None, "navigation").unwrap(),
+            LearnMethod::SvmQ
+        );
+        assert_eq!(
+            LearnMethod::resolve(None, "mountain-car").unwrap(),
+            LearnMethod::Paper
+        );
+        assert_eq!(
+            LearnMethod::resolve(Some(LearnMethod::Paper), "custom").unwrap(),
+            LearnMethod::Paper
+        );
+        let e = LearnMethod::resolve(Some(LearnMethod::SvmQ), "mountain-car")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "the svm-q mode is implemented for the navigation task; use --method paper for mountain-car"
+        );
+        let e = LearnParams::from_toml_str("[svm_q]\nsigma = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sigma"), "{e}");
+        rejects(|p| p.svm_q.neighbors = 0, "svm_q.neighbors");
     }
 }
