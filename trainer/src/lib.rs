@@ -21,6 +21,7 @@
 //! * [`budget`]: the memory budget every input-sized structure is checked
 //!   against before it is allocated.
 //! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
+//! * [`external`]: a world simulated by another process (`learn --env-cmd`).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
@@ -32,6 +33,7 @@
 pub mod budget;
 pub mod experiment;
 pub mod export;
+pub mod external;
 pub mod io;
 pub mod method;
 pub mod quantize;

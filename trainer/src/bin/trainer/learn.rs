@@ -3,12 +3,13 @@
 //! parameters, its model written atomically, a summary printed.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use serde::Serialize;
+use svrl_trainer::external::{self, ExternalWorld};
 use svrl_trainer::io::{write_atomic, write_atomic_with};
-use svrl_trainer::method::{self, LearnMethod, Transition, transition_csv};
+use svrl_trainer::method::{self, LearnMethod, LearnParams, Transition, transition_csv};
 use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
@@ -47,8 +48,24 @@ pub struct LearnArgs {
     pub quantize: Option<QuantizeFormat>,
     /// The world to learn in [default: navigation, or the config's
     /// `world`]; its parameter defaults apply under the config and flags.
-    #[arg(long, value_parser = choice::<WorldKind>())]
+    #[arg(long, value_parser = choice::<WorldKind>(), conflicts_with = "env_cmd")]
     pub world: Option<WorldKind>,
+    /// Learn in a simulator run as this command (split into words like a
+    /// shell, without expansions), over the line protocol of
+    /// docs/env-protocol.md, by the paper's method; the model records the
+    /// world and names it declares. Its trial cap, if declared, replaces
+    /// the default.
+    #[arg(long, value_name = "\"CMD ARGS\"")]
+    pub env_cmd: Option<String>,
+    /// Seconds the simulator may take for its declaration and for each
+    /// reply before the run ends with an error.
+    #[arg(long, value_name = "SECS", default_value_t = external::DEFAULT_TIMEOUT.as_secs_f64(),
+          value_parser = parse_timeout, requires = "env_cmd")]
+    pub env_timeout: f64,
+    /// Copy the simulator's stderr to this file (by default only its last
+    /// line is shown, in an error message).
+    #[arg(long, value_name = "FILE", requires = "env_cmd")]
+    pub env_log: Option<PathBuf>,
     /// TOML file with any of the parameters below (keys as the flag names
     /// with `_`, e.g. `sigma_value = 0.3`); flags override it.
     #[arg(long, value_name = "FILE")]
@@ -118,14 +135,41 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         .output("--out", Some(&args.out))
         .output("--curve", args.curve.as_deref())
         .output("--transitions", args.transitions.as_deref())
+        .output("--env-log", args.env_log.as_deref())
         .check()?;
-    let params = resolve(args.config.as_deref(), args.world, |p| {
+    let apply = |p: &mut LearnParams| {
         args.mode.apply(p);
         args.run.apply(p);
         args.method.apply(p);
         args.svm_q.apply(p);
-    })?;
-    let mode = params.learn_method()?;
+    };
+    let mut params = resolve(args.config.as_deref(), args.world, apply)?;
+    let mut sim = match &args.env_cmd {
+        Some(cmd) => {
+            let log = args
+                .env_log
+                .as_ref()
+                .map(|p| std::fs::File::create(p).with_context(|| p.display().to_string()))
+                .transpose()?;
+            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
+            if let Some(cap) = w.declaration().trial_cap
+                && args.run.trial_cap.is_none()
+                && !config_sets(args.config.as_deref(), "trial_cap")
+            {
+                params = resolve(args.config.as_deref(), None, |p| {
+                    p.trial_cap = cap;
+                    apply(p);
+                })?;
+            }
+            Some(w)
+        }
+        None => None,
+    };
+    // A simulator's world is not navigation: the paper's method.
+    let mode = match &sim {
+        Some(w) => LearnMethod::resolve(params.method, &w.declaration().world)?,
+        None => params.learn_method()?,
+    };
     let records = u64::from(params.trials).saturating_mul(size_of::<TrialRecord>() as u64);
     svrl_trainer::budget::check(
         || format!("the records of --trials {}", params.trials),
@@ -154,7 +198,12 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     let mut side_errors = Vec::new();
     let out = match mode {
         LearnMethod::Paper => {
-            let out = method::run(&params, tick)?;
+            let out = match sim.as_mut() {
+                // A simulator's failure is kept in full by the world.
+                Some(w) => method::learning_loop::run_in(w, &params, tick)
+                    .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?,
+                None => method::run(&params, tick)?,
+            };
             if let Some(path) = &args.transitions {
                 let ts = out.learner.data().transitions();
                 let names = &out.learner.task().observation_names;
@@ -189,6 +238,9 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         }
     };
     pb.finish_and_clear();
+    if let Some(w) = sim {
+        w.close();
+    }
     let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.curve
         && let Err(e) = write_atomic_with(path, |w| write_curve(w, &out.records))
@@ -240,6 +292,23 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         outln!("{}", summary.render());
         Ok(())
     }
+}
+
+/// `--env-timeout`: positive seconds.
+fn parse_timeout(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t > 0.0 && t <= 86_400.0 => Ok(t),
+        _ => Err(format!("`{s}` is not a number of seconds in (0, 86400]")),
+    }
+}
+
+/// Whether the TOML file `config` sets `key` (an unreadable file was
+/// already reported by [`resolve`]).
+fn config_sets(config: Option<&Path>, key: &str) -> bool {
+    config
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key(key))
 }
 
 fn summarize(
