@@ -331,6 +331,33 @@ pub struct PolicyPlot {
     pub resolution: usize,
     /// Output file: PNG, or SVG if it ends with `.svg`.
     pub out: PathBuf,
+    /// What each panel shows; `None`: [`MapView::of_method`] of the model.
+    pub view: Option<MapView>,
+}
+
+/// What a panel of the policy figure shades for its action `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapView {
+    /// Where `g_k > 0` (the paper's Fig. 7; the paper method's rule picks
+    /// among these actions).
+    Positive,
+    /// Where `k` is the greedy action, the largest `g_k` (ties to the lower
+    /// index, as svrl-core's greedy rule): the policy of a model whose
+    /// values are not signed by a threshold, such as the `svm-q` mode's
+    /// (`g_k = −` capped advantage, at most about 0 everywhere).
+    Greedy,
+}
+
+impl MapView {
+    /// The view that shows a model's policy: [`MapView::Greedy`] for the
+    /// `svm-q` mode's models, [`MapView::Positive`] otherwise.
+    pub fn of_method(method: &str) -> Self {
+        if method == "svm-q" {
+            Self::Greedy
+        } else {
+            Self::Positive
+        }
+    }
 }
 
 /// Where each action's `g_k` is positive over a grid of the arena at one
@@ -341,7 +368,10 @@ pub struct PolicyMap {
     pub resolution: usize,
     /// The heading, radians.
     pub heading: f32,
-    /// `positive[k][j · resolution + i]`: `g_k > 0` at the centre of cell
+    /// What `positive` holds.
+    pub view: MapView,
+    /// `positive[k][j · resolution + i]`: `g_k > 0` (or, in
+    /// [`MapView::Greedy`], `k` is the greedy action) at the centre of cell
     /// `(i, j)` (x from the left, y from the bottom); always false inside
     /// the obstacle.
     pub positive: Vec<Vec<bool>>,
@@ -373,12 +403,14 @@ impl PolicyMap {
 }
 
 /// Evaluates every `g_k` of `model` at the centres of a `resolution²` grid
-/// over the arena of `nav`, at the fixed `heading`.
+/// over the arena of `nav`, at the fixed `heading`, and marks the cells
+/// `view` asks for.
 pub fn policy_map(
     model: &Model<'_>,
     nav: NavConfig,
     heading: f32,
     resolution: usize,
+    view: MapView,
 ) -> Result<PolicyMap, PlotError> {
     if model.dim() != NavWorld::OBS_DIM || model.n_actions() != NavWorld::N_ACTIONS {
         return Err(PlotError::ModelShape {
@@ -391,6 +423,7 @@ pub fn policy_map(
     let mut map = PolicyMap {
         resolution: n,
         heading,
+        view,
         positive: vec![vec![false; n * n]; model.n_actions()],
         obstacle: vec![false; n * n],
         arena: (nav.arena_min, nav.arena_max),
@@ -408,8 +441,28 @@ pub fn policy_map(
             }
             let obs = world.observe_pose(Pose { x, y, heading });
             let values = model.decisions(&obs)?;
-            for (k, v) in values.as_slice().iter().enumerate() {
-                map.positive[k][c] = *v > 0.0;
+            let values = values.as_slice();
+            match view {
+                MapView::Positive => {
+                    for (k, v) in values.iter().enumerate() {
+                        map.positive[k][c] = *v > 0.0;
+                    }
+                }
+                MapView::Greedy => {
+                    // The first of the largest values, as svrl-core's greedy
+                    // rule chooses.
+                    let best =
+                        values
+                            .iter()
+                            .enumerate()
+                            .fold(None, |b: Option<(usize, f32)>, (k, &v)| match b {
+                                Some((_, bv)) if bv >= v => b,
+                                _ => Some((k, v)),
+                            });
+                    if let Some((k, _)) = best {
+                        map.positive[k][c] = true;
+                    }
+                }
             }
         }
     }
@@ -439,7 +492,16 @@ pub fn read_model_file(path: &Path) -> Result<Vec<u8>, PlotError> {
 pub fn plot_policy_file(job: &PolicyPlot) -> Result<(), PlotError> {
     let bytes = read_model_file(&job.model)?;
     let model = Model::from_bytes(&bytes)?;
-    let map = policy_map(&model, NavConfig::default(), job.heading, job.resolution)?;
+    let view = job
+        .view
+        .unwrap_or_else(|| MapView::of_method(model.provenance().method()));
+    let map = policy_map(
+        &model,
+        NavConfig::default(),
+        job.heading,
+        job.resolution,
+        view,
+    )?;
     let title = format!(
         "{} — {} SVs, trained {} trials",
         job.model
@@ -508,7 +570,11 @@ where
     let (top, body) = root.split_vertically(70);
     top.draw_text(
         &format!(
-            "Where g_k(s) > 0 (gray) at heading {}",
+            "{} at heading {}",
+            match map.view {
+                MapView::Positive => "Where g_k(s) > 0 (gray)",
+                MapView::Greedy => "Where a_k is the greedy action (gray)",
+            },
             heading_name(map.heading)
         ),
         &(FAMILY, 24).into_font().color(&BLACK),
@@ -531,11 +597,15 @@ where
         };
         let action = NavAction::from_index(k).map_or("?", NavAction::name);
         let caption = format!(
-            "({}) a{} {} — {:.0} % positive",
+            "({}) a{} {} — {:.0} % {}",
             letters.get(k).copied().unwrap_or("?"),
             k + 1,
             action,
-            100.0 * map.positive_fraction(k)
+            100.0 * map.positive_fraction(k),
+            match map.view {
+                MapView::Positive => "positive",
+                MapView::Greedy => "greedy",
+            }
         );
         let mut chart = ChartBuilder::on(panel)
             .caption(caption, (FAMILY, 18))
@@ -661,10 +731,29 @@ mod tests {
     }
 
     #[test]
+    fn greedy_view_marks_the_first_largest_value_only() {
+        // Values −0.5, 0.25, 0.25, −1: action 1 is the greedy one (the tie
+        // with action 2 goes to the lower index) although two are positive.
+        let bytes = constant_model([-0.5, 0.25, 0.25, -1.0]);
+        let model = Model::from_bytes(&bytes).unwrap();
+        let map = policy_map(&model, NavConfig::default(), 0.3, 40, MapView::Greedy).unwrap();
+        let free = 1.0;
+        assert_eq!(map.positive_fraction(1), free);
+        for k in [0, 2, 3] {
+            assert_eq!(map.positive_fraction(k), 0.0, "action {k}");
+        }
+        let positive =
+            policy_map(&model, NavConfig::default(), 0.3, 40, MapView::Positive).unwrap();
+        assert_eq!(positive.positive_fraction(2), free);
+        assert_eq!(MapView::of_method("svm-q"), MapView::Greedy);
+        assert_eq!(MapView::of_method("paper"), MapView::Positive);
+    }
+
+    #[test]
     fn policy_map_of_constant_decisions() {
         let bytes = constant_model([1.0, -1.0, 1.0, -1.0]);
         let model = Model::from_bytes(&bytes).unwrap();
-        let map = policy_map(&model, NavConfig::default(), 0.3, 40).unwrap();
+        let map = policy_map(&model, NavConfig::default(), 0.3, 40, MapView::Positive).unwrap();
         let blocked = map.obstacle.iter().filter(|&&o| o).count();
         // The obstacle (r = 0.4) covers π·0.16/16 ≈ 3.1 % of the arena.
         assert!((40..60).contains(&blocked), "{blocked}");
@@ -684,6 +773,7 @@ mod tests {
         std::fs::write(&model_path, &bytes).unwrap();
         for name in ["p.png", "p.svg"] {
             let job = PolicyPlot {
+                view: None,
                 model: model_path.clone(),
                 heading: 0.0,
                 resolution: 30,
@@ -712,7 +802,7 @@ mod tests {
         }];
         let bytes = ModelSpec::new(2, actions).to_bytes().unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
-        let e = policy_map(&model, NavConfig::default(), 0.0, 10).unwrap_err();
+        let e = policy_map(&model, NavConfig::default(), 0.0, 10, MapView::Positive).unwrap_err();
         assert!(
             matches!(e, PlotError::ModelShape { dim: 2, actions: 1 }),
             "{e}"

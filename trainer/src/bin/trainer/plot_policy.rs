@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use svrl_core::Model;
-use svrl_trainer::experiment::plot::{PolicyPlot, plot_policy_file, read_model_file};
+use svrl_trainer::experiment::plot::{MapView, PolicyPlot, plot_policy_file, read_model_file};
 use svrl_trainer::experiment::state_map::{Slice, plot_state_map, state_map};
 
 use crate::outputs::Paths;
@@ -27,6 +27,12 @@ pub struct PlotPolicyArgs {
     /// Output file: PNG, or SVG if it ends with `.svg`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Navigation models: what each action's panel shades: `positive`,
+    /// where `g_k > 0` (the paper's Fig. 7), or `greedy`, where the action
+    /// is the greedy one [default: greedy for an `svm-q` model, whose
+    /// values are negative advantages, positive otherwise].
+    #[arg(long, value_enum)]
+    pub show: Option<ShowArg>,
     /// Worlds other than navigation: the observation components on the
     /// horizontal and vertical axes, `I,J` (from 0).
     #[arg(long, value_name = "I,J", default_value = "0,1", value_parser = parse_axes)]
@@ -42,6 +48,15 @@ pub struct PlotPolicyArgs {
     /// Range of the vertical axis, `LO:HI` [default: the world's].
     #[arg(long, value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     pub y_range: Option<(f32, f32)>,
+}
+
+/// `--show`: what a panel of the navigation figure shades.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShowArg {
+    /// Where `g_k > 0`.
+    Positive,
+    /// Where the action is the greedy one.
+    Greedy,
 }
 
 /// Runs `trainer plot-policy`.
@@ -84,6 +99,10 @@ pub fn run(args: &PlotPolicyArgs) -> anyhow::Result<()> {
         heading: args.heading,
         resolution: args.resolution as usize,
         out: args.out.clone(),
+        view: args.show.map(|s| match s {
+            ShowArg::Positive => MapView::Positive,
+            ShowArg::Greedy => MapView::Greedy,
+        }),
     })?;
     outln!("wrote {}", args.out.display());
     Ok(())
