@@ -565,9 +565,9 @@ pub struct PathCost {
 // f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
 // Code: `.text` + `.rodata` of the deployable image for that target and
 // encoding (`policy-only`, `--no-default-features`, plus `int16` for i16),
-// measured by `.ci/firmware.sh` with the image's check of the model's world
-// by name (the f32 Cortex-M0 image by hand, the same build for
-// thumbv6m-none-eabi).
+// measured by `.ci/firmware.sh` at commit 570b59d, with the image's check
+// of the model's world by name (the f32 Cortex-M0 image by hand, the same
+// build for thumbv6m-none-eabi).
 // The int16 costs per decision: the same script, 2026-12-15 on branch
 // `quant` (per-dimension scales, Q16 argument), the default and the trained
 // 200-trial models as quantized by `trainer quantize` (worst decisions
@@ -577,7 +577,7 @@ pub const M4F_F32: PathCost = PathCost {
     name: "Cortex-M4F f32",
     fixed: 947,
     per_sv: 37.2,
-    code_bytes: 8_048,
+    code_bytes: 8_144,
 };
 /// Cortex-M0, f32 model (soft float).
 pub const M0_F32: PathCost = PathCost {
@@ -591,14 +591,14 @@ pub const M4F_I16: PathCost = PathCost {
     name: "Cortex-M4F i16",
     fixed: 2100,
     per_sv: 44.8,
-    code_bytes: 10_540,
+    code_bytes: 10_824,
 };
 /// Cortex-M0, i16 model.
 pub const M0_I16: PathCost = PathCost {
     name: "Cortex-M0 i16",
     fixed: 6370,
     per_sv: 63.8,
-    code_bytes: 12_912,
+    code_bytes: 13_056,
 };
 
 /// What a model costs on the chip.
