@@ -544,6 +544,24 @@ fn svrl_tests_rng(seed: u64) -> impl FnMut() -> u64 {
 }
 
 #[test]
+fn svm_q_learning_stops_at_the_memory_budget_and_keeps_the_old_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.bin");
+    std::fs::write(&out, b"old model").unwrap();
+    // 40 MiB holds the mode's regressions (about 36 MB for 1500 support
+    // vectors) and a few thousand transitions: the data of the first
+    // trials outgrow it, and learning stops with how many fit.
+    let o = run(
+        "trainer",
+        &["--memory", "40MiB", "learn", "--out", s(&out), "--quiet"],
+    );
+    let line = assert_clean_failure(&o, "--memory");
+    assert!(line.contains("svm-q values of"), "{line}");
+    assert!(line.contains("transitions fit"), "{line}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"old model");
+}
+
+#[test]
 fn inputs_that_pass_the_memory_budget_are_refused_before_they_are_allocated() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -58,6 +58,9 @@ pub enum LearnError {
     /// The learning mode does not learn the parameters' world.
     #[error(transparent)]
     Method(#[from] super::ParamError),
+    /// The collected data would outgrow the memory budget (`--memory`).
+    #[error(transparent)]
+    Budget(#[from] crate::budget::BudgetError),
 }
 
 /// What one retraining produced.

@@ -15,6 +15,7 @@ use svrl_core::{Policy, SvrlRng};
 
 use super::learner::QLearner;
 use super::log::LogRow;
+use crate::budget::Reservation;
 use crate::method::{LearnError, Transition, ValidParams};
 use crate::trial_record::TrialRecord;
 
@@ -53,6 +54,11 @@ pub fn run(
     let q = params.svm_q.clone();
     let mut records = Vec::with_capacity(params.trials as usize);
     let mut part: Vec<Transition> = Vec::new();
+    // What the collected data will hold, reserved against the memory
+    // budget before each part is learned from.
+    let per_transition = q.bytes_per_transition(learner.data().n_actions());
+    let regressions = q.regression_bytes();
+    let mut held = Reservation::new();
     // Without failed trials' data a part cannot be learned from before the
     // trial has reached the goal: one part per trial.
     let chunk = if q.collect_failures {
@@ -88,6 +94,17 @@ pub fn run(
             } else {
                 &[]
             };
+            let n = (learner.data().len() + offered.len()) as u64;
+            held.resize(
+                n.saturating_mul(per_transition).saturating_add(regressions),
+                || format!("the svm-q values of {n} transitions (trial {trial})"),
+                |reach| {
+                    Some(format!(
+                        "about {} transitions fit (raise --memory, or learn fewer trials)",
+                        reach.saturating_sub(regressions) / per_transition
+                    ))
+                },
+            )?;
             if let Some(r) =
                 learner.learn_from_trial(params.seed, trial, p, offered.iter().copied())?
             {

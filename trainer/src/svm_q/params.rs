@@ -144,6 +144,19 @@ fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamErr
 }
 
 impl QParams {
+    /// Bytes the mode holds per collected transition, an estimate: two
+    /// nodes, each with a neighbour list of `neighbors` (index, weight)
+    /// pairs per action, and the transition itself.
+    pub fn bytes_per_transition(&self, n_actions: usize) -> u64 {
+        2 * n_actions as u64 * (self.neighbors as u64).saturating_mul(16) + 256
+    }
+
+    /// Bytes of the regressions, bounded by `max_support_vectors` (the
+    /// support set's Gram matrix in f64 and its factor).
+    pub fn regression_bytes(&self) -> u64 {
+        (self.max_support_vectors as u64 + 1).saturating_pow(2) * 16
+    }
+
     /// Checks every rule (names are the TOML keys, under `[svm_q]`).
     pub fn validate(&self) -> Result<(), ParamError> {
         for (name, v) in [

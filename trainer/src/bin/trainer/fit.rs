@@ -157,14 +157,6 @@ fn read_log(log: OpenLog, max_actions: usize) -> anyhow::Result<transition_csv::
     Ok(transition_csv::parse_log(reader, &name, max_actions)?)
 }
 
-/// Bytes the `svm-q` mode holds per row of its log: two nodes, each with
-/// a neighbour list of `neighbors` (index, weight) pairs per action, and
-/// the row itself (an estimate; its regressions are bounded by
-/// `max_support_vectors`, counted apart).
-fn svm_q_bytes_per_row(p: &svrl_trainer::svm_q::QParams, n_actions: usize) -> u64 {
-    2 * n_actions as u64 * (p.neighbors as u64).saturating_mul(16) + 256
-}
-
 /// The `svm-q` mode's log (of `task`, the navigation task), checked
 /// against the budget.
 fn read_svm_q_log(
@@ -172,8 +164,8 @@ fn read_svm_q_log(
     p: &svrl_trainer::svm_q::QParams,
     task: &TaskInfo,
 ) -> anyhow::Result<Vec<svm_q::log::LogRow>> {
-    let per_row = svm_q_bytes_per_row(p, task.n_actions());
-    let sv = (p.max_support_vectors as u64 + 1).saturating_pow(2) * 16;
+    let per_row = p.bytes_per_transition(task.n_actions());
+    let sv = p.regression_bytes();
     let left = svrl_trainer::budget::get()
         .saturating_sub(svrl_trainer::budget::in_use())
         .saturating_sub(sv);
