@@ -352,13 +352,13 @@ fn version_1_still_loads_as_a_navigation_f32_model() {
 fn the_committed_version_1_model_loads() {
     let bytes = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../docs/results/svm-seed1.bin"
+        "/tests/data/v1-svm-seed1.bin"
     ))
     .unwrap();
     assert_eq!(
         &bytes[4..6],
         &[1, 0],
-        "docs/results/svm-seed1.bin is a version-1 file"
+        "tests/data/v1-svm-seed1.bin is a version-1 file"
     );
     let model = Model::from_bytes(&bytes).unwrap();
     assert_eq!(

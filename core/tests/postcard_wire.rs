@@ -244,12 +244,14 @@ fn bits(v: impl Iterator<Item = f32>) -> Vec<u32> {
     v.map(f32::to_bits).collect()
 }
 
-const COMMITTED: [&str; 5] = [
+const COMMITTED: [&str; 7] = [
     "examples/nav-model.bin",
     "../firmware/models/default.bin",
     "../firmware/models/default-i16.bin",
     "../trainer/fixtures/paper-exact/learn-seed1-trials30.bin",
     "../docs/results/svm-seed1.bin",
+    "../docs/results/svm-q-seed1.bin",
+    "tests/data/v1-svm-seed1.bin",
 ];
 
 #[test]
