@@ -749,21 +749,7 @@ mod tests {
                 ]
             })
             .collect();
-        let err = |spec: &ModelSpec| {
-            let b = spec.to_bytes().unwrap();
-            let q = Model::from_bytes(&b).unwrap();
-            samples
-                .iter()
-                .map(|x| {
-                    let (a, c) = (m.decisions(x).unwrap(), q.decisions(x).unwrap());
-                    a.as_slice()
-                        .iter()
-                        .zip(c.as_slice())
-                        .map(|(u, v)| f64::from(u - v).powi(2))
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-        };
+        let err = |spec: &ModelSpec| squared_error(&m, spec, &samples);
         let plain = quantize(&m, &[], Refit::None).unwrap();
         let refit = quantize(&m, &samples, Refit::Bias).unwrap();
         assert!(
@@ -772,6 +758,23 @@ mod tests {
             err(&refit),
             err(&plain)
         );
+    }
+
+    /// The sum over `xs` of the squared differences between the decision
+    /// values of `m` and of the quantized `spec`.
+    fn squared_error(m: &Model<'_>, spec: &ModelSpec, xs: &[[f32; 4]]) -> f64 {
+        let b = spec.to_bytes().unwrap();
+        let q = Model::from_bytes(&b).unwrap();
+        xs.iter()
+            .map(|x| {
+                let (a, c) = (m.decisions(x).unwrap(), q.decisions(x).unwrap());
+                a.as_slice()
+                    .iter()
+                    .zip(c.as_slice())
+                    .map(|(u, v)| f64::from(u - v).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
     }
 
     #[test]
@@ -792,20 +795,7 @@ mod tests {
                 .collect()
         };
         let (fit_on, held_out) = (draw(11, 3000), draw(12, 3000));
-        let err = |spec: &ModelSpec, xs: &[[f32; 4]]| {
-            let b = spec.to_bytes().unwrap();
-            let q = Model::from_bytes(&b).unwrap();
-            xs.iter()
-                .map(|x| {
-                    let (a, c) = (m.decisions(x).unwrap(), q.decisions(x).unwrap());
-                    a.as_slice()
-                        .iter()
-                        .zip(c.as_slice())
-                        .map(|(u, v)| f64::from(u - v).powi(2))
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-        };
+        let err = |spec: &ModelSpec, xs: &[[f32; 4]]| squared_error(&m, spec, xs);
         let plain = quantize(&m, &[], Refit::None).unwrap();
         let bias = quantize(&m, &fit_on, Refit::Bias).unwrap();
         let lsq = quantize(&m, &fit_on, Refit::LeastSquares).unwrap();
