@@ -15,6 +15,17 @@
 
 use std::path::{Path, PathBuf};
 
+/// The files [`write_all`] writes, in its order (model files come after
+/// them, one per run that has one).
+pub const FILES: [&str; 6] = [
+    "curve.csv",
+    "runs.csv",
+    "deployed.csv",
+    "summary.json",
+    "curve.svg",
+    "curve.png",
+];
+
 use super::config::ExperimentConfig;
 use super::error::ExperimentError;
 use super::plot;

@@ -548,6 +548,40 @@ pub fn plot_policy(
     })
 }
 
+/// The marked cells of an `n × n` grid (`marked[j · n + i]`, cell `(i, j)`
+/// from `origin` in steps of `cell`) as filled rectangles, one per
+/// horizontal run of marked cells, which keeps an SVG small.
+pub(super) fn cell_runs(
+    marked: &[bool],
+    n: usize,
+    origin: (f32, f32),
+    cell: (f32, f32),
+    colour: RGBColor,
+) -> Vec<Rectangle<(f32, f32)>> {
+    let (x0, y0) = origin;
+    let (cw, ch) = cell;
+    let mut rects = Vec::new();
+    for j in 0..n {
+        let ya = y0 + ch * j as f32;
+        let mut i = 0;
+        while i < n {
+            if marked.get(j * n + i).copied().unwrap_or(false) {
+                let start = i;
+                while i < n && marked.get(j * n + i).copied().unwrap_or(false) {
+                    i += 1;
+                }
+                rects.push(Rectangle::new(
+                    [(x0 + cw * start as f32, ya), (x0 + cw * i as f32, ya + ch)],
+                    colour.filled(),
+                ));
+            } else {
+                i += 1;
+            }
+        }
+    }
+    rects
+}
+
 fn disk(center: [f32; 2], r: f32) -> Vec<(f32, f32)> {
     (0..96)
         .map(|i| {
@@ -621,30 +655,7 @@ where
             .y_labels(5)
             .label_style((FAMILY, 13))
             .draw()?;
-        // One rectangle per horizontal run of positive cells keeps the SVG small.
-        let mut rects = Vec::new();
-        for j in 0..n {
-            let y0 = lo + cell * j as f32;
-            let mut i = 0;
-            while i < n {
-                if positive[j * n + i] {
-                    let start = i;
-                    while i < n && positive[j * n + i] {
-                        i += 1;
-                    }
-                    rects.push(Rectangle::new(
-                        [
-                            (lo + cell * start as f32, y0),
-                            (lo + cell * i as f32, y0 + cell),
-                        ],
-                        shade.filled(),
-                    ));
-                } else {
-                    i += 1;
-                }
-            }
-        }
-        chart.draw_series(rects)?;
+        chart.draw_series(cell_runs(positive, n, (lo, lo), (cell, cell), shade))?;
         let obstacle = disk(nav.obstacle, nav.obstacle_radius);
         chart.draw_series(std::iter::once(Polygon::new(
             obstacle.clone(),
@@ -717,16 +728,32 @@ mod tests {
     #[test]
     fn every_method_of_the_experiment_has_its_own_colour() {
         use crate::experiment::Method;
+        let rgb = |c: RGBColor| (c.0, c.1, c.2);
+        // Each method has its colour wherever it stands in a figure.
+        for m in Method::ALL {
+            for i in 1..Method::ALL.len() {
+                assert_eq!(
+                    rgb(series_color(m.name(), i)),
+                    rgb(series_color(m.name(), 0)),
+                    "{}",
+                    m.name()
+                );
+            }
+        }
         let colours: Vec<(u8, u8, u8)> = Method::ALL
             .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let c = series_color(m.name(), i);
-                (c.0, c.1, c.2)
-            })
+            .map(|m| rgb(series_color(m.name(), 0)))
             .collect();
-        for (i, a) in colours.iter().enumerate() {
-            assert!(!colours[i + 1..].contains(a), "{colours:?}");
+        // And they are apart by at least 80 in RGB distance (a fallback
+        // colour once put svm-q in an orange 36 away from qlearn-grid's).
+        let dist = |a: (u8, u8, u8), b: (u8, u8, u8)| {
+            let d = |x: u8, y: u8| (f64::from(x) - f64::from(y)).powi(2);
+            (d(a.0, b.0) + d(a.1, b.1) + d(a.2, b.2)).sqrt()
+        };
+        for (i, &a) in colours.iter().enumerate() {
+            for &b in &colours[i + 1..] {
+                assert!(dist(a, b) >= 80.0, "{a:?} and {b:?} in {colours:?}");
+            }
         }
     }
 

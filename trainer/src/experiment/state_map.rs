@@ -14,7 +14,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use svrl_core::Model;
 
-use super::plot::{FAMILY, PlotError, ensure_font, is_svg, render, write_png};
+use super::plot::{FAMILY, PlotError, cell_runs, ensure_font, is_svg, render, write_png};
 use crate::io::write_atomic;
 use crate::task::WorldKind;
 use crate::world::WorldSpec;
@@ -248,26 +248,7 @@ where
             .y_desc(map.axis_names.1.as_str())
             .label_style((FAMILY, 12))
             .draw()?;
-        let mut rects = Vec::new();
-        for j in 0..n {
-            let ya = y0 + ch * j as f32;
-            let mut i = 0;
-            while i < n {
-                if positive[j * n + i] {
-                    let start = i;
-                    while i < n && positive[j * n + i] {
-                        i += 1;
-                    }
-                    rects.push(Rectangle::new(
-                        [(x0 + cw * start as f32, ya), (x0 + cw * i as f32, ya + ch)],
-                        shade.filled(),
-                    ));
-                } else {
-                    i += 1;
-                }
-            }
-        }
-        chart.draw_series(rects)?;
+        chart.draw_series(cell_runs(positive, n, (x0, y0), (cw, ch), shade))?;
     }
     Ok(())
 }

@@ -157,9 +157,9 @@ impl QParams {
         (self.max_support_vectors as u64 + 1).saturating_pow(2) * 16
     }
 
-    /// Checks every rule (names are the TOML keys, under `[svm_q]`).
-    pub fn validate(&self) -> Result<(), ParamError> {
-        for (name, v) in [
+    /// The real parameters that must be > 0, by TOML key.
+    fn positive_reals(&self) -> [(&'static str, f64); 7] {
+        [
             ("svm_q.sigma_value", self.sigma_value),
             ("svm_q.sigma_gen", self.sigma_gen),
             ("svm_q.blocked_sigma", self.blocked_sigma),
@@ -167,18 +167,28 @@ impl QParams {
             ("svm_q.value_tol", self.value_tol),
             ("svm_q.advantage_cap", self.advantage_cap),
             ("svm_q.ridge", self.ridge),
-        ] {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(bad(name, v, "must be a finite number > 0"));
-            }
-        }
-        for (name, v) in [
+        ]
+    }
+
+    /// The real parameters that must be ≥ 0, by TOML key.
+    fn non_negative_reals(&self) -> [(&'static str, f64); 5] {
+        [
             ("svm_q.d_th", self.d_th),
             ("svm_q.angle_scale", self.angle_scale),
             ("svm_q.blocked_angle_scale", self.blocked_angle_scale),
             ("svm_q.noop_penalty", self.noop_penalty),
             ("svm_q.proximity_cost", self.proximity_cost),
-        ] {
+        ]
+    }
+
+    /// Checks every rule (names are the TOML keys, under `[svm_q]`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, v) in self.positive_reals() {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(bad(name, v, "must be a finite number > 0"));
+            }
+        }
+        for (name, v) in self.non_negative_reals() {
             if !v.is_finite() || v < 0.0 {
                 return Err(bad(name, v, "must be a finite number ≥ 0"));
             }
@@ -224,20 +234,11 @@ impl QParams {
             ));
         }
         let f32_ok = |v: f64| (v as f32).is_finite() && (v == 0.0 || (v as f32).is_normal());
-        for (name, v) in [
-            ("svm_q.sigma_value", self.sigma_value),
-            ("svm_q.sigma_gen", self.sigma_gen),
-            ("svm_q.blocked_sigma", self.blocked_sigma),
-            ("svm_q.net_radius", self.net_radius),
-            ("svm_q.value_tol", self.value_tol),
-            ("svm_q.advantage_cap", self.advantage_cap),
-            ("svm_q.ridge", self.ridge),
-            ("svm_q.d_th", self.d_th),
-            ("svm_q.angle_scale", self.angle_scale),
-            ("svm_q.blocked_angle_scale", self.blocked_angle_scale),
-            ("svm_q.noop_penalty", self.noop_penalty),
-            ("svm_q.proximity_cost", self.proximity_cost),
-        ] {
+        for (name, v) in self
+            .positive_reals()
+            .into_iter()
+            .chain(self.non_negative_reals())
+        {
             if !f32_ok(v) {
                 return Err(bad(
                     name,

@@ -128,16 +128,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     .with_deploy_epsilon(args.deploy_epsilon)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out-dir: cannot create {}", dir.display()))?;
-    let mut files: Vec<PathBuf> = [
-        "curve.csv",
-        "runs.csv",
-        "deployed.csv",
-        "summary.json",
-        "curve.svg",
-        "curve.png",
-    ]
-    .map(file)
-    .into();
+    let mut files: Vec<PathBuf> = svrl_trainer::experiment::output::FILES.map(file).into();
     let models = file("models");
     if models.is_dir() {
         let p = config.params();
