@@ -124,12 +124,19 @@ pub struct StepRecord<O> {
 }
 
 /// How an episode ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeSummary {
-    /// Steps taken (the cap if the goal was not reached).
+    /// Steps taken (the cap if the episode ran to it).
     pub steps: u32,
     /// The goal was reached.
     pub success: bool,
+    /// The episode ended in a terminal state (the goal, or a failure).
+    pub terminated: bool,
+    /// The world cut the episode without a terminal state (its own time
+    /// limit; the loop's cap is not counted here).
+    pub truncated: bool,
+    /// The return: the sum of the step rewards, in f32 in step order.
+    pub total_reward: f32,
     /// Times the robot left the arena and was put back at a start.
     pub resets: u32,
     /// Moves blocked by the obstacle.
@@ -172,7 +179,8 @@ pub struct ControlLoop<'w, W: World> {
 
 impl<'w, W: World> ControlLoop<'w, W> {
     /// Starts an episode: resets the world (drawing a start state from `rng`).
-    /// The episode ends at the goal or after `cap` steps.
+    /// The episode ends in a terminal state (the goal or a failure), when
+    /// the world truncates it, or after `cap` steps.
     pub fn start<R: Rng + ?Sized>(
         world: &'w mut W,
         rng: &mut R,
@@ -186,6 +194,9 @@ impl<'w, W: World> ControlLoop<'w, W> {
             summary: EpisodeSummary {
                 steps: 0,
                 success: false,
+                terminated: false,
+                truncated: false,
+                total_reward: 0.0,
                 resets: 0,
                 collisions: 0,
             },
@@ -236,8 +247,15 @@ impl<'w, W: World> ControlLoop<'w, W> {
         self.summary.steps += 1;
         self.summary.resets += u32::from(outcome.reset);
         self.summary.collisions += u32::from(outcome.collided);
+        self.summary.total_reward += outcome.reward;
         if outcome.goal {
             self.summary.success = true;
+        }
+        if outcome.goal || outcome.terminated {
+            self.summary.terminated = true;
+            self.done = true;
+        } else if outcome.truncated {
+            self.summary.truncated = true;
             self.done = true;
         } else if self.summary.steps >= self.cap {
             self.done = true;

@@ -13,14 +13,14 @@
 //! goal: x ≥ 0.5 and v ≥ 0
 //! ```
 //!
-//! A start is `x ~ U[−0.6, −0.4)`, `v = 0`. The reward is sparse (only
-//! reaching the goal counts), which is what the paper's method is for; the
-//! car never leaves the state box, so a step never resets the world.
+//! A start is `x ~ U[−0.6, −0.4)`, `v = 0`. The reward is Gymnasium's: −1
+//! per step, the episode terminated at the goal; the car never leaves the
+//! state box, so a step never resets the world.
 
 use rand::Rng;
 
 use crate::rng::uniform_f32;
-use crate::world::{Bounds, StepOutcome, World, WorldError};
+use crate::world::{Bounds, STEP_REWARD, StepOutcome, World, WorldError};
 
 /// The world's name in model files.
 pub const MOUNTAIN_CAR: &str = "mountain-car";
@@ -150,9 +150,13 @@ impl World for MountainCar {
         self.position = x;
         self.velocity = v;
         let observation = self.observe();
+        let goal = self.is_goal(&observation);
         Ok(StepOutcome {
             observation,
-            goal: self.is_goal(&observation),
+            reward: STEP_REWARD,
+            terminated: goal,
+            truncated: false,
+            goal,
             collided: false,
             reset: false,
         })

@@ -65,6 +65,11 @@ pub trait World {
     fn is_goal(&self, obs: &Self::Obs) -> bool;
 }
 
+/// The reward of every step of a goal-reaching task (the built-in worlds):
+/// the return of an episode is minus its length, so maximizing it is
+/// reaching the goal in the fewest steps.
+pub const STEP_REWARD: f32 = -1.0;
+
 /// The range of one observation component.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
@@ -153,12 +158,23 @@ impl fmt::Debug for Observation {
     }
 }
 
-/// The result of one [`World::step`].
+/// The result of one [`World::step`], in Gymnasium's terms: the next
+/// observation, the reward, and whether the episode ended in a terminal
+/// state (`terminated`: the goal, or a failure such as a fallen pole; no
+/// value beyond it) or was cut without one (`truncated`: a time limit; the
+/// value beyond it is bootstrapped). A goal-reaching task is the special
+/// case reward −1 per step, terminated at the goal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome<O> {
     /// Observation after the action (after a reset: at the new start).
     pub observation: O,
-    /// The state after the action is a goal state.
+    /// The reward of this step (finite).
+    pub reward: f32,
+    /// The state after the action is terminal (the goal or a failure).
+    pub terminated: bool,
+    /// The world cut the episode here without a terminal state.
+    pub truncated: bool,
+    /// The state after the action is a goal state (then `terminated` too).
     pub goal: bool,
     /// The move was blocked by the obstacle (position unchanged).
     pub collided: bool,
@@ -638,9 +654,13 @@ impl World for NavWorld {
             }
         }
         let observation = self.observe();
+        let goal = self.is_goal(&observation);
         Ok(StepOutcome {
             observation,
-            goal: self.is_goal(&observation),
+            reward: STEP_REWARD,
+            terminated: goal,
+            truncated: false,
+            goal,
             collided,
             reset,
         })

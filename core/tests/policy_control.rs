@@ -671,6 +671,9 @@ impl World for BrokenSensor {
         self.steps += 1;
         Ok(StepOutcome {
             observation: self.observe(),
+            reward: -1.0,
+            terminated: false,
+            truncated: false,
             goal: false,
             collided: false,
             reset: false,

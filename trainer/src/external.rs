@@ -864,6 +864,9 @@ impl World for ExternalWorld {
         self.goal_obs = reply.goal.then_some(reply.observation);
         Ok(StepOutcome {
             observation: reply.observation,
+            reward: svrl_core::world::STEP_REWARD,
+            terminated: reply.goal,
+            truncated: false,
             goal: reply.goal,
             collided: reply.collided,
             reset: reply.reset,

@@ -86,6 +86,9 @@ macro_rules! each {
 fn widen<O: AsRef<[f32]>>(o: StepOutcome<O>) -> StepOutcome<Observation> {
     StepOutcome {
         observation: crate::task::obs(o.observation.as_ref()),
+        reward: o.reward,
+        terminated: o.terminated,
+        truncated: o.truncated,
         goal: o.goal,
         collided: o.collided,
         reset: o.reset,
