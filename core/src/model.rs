@@ -8,7 +8,7 @@
 //! |---|---|
 //! | 0..4 | magic `b"SVRL"` |
 //! | 4..6 | format version, u16 little-endian: 1 or 2 ([`FORMAT_VERSION`]) |
-//! | 6..8 | flags, u16 LE, must be 0 (reserved) |
+//! | 6..8 | flags, u16 LE: bit 0 [`FLAG_INPUT_SCALE`] (version 2), the others must be 0 |
 //! | 8..12 | payload length in bytes, u32 LE |
 //! | 12..16 | CRC-32 (ISO-HDLC, as zlib) of the payload, u32 LE |
 //! | 16.. | payload |
@@ -30,6 +30,11 @@
 //! * provenance: `method: str` (`"paper"`, …), `varint count` and that many
 //!   `(name: str, value: f32)` parameters, `seed: Option<u64>`,
 //!   `trials: Option<u32>`, `transitions: Option<u32>` (absent = unknown);
+//! * with flag [`FLAG_INPUT_SCALE`], the input scale: `dim` f32 `w_j`
+//!   (finite, > 0). The model then works on `x'_j = w_j·x_j` (one f32
+//!   multiply per component, before everything else, for both encodings):
+//!   its support vectors, and an i16 model's quantization, are in those
+//!   units, so one kernel width suits components of different ranges;
 //! * for i16 only, the quantization: `gamma: f32`, `coef_frac: u8`, then
 //!   per dimension `offset: f32`, `scale: f32`, `exponent: u8` (see
 //!   [`crate::fixed`]);
@@ -76,6 +81,8 @@ pub const FORMAT_VERSION: u16 = 2;
 /// The oldest format version this build reads: 1 with the feature
 /// `format-v1` (default), else 2.
 pub const OLDEST_FORMAT_VERSION: u16 = if cfg!(feature = "format-v1") { 1 } else { 2 };
+/// Header flag: the payload holds an input scale (version 2).
+pub const FLAG_INPUT_SCALE: u16 = 1;
 /// Size of the fixed header in bytes.
 pub const HEADER_LEN: usize = 16;
 /// Longest name (world, observation, action, method, parameter) in bytes.
@@ -298,6 +305,8 @@ pub enum ModelError {
     /// A quantized model's scale is not positive, or its kernel exponent or
     /// coefficient fraction bits are out of range.
     BadQuantization,
+    /// An input scale is not a finite number > 0.
+    BadInputScale,
     /// A quantized action's bias is beyond ±2^62.
     BiasRange {
         /// Action index.
@@ -321,6 +330,7 @@ impl fmt::Display for ModelError {
                 f,
                 "unsupported model format version {found} (this build reads versions {OLDEST_FORMAT_VERSION} to {supported})"
             ),
+            Self::BadInputScale => f.write_str("model input scale is invalid (each must be a finite number > 0)"),
             Self::UnknownFlags { flags } => {
                 write!(f, "model header has unknown flags {flags:#06x}")
             }
@@ -1080,6 +1090,8 @@ pub struct Model<'a> {
     action_names: Names<'a>,
     provenance: Provenance<'a>,
     quantization: Option<Quantization<'a>>,
+    /// `dim` f32 LE input scales, if the file has them.
+    input_scale: Option<&'a [u8]>,
     actions: heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
 }
 
@@ -1138,7 +1150,8 @@ impl<'a> Model<'a> {
             });
         }
         let flags = u16::from_le_bytes([f0, f1]);
-        if flags != 0 {
+        let known = if version >= 2 { FLAG_INPUT_SCALE } else { 0 };
+        if flags & !known != 0 {
             return Err(ModelError::UnknownFlags { flags });
         }
         let declared = u32::from_le_bytes([l0, l1, l2, l3]);
@@ -1157,7 +1170,7 @@ impl<'a> Model<'a> {
         let model = if version == 1 {
             Self::read_v1(&mut c)?
         } else {
-            Self::read_v2(&mut c, payload.len())?
+            Self::read_v2(&mut c, payload.len(), flags & FLAG_INPUT_SCALE != 0)?
         };
         if !c.rest.is_empty() {
             return Err(ModelError::TrailingBytes {
@@ -1237,11 +1250,12 @@ impl<'a> Model<'a> {
                 transitions: Some(p.transitions),
             },
             quantization: None,
+            input_scale: None,
             actions,
         })
     }
 
-    fn read_v2(c: &mut Cursor<'a>, payload_len: usize) -> Result<Self, ModelError> {
+    fn read_v2(c: &mut Cursor<'a>, payload_len: usize, scaled: bool) -> Result<Self, ModelError> {
         let dim = check_dim(c.u8()?)?;
         let count = usize::from(c.u8()?);
         check_action_count(count)?;
@@ -1279,6 +1293,20 @@ impl<'a> Model<'a> {
         };
         let transitions = if c.option_tag()? {
             Some(c.u32()?)
+        } else {
+            None
+        };
+        let input_scale = if scaled {
+            let bytes = c.take(4 * dim)?;
+            let ok = bytes.chunks_exact(4).all(|b| {
+                <[u8; 4]>::try_from(b)
+                    .map(f32::from_le_bytes)
+                    .is_ok_and(|w| w.is_finite() && w > 0.0)
+            });
+            if !ok {
+                return Err(ModelError::BadInputScale);
+            }
+            Some(bytes)
         } else {
             None
         };
@@ -1362,8 +1390,41 @@ impl<'a> Model<'a> {
                 transitions,
             },
             quantization,
+            input_scale,
             actions,
         })
+    }
+
+    /// The input scale `w_j` of component `j` (1 for a model without one,
+    /// or past the dimension).
+    pub fn input_scale(&self, j: usize) -> f32 {
+        self.input_scale
+            .and_then(|b| b.get(4 * j..4 * j + 4))
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map_or(1.0, f32::from_le_bytes)
+    }
+
+    /// Whether the model has an input scale.
+    pub fn has_input_scale(&self) -> bool {
+        self.input_scale.is_some()
+    }
+
+    /// Validates `x` and puts it into the model's units: `w_j·x_j` with
+    /// an input scale, `x` itself without.
+    fn input(&self, x: &[f32]) -> Result<crate::world::Observation, ObservationError> {
+        kernel::validate_observation(x, self.dim)?;
+        let mut u =
+            crate::world::Observation::from_slice(x).ok_or(ObservationError::WrongLength {
+                found: x.len(),
+                expected: self.dim,
+            })?;
+        if self.input_scale.is_some() {
+            for (j, v) in u.as_mut_slice().iter_mut().enumerate() {
+                *v *= self.input_scale(j);
+            }
+            kernel::validate_observation(u.as_slice(), self.dim)?;
+        }
+        Ok(u)
     }
 
     /// The file's format version (1 or 2).
@@ -1439,7 +1500,8 @@ impl<'a> Model<'a> {
     /// quantized model `x` is first put into kernel units
     /// ([`Model::quantize_observation`]).
     pub fn decisions(&self, x: &[f32]) -> Result<DecisionValues, ObservationError> {
-        kernel::validate_observation(x, self.dim)?;
+        let u = self.input(x)?;
+        let x = u.as_slice();
         if let (true, Some(q)) = (cfg!(feature = "int16"), &self.quantization) {
             return Ok(self.fixed_decisions(&quantize(q, x), q));
         }
@@ -1457,8 +1519,11 @@ impl<'a> Model<'a> {
         &self,
         x: &[f32],
     ) -> Result<Option<QuantizedObservation>, ObservationError> {
-        kernel::validate_observation(x, self.dim)?;
-        Ok(self.quantization.as_ref().map(|q| quantize(q, x)))
+        let u = self.input(x)?;
+        Ok(self
+            .quantization
+            .as_ref()
+            .map(|q| quantize(q, u.as_slice())))
     }
 
     /// A quantized model's decisions at an observation already in kernel
@@ -1750,6 +1815,9 @@ mod writer {
         pub actions: Vec<ActionSpec>,
         /// `Some`: the model is written as i16 from this data.
         pub quantized: Option<QuantizedSpec>,
+        /// `Some`: the input scale `w_j` of each component (the support
+        /// vectors, and the quantization, are in units of `w_j·x_j`).
+        pub input_scale: Option<Vec<f32>>,
     }
 
     impl ModelSpec {
@@ -1764,6 +1832,7 @@ mod writer {
                 provenance: ProvenanceSpec::unknown(),
                 actions,
                 quantized: None,
+                input_scale: None,
             }
         }
 
@@ -1856,6 +1925,17 @@ mod writer {
             // zero padding after the headers and after every data block as
             // fixed-size fields (a tuple of zero bytes).
             let mut p = wire::encode(&head)?;
+            let mut flags = 0u16;
+            if let Some(w) = &self.input_scale {
+                if w.len() != self.dim {
+                    return Err(ModelError::BadDimension { dim: w.len() });
+                }
+                if !w.iter().all(|v| v.is_finite() && *v > 0.0) {
+                    return Err(ModelError::BadInputScale);
+                }
+                flags |= FLAG_INPUT_SCALE;
+                p.extend(wire::encode(&wire::Fixed(w))?);
+            }
             if let Some(q) = &quantization {
                 p.extend(wire::encode(q)?);
             }
@@ -1869,7 +1949,7 @@ mod writer {
             let mut out = Vec::with_capacity(HEADER_LEN + p.len());
             out.extend_from_slice(&MAGIC);
             out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-            out.extend_from_slice(&0u16.to_le_bytes());
+            out.extend_from_slice(&flags.to_le_bytes());
             out.extend_from_slice(&len.to_le_bytes());
             out.extend_from_slice(&crc32(&p).to_le_bytes());
             out.extend_from_slice(&p);
@@ -2112,6 +2192,9 @@ mod writer {
                 provenance: ProvenanceSpec::from(&self.provenance),
                 actions,
                 quantized,
+                input_scale: self
+                    .has_input_scale()
+                    .then(|| (0..self.dim).map(|j| self.input_scale(j)).collect()),
             }
         }
     }

@@ -39,9 +39,8 @@ fn mountain_car_learns_replays_in_its_world_and_is_refused_elsewhere() {
         mc.observation_names().iter().collect::<Vec<_>>(),
         ["position", "velocity"]
     );
-    // Without --method, a world other than navigation learns by the paper's
-    // method, and the model says so.
-    assert_eq!(mc.provenance().method(), "paper");
+    // Without --method, every world learns by svm-q, and the model says so.
+    assert_eq!(mc.provenance().method(), "svm-q");
     // The replay runs in the world the model records.
     let r = json(&stdout_ok(&run(
         "firmware-sim",
@@ -79,76 +78,72 @@ fn mountain_car_learns_replays_in_its_world_and_is_refused_elsewhere() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("not `mountain-car`"));
 }
 
-/// `svm-q` (navigation only) refused for Mountain Car by `learn`, `fit` and
-/// `experiment` before any work: nothing is written.
+/// `svm-q` learns Mountain Car (its metric from the world's bounds, an
+/// input scale in the model), `fit` on its log replays the run to the same
+/// bytes, and `trainer evaluate` scores it in Gymnasium's terms.
 #[test]
-fn svm_q_is_refused_for_another_world_before_any_work() {
+fn svm_q_learns_mountain_car_and_fit_replays_it() {
     let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("mc.bin");
-    let m = model.to_str().unwrap();
-    let want = "the svm-q mode is implemented for the navigation task; use --method paper for mountain-car";
-    let out = run(
+    let (model, log, refit) = (
+        dir.path().join("mc.bin"),
+        dir.path().join("mc.csv"),
+        dir.path().join("refit.bin"),
+    );
+    let (m, l, r) = (
+        model.to_str().unwrap(),
+        log.to_str().unwrap(),
+        refit.to_str().unwrap(),
+    );
+    stdout_ok(&run(
         "trainer",
         &[
             "learn",
             "--world",
             "mountain-car",
-            "--method",
-            "svm-q",
+            "--trials",
+            "8",
             "--out",
             m,
+            "--transitions",
+            l,
+            "--quiet",
         ],
-    );
-    assert_eq!(
-        svrl_tests::assert_clean_failure(&out, want),
-        format!("error: {want}")
-    );
-    // The same through the config file's keys.
-    let config = dir.path().join("mc.toml");
-    std::fs::write(&config, "world = \"mountain-car\"\nmethod = \"svm-q\"\n").unwrap();
-    let out = run(
-        "trainer",
-        &["learn", "--config", config.to_str().unwrap(), "--out", m],
-    );
-    svrl_tests::assert_clean_failure(&out, want);
-    // `fit` knows the log's world from its header.
-    let log = dir.path().join("mc.csv");
-    std::fs::write(
-        &log,
-        "s_position,s_velocity,action,t_position,t_velocity,goal\n-0.5,0,2,-0.49,0.001,0\n",
-    )
-    .unwrap();
-    let l = log.to_str().unwrap();
-    let out = run(
-        "trainer",
-        &["fit", "--transitions", l, "--method", "svm-q", "--out", m],
-    );
-    svrl_tests::assert_clean_failure(&out, want);
-    // The experiment names the paper's method `svm`.
-    let exp = dir.path().join("exp");
-    let out = run(
+    ));
+    let bytes = std::fs::read(&model).unwrap();
+    let mc = Model::from_bytes(&bytes).unwrap();
+    assert_eq!(mc.provenance().method(), "svm-q");
+    assert!(mc.has_input_scale());
+    // Position spans 1.7, velocity 0.14: units of their ranges.
+    assert!((mc.input_scale(0) - 1.0 / 1.7).abs() < 1e-6);
+    assert!((mc.input_scale(1) - 1.0 / 0.14).abs() < 1e-4);
+    stdout_ok(&run("trainer", &["fit", "--transitions", l, "--out", r]));
+    assert_eq!(std::fs::read(&refit).unwrap(), bytes, "fit replays learn");
+    let e = json(&stdout_ok(&run(
         "trainer",
         &[
-            "experiment",
-            "--world",
-            "mountain-car",
-            "--method",
-            "svm-q",
-            "--runs",
-            "1",
-            "--trials",
-            "1",
-            "--out-dir",
-            exp.to_str().unwrap(),
+            "evaluate",
+            "--model",
+            m,
+            "--episodes",
+            "20",
+            "--trial-cap",
+            "200",
+            "--policy",
+            "greedy",
+            "--json",
         ],
+    )));
+    assert_eq!(e["episodes"], 20);
+    let (ret, len) = (
+        e["total_reward"]["mean"].as_f64().unwrap(),
+        e["length"]["mean"].as_f64().unwrap(),
     );
-    svrl_tests::assert_clean_failure(
-        &out,
-        "the svm-q mode is implemented for the navigation task; use --method svm for mountain-car",
-    );
-    assert!(!model.exists() && !exp.exists());
-    // Navigation keeps svm-q as the default of `fit` (a plain log is split
-    // at its goal rows) and of `learn`.
+    // −1 per step: the return is minus the length.
+    assert_eq!(ret, -len);
+    assert!(len < 200.0, "mean length {len}");
+    // Navigation's plain log (split at its goal rows) fits by svm-q too.
+    let model = dir.path().join("nav.bin");
+    let m = model.to_str().unwrap();
     let nav_log = dir.path().join("nav.csv");
     std::fs::write(
         &nav_log,

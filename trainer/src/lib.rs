@@ -20,6 +20,8 @@
 //! * [`io`]: file output (atomic for regular files, through for devices).
 //! * [`budget`]: the memory budget every input-sized structure is checked
 //!   against before it is allocated.
+//! * [`evaluate`]: a model scored closed loop (mean ± std of return and
+//!   length over seeded episodes, `trainer evaluate`).
 //! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
 //! * [`external`]: a world simulated by another process (`learn --env-cmd`).
 //! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
@@ -31,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod budget;
+pub mod evaluate;
 pub mod experiment;
 pub mod export;
 pub mod external;

@@ -29,6 +29,18 @@ pub enum WorldSpec {
 }
 
 impl WorldSpec {
+    /// The built-in world `kind` with its default constants (the SPEC's
+    /// for navigation, a trial cap of
+    /// [`MountainCar::DEFAULT_TRIAL_CAP`] for Mountain Car).
+    pub fn default_of(kind: WorldKind) -> Self {
+        match kind {
+            WorldKind::Navigation => Self::Navigation(NavConfig::default()),
+            WorldKind::MountainCar => Self::MountainCar {
+                trial_cap: MountainCar::DEFAULT_TRIAL_CAP,
+            },
+        }
+    }
+
     /// Which world this is.
     pub fn kind(&self) -> WorldKind {
         match self {

@@ -26,10 +26,14 @@ fn table(name: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn points(name: &str) -> Vec<[f64; 4]> {
+fn points(name: &str) -> Vec<[f64; svrl_core::MAX_DIM]> {
     table(name)
         .into_iter()
-        .map(|r| [r[0], r[1], r[2], r[3]])
+        .map(|r| {
+            let mut p = [0.0; svrl_core::MAX_DIM];
+            p[..4].copy_from_slice(&r[..4]);
+            p
+        })
         .collect()
 }
 
@@ -55,7 +59,7 @@ fn lssvm_agrees_with_scikit_learn_ridge() {
     let targets: Vec<Vec<f64>> = (0..z[0].len())
         .map(|k| z.iter().map(|r| r[k]).collect())
         .collect();
-    let mut ls = LsSvm::new(gamma, lambda);
+    let mut ls = LsSvm::new(4, gamma, lambda);
     ls.add_points(&x[..250]);
     ls.add_centers(&c[..20]);
     ls.add_points(&x[250..]);
@@ -78,7 +82,7 @@ fn lssvm_agrees_with_scikit_learn_ridge() {
         let want: Vec<f64> = preds.iter().map(|r| r[k]).collect();
         let s = scale(&want);
         let worst = test.iter().zip(&want).fold(0.0f64, |m, (t, w)| {
-            m.max((f.eval(ls.centers(), gamma, t) - w).abs())
+            m.max((f.eval(ls.centers(), 4, gamma, t) - w).abs())
         });
         println!("target {k}: predictions max diff {worst:.1e} of scale {s:.2}");
         assert!(
@@ -134,13 +138,14 @@ fn fit_on_the_written_log_gives_the_learning_runs_model_bytes() {
     let p = short_run(5);
     let out = run_on(2, &p);
     let mut csv = Vec::new();
-    log::write_csv(&mut csv, &out.learner.log_rows()).expect("write");
-    let rows = log::parse_csv(&csv[..], "log.csv", NavWorld::N_ACTIONS).expect("read back");
+    let task = out.learner.task().clone();
+    log::write_csv(&mut csv, &task.observation_names, &out.learner.log_rows()).expect("write");
+    let (_, rows) = log::parse_csv(&csv[..], "log.csv", NavWorld::N_ACTIONS).expect("read back");
     assert!(
         rows.iter().any(|r| r.part > 0),
         "the run learned within a trial"
     );
-    let (refit, retrainings) = svm_q::fit(&p, &rows).expect("fit");
+    let (refit, retrainings) = svm_q::fit(&p, task, &rows).expect("fit");
     assert!(retrainings > 0);
     assert_eq!(refit.model_bytes(), out.model_bytes());
 }

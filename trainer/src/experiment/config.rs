@@ -3,8 +3,7 @@
 
 use super::error::ExperimentError;
 use super::method::Method;
-use crate::method::{ParamError, ValidParams};
-use crate::task::WorldKind;
+use crate::method::ValidParams;
 use svrl_core::Policy;
 
 /// Runs per method of SPEC §4's protocol (10).
@@ -95,12 +94,6 @@ impl ExperimentConfig {
         }
         if unique.is_empty() {
             return Err(ExperimentError::NoMethods);
-        }
-        if unique.contains(&Method::SvmQ) && params.world != WorldKind::Navigation {
-            return Err(ExperimentError::MethodWorld(ParamError::MethodWorld {
-                world: params.world.name().to_string(),
-                paper: Method::Svm.name(),
-            }));
         }
         Ok(Self {
             params,

@@ -33,10 +33,6 @@ pub enum ExperimentError {
         /// The largest count accepted.
         max: usize,
     },
-    /// A method chosen for a world it does not learn (`svm-q` outside
-    /// the navigation task).
-    #[error(transparent)]
-    MethodWorld(crate::method::ParamError),
     /// The deployed evaluation has no episode.
     #[error("--deploy-episodes must be at least 1")]
     NoDeployEpisodes,

@@ -23,12 +23,24 @@ pub use crate::task::Transition;
 /// Components of `s` the duplicate grid is laid over.
 pub const GRID_AXES: usize = 3;
 
-fn dist2(a: &Obs, b: &Obs) -> f64 {
+fn dist2(a: &Obs, b: &Obs, scale: &[f64]) -> f64 {
+    if scale.is_empty() {
+        return a
+            .as_slice()
+            .iter()
+            .zip(b.as_slice())
+            .map(|(x, y)| {
+                let d = f64::from(*x) - f64::from(*y);
+                d * d
+            })
+            .sum();
+    }
     a.as_slice()
         .iter()
         .zip(b.as_slice())
-        .map(|(x, y)| {
-            let d = f64::from(*x) - f64::from(*y);
+        .zip(scale)
+        .map(|((x, y), u)| {
+            let d = (f64::from(*x) - f64::from(*y)) * u;
             d * d
         })
         .sum()
@@ -45,12 +57,13 @@ struct Grid {
 }
 
 impl Grid {
-    fn coords(&self, s: &Obs) -> [i64; GRID_AXES] {
+    fn coords(&self, s: &Obs, scale: &[f64]) -> [i64; GRID_AXES] {
         let mut c = [0i64; GRID_AXES];
-        for (c, &x) in c.iter_mut().zip(s.as_slice()) {
+        for (i, (c, &x)) in c.iter_mut().zip(s.as_slice()).enumerate() {
+            let x = f64::from(x) * scale.get(i).copied().unwrap_or(1.0);
             // Saturating (and NaN to 0): far-out values share the end cells,
             // which only adds candidates.
-            *c = (f64::from(x) / self.d_th).floor() as i64;
+            *c = (x / self.d_th).floor() as i64;
         }
         c
     }
@@ -63,6 +76,9 @@ pub struct Dataset {
     transitions: Vec<Transition>,
     by_action: Vec<Vec<usize>>,
     grid: Grid,
+    /// Per component, the multiplier of the distance unit (empty: raw
+    /// observation units).
+    scale: Vec<f64>,
 }
 
 impl Dataset {
@@ -73,6 +89,18 @@ impl Dataset {
             transitions: Vec::new(),
             by_action: vec![Vec::new(); n_actions],
             grid: Grid::default(),
+            scale: Vec::new(),
+        }
+    }
+
+    /// An empty data set whose collection rule measures component `i` in
+    /// units of `1 / scale[i]` (the metric of a task whose components
+    /// have different ranges).
+    pub fn with_scale(n_actions: usize, scale: Vec<f64>) -> Self {
+        let raw = scale.iter().all(|&u| u == 1.0);
+        Self {
+            scale: if raw { Vec::new() } else { scale },
+            ..Self::new(n_actions)
         }
     }
 
@@ -108,7 +136,7 @@ impl Dataset {
             cells: HashMap::new(),
         };
         for (i, t) in self.transitions.iter().enumerate() {
-            let key = (t.action, t.goal, self.grid.coords(&t.s));
+            let key = (t.action, t.goal, self.grid.coords(&t.s, &self.scale));
             self.grid.cells.entry(key).or_default().push(i);
         }
     }
@@ -127,7 +155,9 @@ impl Dataset {
         if !gridded {
             let duplicate = self.by_action[t.action].iter().any(|&i| {
                 let c = &self.transitions[i];
-                c.goal == t.goal && dist2(&c.s, &t.s) < th2 && dist2(&c.s2, &t.s2) < th2
+                c.goal == t.goal
+                    && dist2(&c.s, &t.s, &self.scale) < th2
+                    && dist2(&c.s2, &t.s2, &self.scale) < th2
             });
             if duplicate {
                 return false;
@@ -136,7 +166,7 @@ impl Dataset {
             if self.grid.d_th != side {
                 self.regrid(side);
             }
-            let centre = self.grid.coords(&t.s);
+            let centre = self.grid.coords(&t.s, &self.scale);
             let axes = t.s.len().min(GRID_AXES);
             let neighbours = 3usize.pow(axes as u32);
             for n in 0..neighbours {
@@ -151,7 +181,7 @@ impl Dataset {
                 };
                 let duplicate = list.iter().any(|&i| {
                     let c = &self.transitions[i];
-                    dist2(&c.s, &t.s) < th2 && dist2(&c.s2, &t.s2) < th2
+                    dist2(&c.s, &t.s, &self.scale) < th2 && dist2(&c.s2, &t.s2, &self.scale) < th2
                 });
                 if duplicate {
                     return false;
@@ -160,7 +190,7 @@ impl Dataset {
         }
         let i = self.transitions.len();
         if gridded {
-            let key = (t.action, t.goal, self.grid.coords(&t.s));
+            let key = (t.action, t.goal, self.grid.coords(&t.s, &self.scale));
             self.grid.cells.entry(key).or_default().push(i);
         }
         self.by_action[t.action].push(i);
@@ -222,8 +252,8 @@ mod tests {
                 let c = &ts[j];
                 c.action == t.action
                     && c.goal == t.goal
-                    && dist2(&c.s, &t.s) < th2
-                    && dist2(&c.s2, &t.s2) < th2
+                    && dist2(&c.s, &t.s, &[]) < th2
+                    && dist2(&c.s2, &t.s2, &[]) < th2
             });
             if !dup {
                 kept.push(i);

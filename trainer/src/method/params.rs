@@ -101,24 +101,15 @@ impl LearnMethod {
 }
 
 impl LearnMethod {
-    /// The mode for a task of world `world`: `chosen` if given (mode
-    /// `svm-q` only for the navigation task, whose metric its values use),
-    /// else `svm-q` for navigation and `paper` for every other world.
+    /// The mode for a task of world `world`: `chosen` if given, else
+    /// `svm-q`, which learns any world.
     ///
     /// # Errors
     ///
-    /// [`ParamError::MethodWorld`] for `svm-q` with another world.
-    pub fn resolve(chosen: Option<LearnMethod>, world: &str) -> Result<LearnMethod, ParamError> {
-        let navigation = world == svrl_core::model::NAVIGATION;
-        match chosen {
-            Some(LearnMethod::SvmQ) if !navigation => Err(ParamError::MethodWorld {
-                world: world.to_string(),
-                paper: LearnMethod::Paper.name(),
-            }),
-            Some(m) => Ok(m),
-            None if navigation => Ok(LearnMethod::SvmQ),
-            None => Ok(LearnMethod::Paper),
-        }
+    /// None today: every mode learns every world (the signature keeps the
+    /// place where a mode that cannot serve a world says why).
+    pub fn resolve(chosen: Option<LearnMethod>, _world: &str) -> Result<LearnMethod, ParamError> {
+        Ok(chosen.unwrap_or_default())
     }
 }
 
@@ -219,17 +210,6 @@ pub enum ParamError {
         #[source]
         source: std::io::Error,
     },
-    /// A learning mode chosen for a world it does not learn.
-    #[error(
-        "the svm-q mode is implemented for the navigation task; use --method {paper} for {world}"
-    )]
-    MethodWorld {
-        /// The world.
-        world: String,
-        /// The name of the paper's method where the message is shown
-        /// (`paper` for `learn` and `fit`, `svm` for `experiment`).
-        paper: &'static str,
-    },
     /// The config file is not valid TOML for these parameters.
     #[error("config {path}: {message}")]
     Parse {
@@ -283,6 +263,7 @@ impl LearnParams {
                 sigma_value: MC_SIGMA_VALUE,
                 sigma_gen: MC_SIGMA_GEN,
                 trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
+                svm_q: crate::svm_q::QParams::generic(),
                 ..Self::default()
             },
         }
@@ -463,8 +444,7 @@ impl ValidParams {
     ///
     /// # Errors
     ///
-    /// [`ParamError::MethodWorld`] for `svm-q` with a world other than
-    /// navigation.
+    /// None today (see [`LearnMethod::resolve`]).
     pub fn learn_method(&self) -> Result<LearnMethod, ParamError> {
         LearnMethod::resolve(self.method, self.world.name())
     }
@@ -598,18 +578,11 @@ mod tests {
         );
         assert_eq!(
             LearnMethod::resolve(None, "mountain-car").unwrap(),
-            LearnMethod::Paper
+            LearnMethod::SvmQ
         );
         assert_eq!(
             LearnMethod::resolve(Some(LearnMethod::Paper), "custom").unwrap(),
             LearnMethod::Paper
-        );
-        let e = LearnMethod::resolve(Some(LearnMethod::SvmQ), "mountain-car")
-            .unwrap_err()
-            .to_string();
-        assert_eq!(
-            e,
-            "the svm-q mode is implemented for the navigation task; use --method paper for mountain-car"
         );
         let e = LearnParams::from_toml_str("[svm_q]\nsigma = 1.0\n")
             .unwrap_err()

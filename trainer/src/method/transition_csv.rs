@@ -43,14 +43,9 @@ impl TransitionLog {
     }
 }
 
-/// Writes transitions as a log with the observation names `names`
-/// (`s_<name>…,action,t_<name>…,goal`). Floats use Rust's shortest
-/// round-trip decimal form, so reading them back gives the same bits.
-pub fn write_csv<S: AsRef<str>>(
-    w: &mut dyn Write,
-    names: &[S],
-    transitions: &[Transition],
-) -> std::io::Result<()> {
+/// The header of a log of observation components `names`:
+/// `s_<name>…,action,t_<name>…,goal`.
+pub fn header<S: AsRef<str>>(names: &[S]) -> String {
     let cols = |prefix: &str| {
         names
             .iter()
@@ -58,7 +53,18 @@ pub fn write_csv<S: AsRef<str>>(
             .collect::<Vec<_>>()
             .join(",")
     };
-    writeln!(w, "{},action,{},goal", cols("s_"), cols("t_"))?;
+    format!("{},action,{},goal", cols("s_"), cols("t_"))
+}
+
+/// Writes transitions as a log with the observation names `names`
+/// ([`header`]). Floats use Rust's shortest round-trip decimal form, so
+/// reading them back gives the same bits.
+pub fn write_csv<S: AsRef<str>>(
+    w: &mut dyn Write,
+    names: &[S],
+    transitions: &[Transition],
+) -> std::io::Result<()> {
+    writeln!(w, "{}", header(names))?;
     for t in transitions {
         for v in t.s.iter() {
             write!(w, "{v},")?;
@@ -251,17 +257,20 @@ fn layout(
         ));
     }
     let extra_at: Vec<Option<usize>> = extra.iter().map(|e| find(e)).collect();
-    if extra_at.iter().any(Option::is_some)
-        && let Some(j) = extra_at.iter().position(Option::is_none)
-    {
-        return Err(bad(
-            None,
-            format!(
-                "the columns `{}` come together: `{}` is missing",
-                extra.join(","),
-                extra[j]
-            ),
-        ));
+    // The extra columns come in pairs, each pair all or none.
+    for (names, at) in extra.chunks(2).zip(extra_at.chunks(2)) {
+        if at.iter().any(Option::is_some)
+            && let Some(j) = at.iter().position(Option::is_none)
+        {
+            return Err(bad(
+                None,
+                format!(
+                    "the columns `{}` come together: `{}` is missing",
+                    names.join(","),
+                    names[j]
+                ),
+            ));
+        }
     }
     Ok(Layout {
         names,

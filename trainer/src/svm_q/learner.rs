@@ -27,10 +27,9 @@ use super::QParams;
 use super::log::LogRow;
 use super::lssvm::LsSvm;
 use super::params::Targets;
-use super::values::{Costs, ModelSettings, SampleModel};
-use super::{DIM, N_ACTIONS};
+use super::values::{Costs, Geometry, ModelSettings, Outcome, Point, SampleModel};
 use crate::method::generalize::deployable_spec;
-use crate::method::{Dataset, LearnError, LearnMethod, Transition, ValidParams};
+use crate::method::{Dataset, LearnError, Transition, ValidParams};
 use crate::svm::SvmModel;
 use crate::task::TaskInfo;
 
@@ -58,7 +57,11 @@ pub struct QRetrain {
 #[derive(Debug, Clone)]
 pub struct QLearner {
     params: ValidParams,
+    task: TaskInfo,
+    geometry: Geometry,
     data: Dataset,
+    /// Reward and terminal flag of each collected transition.
+    outcomes: Vec<Outcome>,
     /// Trial and part of each collected transition (for the log).
     trial_of: Vec<(u32, u32)>,
     sm: SampleModel,
@@ -78,16 +81,16 @@ pub struct QLearner {
 }
 
 impl QLearner {
-    /// An empty learner (a [`LearnError::Method`] for a world other than
-    /// navigation, which the mode does not learn).
-    pub fn new(params: ValidParams) -> Result<Self, LearnError> {
-        // The sample model's metric is the navigation task's.
-        LearnMethod::resolve(Some(LearnMethod::SvmQ), params.world.name())?;
+    /// An empty learner for `task`: its metric comes from the task's
+    /// declared bounds ([`Geometry::of`]).
+    pub fn new(params: ValidParams, task: TaskInfo) -> Result<Self, LearnError> {
         let q = params.svm_q.clone();
-        let n = N_ACTIONS;
+        let n = task.n_actions();
+        let geometry = Geometry::of(&task.bounds, task.dim(), q.normalize);
         let gamma = ValidParams::gamma(q.sigma_gen);
         let sm = SampleModel::new(
             n,
+            &geometry,
             ModelSettings {
                 neighbors: q.neighbors,
                 sigma: q.sigma_value,
@@ -95,18 +98,22 @@ impl QLearner {
                 angle_scale: q.angle_scale,
                 blocked_sigma: q.blocked_sigma,
                 blocked_angle_scale: q.blocked_angle_scale,
+                optimism: q.optimism,
             },
         );
         Ok(Self {
             params,
-            data: Dataset::new(n),
+            data: Dataset::with_scale(n, geometry.scale.clone()),
+            outcomes: Vec::new(),
+            ls: LsSvm::new(task.dim(), gamma, q.ridge),
+            task,
+            geometry,
             trial_of: Vec::new(),
             sm,
             seen: 0,
             states: Vec::new(),
             is_state: Vec::new(),
             net: Vec::new(),
-            ls: LsSvm::new(gamma, q.ridge),
             fits: Vec::new(),
             model: None,
         })
@@ -119,6 +126,21 @@ impl QLearner {
     /// The parameters.
     pub fn params(&self) -> &ValidParams {
         &self.params
+    }
+
+    /// The task learned.
+    pub fn task(&self) -> &TaskInfo {
+        &self.task
+    }
+
+    /// The task's metric.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// The reward and terminal flag of each collected transition.
+    pub fn outcomes(&self) -> &[Outcome] {
+        &self.outcomes
     }
 
     /// The collected data.
@@ -137,8 +159,10 @@ impl QLearner {
             .transitions()
             .iter()
             .zip(&self.trial_of)
-            .map(|(t, &(trial, part))| LogRow {
+            .zip(&self.outcomes)
+            .map(|((t, &(trial, part)), &outcome)| LogRow {
                 transition: *t,
+                outcome,
                 trial,
                 part,
             })
@@ -161,9 +185,12 @@ impl QLearner {
         self.fits.iter().map(SvmModel::n_sv).collect()
     }
 
-    /// Whether the data hold a goal transition (the loop trains from then on).
-    pub fn has_goal(&self) -> bool {
-        self.data.transitions().iter().any(|t| t.goal)
+    /// Whether the data can be learned from: with optimism, as soon as
+    /// there are any; without, once they hold a terminal transition
+    /// (before it every state looks the same).
+    pub fn has_signal(&self) -> bool {
+        !self.outcomes.is_empty()
+            && (self.q().optimism > 0.0 || self.outcomes.iter().any(|o| o.terminated))
     }
 
     /// Offers the transitions of part `part` of trial `trial` to the data
@@ -172,13 +199,14 @@ impl QLearner {
         &mut self,
         trial: u32,
         part: u32,
-        transitions: impl IntoIterator<Item = Transition>,
+        transitions: impl IntoIterator<Item = (Transition, Outcome)>,
     ) -> usize {
         let d_th = self.q().d_th;
         let mut kept = 0;
-        for t in transitions {
+        for (t, o) in transitions {
             if self.data.offer(t, d_th) {
                 self.trial_of.push((trial, part));
+                self.outcomes.push(o);
                 kept += 1;
             }
         }
@@ -193,9 +221,9 @@ impl QLearner {
         seed: u64,
         trial: u32,
         part: u32,
-        transitions: impl IntoIterator<Item = Transition>,
+        transitions: impl IntoIterator<Item = (Transition, Outcome)>,
     ) -> Result<Option<QRetrain>, LearnError> {
-        if self.collect(trial, part, transitions) == 0 || !self.has_goal() {
+        if self.collect(trial, part, transitions) == 0 || !self.has_signal() {
             return Ok(None);
         }
         self.retrain(seed, trial).map(Some)
@@ -207,6 +235,29 @@ impl QLearner {
             discount: q.discount,
             noop: q.noop_penalty,
             proximity: q.proximity_cost,
+            optimistic: self.scale().optimistic(q.discount),
+        }
+    }
+
+    /// The cost scale of the data: a constant cost per step (a
+    /// goal-reaching task), or the largest cost magnitude.
+    fn scale(&self) -> CostScale {
+        let mut costs = self.outcomes.iter().map(|o| -f64::from(o.reward));
+        let Some(first) = costs.next() else {
+            return CostScale::Steps(1.0);
+        };
+        let (mut lo, mut hi) = (first, first);
+        for c in costs {
+            lo = lo.min(c);
+            hi = hi.max(c);
+        }
+        if lo == hi && lo > 0.0 {
+            CostScale::Steps(lo)
+        } else {
+            CostScale::Value {
+                lo,
+                unit: lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE),
+            }
         }
     }
 
@@ -215,10 +266,10 @@ impl QLearner {
     /// steps `T = ln(1 − (1 − γ) q) / ln γ` first, so that an action one
     /// step worse than the best is 1 worse however far the goal is (in
     /// discounted terms the difference shrinks as `γ^T`).
-    fn targets_at(&self, x: usize, costs: &Costs) -> Vec<f64> {
+    fn targets_at(&self, x: usize, costs: &Costs, scale: CostScale) -> Vec<f64> {
         let q = self.q();
         let qx = self.sm.q_all(x, costs);
-        let steps: Vec<f64> = qx.iter().map(|&c| to_steps(c, q.discount)).collect();
+        let steps: Vec<f64> = qx.iter().map(|&c| scale.steps(c, q.discount)).collect();
         let v = steps.iter().copied().fold(f64::INFINITY, f64::min);
         steps
             .iter()
@@ -235,7 +286,9 @@ impl QLearner {
         let t0 = Instant::now();
         let q = self.q().clone();
         let n_actions = self.data.n_actions();
-        self.sm.update(&self.data, 1.0 / (1.0 - q.discount));
+        let v_init = self.scale().pessimistic(q.discount);
+        self.sm
+            .update(&self.data, &self.outcomes, &self.geometry, v_init);
         let costs = self.costs();
         let it = self.sm.iterate(&costs, q.value_tol, q.max_sweeps);
         let t1 = Instant::now();
@@ -256,9 +309,10 @@ impl QLearner {
             new_states.push(x);
             if self.net.len() < budget {
                 let p = self.sm.node(x);
+                let dim = self.geometry.dim();
                 let covered = self.net.iter().any(|&y| {
                     let c = self.sm.node(y);
-                    (0..DIM).map(|d| (p[d] - c[d]) * (p[d] - c[d])).sum::<f64>() <= r2
+                    (0..dim).map(|d| (p[d] - c[d]) * (p[d] - c[d])).sum::<f64>() <= r2
                 });
                 if !covered {
                     self.net.push(x);
@@ -276,8 +330,7 @@ impl QLearner {
             trials: Some(trial),
             transitions: Some(u32::try_from(self.data.len()).unwrap_or(u32::MAX)),
         };
-        self.model =
-            Some(deployable_spec(&self.fits, provenance, &TaskInfo::navigation()).to_bytes()?);
+        self.model = Some(self.deployable(provenance).to_bytes()?);
         Ok(QRetrain {
             sweeps: it.sweeps,
             points: self.states.len(),
@@ -286,6 +339,17 @@ impl QLearner {
             value_ms: (t1 - t0).as_secs_f64() * 1e3,
             fit_ms: (t2 - t1).as_secs_f64() * 1e3,
         })
+    }
+
+    /// The deployable model of the current fits: their support vectors
+    /// are in the metric's units, so a task measured in other than raw
+    /// units records its input scale.
+    fn deployable(&self, provenance: ProvenanceSpec) -> svrl_core::model::ModelSpec {
+        let mut spec = deployable_spec(&self.fits, provenance, &self.task);
+        if !self.geometry.is_raw() {
+            spec.input_scale = Some(self.geometry.scale.iter().map(|&u| u as f32).collect());
+        }
+        spec
     }
 
     /// The least-squares fit on every state, one support set.
@@ -297,27 +361,34 @@ impl QLearner {
         gamma: f64,
     ) -> Result<Vec<SvmModel>, LearnError> {
         let n_actions = self.data.n_actions();
-        let pts: Vec<[f64; DIM]> = new_states.iter().map(|&x| *self.sm.node(x)).collect();
+        let dim = self.geometry.dim();
+        let pts: Vec<Point> = new_states.iter().map(|&x| *self.sm.node(x)).collect();
         self.ls.add_points(&pts);
-        let cs: Vec<[f64; DIM]> = self.net[old_net..]
+        let cs: Vec<Point> = self.net[old_net..]
             .iter()
             .map(|&x| *self.sm.node(x))
             .collect();
         self.ls.add_centers(&cs);
+        let scale = self.scale();
         let per_state: Vec<Vec<f64>> = self
             .states
             .par_iter()
-            .map(|&x| self.targets_at(x, costs))
+            .map(|&x| self.targets_at(x, costs, scale))
             .collect();
         let z: Vec<Vec<f64>> = (0..n_actions)
             .map(|a| per_state.iter().map(|t| t[a]).collect())
             .collect();
         let fits = self.ls.fit(&z)?;
-        let svs: Vec<f64> = self.ls.centers().iter().flatten().copied().collect();
+        let svs: Vec<f64> = self
+            .ls
+            .centers()
+            .iter()
+            .flat_map(|c| c[..dim].iter().copied())
+            .collect();
         Ok(fits
             .into_iter()
             .map(|f| SvmModel {
-                dim: DIM,
+                dim,
                 gamma,
                 support_vectors: svs.clone(),
                 coef: f.coefs,
@@ -328,7 +399,7 @@ impl QLearner {
 
     /// The sample model's targets `Q_k` at every training point, with
     /// whether it is a support vector (for inspection).
-    pub fn state_values(&self) -> Vec<([f64; DIM], Vec<f64>, bool)> {
+    pub fn state_values(&self) -> Vec<(Point, Vec<f64>, bool)> {
         let costs = self.costs();
         let net: std::collections::HashSet<usize> = self.net.iter().copied().collect();
         self.states
@@ -340,6 +411,58 @@ impl QLearner {
 
 /// Steps-to-go beyond which a state counts as not reaching the goal.
 const STEPS_CAP: f64 = 3000.0;
+
+/// How the discounted costs of the data are put into the regression
+/// targets' units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum CostScale {
+    /// Every step costs this (> 0; a goal-reaching task): costs turn back
+    /// into steps ([`to_steps`]), exact, whatever the distance to the goal.
+    Steps(f64),
+    /// Anything else (e.g. +1 per step until a failure): the discounted
+    /// cost in units of the largest step cost `unit`; `lo` is the smallest
+    /// step cost.
+    Value {
+        /// The smallest step cost.
+        lo: f64,
+        /// The largest step cost magnitude.
+        unit: f64,
+    },
+}
+
+impl CostScale {
+    /// The discounted cost `q` in the targets' units.
+    fn steps(self, q: f64, discount: f64) -> f64 {
+        match self {
+            Self::Steps(c) => to_steps(q / c, discount),
+            Self::Value { unit, .. } => {
+                if q.is_finite() {
+                    (q / unit).min(STEPS_CAP)
+                } else {
+                    STEPS_CAP
+                }
+            }
+        }
+    }
+
+    /// The cost-to-go a new state starts at: that of never reaching the
+    /// goal (or, for costs that are rewards, of failing at once).
+    fn pessimistic(self, discount: f64) -> f64 {
+        match self {
+            Self::Steps(c) => c / (1.0 - discount),
+            Self::Value { unit, .. } => unit.max(unit / (1.0 - discount)).min(f64::MAX),
+        }
+    }
+
+    /// The best cost-to-go there can be: the goal at once for a
+    /// goal-reaching task, the smallest step cost forever otherwise.
+    fn optimistic(self, discount: f64) -> f64 {
+        match self {
+            Self::Steps(_) => 0.0,
+            Self::Value { lo, .. } => (lo / (1.0 - discount)).min(0.0),
+        }
+    }
+}
 
 /// The steps `T` of a discounted cost `q = (1 − γ^T) / (1 − γ)`, at most
 /// [`STEPS_CAP`] (a cost at or past `1 / (1 − γ)`, or `∞`, is the cap).

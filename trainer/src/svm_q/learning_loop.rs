@@ -10,13 +10,15 @@
 use rand::SeedableRng;
 use svrl_core::control::{ControlLoop, NoClock};
 use svrl_core::model::Model;
-use svrl_core::world::NavWorld;
+use svrl_core::world::World;
 use svrl_core::{Policy, SvrlRng};
 
 use super::learner::QLearner;
 use super::log::LogRow;
+use super::values::Outcome;
 use crate::budget::Reservation;
 use crate::method::{LearnError, Transition, ValidParams};
+use crate::task::TaskInfo;
 use crate::trial_record::TrialRecord;
 
 /// The result of an `svm-q` learning run.
@@ -46,14 +48,24 @@ impl QRunOutput {
 /// of the trial is its last part.
 pub fn run(
     params: &ValidParams,
+    on_trial: impl FnMut(&TrialRecord),
+) -> Result<QRunOutput, LearnError> {
+    let mut world = params.world_spec().build()?;
+    run_in(&mut world, params, on_trial)
+}
+
+/// [`run`] in the world `world` (a built-in one, or a simulator), whose
+/// declared bounds give the mode its metric.
+pub fn run_in<W: World>(
+    world: &mut W,
+    params: &ValidParams,
     mut on_trial: impl FnMut(&TrialRecord),
 ) -> Result<QRunOutput, LearnError> {
-    let mut learner = QLearner::new(params.clone())?;
-    let mut world = NavWorld::new(params.nav_config())?;
+    let mut learner = QLearner::new(params.clone(), TaskInfo::of(&*world))?;
     let mut rng = SvrlRng::seed_from_u64(params.seed);
     let q = params.svm_q.clone();
     let mut records = Vec::with_capacity(params.trials as usize);
-    let mut part: Vec<Transition> = Vec::new();
+    let mut part: Vec<(Transition, Outcome)> = Vec::new();
     // What the collected data will hold, reserved against the memory
     // budget before each part is learned from.
     let per_transition = q.bytes_per_transition(learner.data().n_actions());
@@ -69,7 +81,7 @@ pub fn run(
     for trial in 1..=params.trials {
         let policy = Policy::epsilon_greedy(q.epsilon)?;
         let mut bytes = learner.model_bytes().map(<[u8]>::to_vec);
-        let mut lp = ControlLoop::start(&mut world, &mut rng, params.trial_cap)?;
+        let mut lp = ControlLoop::start(&mut *world, &mut rng, params.trial_cap)?;
         let (mut sweeps, mut ms) = (0, 0.0);
         let mut p = 0u32;
         loop {
@@ -80,20 +92,28 @@ pub fn run(
                     let Some(rec) = lp.tick(model.as_ref(), policy, &mut rng, &mut NoClock)? else {
                         break;
                     };
-                    part.push(Transition {
-                        s: rec.observation.into(),
-                        action: rec.decision.action,
-                        s2: rec.outcome.observation.into(),
-                        goal: rec.outcome.goal,
-                    });
+                    let o = &rec.outcome;
+                    part.push((
+                        Transition {
+                            s: crate::task::obs(rec.observation.as_ref()),
+                            action: rec.decision.action,
+                            s2: crate::task::obs(o.observation.as_ref()),
+                            goal: o.goal,
+                        },
+                        Outcome {
+                            reward: o.reward,
+                            terminated: o.terminated || o.goal,
+                        },
+                    ));
                 }
             }
             let done = lp.is_done();
-            let offered: &[Transition] = if q.collect_failures || (done && lp.summary().success) {
-                &part
-            } else {
-                &[]
-            };
+            let offered: &[(Transition, Outcome)] =
+                if q.collect_failures || (done && lp.summary().success) {
+                    &part
+                } else {
+                    &[]
+                };
             let n = (learner.data().len() + offered.len()) as u64;
             held.resize(
                 n.saturating_mul(per_transition).saturating_add(regressions),
@@ -138,13 +158,22 @@ pub fn run(
 /// [`super::log`]), one [`QLearner::learn_from_trial`] per part. On the log
 /// of a `learn` run with the same parameters and seed this gives that
 /// run's model bytes. Returns the learner and the number of retrainings.
-pub fn fit(params: &ValidParams, rows: &[LogRow]) -> Result<(QLearner, usize), LearnError> {
-    let mut learner = QLearner::new(params.clone())?;
+pub fn fit(
+    params: &ValidParams,
+    task: TaskInfo,
+    rows: &[LogRow],
+) -> Result<(QLearner, usize), LearnError> {
+    let mut learner = QLearner::new(params.clone(), task)?;
     let mut retrainings = 0;
     for chunk in rows.chunk_by(|a, b| (a.trial, a.part) == (b.trial, b.part)) {
         let (trial, part) = (chunk[0].trial, chunk[0].part);
         if learner
-            .learn_from_trial(params.seed, trial, part, chunk.iter().map(|r| r.transition))?
+            .learn_from_trial(
+                params.seed,
+                trial,
+                part,
+                chunk.iter().map(|r| (r.transition, r.outcome)),
+            )?
             .is_some()
         {
             retrainings += 1;

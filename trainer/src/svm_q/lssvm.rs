@@ -28,7 +28,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::DIM;
+use super::values::Point;
 use crate::svm::rbf;
 
 /// A rejected or failed least-squares fit.
@@ -63,10 +63,11 @@ pub enum LsSvmError {
 /// The training points, the support set and `ΦᵀΦ`.
 #[derive(Debug, Clone)]
 pub struct LsSvm {
+    dim: usize,
     gamma: f64,
     lambda: f64,
-    points: Vec<[f64; DIM]>,
-    centers: Vec<[f64; DIM]>,
+    points: Vec<Point>,
+    centers: Vec<Point>,
     /// `cols[m][i] = K(x_i, c_m)`.
     cols: Vec<Vec<f64>>,
     /// `ΦᵀΦ` over the `M + 1` features (bias last), row-major, `M + 1`
@@ -84,9 +85,11 @@ pub struct LsFit {
 }
 
 impl LsSvm {
-    /// An empty problem with kernel parameter `gamma` and ridge `lambda`.
-    pub fn new(gamma: f64, lambda: f64) -> Self {
+    /// An empty problem on points of `dim` components with kernel
+    /// parameter `gamma` and ridge `lambda`.
+    pub fn new(dim: usize, gamma: f64, lambda: f64) -> Self {
         Self {
+            dim,
             gamma,
             lambda,
             points: Vec::new(),
@@ -102,7 +105,7 @@ impl LsSvm {
     }
 
     /// The support vectors.
-    pub fn centers(&self) -> &[[f64; DIM]] {
+    pub fn centers(&self) -> &[Point] {
         &self.centers
     }
 
@@ -111,12 +114,13 @@ impl LsSvm {
     }
 
     /// Appends training points: their features and outer products.
-    pub fn add_points(&mut self, xs: &[[f64; DIM]]) {
+    pub fn add_points(&mut self, xs: &[Point]) {
         let m1 = self.m1();
+        let d = self.dim;
         let mut phi = vec![0.0; m1];
         for x in xs {
             for (m, c) in self.centers.iter().enumerate() {
-                phi[m] = rbf(x, c, self.gamma);
+                phi[m] = rbf(&x[..d], &c[..d], self.gamma);
                 self.cols[m].push(phi[m]);
             }
             phi[m1 - 1] = 1.0;
@@ -136,7 +140,8 @@ impl LsSvm {
 
     /// Appends support vectors: their feature columns over every point,
     /// and their rows and columns of `ΦᵀΦ`.
-    pub fn add_centers(&mut self, cs: &[[f64; DIM]]) {
+    pub fn add_centers(&mut self, cs: &[Point]) {
+        let d = self.dim;
         if cs.is_empty() {
             return;
         }
@@ -151,7 +156,11 @@ impl LsSvm {
             }
         }
         for c in cs {
-            let col: Vec<f64> = self.points.iter().map(|x| rbf(x, c, self.gamma)).collect();
+            let col: Vec<f64> = self
+                .points
+                .iter()
+                .map(|x| rbf(&x[..d], &c[..d], self.gamma))
+                .collect();
             let m = self.centers.len();
             self.centers.push(*c);
             self.cols.push(col);
@@ -209,11 +218,11 @@ impl LsSvm {
 
 impl LsFit {
     /// `f(x)` in f64 for support vectors `centers` and kernel `gamma`.
-    pub fn eval(&self, centers: &[[f64; DIM]], gamma: f64, x: &[f64; DIM]) -> f64 {
+    pub fn eval(&self, centers: &[Point], dim: usize, gamma: f64, x: &Point) -> f64 {
         self.coefs
             .iter()
             .zip(centers)
-            .map(|(c, s)| c * rbf(x, s, gamma))
+            .map(|(c, s)| c * rbf(&x[..dim], &s[..dim], gamma))
             .sum::<f64>()
             + self.bias
     }
@@ -223,16 +232,18 @@ impl LsFit {
 mod tests {
     use super::*;
 
-    fn pts(n: usize, off: f64) -> Vec<[f64; DIM]> {
+    fn pts(n: usize, off: f64) -> Vec<Point> {
         (0..n)
             .map(|i| {
                 let t = i as f64 * 0.37 + off;
-                [
+                let mut p = [0.0; svrl_core::MAX_DIM];
+                p[..4].copy_from_slice(&[
                     t.sin(),
                     (2.0 * t).cos(),
                     0.5 * t.sin() * t.cos(),
                     (0.3 * t).sin(),
-                ]
+                ]);
+                p
             })
             .collect()
     }
@@ -241,7 +252,7 @@ mod tests {
     fn grown_problem_equals_the_normal_equations_of_the_whole() {
         let (x1, x2) = (pts(40, 0.0), pts(25, 100.0));
         let (c1, c2) = (pts(5, 7.0), pts(3, 50.0));
-        let mut a = LsSvm::new(1.5, 1e-3);
+        let mut a = LsSvm::new(4, 1.5, 1e-3);
         a.add_points(&x1);
         a.add_centers(&c1);
         a.add_points(&x2);
@@ -249,12 +260,12 @@ mod tests {
         let z: Vec<f64> = (0..65).map(|i| (i as f64 * 0.1).sin() * 3.0).collect();
         let fa = &a.fit(std::slice::from_ref(&z)).unwrap()[0];
         // Reference: the dense least-squares problem built from scratch.
-        let xs: Vec<[f64; DIM]> = x1.iter().chain(&x2).copied().collect();
-        let cs: Vec<[f64; DIM]> = c1.iter().chain(&c2).copied().collect();
+        let xs: Vec<Point> = x1.iter().chain(&x2).copied().collect();
+        let cs: Vec<Point> = c1.iter().chain(&c2).copied().collect();
         let m1 = cs.len() + 1;
         let phi = DMatrix::from_fn(xs.len(), m1, |i, m| {
             if m < cs.len() {
-                rbf(&xs[i], &cs[m], 1.5)
+                rbf(&xs[i][..4], &cs[m][..4], 1.5)
             } else {
                 1.0
             }
@@ -275,7 +286,7 @@ mod tests {
 
     #[test]
     fn bad_targets_are_errors() {
-        let mut a = LsSvm::new(1.0, 1e-3);
+        let mut a = LsSvm::new(4, 1.0, 1e-3);
         assert_eq!(a.fit(&[vec![]]), Err(LsSvmError::Empty));
         a.add_points(&pts(10, 0.0));
         a.add_centers(&pts(2, 3.0));

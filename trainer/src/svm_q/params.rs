@@ -55,8 +55,14 @@ impl std::fmt::Display for Targets {
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct QParams {
-    /// Duplicate threshold of the collection rule (Euclidean in raw
-    /// observation space on `s` and `s'`, same action and goal flag).
+    /// Measure every distance (the collection rule, the neighbour metric,
+    /// the support set and the deployed kernel) in units of each
+    /// component's declared range `high − low`, so that one set of widths
+    /// suits components of different sizes; `false`: raw observation
+    /// units. A component without declared bounds is in raw units.
+    pub normalize: bool,
+    /// Duplicate threshold of the collection rule (Euclidean on `s` and
+    /// `s'`, same action and goal flag).
     pub d_th: f64,
     /// Collect the transitions of trials that did not reach the goal too.
     pub collect_failures: bool,
@@ -64,10 +70,10 @@ pub struct QParams {
     pub neighbors: usize,
     /// Kernel width σ_v of the averaging weights, in the neighbour metric.
     pub sigma_value: f64,
-    /// Weight of an angle difference (radians) against a distance
-    /// difference in the neighbour metric.
+    /// Weight of a periodic component's difference (an angle) against
+    /// the other components' in the neighbour metric.
     pub angle_scale: f64,
-    /// Take angle differences on the circle in the neighbour metrics.
+    /// Compare periodic components on the circle in the neighbour metrics.
     pub wrap_angles: bool,
     /// Per-step discount γ of the cost-to-go, in (0, 1).
     pub discount: f64,
@@ -79,9 +85,17 @@ pub struct QParams {
     pub proximity_cost: f64,
     /// Kernel width σ_b of the proximity to blocked moves.
     pub blocked_sigma: f64,
-    /// Weight of angle differences in the proximity metric (0: by the
-    /// distances `d1`, `d2` alone, i.e. by position).
+    /// Weight of periodic components in the proximity metric (0: by the
+    /// other components alone; in the navigation task, by the distances
+    /// `d1`, `d2`, i.e. by position).
     pub blocked_angle_scale: f64,
+    /// Optimism in the face of the unknown: per state and action, the
+    /// weight of one virtual sample whose backup is the best cost-to-go of
+    /// the task, against the neighbour samples' kernel weights (each at
+    /// most 1). A state far from every sample of an action looks good for
+    /// it until it is tried, so that exploration goes where the data are
+    /// not (0: off, and learning waits for the first terminal state).
+    pub optimism: f64,
     /// Value iteration stops when no value changes by more than this.
     pub value_tol: f64,
     /// Value iteration sweeps per retraining at most.
@@ -92,8 +106,8 @@ pub struct QParams {
     pub advantage_cap: f64,
     /// Kernel width σ_g of the deployed regressions.
     pub sigma_gen: f64,
-    /// A visited state farther than this (Euclidean, raw observation
-    /// space) from every support vector becomes one.
+    /// A visited state farther than this (Euclidean) from every support
+    /// vector becomes one.
     pub net_radius: f64,
     /// Support vectors over all actions at most: the net stops growing at
     /// this total divided by the number of actions.
@@ -110,6 +124,7 @@ pub struct QParams {
 impl Default for QParams {
     fn default() -> Self {
         Self {
+            normalize: false,
             d_th: 0.15,
             collect_failures: true,
             neighbors: 8,
@@ -131,6 +146,34 @@ impl Default for QParams {
             ridge: 1e-3,
             epsilon: 0.25,
             retrain_steps: 50,
+            optimism: 0.0,
+        }
+    }
+}
+
+impl QParams {
+    /// The defaults of the navigation task (SPEC §1): distances in the
+    /// arena's units and radians, the values [`Default`] gives.
+    pub fn navigation() -> Self {
+        Self::default()
+    }
+
+    /// The defaults of every other world: distances in units of each
+    /// component's declared range, widths for that unit, no obstacle
+    /// margin, and optimism (so that a task whose goal a random walk does
+    /// not find, or that has no goal, is explored and learned).
+    pub fn generic() -> Self {
+        Self {
+            normalize: true,
+            d_th: 0.01,
+            sigma_value: 0.02,
+            angle_scale: 1.0,
+            proximity_cost: 0.0,
+            sigma_gen: 0.05,
+            net_radius: 0.05,
+            epsilon: 0.1,
+            optimism: 0.1,
+            ..Self::default()
         }
     }
 }
@@ -171,8 +214,9 @@ impl QParams {
     }
 
     /// The real parameters that must be ≥ 0, by TOML key.
-    fn non_negative_reals(&self) -> [(&'static str, f64); 5] {
+    fn non_negative_reals(&self) -> [(&'static str, f64); 6] {
         [
+            ("svm_q.optimism", self.optimism),
             ("svm_q.d_th", self.d_th),
             ("svm_q.angle_scale", self.angle_scale),
             ("svm_q.blocked_angle_scale", self.blocked_angle_scale),
@@ -308,6 +352,8 @@ impl QParams {
             ("ridge", self.ridge as f32),
             ("epsilon", self.epsilon),
             ("retrain_steps", self.retrain_steps as f32),
+            ("normalize", flag(self.normalize)),
+            ("optimism", self.optimism as f32),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
@@ -329,6 +375,8 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_every_rule_is_checked() {
         assert!(QParams::default().validate().is_ok());
+        assert!(QParams::generic().validate().is_ok());
+        rejects(|p| p.optimism = -0.5, "svm_q.optimism");
         rejects(|p| p.sigma_value = 0.0, "svm_q.sigma_value");
         rejects(|p| p.sigma_gen = f64::NAN, "svm_q.sigma_gen");
         rejects(|p| p.blocked_sigma = -1.0, "svm_q.blocked_sigma");

@@ -43,43 +43,135 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::DIM;
+use svrl_core::MAX_DIM;
+
 use crate::method::Dataset;
 
-/// Wraps an angle difference into [−π, π].
+/// A node's coordinates: the observation in the metric's units, zero past
+/// the dimension.
+pub type Point = [f64; MAX_DIM];
+
+/// Wraps a difference of a component with period `p` into [−p/2, p/2].
 #[inline]
-fn wrap(d: f64) -> f64 {
-    if d > std::f64::consts::PI {
-        d - std::f64::consts::TAU
-    } else if d < -std::f64::consts::PI {
-        d + std::f64::consts::TAU
+fn wrap(d: f64, p: f64) -> f64 {
+    let half = 0.5 * p;
+    if d > half {
+        d - p
+    } else if d < -half {
+        d + p
     } else {
         d
     }
 }
 
-/// A squared distance on observations whose coordinates 1 and 3 are angles.
+/// A squared distance on points: per component a weight and, for a
+/// periodic component, its period (0: not periodic), in the points' units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Metric {
-    wrap: bool,
-    angle_scale: f64,
+    dim: usize,
+    weight: Point,
+    period: Point,
 }
 
 impl Metric {
     #[inline]
-    fn dist2(&self, a: &[f64; DIM], b: &[f64; DIM]) -> f64 {
+    fn dist2(&self, a: &Point, b: &Point) -> f64 {
         let mut s = 0.0;
-        for i in 0..DIM {
+        for i in 0..self.dim {
             let mut d = a[i] - b[i];
-            if i == 1 || i == 3 {
-                if self.wrap {
-                    d = wrap(d);
-                }
-                d *= self.angle_scale;
+            if self.period[i] > 0.0 {
+                d = wrap(d, self.period[i]);
             }
+            d *= self.weight[i];
             s += d * d;
         }
         s
+    }
+}
+
+/// How the observations of a task are compared: the unit of each
+/// component and which components are periodic. Derived from the world's
+/// declared bounds ([`Geometry::of`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// Per component: the multiplier that puts an observation into the
+    /// metric's units (1 for raw units).
+    pub scale: Vec<f64>,
+    /// Per component: its period in raw units, if it is periodic.
+    pub period: Vec<Option<f64>>,
+}
+
+impl Geometry {
+    /// The geometry of a task with these declared bounds (`None`: not
+    /// declared) and `dim` components. With `normalize`, each component
+    /// with finite bounds is measured in units of its range `high − low`,
+    /// so that one set of widths suits every task; otherwise (and for a
+    /// component without bounds) in raw units. A periodic component is
+    /// compared on the circle of period `high − low`; a period that is 2π
+    /// to f32 precision is taken as exactly 2π (angles).
+    pub fn of(bounds: &[Option<svrl_core::world::Bounds>], dim: usize, normalize: bool) -> Self {
+        let mut scale = vec![1.0; dim];
+        let mut period = vec![None; dim];
+        for (i, b) in bounds.iter().take(dim).enumerate() {
+            let Some(b) = b else { continue };
+            let range = f64::from(b.high) - f64::from(b.low);
+            if !(range.is_finite() && range > 0.0) {
+                continue;
+            }
+            if normalize {
+                // The f32 the model file records, so that the learner's
+                // points are the chip's.
+                scale[i] = f64::from((1.0 / range) as f32);
+            }
+            if b.periodic {
+                let tau = std::f64::consts::TAU;
+                period[i] = Some(if (range - tau).abs() < 1e-6 {
+                    tau
+                } else {
+                    range
+                });
+            }
+        }
+        Self { scale, period }
+    }
+
+    /// Observation dimension.
+    pub fn dim(&self) -> usize {
+        self.scale.len()
+    }
+
+    /// `x` in the metric's units.
+    pub fn point(&self, x: &[f32]) -> Point {
+        let mut p = [0.0; MAX_DIM];
+        for ((p, &x), &u) in p.iter_mut().zip(x).zip(&self.scale) {
+            // In f32, as the model evaluates it (exact for a scale of 1).
+            *p = f64::from(x * u as f32);
+        }
+        p
+    }
+
+    /// Whether every component is in raw units.
+    pub fn is_raw(&self) -> bool {
+        self.scale.iter().all(|&u| u == 1.0)
+    }
+
+    /// The metric that weighs periodic components by `periodic_weight`
+    /// (and compares them on the circle if `wrap`), the others by 1.
+    fn metric(&self, wrap: bool, periodic_weight: f64) -> Metric {
+        let mut m = Metric {
+            dim: self.dim(),
+            weight: [1.0; MAX_DIM],
+            period: [0.0; MAX_DIM],
+        };
+        for (i, p) in self.period.iter().enumerate() {
+            if let Some(p) = p {
+                m.weight[i] = periodic_weight;
+                if wrap {
+                    m.period[i] = p * self.scale[i];
+                }
+            }
+        }
+        m
     }
 }
 
@@ -90,14 +182,18 @@ pub struct ModelSettings {
     pub neighbors: usize,
     /// Kernel width σ_v of the weights, in the neighbour metric.
     pub sigma: f64,
-    /// Take angle differences on the circle.
+    /// Compare periodic components on the circle.
     pub wrap: bool,
-    /// Weight of an angle difference against a distance difference.
+    /// Weight of a periodic component's difference against the others'.
     pub angle_scale: f64,
     /// Kernel width σ_b of the proximity to blocked moves.
     pub blocked_sigma: f64,
-    /// Weight of angle differences in the proximity metric.
+    /// Weight of periodic components in the proximity metric.
     pub blocked_angle_scale: f64,
+    /// Optimism: the weight of one virtual sample per action whose backup
+    /// is the best possible cost-to-go, so that a state far from every
+    /// sample of an action looks good for it until it is tried (0: off).
+    pub optimism: f64,
 }
 
 /// The terms of the backup.
@@ -105,10 +201,33 @@ pub struct ModelSettings {
 pub struct Costs {
     /// Discount γ ∈ (0, 1).
     pub discount: f64,
-    /// η: added to the backup of a blocked move.
+    /// η: added to the backup of a blocked move (one whose observation
+    /// did not change).
     pub noop: f64,
     /// ρ: added at a state, times its proximity to blocked moves.
     pub proximity: f64,
+    /// The best cost-to-go of the task (the backup of the optimism's
+    /// virtual sample).
+    pub optimistic: f64,
+}
+
+/// What a transition gave: its reward and whether `s'` is terminal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// The reward.
+    pub reward: f32,
+    /// `s'` is a terminal state (the goal or a failure).
+    pub terminated: bool,
+}
+
+impl Outcome {
+    /// A goal-reaching task's step: reward −1, terminal at the goal.
+    pub fn goal_task(goal: bool) -> Self {
+        Self {
+            reward: svrl_core::world::STEP_REWARD,
+            terminated: goal,
+        }
+    }
 }
 
 /// One neighbour sample of a node.
@@ -143,12 +262,16 @@ pub struct SampleModel {
     metric: Metric,
     near: Metric,
     near_gamma: f64,
-    nodes: Vec<[f64; DIM]>,
-    ids: HashMap<[u32; DIM], u32>,
+    optimism: f64,
+    nodes: Vec<Point>,
+    ids: HashMap<[u32; MAX_DIM], u32>,
     /// Per transition: node of `s`, node of `s'`.
     ends: Vec<(u32, u32)>,
-    goal: Vec<bool>,
-    /// Per node: the `s'` of a goal transition (value 0, never iterated).
+    /// Per transition: its cost (minus its reward).
+    cost: Vec<f64>,
+    /// Per transition: `s'` is terminal (no value beyond it).
+    terminal: Vec<bool>,
+    /// Per node: the `s'` of a terminal transition (value 0, never iterated).
     is_goal: Vec<bool>,
     /// Per node and action: up to `k` neighbours, sorted.
     nbrs: Vec<Vec<Nbr>>,
@@ -171,25 +294,21 @@ pub struct Iteration {
 }
 
 impl SampleModel {
-    /// An empty model for `n_actions` actions.
-    pub fn new(n_actions: usize, s: ModelSettings) -> Self {
+    /// An empty model for `n_actions` actions of a task of geometry `g`.
+    pub fn new(n_actions: usize, g: &Geometry, s: ModelSettings) -> Self {
         Self {
             n_actions,
             k: s.neighbors,
             gamma: 1.0 / (2.0 * s.sigma * s.sigma),
-            metric: Metric {
-                wrap: s.wrap,
-                angle_scale: s.angle_scale,
-            },
-            near: Metric {
-                wrap: s.wrap,
-                angle_scale: s.blocked_angle_scale,
-            },
+            metric: g.metric(s.wrap, s.angle_scale),
+            near: g.metric(s.wrap, s.blocked_angle_scale),
             near_gamma: 1.0 / (2.0 * s.blocked_sigma * s.blocked_sigma),
+            optimism: s.optimism,
             nodes: Vec::new(),
             ids: HashMap::new(),
             ends: Vec::new(),
-            goal: Vec::new(),
+            cost: Vec::new(),
+            terminal: Vec::new(),
             is_goal: Vec::new(),
             nbrs: Vec::new(),
             blocked: Vec::new(),
@@ -210,7 +329,7 @@ impl SampleModel {
     }
 
     /// A node's coordinates.
-    pub fn node(&self, id: usize) -> &[f64; DIM] {
+    pub fn node(&self, id: usize) -> &Point {
         &self.nodes[id]
     }
 
@@ -224,13 +343,16 @@ impl SampleModel {
         self.prox[id]
     }
 
-    fn intern(&mut self, x: &[f32; DIM]) -> u32 {
-        let key = x.map(f32::to_bits);
+    fn intern(&mut self, x: &[f32], g: &Geometry) -> u32 {
+        let mut key = [0u32; MAX_DIM];
+        for (k, v) in key.iter_mut().zip(x) {
+            *k = v.to_bits();
+        }
         if let Some(&id) = self.ids.get(&key) {
             return id;
         }
         let id = self.nodes.len() as u32;
-        self.nodes.push(x.map(f64::from));
+        self.nodes.push(g.point(x));
         self.ids.insert(key, id);
         self.is_goal.push(false);
         self.nbrs
@@ -241,21 +363,23 @@ impl SampleModel {
     }
 
     /// Incorporates the transitions of `data` added since the last update
-    /// (`data` must be the same data set, only grown). New nodes start at
-    /// the cost-to-go `v_init` (goal nodes at 0).
-    pub fn update(&mut self, data: &Dataset, v_init: f64) {
+    /// (`data` must be the same data set, only grown; `outcomes` holds the
+    /// reward and the terminal flag of each of its transitions). New nodes
+    /// start at the cost-to-go `v_init` (terminal nodes at 0).
+    pub fn update(&mut self, data: &Dataset, outcomes: &[Outcome], g: &Geometry, v_init: f64) {
         let all = data.transitions();
         let old_t = self.ends.len();
         if all.len() == old_t {
             return;
         }
         let old_nodes = self.nodes.len();
-        for t in &all[old_t..] {
-            let a = self.intern(&super::fixed(&t.s));
-            let b = self.intern(&super::fixed(&t.s2));
+        for (t, o) in all[old_t..].iter().zip(&outcomes[old_t..]) {
+            let a = self.intern(&t.s, g);
+            let b = self.intern(&t.s2, g);
             self.ends.push((a, b));
-            self.goal.push(t.goal);
-            if t.goal {
+            self.cost.push(-f64::from(o.reward));
+            self.terminal.push(o.terminated);
+            if o.terminated {
                 self.is_goal[b as usize] = true;
             }
             if a == b {
@@ -324,9 +448,19 @@ impl SampleModel {
                 let j = e.sample as usize;
                 let (from, to) = self.ends[j];
                 let wn = e.w / sw;
-                base += wn * (1.0 + if from == to { c.noop } else { 0.0 });
+                base += wn * (self.cost[j] + if from == to { c.noop } else { 0.0 });
                 t.w.push(wn);
-                t.succ.push(if self.goal[j] { u32::MAX } else { to });
+                t.succ.push(if self.terminal[j] { u32::MAX } else { to });
+            }
+            if self.optimism > 0.0 {
+                // One virtual sample of weight `optimism` (in the units of
+                // the kernel weights) whose backup is the best cost-to-go:
+                // the data's weights are renormalised around it.
+                let keep = sw / (sw + self.optimism);
+                for w in &mut t.w[t.start[slot] as usize..] {
+                    *w *= keep;
+                }
+                base = keep * base + (1.0 - keep) * c.optimistic;
             }
             t.base.push(c.proximity * self.prox[x] + base);
         }
@@ -449,7 +583,25 @@ mod tests {
             angle_scale: 0.5,
             blocked_sigma: 0.1,
             blocked_angle_scale: 0.0,
+            optimism: 0.0,
         }
+    }
+
+    /// The navigation task's geometry: raw units, bearings periodic.
+    fn nav() -> Geometry {
+        let angle = Some(svrl_core::world::Bounds {
+            low: -std::f32::consts::PI,
+            high: std::f32::consts::PI,
+            periodic: true,
+        });
+        Geometry::of(&[None, angle, None, angle], 4, false)
+    }
+
+    fn outcomes(data: &Dataset) -> Vec<Outcome> {
+        data.transitions()
+            .iter()
+            .map(|t| Outcome::goal_task(t.goal))
+            .collect()
     }
 
     fn costs() -> Costs {
@@ -457,6 +609,7 @@ mod tests {
             discount: 0.9,
             noop: 5.0,
             proximity: 0.0,
+            optimistic: 0.0,
         }
     }
 
@@ -480,8 +633,8 @@ mod tests {
         ] {
             assert!(data.offer(tr, 0.0));
         }
-        let mut m = SampleModel::new(2, settings());
-        m.update(&data, 100.0);
+        let mut m = SampleModel::new(2, &nav(), settings());
+        m.update(&data, &outcomes(&data), &nav(), 100.0);
         let it = m.iterate(&costs(), 1e-12, 1000);
         assert!(it.last_change < 1e-12);
         let (va, vb, vc) = (m.value(0), m.value(1), m.value(2));
@@ -496,11 +649,13 @@ mod tests {
 
     #[test]
     fn angles_are_compared_on_the_circle() {
-        let m = Metric {
-            wrap: true,
-            angle_scale: 1.0,
+        let m = nav().metric(true, 1.0);
+        let p = |v: [f64; 4]| {
+            let mut p = [0.0; MAX_DIM];
+            p[..4].copy_from_slice(&v);
+            p
         };
-        let d = m.dist2(&[1.0, 3.1, 1.0, -3.1], &[1.0, -3.1, 1.0, 3.1]);
+        let d = m.dist2(&p([1.0, 3.1, 1.0, -3.1]), &p([1.0, -3.1, 1.0, 3.1]));
         let want = 2.0 * (std::f64::consts::TAU - 6.2).powi(2);
         assert!((d - want).abs() < 1e-12, "{d} vs {want}");
     }
@@ -521,6 +676,7 @@ mod tests {
         let mut data = Dataset::new(2);
         let mut grown = SampleModel::new(
             2,
+            &nav(),
             ModelSettings {
                 neighbors: 4,
                 ..settings()
@@ -530,18 +686,19 @@ mod tests {
             let s2 = if i % 7 == 3 { pts[i] } else { pts[i + 1] };
             data.offer(t(pts[i], i % 2, s2, i == 28), 0.0);
             if i % 5 == 4 {
-                grown.update(&data, 10.0);
+                grown.update(&data, &outcomes(&data), &nav(), 10.0);
             }
         }
-        grown.update(&data, 10.0);
+        grown.update(&data, &outcomes(&data), &nav(), 10.0);
         let mut whole = SampleModel::new(
             2,
+            &nav(),
             ModelSettings {
                 neighbors: 4,
                 ..settings()
             },
         );
-        whole.update(&data, 10.0);
+        whole.update(&data, &outcomes(&data), &nav(), 10.0);
         assert_eq!(grown.nbrs, whole.nbrs);
         assert_eq!(grown.prox, whole.prox);
         grown.iterate(&costs(), 1e-12, 10_000);

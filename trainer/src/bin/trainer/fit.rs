@@ -157,21 +157,21 @@ fn read_log(log: OpenLog, max_actions: usize) -> anyhow::Result<transition_csv::
     Ok(transition_csv::parse_log(reader, &name, max_actions)?)
 }
 
-/// The `svm-q` mode's log (of `task`, the navigation task), checked
-/// against the budget.
+/// The `svm-q` mode's log of a task of `n_actions` actions, checked
+/// against the budget: its observation names and rows.
 fn read_svm_q_log(
     log: OpenLog,
     p: &svrl_trainer::svm_q::QParams,
-    task: &TaskInfo,
-) -> anyhow::Result<Vec<svm_q::log::LogRow>> {
-    let per_row = p.bytes_per_transition(task.n_actions());
+    n_actions: usize,
+) -> anyhow::Result<(Vec<String>, Vec<svm_q::log::LogRow>)> {
+    let per_row = p.bytes_per_transition(n_actions);
     let sv = p.regression_bytes();
     let left = svrl_trainer::budget::get()
         .saturating_sub(svrl_trainer::budget::in_use())
         .saturating_sub(sv);
     let name = log.path.display().to_string();
     let reader = log.limited(left / per_row);
-    let rows = svm_q::log::parse_csv(reader, &name, task.n_actions())?;
+    let (names, rows) = svm_q::log::parse_csv(reader, &name, n_actions)?;
     let n = rows.len() as u64;
     svrl_trainer::budget::check(
         || format!("the svm-q values of a log of {n} rows"),
@@ -183,7 +183,7 @@ fn read_svm_q_log(
             ))
         },
     )?;
-    Ok(rows)
+    Ok((names, rows))
 }
 
 /// The built-in world's task whose observation names are the log's
@@ -196,17 +196,11 @@ fn builtin_task(
     actions: Option<usize>,
 ) -> anyhow::Result<Option<TaskInfo>> {
     let builtin = WorldKind::ALL.into_iter().find_map(|k| {
-        let spec = match k {
-            WorldKind::Navigation => WorldSpec::Navigation(svrl_core::NavConfig::default()),
-            WorldKind::MountainCar => WorldSpec::MountainCar {
-                trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
-            },
-        };
-        let task = spec.task().ok()?;
+        let task = WorldSpec::default_of(k).task().ok()?;
         let named = world.is_none_or(|w| w == k.name());
         (named && task.observation_names == names).then_some(task)
     });
-    if let Some(mut task) = builtin {
+    if let Some(task) = builtin {
         if let Some(n) = actions
             && n != task.n_actions()
         {
@@ -216,7 +210,6 @@ fn builtin_task(
                 task.n_actions()
             );
         }
-        task.bounds.clear();
         return Ok(Some(task));
     }
     if let Some(k) = world.and_then(WorldKind::from_name) {
@@ -253,7 +246,17 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         .input("--config", args.config.as_deref())
         .output("--out", Some(&args.out))
         .check()?;
-    let params = resolve(args.config.as_deref(), None, |p| {
+    // The header names the log's task, and so the defaults and the mode
+    // (refused if it cannot learn that task) before any row is read.
+    let log = OpenLog::open(&args.transitions)?;
+    let names = log.observation_names()?;
+    let actions = args.actions.map(|n| n as usize);
+    let builtin = builtin_task(&names, args.world.as_deref(), actions)
+        .with_context(|| format!("{}", args.transitions.display()))?;
+    let kind = builtin
+        .as_ref()
+        .and_then(|t| WorldKind::from_name(&t.world));
+    let params = resolve(args.config.as_deref(), kind, |p| {
         if let Some(seed) = args.seed {
             p.seed = seed;
         }
@@ -261,13 +264,6 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         args.method.apply(p);
         args.svm_q.apply(p);
     })?;
-    // The header names the log's task, and so the mode (refused if it
-    // cannot learn that task) before any row is read.
-    let log = OpenLog::open(&args.transitions)?;
-    let names = log.observation_names()?;
-    let actions = args.actions.map(|n| n as usize);
-    let builtin = builtin_task(&names, args.world.as_deref(), actions)
-        .with_context(|| format!("{}", args.transitions.display()))?;
     let world = builtin.as_ref().map_or_else(
         || args.world.clone().unwrap_or_else(|| "custom".into()),
         |t| t.world.clone(),
@@ -302,10 +298,23 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
             )
         }
         (LearnMethod::SvmQ, builtin) => {
-            // `resolve` lets svm-q through only for the navigation task.
-            let task = builtin.unwrap_or_else(TaskInfo::navigation);
-            let rows = read_svm_q_log(log, &params.svm_q, &task)?;
-            let (learner, retrainings) = svm_q::fit(&params, &rows)?;
+            let n_actions = builtin
+                .as_ref()
+                .map(TaskInfo::n_actions)
+                .or(actions)
+                .unwrap_or(svrl_core::MAX_ACTIONS);
+            let (names, rows) = read_svm_q_log(log, &params.svm_q, n_actions)?;
+            let task = builtin.unwrap_or_else(|| {
+                let seen = rows.iter().map(|r| r.transition.action + 1).max();
+                let n = actions.unwrap_or_else(|| seen.unwrap_or(1));
+                TaskInfo {
+                    world: world.clone(),
+                    observation_names: names,
+                    action_names: (0..n).map(|k| format!("a{k}")).collect(),
+                    bounds: Vec::new(),
+                }
+            });
+            let (learner, retrainings) = svm_q::fit(&params, task, &rows)?;
             let model = learner.model_bytes().map(<[u8]>::to_vec);
             let ts = learner.data().transitions().to_vec();
             (

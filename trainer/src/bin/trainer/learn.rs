@@ -14,7 +14,7 @@ use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
-use svrl_trainer::task::{TaskInfo, WorldKind};
+use svrl_trainer::task::WorldKind;
 
 use crate::flags::{MethodFlags, RunFlags, choice, resolve};
 use crate::outputs::Paths;
@@ -221,10 +221,16 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             }
         }
         LearnMethod::SvmQ => {
-            let out = svm_q::run(&params, tick)?;
+            let out = match sim.as_mut() {
+                Some(w) => svm_q::learning_loop::run_in(w, &params, tick)
+                    .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?,
+                None => svm_q::run(&params, tick)?,
+            };
             if let Some(path) = &args.transitions {
                 let rows = out.learner.log_rows();
-                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, &rows)) {
+                let names = &out.learner.task().observation_names;
+                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, names, &rows))
+                {
                     side_errors.push(format!("--transitions: {e}"));
                 }
             }
@@ -232,7 +238,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
                 model: out.model_bytes().map(<[u8]>::to_vec),
                 transitions: out.learner.data().transitions().to_vec(),
                 support_vectors: out.learner.support_vectors(),
-                action_names: TaskInfo::navigation().action_names,
+                action_names: out.learner.task().action_names.clone(),
                 records: out.records,
             }
         }

@@ -24,6 +24,7 @@ macro_rules! out {
     };
 }
 
+mod evaluate;
 mod experiment;
 mod export;
 mod fit;
@@ -63,6 +64,10 @@ enum Command {
     /// Fit a model from a transition log (SPEC §5 CSV), replaying the
     /// learning loop's retrainings (one per trial of the log).
     Fit(fit::FitArgs),
+    /// Score a model closed loop in a world (built in, or a simulator with
+    /// --env-cmd): mean ± std of return and episode length over seeded
+    /// episodes, as Stable-Baselines3's evaluate_policy.
+    Evaluate(evaluate::EvaluateArgs),
     /// Check a model file and show what is in it.
     Inspect(inspect::InspectArgs),
     /// Write a model as C source: the file as a byte array, or CMSIS-DSP SVMs.
@@ -94,6 +99,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Learn(args) => learn::run(&args),
         Command::Fit(args) => fit::run(&args),
+        Command::Evaluate(args) => evaluate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::Export(args) => export::run(&args),
         Command::Quantize(args) => quantize::run(&args),

@@ -35,7 +35,7 @@ impl Choice for Targets {
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct MethodChoice {
     #[arg(long, value_parser = choice::<LearnMethod>(),
-          help = help("Learning mode (config key `method`)", "svm-q for navigation, paper for any other world"))]
+          help = help("Learning mode (config key `method`)", "svm-q"))]
     pub method: Option<LearnMethod>,
 }
 
@@ -78,12 +78,14 @@ macro_rules! svm_q_flags {
 }
 
 svm_q_flags! {
+    q_normalize: bool => normalize, "Measure distances in units of each component's declared range (navigation's default shown; every other world: true)";
+    q_optimism: f64 => optimism, "Weight of the optimistic virtual sample that drives exploration (navigation's default shown; every other world: 0.1)";
     q_d_th: f64 => d_th, "Duplicate threshold of the collection rule";
     q_collect_failures: bool => collect_failures, "Collect the trials that missed the goal too";
     q_neighbors: usize => neighbors, "Samples per action a state's value averages over";
     q_sigma_value: f64 => sigma_value, "Kernel width of the value averages";
-    q_angle_scale: f64 => angle_scale, "Weight of angles in the neighbour metric";
-    q_wrap_angles: bool => wrap_angles, "Compare angles on the circle";
+    q_angle_scale: f64 => angle_scale, "Weight of periodic components (angles) in the neighbour metric";
+    q_wrap_angles: bool => wrap_angles, "Compare periodic components on the circle";
     q_discount: f64 => discount, "Discount of the cost-to-go, in (0, 1)";
     q_noop_penalty: f64 => noop_penalty, "Extra cost of a blocked move, steps";
     q_proximity_cost: f64 => proximity_cost, "Extra cost per step near blocked moves";
