@@ -392,7 +392,11 @@ fn gymnasium_mountain_car_through_the_adapter_reaches_the_goal_like_the_built_in
     }
     let dir = tempfile::tempdir().unwrap();
     let p = |f: &str| dir.path().join(f).to_str().unwrap().to_string();
-    let cmd = py(&example("examples/gymnasium_adapter.py"), "MountainCar-v0");
+    // The built-in world's trial cap in place of Gymnasium's time limit.
+    let cmd = py(
+        &example("examples/gymnasium_adapter.py"),
+        "MountainCar-v0 --max-episode-steps 10000",
+    );
     let learn = |extra: &[&str], model: &str, log: &str, curve: &str| {
         let mut args = vec![
             "learn",

@@ -1,17 +1,21 @@
 //! A world simulated by another process (`trainer learn --env-cmd`), driven
 //! over the line protocol of `docs/env-protocol.md`: one JSON object per
-//! line on the simulator's stdin and stdout.
+//! line on the simulator's stdin and stdout, protocol version 1 or 2.
 //!
 //! [`ExternalWorld::spawn`] starts the command, reads its declaration
 //! (world name, dimension, action count, names, optional bounds and trial
-//! cap) and checks it; the world then implements [`World`], so the learning
-//! loop drives it through the same code as the built-in worlds. Every reply
-//! is awaited at most the timeout, is at most [`MAX_LINE`] bytes, and must
-//! be well-formed, of the declared dimension and finite. A failure of any
-//! kind is returned to the loop as [`WorldError::External`] (svrl-core's
-//! error carries no text) and kept in full, naming the trial and step, for
-//! [`ExternalWorld::take_error`]. The child is killed and reaped when the
-//! world is dropped, whatever ended the run.
+//! cap; in protocol 2 also periodic bounds, a reward threshold and
+//! parameter defaults) and checks it; the world then implements
+//! [`World`](svrl_core::world::World), so the learning loop drives it
+//! through the same code as the built-in worlds. Every reply is awaited at
+//! most the timeout, is at most [`MAX_LINE`] bytes, and must be
+//! well-formed, of the declared dimension and finite, carry only the fields
+//! of the message it answers and (protocol 2) echo its sequence number. A
+//! failure of any kind is returned to the loop as
+//! [`WorldError::External`](svrl_core::world::WorldError::External)
+//! (svrl-core's error carries no text) and kept in full, naming the trial
+//! and step, for [`ExternalWorld::take_error`]. The child is killed and
+//! reaped when the world is dropped, whatever ended the run.
 //!
 //! The parts: [`command`] splits the command line into words, [`process`]
 //! starts and ends the child, [`channel`] moves lines to and from it with
@@ -32,8 +36,9 @@ pub use command::split_command;
 pub use protocol::Declaration;
 pub use world::ExternalWorld;
 
-/// The protocol version this trainer speaks (the declaration's `protocol`).
-pub const PROTOCOL: u32 = 1;
+/// The newest protocol version this trainer speaks (the declaration's
+/// `protocol`); it speaks every version from 1 up to it.
+pub const PROTOCOL: u32 = 2;
 /// Longest line the simulator may send, in bytes (without the newline).
 pub const MAX_LINE: usize = 64 * 1024;
 /// The default of `--env-timeout`: how long one reply may take.
@@ -117,6 +122,18 @@ pub enum Failure {
     Declaration(String),
     /// The simulator answered with an `error` message.
     Simulator(String),
+    /// A protocol-2 reply whose sequence number is not the message's (a
+    /// stray or repeated line), or that has none.
+    Sequence {
+        /// The reply's, if it had one.
+        got: Option<u64>,
+        /// The message's.
+        want: u64,
+    },
+    /// A step's reward that is not a finite f32.
+    BadReward(f64),
+    /// A step reply whose fields contradict each other.
+    Contradiction(&'static str),
 }
 
 impl fmt::Display for Failure {
@@ -145,6 +162,23 @@ impl fmt::Display for Failure {
             ),
             Self::Declaration(why) => write!(f, "invalid declaration: {why}"),
             Self::Simulator(msg) => write!(f, "the simulator reported an error: {msg}"),
+            Self::Sequence { got: None, want } => write!(
+                f,
+                "the reply has no `seq` (protocol 2 replies echo the message's, here {want})"
+            ),
+            Self::Sequence {
+                got: Some(got),
+                want,
+            } => write!(
+                f,
+                "the reply carries seq {got}, the message sent was seq {want} \
+                 (a stray or repeated line)"
+            ),
+            Self::BadReward(r) => write!(
+                f,
+                "the reward {r} is not a finite f32 (NaN, infinite or out of range)"
+            ),
+            Self::Contradiction(what) => write!(f, "contradictory reply: {what}"),
         }
     }
 }

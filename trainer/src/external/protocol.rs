@@ -1,61 +1,133 @@
 //! The messages of the protocol: the simulator's declaration and its
-//! replies, parsed and checked.
+//! replies, parsed and checked field by field for the message they answer
+//! (a reset reply carries no step fields, a protocol-2 reply echoes the
+//! message's sequence number), and the trainer's messages.
 
-use serde::Deserialize;
+use serde_json::{Map, Value};
 use svrl_core::model::NAME_MAX;
-use svrl_core::world::{Bounds, Observation};
+use svrl_core::world::{Bounds, Observation, STEP_REWARD};
 use svrl_core::{MAX_ACTIONS, MAX_DIM};
 
 use super::{Failure, PROTOCOL};
 use crate::task::WorldKind;
 
-/// The simulator's declaration, as sent.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawDeclaration {
-    protocol: u32,
-    world: String,
-    obs_dim: usize,
-    n_actions: usize,
-    #[serde(default)]
-    observation_names: Option<Vec<String>>,
-    #[serde(default)]
-    action_names: Option<Vec<String>>,
-    #[serde(default)]
-    bounds: Option<Vec<Option<[f64; 2]>>>,
-    #[serde(default)]
-    trial_cap: Option<u32>,
-}
-
-/// A reply to `reset` or `step`, as sent.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawReply {
-    #[serde(default)]
-    observation: Option<Vec<f64>>,
-    #[serde(default)]
-    goal: Option<bool>,
-    #[serde(default)]
-    reset: Option<bool>,
-    #[serde(default)]
-    collided: Option<bool>,
-    #[serde(default)]
-    error: Option<String>,
-}
-
 /// A checked declaration: what the simulator's world is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Declaration {
+    /// The protocol version the simulator speaks (1 or 2).
+    pub protocol: u32,
     /// The world's name (recorded in the model).
     pub world: String,
     /// Observation component names (`x0…` if not declared).
     pub observation_names: Vec<String>,
     /// Action names (`a0…` if not declared).
     pub action_names: Vec<String>,
-    /// Declared range of each component.
+    /// Declared range of each component (periodic ones marked).
     pub bounds: Vec<Option<Bounds>>,
-    /// Declared trial cap, if any.
+    /// Declared trial cap (`trial_cap`, or protocol 2's `max_episode_steps`),
+    /// if any.
     pub trial_cap: Option<u32>,
+    /// The return at which the task counts as solved (Gymnasium's
+    /// `reward_threshold`), for reports; protocol 2 only.
+    pub reward_threshold: Option<f64>,
+    /// Parameter defaults the simulator brings: a table of the structure of
+    /// the trainer's `--config` file (e.g. `{"svm_q": {"sigma_gen": 0.4}}`),
+    /// under the config file and the flags; protocol 2 only. Checked here
+    /// to be a JSON object expressible in TOML; its keys are checked where
+    /// the parameters are resolved.
+    pub defaults: Option<toml::Table>,
+}
+
+/// A JSON object's fields, taken one by one for the message they belong
+/// to; a field left over at the end is unknown.
+struct Fields<'a> {
+    line: &'a str,
+    map: Map<String, Value>,
+}
+
+impl<'a> Fields<'a> {
+    /// Parses `line` as one JSON object.
+    fn parse(line: &'a str) -> Result<Self, Failure> {
+        let value: Value = serde_json::from_str(line).map_err(|e| malformed(line, &e))?;
+        match value {
+            Value::Object(map) => Ok(Self { line, map }),
+            _ => Err(Failure::Malformed(format!(
+                "{} is not a JSON object",
+                quote(line)
+            ))),
+        }
+    }
+
+    fn bad(&self, why: impl std::fmt::Display) -> Failure {
+        Failure::Malformed(format!("{}: {why}", quote(self.line)))
+    }
+
+    fn take(&mut self, key: &str) -> Option<Value> {
+        self.map.remove(key)
+    }
+
+    fn bool(&mut self, key: &str) -> Result<Option<bool>, Failure> {
+        match self.take(key) {
+            None => Ok(None),
+            Some(Value::Bool(b)) => Ok(Some(b)),
+            Some(v) => Err(self.bad(format_args!("`{key}` is {v}, not true or false"))),
+        }
+    }
+
+    fn uint(&mut self, key: &str) -> Result<Option<u64>, Failure> {
+        match self.take(key) {
+            None => Ok(None),
+            Some(v) => match v.as_u64() {
+                Some(n) => Ok(Some(n)),
+                None => Err(self.bad(format_args!("`{key}` is {v}, not a whole number ≥ 0"))),
+            },
+        }
+    }
+
+    fn string(&mut self, key: &str) -> Result<Option<String>, Failure> {
+        match self.take(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s)),
+            Some(v) => Err(self.bad(format_args!("`{key}` is {v}, not a string"))),
+        }
+    }
+
+    fn number(&mut self, key: &str) -> Result<Option<f64>, Failure> {
+        match self.take(key) {
+            None => Ok(None),
+            Some(v) => match v.as_f64() {
+                Some(x) => Ok(Some(x)),
+                None => Err(self.bad(format_args!("`{key}` is {v}, not a number"))),
+            },
+        }
+    }
+
+    fn required<T>(&self, key: &str, v: Option<T>) -> Result<T, Failure> {
+        v.ok_or_else(|| Failure::Malformed(format!("{} has no `{key}`", quote(self.line))))
+    }
+
+    /// An `error` message in place of the reply, if it is one.
+    fn error(&mut self) -> Result<(), Failure> {
+        match self.take("error") {
+            None => Ok(()),
+            Some(Value::String(msg)) => Err(Failure::Simulator(msg)),
+            Some(v) => Err(Failure::Simulator(v.to_string())),
+        }
+    }
+
+    /// Refuses what is left: `what` is the kind of message, `later` the
+    /// fields that a later protocol version would accept here.
+    fn finish(self, what: &str, protocol: u32, later: &[&str]) -> Result<(), Failure> {
+        let Some(key) = self.map.keys().next() else {
+            return Ok(());
+        };
+        if later.contains(&key.as_str()) {
+            return Err(self.bad(format_args!(
+                "`{key}` needs protocol {PROTOCOL} (the declaration says {protocol})"
+            )));
+        }
+        Err(self.bad(format_args!("unknown field `{key}` in {what}")))
+    }
 }
 
 /// Why `name` cannot be a model-file name, if it cannot (the rules of
@@ -73,110 +145,201 @@ fn name_problem(name: &str) -> Option<&'static str> {
     }
 }
 
-fn names(
-    given: Option<Vec<String>>,
-    n: usize,
-    what: &str,
-    prefix: &str,
-) -> Result<Vec<String>, String> {
-    let Some(list) = given else {
+fn names(given: Option<Value>, n: usize, what: &str, prefix: &str) -> Result<Vec<String>, String> {
+    let Some(value) = given else {
         return Ok((0..n).map(|i| format!("{prefix}{i}")).collect());
     };
-    if list.len() != n {
-        return Err(format!("{} {what} names for {n}", list.len()));
+    let Value::Array(items) = value else {
+        return Err(format!("{what}_names is {value}, not a list of strings"));
+    };
+    if items.len() != n {
+        return Err(format!("{} {what} names for {n}", items.len()));
     }
-    for (i, name) in list.iter().enumerate() {
-        if let Some(why) = name_problem(name) {
+    let mut list = Vec::with_capacity(n);
+    for (i, item) in items.into_iter().enumerate() {
+        let Value::String(name) = item else {
+            return Err(format!("{what} name {i} is {item}, not a string"));
+        };
+        if let Some(why) = name_problem(&name) {
             return Err(format!("{what} name {i} `{name}` {why}"));
         }
-        if list[..i].contains(name) {
+        if list.contains(&name) {
             return Err(format!("{what} name `{name}` appears twice"));
         }
+        list.push(name);
     }
     Ok(list)
 }
 
+/// One entry of `bounds`: `null`, `[low, high]`, or (protocol 2) `[low,
+/// high, "periodic"]` or `{"low": …, "high": …, "periodic": true}`.
+fn bound(i: usize, entry: Value, protocol: u32) -> Result<Option<Bounds>, String> {
+    let shape = || {
+        format!(
+            "bounds {i} is {entry}, not null, [low, high], [low, high, \"periodic\"] \
+             or {{\"low\": …, \"high\": …, \"periodic\": true}}"
+        )
+    };
+    let (low, high, periodic) = match &entry {
+        Value::Null => return Ok(None),
+        Value::Array(a) => match a.as_slice() {
+            [l, h] => (l.as_f64(), h.as_f64(), false),
+            [l, h, Value::String(p)] if p == "periodic" => (l.as_f64(), h.as_f64(), true),
+            _ => return Err(shape()),
+        },
+        Value::Object(o) => {
+            if let Some(k) = o
+                .keys()
+                .find(|k| !matches!(k.as_str(), "low" | "high" | "periodic"))
+            {
+                return Err(format!("bounds {i}: unknown field `{k}`"));
+            }
+            let periodic = match o.get("periodic") {
+                None => false,
+                Some(Value::Bool(b)) => *b,
+                Some(_) => return Err(shape()),
+            };
+            let get = |k| o.get(k).and_then(Value::as_f64);
+            (get("low"), get("high"), periodic)
+        }
+        _ => return Err(shape()),
+    };
+    let (Some(low), Some(high)) = (low, high) else {
+        return Err(shape());
+    };
+    if protocol < 2 && (periodic || entry.is_object()) {
+        return Err(format!(
+            "bounds {i}: periodic and object bounds need protocol {PROTOCOL} (the declaration says {protocol})"
+        ));
+    }
+    let (l, h) = (low as f32, high as f32);
+    if l.is_finite() && h.is_finite() && l < h {
+        Ok(Some(Bounds {
+            low: l,
+            high: h,
+            periodic,
+        }))
+    } else {
+        Err(format!(
+            "bounds {i} [{low}, {high}] are not finite f32s with low < high"
+        ))
+    }
+}
+
+/// Fields of a protocol-2 declaration that protocol 1 does not have.
+const DECLARATION_V2: &[&str] = &["max_episode_steps", "reward_threshold", "defaults"];
+/// Fields of a protocol-2 step reply that protocol 1 does not have.
+const STEP_V2: &[&str] = &["seq", "reward", "terminated", "truncated"];
+
 impl Declaration {
     /// Checks a declaration line.
     pub(crate) fn parse(line: &str) -> Result<Self, Failure> {
-        let raw: RawDeclaration = serde_json::from_str(line).map_err(|e| malformed(line, &e))?;
+        let mut f = Fields::parse(line)?;
+        f.error()?;
         let bad = Failure::Declaration;
-        if raw.protocol != PROTOCOL {
+        let protocol = f.uint("protocol")?;
+        let protocol = f.required("protocol", protocol)?;
+        if !(1..=u64::from(PROTOCOL)).contains(&protocol) {
             return Err(bad(format!(
-                "protocol {} (this trainer speaks {PROTOCOL})",
-                raw.protocol
+                "protocol {protocol} (this trainer speaks 1 to {PROTOCOL})"
             )));
         }
-        if let Some(why) = name_problem(&raw.world) {
-            return Err(bad(format!("world name `{}` {why}", raw.world)));
+        let protocol = protocol as u32;
+        let world = f.string("world")?;
+        let world = f.required("world", world)?;
+        if let Some(why) = name_problem(&world) {
+            return Err(bad(format!("world name `{world}` {why}")));
         }
-        if WorldKind::from_name(&raw.world).is_some() {
+        if WorldKind::from_name(&world).is_some() {
             return Err(bad(format!(
-                "world name `{}` is that of a built-in world; name the simulator's world otherwise",
-                raw.world
+                "world name `{world}` is that of a built-in world; name the simulator's world otherwise"
             )));
         }
-        if !(1..=MAX_DIM).contains(&raw.obs_dim) {
+        let obs_dim = f.uint("obs_dim")?;
+        let obs_dim = f.required("obs_dim", obs_dim)?;
+        if !(1..=MAX_DIM as u64).contains(&obs_dim) {
+            return Err(bad(format!("obs_dim {obs_dim} is not in 1..={MAX_DIM}")));
+        }
+        let n_actions = f.uint("n_actions")?;
+        let n_actions = f.required("n_actions", n_actions)?;
+        if !(1..=MAX_ACTIONS as u64).contains(&n_actions) {
             return Err(bad(format!(
-                "obs_dim {} is not in 1..={MAX_DIM}",
-                raw.obs_dim
+                "n_actions {n_actions} is not in 1..={MAX_ACTIONS}"
             )));
         }
-        if !(1..=MAX_ACTIONS).contains(&raw.n_actions) {
-            return Err(bad(format!(
-                "n_actions {} is not in 1..={MAX_ACTIONS}",
-                raw.n_actions
-            )));
-        }
+        let (obs_dim, n_actions) = (obs_dim as usize, n_actions as usize);
         let observation_names =
-            names(raw.observation_names, raw.obs_dim, "observation", "x").map_err(bad)?;
-        let action_names = names(raw.action_names, raw.n_actions, "action", "a").map_err(bad)?;
-        let bounds = match raw.bounds {
-            None => vec![None; raw.obs_dim],
-            Some(b) if b.len() != raw.obs_dim => {
-                return Err(bad(format!(
-                    "{} bounds for dimension {}",
-                    b.len(),
-                    raw.obs_dim
-                )));
-            }
-            Some(b) => b
+            names(f.take("observation_names"), obs_dim, "observation", "x").map_err(bad)?;
+        let action_names = names(f.take("action_names"), n_actions, "action", "a").map_err(bad)?;
+        let bounds = match f.take("bounds") {
+            None => vec![None; obs_dim],
+            Some(Value::Array(b)) if b.len() == obs_dim => b
                 .into_iter()
                 .enumerate()
-                .map(|(i, r)| match r {
-                    None => Ok(None),
-                    Some([low, high]) => {
-                        let (l, h) = (low as f32, high as f32);
-                        if l.is_finite() && h.is_finite() && l < h {
-                            Ok(Some(Bounds {
-                                low: l,
-                                high: h,
-                                periodic: false,
-                            }))
-                        } else {
-                            Err(bad(format!(
-                                "bounds {i} [{low}, {high}] are not finite with low < high"
-                            )))
-                        }
-                    }
-                })
-                .collect::<Result<_, _>>()?,
+                .map(|(i, e)| bound(i, e, protocol))
+                .collect::<Result<_, _>>()
+                .map_err(bad)?,
+            Some(Value::Array(b)) => {
+                return Err(bad(format!("{} bounds for dimension {obs_dim}", b.len())));
+            }
+            Some(v) => return Err(bad(format!("bounds is {v}, not a list"))),
         };
-        if raw.trial_cap == Some(0) {
-            return Err(bad("trial_cap must be at least 1".into()));
+        let cap_field = |f: &mut Fields, key: &str| -> Result<Option<u32>, Failure> {
+            match f.uint(key)? {
+                None => Ok(None),
+                Some(n) if (1..=u64::from(u32::MAX)).contains(&n) => Ok(Some(n as u32)),
+                Some(n) => Err(bad(format!("{key} {n} is not in 1..={}", u32::MAX))),
+            }
+        };
+        let mut trial_cap = cap_field(&mut f, "trial_cap")?;
+        let mut reward_threshold = None;
+        let mut defaults = None;
+        if protocol >= 2 {
+            if let Some(cap) = cap_field(&mut f, "max_episode_steps")? {
+                if trial_cap.is_some_and(|t| t != cap) {
+                    return Err(bad(format!(
+                        "trial_cap {} and max_episode_steps {cap} differ; declare one",
+                        trial_cap.unwrap_or_default()
+                    )));
+                }
+                trial_cap = Some(cap);
+            }
+            reward_threshold = f.number("reward_threshold")?;
+            if let Some(t) = reward_threshold
+                && !t.is_finite()
+            {
+                return Err(bad(format!("reward_threshold {t} is not finite")));
+            }
+            defaults = match f.take("defaults") {
+                None => None,
+                Some(v @ Value::Object(_)) => Some(toml::Table::try_from(v).map_err(|e| {
+                    bad(format!(
+                        "defaults cannot be a parameter table: {e} (null is not allowed)"
+                    ))
+                })?),
+                Some(v) => {
+                    return Err(bad(format!(
+                        "defaults is {v}, not an object of parameters like the --config file"
+                    )));
+                }
+            };
         }
+        f.finish("the declaration", protocol, DECLARATION_V2)?;
         Ok(Self {
-            world: raw.world,
+            protocol,
+            world,
             observation_names,
             action_names,
             bounds,
-            trial_cap: raw.trial_cap,
+            trial_cap,
+            reward_threshold,
+            defaults,
         })
     }
 }
 
 /// A line quoted for an error message (long ones cut).
-fn quote(line: &str) -> String {
+pub(crate) fn quote(line: &str) -> String {
     const SHOW: usize = 80;
     match line.char_indices().nth(SHOW) {
         Some((i, _)) => format!("`{}…`", &line[..i]),
@@ -210,33 +373,70 @@ fn has_non_finite_literal(line: &str) -> bool {
 fn malformed(line: &str, e: &serde_json::Error) -> Failure {
     if has_non_finite_literal(line) {
         return Failure::Malformed(format!(
-            "{} holds NaN or Infinity, which is not JSON: observations must be finite",
+            "{} holds NaN or Infinity, which is not JSON: numbers must be finite",
+            quote(line)
+        ));
+    }
+    if e.to_string().starts_with("number out of range") {
+        return Failure::Malformed(format!(
+            "{} holds a number beyond the range of a 64-bit float ({e})",
             quote(line)
         ));
     }
     Failure::Malformed(format!("{}: {e}", quote(line)))
 }
 
-/// A checked reply: the observation and the step's flags.
+/// The message a reply answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Asked {
+    /// `reset`: the reply is an observation only.
+    Reset,
+    /// `step`: an observation and the step's fields.
+    Step,
+}
+
+/// A checked reply: the observation and (to a step) what the step gave.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Reply {
+    /// The observation after the message.
     pub(crate) observation: Observation,
+    /// The step's reward (−1 in protocol 1 and when not given).
+    pub(crate) reward: f32,
+    /// The state reached is terminal (the goal or a failure).
+    pub(crate) terminated: bool,
+    /// The simulator cut the episode without a terminal state.
+    pub(crate) truncated: bool,
+    /// The state reached is a goal state.
     pub(crate) goal: bool,
+    /// The simulator put the agent back at a fresh start.
     pub(crate) reset: bool,
+    /// The move was blocked.
     pub(crate) collided: bool,
 }
 
 impl Reply {
-    /// Checks a reply line; `step` says whether `goal` is required.
-    pub(crate) fn parse(line: &str, dim: usize, step: bool) -> Result<Self, Failure> {
-        let raw: RawReply = serde_json::from_str(line).map_err(|e| malformed(line, &e))?;
-        if let Some(msg) = raw.error {
-            return Err(Failure::Simulator(msg));
+    /// Checks a reply line to message `asked` (protocol `protocol`, whose
+    /// messages carry sequence number `seq`) for a world of dimension `dim`.
+    pub(crate) fn parse(
+        line: &str,
+        dim: usize,
+        protocol: u32,
+        asked: Asked,
+        seq: u64,
+    ) -> Result<Self, Failure> {
+        let mut f = Fields::parse(line)?;
+        f.error()?;
+        if protocol >= 2 {
+            let got = f.uint("seq")?;
+            if got != Some(seq) {
+                return Err(Failure::Sequence { got, want: seq });
+            }
         }
-        let Some(values) = raw.observation else {
-            return Err(Failure::Malformed(format!(
-                "{} has no `observation`",
-                quote(line)
+        let values = f.take("observation");
+        let values = f.required("observation", values)?;
+        let Value::Array(values) = values else {
+            return Err(f.bad(format_args!(
+                "`observation` is {values}, not a list of numbers"
             )));
         };
         if values.len() != dim {
@@ -247,32 +447,108 @@ impl Reply {
         }
         let mut v = [0f32; MAX_DIM];
         for (i, (slot, x)) in v.iter_mut().zip(&values).enumerate() {
-            *slot = *x as f32;
+            let Some(x) = x.as_f64() else {
+                return Err(f.bad(format_args!(
+                    "observation component {i} is {x}, not a number"
+                )));
+            };
+            *slot = x as f32;
             if !slot.is_finite() {
                 return Err(Failure::NotFinite { index: i });
             }
         }
         let observation = Observation::from_slice(&v[..dim])
             .ok_or_else(|| Failure::Malformed("observation too long".into()))?;
-        let goal = match (raw.goal, step) {
-            (Some(g), _) => g,
-            (None, false) => false,
-            (None, true) => {
-                return Err(Failure::Malformed(format!("{} has no `goal`", quote(line))));
-            }
-        };
-        Ok(Self {
+        let mut r = Self {
             observation,
-            goal,
-            reset: raw.reset.unwrap_or(false),
-            collided: raw.collided.unwrap_or(false),
-        })
+            reward: STEP_REWARD,
+            terminated: false,
+            truncated: false,
+            goal: false,
+            reset: false,
+            collided: false,
+        };
+        if asked == Asked::Reset {
+            f.finish("a reset reply (it carries only `observation`)", 2, &[])?;
+            return Ok(r);
+        }
+        let goal = f.bool("goal")?;
+        r.reset = f.bool("reset")?.unwrap_or(false);
+        r.collided = f.bool("collided")?.unwrap_or(false);
+        if protocol < 2 {
+            r.goal = f.required("goal", goal)?;
+            r.terminated = r.goal;
+            f.finish("a step reply", protocol, STEP_V2)?;
+            return Ok(r);
+        }
+        r.goal = goal.unwrap_or(false);
+        if let Some(x) = f.number("reward")? {
+            r.reward = x as f32;
+            if !r.reward.is_finite() {
+                return Err(Failure::BadReward(x));
+            }
+        }
+        let terminated = f.bool("terminated")?;
+        r.truncated = f.bool("truncated")?.unwrap_or(false);
+        f.finish("a step reply", protocol, &[])?;
+        if r.goal && terminated == Some(false) {
+            return Err(Failure::Contradiction("`goal` with `terminated: false`"));
+        }
+        if r.goal && r.truncated {
+            return Err(Failure::Contradiction(
+                "`goal` with `truncated` (a goal is a terminal state, a time limit is not)",
+            ));
+        }
+        r.terminated = r.goal || terminated.unwrap_or(false);
+        if r.reset && (r.terminated || r.truncated) {
+            return Err(Failure::Contradiction(
+                "`reset` with `terminated` or `truncated` (an episode that ends is not continued from a fresh start)",
+            ));
+        }
+        // Gymnasium's rule when both are set: the terminal state wins.
+        r.truncated &= !r.terminated;
+        Ok(r)
+    }
+}
+
+/// The trainer's `reset` message.
+pub(crate) fn reset_message(protocol: u32, seed: u32, seq: u64) -> String {
+    if protocol >= 2 {
+        format!(r#"{{"op":"reset","seed":{seed},"seq":{seq}}}"#)
+    } else {
+        format!(r#"{{"op":"reset","seed":{seed}}}"#)
+    }
+}
+
+/// The trainer's `step` message.
+pub(crate) fn step_message(protocol: u32, action: usize, seq: u64) -> String {
+    if protocol >= 2 {
+        format!(r#"{{"op":"step","action":{action},"seq":{seq}}}"#)
+    } else {
+        format!(r#"{{"op":"step","action":{action}}}"#)
+    }
+}
+
+/// The trainer's `close` message.
+pub(crate) fn close_message(protocol: u32, seq: u64) -> String {
+    if protocol >= 2 {
+        format!(r#"{{"op":"close","seq":{seq}}}"#)
+    } else {
+        r#"{"op":"close"}"#.to_string()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn step(line: &str) -> Result<Reply, Failure> {
+        Reply::parse(line, 2, 1, Asked::Step, 0)
+    }
+
+    fn step2(line: &str, seq: u64) -> Result<Reply, Failure> {
+        Reply::parse(line, 1, 2, Asked::Step, seq)
+    }
 
     #[test]
     fn declarations_are_checked() {
@@ -284,10 +560,14 @@ mod tests {
         assert_eq!(d.action_names, ["a0", "a1", "a2"]);
         assert_eq!(d.trial_cap, Some(9));
         assert_eq!(d.bounds[1], None);
+        assert_eq!(
+            (d.protocol, d.reward_threshold, &d.defaults),
+            (1, None, &None)
+        );
         for (line, needle) in [
             (
-                r#"{"protocol":2,"world":"w","obs_dim":2,"n_actions":3}"#,
-                "protocol 2",
+                r#"{"protocol":3,"world":"w","obs_dim":2,"n_actions":3}"#,
+                "protocol 3",
             ),
             (
                 r#"{"protocol":1,"world":"navigation","obs_dim":2,"n_actions":3}"#,
@@ -319,12 +599,26 @@ mod tests {
             ),
             (
                 r#"{"protocol":1,"world":"w","obs_dim":1,"n_actions":2,"trial_cap":0}"#,
-                "trial_cap",
+                "trial_cap 0",
             ),
             (
                 r#"{"protocol":1,"world":"w","obs_dim":1,"n_actions":2,"colour":1}"#,
                 "unknown field `colour`",
             ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":1,"n_actions":2,"reward_threshold":1}"#,
+                "`reward_threshold` needs protocol 2",
+            ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":1,"n_actions":2,"bounds":[[0,1,"periodic"]]}"#,
+                "need protocol 2",
+            ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":1e400,"n_actions":2}"#,
+                "beyond the range",
+            ),
+            (r#"{"error":"no licence"}"#, "reported an error: no licence"),
+            ("[1]", "not a JSON object"),
         ] {
             let e = Declaration::parse(line).unwrap_err().to_string();
             assert!(e.contains(needle), "{line}: {e}");
@@ -332,10 +626,50 @@ mod tests {
     }
 
     #[test]
-    fn replies_are_checked() {
-        let r = Reply::parse(r#"{"observation":[1,2.5],"goal":true}"#, 2, true).unwrap();
+    fn protocol_2_declarations_bring_periodic_bounds_threshold_and_defaults() {
+        let d = Declaration::parse(
+            r#"{"protocol":2,"world":"w","obs_dim":4,"n_actions":2,
+                "bounds":[[-1,1],[-3.5,3.5,"periodic"],{"low":0,"high":2,"periodic":true},null],
+                "max_episode_steps":500,"reward_threshold":475.0,
+                "defaults":{"trials":40,"svm_q":{"sigma_gen":0.4}}}"#,
+        )
+        .unwrap();
+        assert_eq!(d.protocol, 2);
+        let periodic: Vec<_> = d.bounds.iter().map(|b| b.map(|b| b.periodic)).collect();
+        assert_eq!(periodic, [Some(false), Some(true), Some(true), None]);
+        assert_eq!(d.bounds[1].map(|b| (b.low, b.high)), Some((-3.5, 3.5)));
+        assert_eq!(d.trial_cap, Some(500));
+        assert_eq!(d.reward_threshold, Some(475.0));
+        let defaults = d.defaults.unwrap();
+        assert_eq!(defaults["trials"].as_integer(), Some(40));
+        assert_eq!(defaults["svm_q"]["sigma_gen"].as_float(), Some(0.4));
+        for (rest, needle) in [
+            (r#""defaults":[1]"#, "not an object"),
+            (r#""defaults":{"trials":null}"#, "null is not allowed"),
+            (r#""reward_threshold":"high""#, "not a number"),
+            (r#""reward_threshold":1e400"#, "beyond the range"),
+            (r#""max_episode_steps":0"#, "max_episode_steps 0"),
+            (r#""max_episode_steps":5,"trial_cap":6"#, "differ"),
+            (r#""bounds":[[0,1,"angle"]]"#, "not null, [low, high]"),
+            (
+                r#""bounds":[{"low":0,"high":1,"wrap":true}]"#,
+                "unknown field `wrap`",
+            ),
+            (r#""bounds":[{"low":0,"periodic":true}]"#, "bounds 0 is"),
+            (r#""bounds":[[0,1e39]]"#, "not finite"),
+        ] {
+            let line = format!(r#"{{"protocol":2,"world":"w","obs_dim":1,"n_actions":2,{rest}}}"#);
+            let e = Declaration::parse(&line).unwrap_err().to_string();
+            assert!(e.contains(needle), "{line}: {e}");
+        }
+    }
+
+    #[test]
+    fn protocol_1_replies_are_checked() {
+        let r = step(r#"{"observation":[1,2.5],"goal":true}"#).unwrap();
         assert_eq!(r.observation.as_slice(), [1.0, 2.5]);
-        assert!(r.goal && !r.reset && !r.collided);
+        assert!(r.goal && r.terminated && !r.truncated && !r.reset && !r.collided);
+        assert_eq!(r.reward, STEP_REWARD);
         for (line, needle) in [
             (r#"{"observation":[1]}"#, "1 components"),
             (r#"{"observation":[1,NaN],"goal":false}"#, "NaN or Infinity"),
@@ -349,10 +683,122 @@ mod tests {
             (r#"{"error":"motor fault"}"#, "motor fault"),
             (r#"{"error":"two\nlines"}"#, "two\nlines"),
             ("hello", "malformed"),
-            (r#"{"observation":"NaN","goal":false}"#, "invalid type"),
+            (r#"{"observation":"NaN","goal":false}"#, "not a list"),
+            (r#"{"observation":[1,"a"],"goal":false}"#, "component 1"),
+            (r#"{"observation":[1,2],"goal":1}"#, "not true or false"),
+            (
+                r#"{"observation":[1,2],"goal":false,"reward":3}"#,
+                "`reward` needs protocol 2",
+            ),
+            (
+                r#"{"observation":[1,2],"goal":false,"seq":3}"#,
+                "`seq` needs protocol 2",
+            ),
         ] {
-            let e = Reply::parse(line, 2, true).unwrap_err().to_string();
+            let e = step(line).unwrap_err().to_string();
             assert!(e.contains(needle), "{line}: {e}");
         }
+    }
+
+    #[test]
+    fn reset_replies_carry_no_step_fields() {
+        let ok = Reply::parse(r#"{"observation":[1,2]}"#, 2, 1, Asked::Reset, 0).unwrap();
+        assert!(!ok.goal && !ok.terminated);
+        for field in [
+            "goal",
+            "reset",
+            "collided",
+            "reward",
+            "terminated",
+            "truncated",
+        ] {
+            for protocol in [1, 2] {
+                let line = format!(r#"{{"seq":4,"observation":[1,2],"{field}":false}}"#);
+                let line = if protocol == 1 {
+                    line.replace(r#""seq":4,"#, "")
+                } else {
+                    line
+                };
+                let e = Reply::parse(&line, 2, protocol, Asked::Reset, 4)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.contains(&format!("unknown field `{field}` in a reset reply")),
+                    "{e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn protocol_2_replies_carry_reward_ends_and_the_sequence_number() {
+        let r = step2(r#"{"seq":7,"observation":[0.5]}"#, 7).unwrap();
+        assert_eq!(r.reward, -1.0);
+        assert!(!r.goal && !r.terminated && !r.truncated);
+        let r = step2(
+            r#"{"seq":7,"observation":[0.5],"reward":1.5,"terminated":true}"#,
+            7,
+        )
+        .unwrap();
+        assert!(r.terminated && !r.goal && r.reward == 1.5);
+        let r = step2(r#"{"seq":7,"observation":[0.5],"goal":true}"#, 7).unwrap();
+        assert!(r.goal && r.terminated && !r.truncated);
+        let r = step2(r#"{"seq":7,"observation":[0.5],"truncated":true}"#, 7).unwrap();
+        assert!(r.truncated && !r.terminated);
+        let r = step2(
+            r#"{"seq":7,"observation":[0.5],"terminated":true,"truncated":true}"#,
+            7,
+        )
+        .unwrap();
+        assert!(r.terminated && !r.truncated, "the terminal state wins");
+        for (line, needle) in [
+            (r#"{"observation":[0.5]}"#, "no `seq`"),
+            (r#"{"seq":6,"observation":[0.5]}"#, "seq 6"),
+            (r#"{"seq":8,"observation":[0.5]}"#, "seq 8"),
+            (r#"{"seq":-7,"observation":[0.5]}"#, "not a whole number"),
+            (r#"{"seq":7,"observation":[0.5],"reward":1e39}"#, "reward"),
+            (r#"{"seq":7,"observation":[0.5],"reward":-1e39}"#, "reward"),
+            (r#"{"seq":7,"observation":[0.5],"reward":NaN}"#, "NaN"),
+            (
+                r#"{"seq":7,"observation":[0.5],"reward":"1"}"#,
+                "not a number",
+            ),
+            (
+                r#"{"seq":7,"observation":[0.5],"goal":true,"truncated":true}"#,
+                "`goal` with `truncated`",
+            ),
+            (
+                r#"{"seq":7,"observation":[0.5],"goal":true,"terminated":false}"#,
+                "`goal` with `terminated: false`",
+            ),
+            (
+                r#"{"seq":7,"observation":[0.5],"reset":true,"terminated":true}"#,
+                "`reset` with",
+            ),
+            (
+                r#"{"seq":7,"observation":[0.5],"done":true}"#,
+                "unknown field `done`",
+            ),
+            (
+                r#"{"seq":7,"observation":[0.5],"terminated":0}"#,
+                "not true or false",
+            ),
+        ] {
+            let e = step2(line, 7).unwrap_err().to_string();
+            assert!(e.contains(needle), "{line}: {e}");
+        }
+        // An error reply is the simulator's, with or without a sequence number.
+        let e = step2(r#"{"error":"fault"}"#, 7).unwrap_err().to_string();
+        assert!(e.contains("fault"), "{e}");
+    }
+
+    #[test]
+    fn messages_carry_the_sequence_number_in_protocol_2_only() {
+        assert_eq!(reset_message(1, 5, 1), r#"{"op":"reset","seed":5}"#);
+        assert_eq!(reset_message(2, 5, 1), r#"{"op":"reset","seed":5,"seq":1}"#);
+        assert_eq!(step_message(1, 2, 3), r#"{"op":"step","action":2}"#);
+        assert_eq!(step_message(2, 2, 3), r#"{"op":"step","action":2,"seq":3}"#);
+        assert_eq!(close_message(1, 4), r#"{"op":"close"}"#);
+        assert_eq!(close_message(2, 4), r#"{"op":"close","seq":4}"#);
     }
 }

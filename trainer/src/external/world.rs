@@ -15,7 +15,7 @@ use svrl_core::world::{Bounds, Observation, StepOutcome, World, WorldError};
 
 use super::channel::{Line, read_lines};
 use super::process::keep_tail;
-use super::protocol::{Declaration, Reply};
+use super::protocol::{Asked, Declaration, Reply, close_message, reset_message, step_message};
 use super::{EXIT_GRACE, ExternalError, Failure, Stage, split_command};
 
 /// A world simulated by a child process (see the [module](self) doc).
@@ -33,6 +33,8 @@ pub struct ExternalWorld {
     goal_obs: Option<Observation>,
     trial: u32,
     step: u32,
+    /// Sequence number of the last message sent (protocol 2).
+    seq: u64,
     error: Option<ExternalError>,
 }
 
@@ -78,16 +80,20 @@ impl ExternalWorld {
             stderr_done,
             timeout,
             decl: Declaration {
+                protocol: 1,
                 world: String::new(),
                 observation_names: Vec::new(),
                 action_names: Vec::new(),
                 bounds: Vec::new(),
                 trial_cap: None,
+                reward_threshold: None,
+                defaults: None,
             },
             obs: Observation::default(),
             goal_obs: None,
             trial: 0,
             step: 0,
+            seq: 0,
             error: None,
         };
         let decl = w
@@ -112,7 +118,9 @@ impl ExternalWorld {
     /// Sends `close`, closes the simulator's stdin and waits a moment for
     /// it to exit (then it is killed, as on drop).
     pub fn close(mut self) {
-        let _ = self.send(r#"{"op":"close"}"#);
+        self.seq += 1;
+        let msg = close_message(self.decl.protocol, self.seq);
+        let _ = self.send(&msg);
         self.stdin = None;
         let _ = self.wait_exit();
     }
@@ -192,12 +200,13 @@ impl ExternalWorld {
     }
 
     /// Sends `msg` and checks the reply, recording a failure at `stage`.
-    fn exchange(&mut self, stage: Stage, msg: &str, step: bool) -> Result<Reply, WorldError> {
+    fn exchange(&mut self, stage: Stage, msg: &str, asked: Asked) -> Result<Reply, WorldError> {
         let dim = self.decl.observation_names.len();
+        let (protocol, seq) = (self.decl.protocol, self.seq);
         let r = self
             .send(msg)
             .and_then(|()| self.recv())
-            .and_then(|line| Reply::parse(&line, dim, step));
+            .and_then(|line| Reply::parse(&line, dim, protocol, asked, seq));
         r.map_err(|f| {
             let e = self.error_at(stage, f);
             self.error = Some(e);
@@ -256,8 +265,9 @@ impl World for ExternalWorld {
         self.trial += 1;
         self.step = 0;
         let seed = rng.next_u32();
-        let msg = format!(r#"{{"op":"reset","seed":{seed}}}"#);
-        let reply = self.exchange(Stage::Reset { trial: self.trial }, &msg, false)?;
+        self.seq += 1;
+        let msg = reset_message(self.decl.protocol, seed, self.seq);
+        let reply = self.exchange(Stage::Reset { trial: self.trial }, &msg, Asked::Reset)?;
         self.obs = reply.observation;
         Ok(self.obs)
     }
@@ -283,15 +293,16 @@ impl World for ExternalWorld {
             step: self.step,
             action,
         };
-        let msg = format!(r#"{{"op":"step","action":{action}}}"#);
-        let reply = self.exchange(stage, &msg, true)?;
+        self.seq += 1;
+        let msg = step_message(self.decl.protocol, action, self.seq);
+        let reply = self.exchange(stage, &msg, Asked::Step)?;
         self.obs = reply.observation;
         self.goal_obs = reply.goal.then_some(reply.observation);
         Ok(StepOutcome {
             observation: reply.observation,
-            reward: svrl_core::world::STEP_REWARD,
-            terminated: reply.goal,
-            truncated: false,
+            reward: reply.reward,
+            terminated: reply.terminated,
+            truncated: reply.truncated,
             goal: reply.goal,
             collided: reply.collided,
             reset: reply.reset,

@@ -42,6 +42,58 @@ pub fn resolve(
     p.validate()
 }
 
+/// [`resolve`] for a world simulated by another program: the defaults of
+/// `world` ← `sim` (the parameters the simulator declares, a table of the
+/// config file's structure) ← the TOML file `config` ← `apply` (the flags),
+/// validated. Tables merge key by key, so a config's `[svm_q]` keeps the
+/// simulator's other `svm_q` keys.
+pub fn resolve_with(
+    config: Option<&Path>,
+    world: WorldKind,
+    sim: &toml::Table,
+    apply: impl FnOnce(&mut LearnParams),
+) -> anyhow::Result<ValidParams> {
+    let base = LearnParams::for_world(world);
+    let table = |p: &LearnParams| -> anyhow::Result<toml::Table> {
+        let mut t = toml::Table::try_from(p)?;
+        t.insert("svm_q".into(), toml::Value::try_from(&p.svm_q)?);
+        Ok(t)
+    };
+    let mut merged = table(&base)?;
+    if sim.contains_key("world") {
+        anyhow::bail!("the simulator's defaults set `world`: the simulator is the world");
+    }
+    merge_tables(&mut merged, sim.clone());
+    let mut p: LearnParams = merged.clone().try_into().map_err(|e: toml::de::Error| {
+        anyhow::anyhow!("the simulator's defaults: {}", e.message())
+    })?;
+    if let Some(path) = config {
+        // Read and checked alone first: its errors name line and column.
+        LearnParams::from_toml_file(path)?;
+        let text = std::fs::read_to_string(path)?;
+        let over: toml::Table = text.parse()?;
+        merge_tables(&mut merged, over);
+        p = merged.try_into().map_err(|e: toml::de::Error| {
+            anyhow::anyhow!("config {}: {}", path.display(), e.message())
+        })?;
+    }
+    p.world = world;
+    apply(&mut p);
+    Ok(p.validate()?)
+}
+
+/// `over`'s keys into `base`, tables merged key by key.
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 /// Sets each field of `$params` whose flag in `$flags` was given.
 macro_rules! set_given {
     ($flags:expr, $params:expr, $($field:ident),* $(,)?) => {

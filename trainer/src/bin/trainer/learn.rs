@@ -16,7 +16,7 @@ use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use svrl_trainer::task::{TaskInfo, WorldKind};
 
-use crate::flags::{MethodFlags, RunFlags, choice, resolve};
+use crate::flags::{MethodFlags, RunFlags, choice, resolve, resolve_with};
 use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::svm_q_flags::{MethodChoice, SvmQFlags};
@@ -151,16 +151,23 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
                 .as_ref()
                 .map(|p| std::fs::File::create(p).with_context(|| p.display().to_string()))
                 .transpose()?;
-            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
-            if let Some(cap) = w.declaration().trial_cap
-                && args.run.trial_cap.is_none()
-                && !config_sets(args.config.as_deref(), "trial_cap")
-            {
-                params = resolve(args.config.as_deref(), None, |p| {
-                    p.trial_cap = cap;
-                    apply(p);
-                })?;
+            if config_sets(args.config.as_deref(), "world") {
+                bail!(
+                    "--env-cmd: the config's `world` does not apply (the simulator is the world); remove it"
+                );
             }
+            let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
+            // The simulator's parameters (and trial cap) under the config
+            // file and the flags.
+            let decl = w.declaration();
+            let mut sim = decl.defaults.clone().unwrap_or_default();
+            if let Some(cap) = decl.trial_cap
+                && !sim.contains_key("trial_cap")
+            {
+                sim.insert("trial_cap".into(), i64::from(cap).into());
+            }
+            params = resolve_with(args.config.as_deref(), WorldKind::default(), &sim, apply)
+                .with_context(|| format!("simulator `{cmd}`"))?;
             Some(w)
         }
         None => None,
