@@ -176,7 +176,7 @@ impl fmt::Display for Failure {
             ),
             Self::BadReward(r) => write!(
                 f,
-                "the reward {r} is not a finite f32 (NaN, infinite or out of range)"
+                "the reward {r:e} is not a finite f32 (NaN, infinite or out of range)"
             ),
             Self::Contradiction(what) => write!(f, "contradictory reply: {what}"),
         }

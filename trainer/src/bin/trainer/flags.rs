@@ -63,9 +63,12 @@ pub fn resolve_with(
     if sim.contains_key("world") {
         anyhow::bail!("the simulator's defaults set `world`: the simulator is the world");
     }
+    let base_table = merged.clone();
     merge_tables(&mut merged, sim.clone());
     let mut p: LearnParams = merged.clone().try_into().map_err(|e: toml::de::Error| {
-        anyhow::anyhow!("the simulator's defaults: {}", e.message())
+        // TOML names a bad value's type but not its key: find the key.
+        let key = culprit(&base_table, sim);
+        anyhow::anyhow!("the simulator's defaults{key}: {}", e.message())
     })?;
     if let Some(path) = config {
         // Read and checked alone first: its errors name line and column.
@@ -80,6 +83,31 @@ pub fn resolve_with(
     p.world = world;
     apply(&mut p);
     Ok(p.validate()?)
+}
+
+/// ` (key `K`)` for the first key of `over` (in a table: the first of its
+/// keys) that alone over `base` does not deserialize, or nothing.
+fn culprit(base: &toml::Table, over: &toml::Table) -> String {
+    let fails = |one: toml::Table| {
+        let mut t = base.clone();
+        merge_tables(&mut t, one);
+        t.try_into::<LearnParams>().is_err()
+    };
+    for (k, v) in over {
+        if !fails(toml::Table::from_iter([(k.clone(), v.clone())])) {
+            continue;
+        }
+        if let toml::Value::Table(inner) = v {
+            for (ik, iv) in inner {
+                let one = toml::Table::from_iter([(ik.clone(), iv.clone())]);
+                if fails(toml::Table::from_iter([(k.clone(), one.into())])) {
+                    return format!(" (key `{k}.{ik}`)");
+                }
+            }
+        }
+        return format!(" (key `{k}`)");
+    }
+    String::new()
 }
 
 /// `over`'s keys into `base`, tables merged key by key.

@@ -1,0 +1,305 @@
+//! The simulator boundary of `trainer learn --env-cmd`: protocol 2's
+//! rewards, episode ends, sequence numbers and declared defaults; replies
+//! that cannot belong to the message they answer; and protocol 1 still
+//! working. Each bad reply ends the run with one line naming the trial and
+//! step, and leaves an existing model as it was.
+
+use std::path::PathBuf;
+use std::process::Output;
+
+use svrl_tests::{assert_clean_failure, run, stdout_ok, workspace_root};
+
+use crate::json;
+
+/// `python3 'tests/sims/boundary_env.py' ARGS` as an `--env-cmd` value,
+/// each whitespace-separated word of `args` single-quoted.
+fn sim(args: &str) -> String {
+    let script: PathBuf = workspace_root().join("tests/sims/boundary_env.py");
+    let words: Vec<String> = args.split_whitespace().map(|w| format!("'{w}'")).collect();
+    format!("python3 '{}' {}", script.display(), words.join(" "))
+}
+
+/// `trainer learn --env-cmd CMD --out DIR/m.bin --curve DIR/curve.csv
+/// --trials 4 ARGS`.
+fn learn(dir: &std::path::Path, cmd: &str, extra: &[&str]) -> Output {
+    let model = dir.join("m.bin");
+    let curve = dir.join("curve.csv");
+    let mut args = vec![
+        "learn",
+        "--env-cmd",
+        cmd,
+        "--out",
+        model.to_str().unwrap(),
+        "--curve",
+        curve.to_str().unwrap(),
+        "--trials",
+        "4",
+        "--env-timeout",
+        "20",
+    ];
+    args.extend_from_slice(extra);
+    run("trainer", &args)
+}
+
+/// The steps of each trial in `DIR/curve.csv`.
+fn curve_steps(dir: &std::path::Path) -> Vec<u32> {
+    std::fs::read_to_string(dir.join("curve.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn protocol_2_and_protocol_1_simulators_learn() {
+    for protocol in ["2", "1"] {
+        let dir = tempfile::tempdir().unwrap();
+        let cmd = sim(&format!("--protocol {protocol} none"));
+        let s = json(&stdout_ok(&learn(dir.path(), &cmd, &["--json"])));
+        assert_eq!(s["trials"], 4, "protocol {protocol}: {s}");
+        assert!(
+            s["successes"].as_u64().unwrap() >= 1,
+            "protocol {protocol}: {s}"
+        );
+        let bytes = std::fs::read(dir.path().join("m.bin")).unwrap();
+        let m = svrl_core::Model::from_bytes(&bytes).unwrap();
+        assert_eq!(m.world(), "boundary");
+    }
+}
+
+#[test]
+fn every_reply_that_cannot_belong_to_its_message_is_refused_with_one_line() {
+    // (simulator arguments, what the line names, where).
+    let cases = [
+        // A repeated line: protocol 2 sees the sequence number at once.
+        (
+            "duplicate 1 2",
+            "(a stray or repeated line)",
+            "at trial 1, step 3",
+        ),
+        (
+            "duplicate 2 1",
+            "(a stray or repeated line)",
+            "at trial 2, step 2",
+        ),
+        (
+            "seq-behind 1 3",
+            "carries seq 3, the message sent was seq 4",
+            "at trial 1, step 3",
+        ),
+        (
+            "seq-behind 1 1",
+            "carries seq 1, the message sent was seq 2",
+            "step 1",
+        ),
+        ("no-seq 1 2", "has no `seq`", "at trial 1, step 2"),
+        // Protocol 1 has no sequence number: the repeated step reply is
+        // found when it is read as the next trial's reset reply.
+        (
+            "--protocol 1 duplicate 1 2",
+            "unknown field `goal` in a reset reply",
+            "at trial 2, reset",
+        ),
+        (
+            "--protocol 1 reset-extra:\"goal\":false 1 1",
+            "unknown field `goal` in a reset reply",
+            "at trial 1, reset",
+        ),
+        (
+            "reset-extra:\"collided\":false 2 1",
+            "unknown field `collided` in a reset reply",
+            "at trial 2, reset",
+        ),
+        (
+            "reset-extra:\"reward\":-1 1 1",
+            "unknown field `reward` in a reset reply",
+            "at trial 1, reset",
+        ),
+        // Rewards: NaN and infinities as Python writes them, beyond f32,
+        // beyond f64, not a number.
+        (
+            "extra:\"reward\":NaN 1 2",
+            "NaN or Infinity",
+            "at trial 1, step 2",
+        ),
+        (
+            "extra:\"reward\":-Infinity 1 2",
+            "NaN or Infinity",
+            "step 2",
+        ),
+        (
+            "extra:\"reward\":3.5e38 1 3",
+            "the reward 3.5e38 is not a finite f32",
+            "at trial 1, step 3",
+        ),
+        (
+            "extra:\"reward\":-1e39 1 1",
+            "is not a finite f32",
+            "at trial 1, step 1",
+        ),
+        (
+            "extra:\"reward\":1e400 1 1",
+            "beyond the range of a 64-bit float",
+            "step 1",
+        ),
+        (
+            "extra:\"reward\":\"1\" 1 1",
+            "`reward` is \"1\", not a number",
+            "step 1",
+        ),
+        // Contradictions.
+        (
+            "extra:\"goal\":true,\"truncated\":true 1 1",
+            "contradictory reply: `goal` with `truncated`",
+            "at trial 1, step 1",
+        ),
+        (
+            "extra:\"goal\":true,\"terminated\":false 1 2",
+            "`goal` with `terminated: false`",
+            "step 2",
+        ),
+        (
+            "extra:\"reset\":true,\"truncated\":true 1 1",
+            "`reset` with `terminated` or `truncated`",
+            "step 1",
+        ),
+        ("extra:\"terminated\":1 1 1", "not true or false", "step 1"),
+        (
+            "extra:\"done\":true 1 1",
+            "unknown field `done` in a step reply",
+            "step 1",
+        ),
+        // Protocol-2 fields in a protocol-1 reply.
+        (
+            "--protocol 1 extra:\"reward\":-1 1 1",
+            "`reward` needs protocol 2 (the declaration says 1)",
+            "step 1",
+        ),
+        (
+            "--protocol 1 extra:\"truncated\":false 1 2",
+            "`truncated` needs protocol 2",
+            "step 2",
+        ),
+    ];
+    for (args, needle, at) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let model = dir.path().join("m.bin");
+        std::fs::write(&model, b"old").unwrap();
+        let out = learn(dir.path(), &sim(args), &[]);
+        let line = assert_clean_failure(&out, needle);
+        assert!(line.contains(at), "{args}: {line}");
+        assert!(line.contains("simulator `python3"), "{args}: {line}");
+        assert_eq!(std::fs::read(&model).unwrap(), b"old", "{args}");
+    }
+}
+
+#[test]
+fn bad_declarations_of_protocol_2_are_refused_before_any_trial() {
+    for (args, needle) in [
+        (
+            "decl-extra:\"defaults\":[1] none",
+            "defaults is [1], not an object",
+        ),
+        (
+            "decl-extra:\"reward_threshold\":NaN none",
+            "NaN or Infinity",
+        ),
+        (
+            "decl-extra:\"reward_threshold\":1e999 none",
+            "beyond the range",
+        ),
+        ("decl-extra:\"trial_cap\":-3 none", "not a whole number"),
+        (
+            "--protocol 1 decl-extra:\"reward_threshold\":1 none",
+            "needs protocol 2",
+        ),
+        (
+            "defaults:{\"colour\":1} none",
+            "the simulator's defaults (key `colour`): unknown field `colour`",
+        ),
+        (
+            "defaults:{\"svm_q\":{\"sigma\":1}} none",
+            "unknown field `sigma`",
+        ),
+        (
+            "defaults:{\"trials\":\"many\"} none",
+            "the simulator's defaults (key `trials`): invalid type",
+        ),
+        (
+            "defaults:{\"svm_q\":{\"sigma_gen\":\"wide\"}} none",
+            "the simulator's defaults (key `svm_q.sigma_gen`)",
+        ),
+        (
+            "defaults:{\"world\":\"navigation\"} none",
+            "the simulator is the world",
+        ),
+        ("defaults:{\"sigma_gen\":-1} none", "sigma_gen"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let line = assert_clean_failure(&learn(dir.path(), &sim(args), &[]), needle);
+        assert!(line.contains("simulator `python3"), "{args}: {line}");
+        assert!(!dir.path().join("m.bin").exists(), "{args}");
+    }
+}
+
+#[test]
+fn declared_defaults_apply_under_the_config_file_and_the_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("c.toml");
+    let cmd = sim(r#"defaults:{"trials":3,"seed":9} none"#);
+    let trials = |extra: &[&str]| {
+        let s = json(&stdout_ok(&learn(
+            dir.path(),
+            &cmd,
+            &[&["--json"], extra].concat(),
+        )));
+        (s["trials"].as_u64().unwrap(), s["seed"].as_u64().unwrap())
+    };
+    // `learn` passes --trials 4; without it the simulator's 3 applies.
+    let no_trials = |extra: &[&str]| {
+        let model = dir.path().join("m.bin");
+        let mut args = vec![
+            "learn",
+            "--env-cmd",
+            &cmd,
+            "--out",
+            model.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let s = json(&stdout_ok(&run("trainer", &args)));
+        (s["trials"].as_u64().unwrap(), s["seed"].as_u64().unwrap())
+    };
+    assert_eq!(no_trials(&[]), (3, 9));
+    assert_eq!(trials(&[]), (4, 9), "the flag over the simulator");
+    std::fs::write(&config, "trials = 5\n").unwrap();
+    let c = config.to_str().unwrap();
+    assert_eq!(
+        no_trials(&["--config", c]),
+        (5, 9),
+        "the config over the simulator"
+    );
+    assert_eq!(no_trials(&["--config", c, "--seed", "2"]), (5, 2));
+    // A config's `world` does not apply to a simulator: refused.
+    std::fs::write(&config, "world = \"mountain-car\"\n").unwrap();
+    assert_clean_failure(
+        &learn(dir.path(), &cmd, &["--config", c]),
+        "the config's `world`",
+    );
+}
+
+#[test]
+fn protocol_2_episodes_end_at_terminated_and_truncated() {
+    // Truncated at step 2 of every trial: the goal (4 steps away) is never
+    // reached and no trial is longer than 2 steps.
+    let dir = tempfile::tempdir().unwrap();
+    let out = learn(dir.path(), &sim("truncate-at:2"), &[]);
+    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    assert_eq!(curve_steps(dir.path()), [2, 2, 2, 2]);
+    // Terminated (a failure, no goal) at step 3 of every trial.
+    let dir = tempfile::tempdir().unwrap();
+    let out = learn(dir.path(), &sim("terminate-at:3"), &[]);
+    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    assert_eq!(curve_steps(dir.path()), [3, 3, 3, 3]);
+}
