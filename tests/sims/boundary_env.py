@@ -23,6 +23,9 @@ step; episodes capped at 50 steps. At step STEP of trial TRIAL (default 1,
     decl-extra:F    add F to the declaration
     flood           after the declaration, write reply lines forever
                     without reading stdin
+    blind           after the declaration, write a reset reply and then
+                    step replies forever without reading stdin (the
+                    replies a trainer accepts)
     stray-at-close  write a line after the last trial's last reply
     fork            start a grandchild that keeps stdout and sleeps, then
                     sleep (hold the pipe) at the step
@@ -82,6 +85,11 @@ def main():
 
     if kind == "flood":
         reply = json.dumps({"seq": 1, "observation": [1.0, 0.0]})
+        while True:
+            emit(reply)
+    if kind == "blind":
+        emit(json.dumps({"observation": [1.0, 0.0]}))
+        reply = json.dumps({"observation": [1.0, 0.0], "goal": False})
         while True:
             emit(reply)
     if kind == "ignore-stdin":

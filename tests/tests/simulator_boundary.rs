@@ -20,7 +20,7 @@ fn sim(args: &str) -> String {
 }
 
 /// `trainer learn --env-cmd CMD --out DIR/m.bin --curve DIR/curve.csv
-/// --trials 4 ARGS`.
+/// ARGS`, with `--trials 4` and `--env-timeout 20` unless `ARGS` has them.
 fn learn(dir: &std::path::Path, cmd: &str, extra: &[&str]) -> Output {
     let model = dir.join("m.bin");
     let curve = dir.join("curve.csv");
@@ -32,11 +32,12 @@ fn learn(dir: &std::path::Path, cmd: &str, extra: &[&str]) -> Output {
         model.to_str().unwrap(),
         "--curve",
         curve.to_str().unwrap(),
-        "--trials",
-        "4",
-        "--env-timeout",
-        "20",
     ];
+    for (flag, value) in [("--trials", "4"), ("--env-timeout", "20")] {
+        if !extra.contains(&flag) {
+            args.extend([flag, value]);
+        }
+    }
     args.extend_from_slice(extra);
     run("trainer", &args)
 }
@@ -302,4 +303,163 @@ fn protocol_2_episodes_end_at_terminated_and_truncated() {
     let out = learn(dir.path(), &sim("terminate-at:3"), &[]);
     assert_clean_failure(&out, "no trial reached the goal in 4 trials");
     assert_eq!(curve_steps(dir.path()), [3, 3, 3, 3]);
+}
+
+/// Waits (up to a minute) until process `pid` is gone or a zombie about to
+/// be reaped; panics if it still runs then.
+#[cfg(target_os = "linux")]
+fn assert_ends(pid: &str, what: &str) {
+    let proc = PathBuf::from(format!("/proc/{pid}"));
+    let t0 = std::time::Instant::now();
+    while proc.exists()
+        && !std::fs::read_to_string(proc.join("stat"))
+            .unwrap_or_default()
+            .contains(") Z ")
+    {
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(60),
+            "{what}: pid {pid} still runs"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// The process ids in `file`, one a line, once it holds `n` of them (waits
+/// up to a minute).
+#[cfg(target_os = "linux")]
+fn pids(file: &std::path::Path, n: usize) -> Vec<String> {
+    let t0 = std::time::Instant::now();
+    loop {
+        let text = std::fs::read_to_string(file).unwrap_or_default();
+        let ids: Vec<String> = text.lines().map(str::to_string).collect();
+        if ids.len() >= n {
+            return ids;
+        }
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(60),
+            "{} holds {ids:?}",
+            file.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_simulator_and_what_it_started_are_ended_on_every_exit_path() {
+    // Timeout: the simulator forks a child that holds its stdout and then
+    // hangs; both are ended.
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pids");
+    let cmd = sim(&format!("--pid-file {} fork 1 2", pid_file.display()));
+    let out = learn(dir.path(), &cmd, &["--env-timeout", "1"]);
+    assert_clean_failure(&out, "at trial 1, step 2");
+    for pid in pids(&pid_file, 2) {
+        assert_ends(&pid, "after a timeout");
+    }
+    // Success through `sh -c '…; true'`: the shell's child is ended too.
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pids");
+    let inner = sim(&format!("--pid-file {} none", pid_file.display()));
+    let cmd = format!("sh -c \"{}; true\"", inner.replace('"', "\\\""));
+    stdout_ok(&learn(dir.path(), &cmd, &[]));
+    assert_ends(&pids(&pid_file, 1)[0], "after success");
+    // A signal to the trainer: it ends, and so does a simulator that does
+    // not read its stdin (and would not see it close).
+    for signal in ["INT", "TERM", "HUP"] {
+        let dir = tempfile::tempdir().unwrap();
+        let pid_file = dir.path().join("pids");
+        let cmd = sim(&format!("--pid-file {} ignore-stdin", pid_file.display()));
+        let mut trainer = std::process::Command::new(svrl_tests::bin("trainer"))
+            .args(["learn", "--env-cmd", &cmd, "--env-timeout", "3600", "--out"])
+            .arg(dir.path().join("m.bin"))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let pid = pids(&pid_file, 1).remove(0);
+        let status = std::process::Command::new("kill")
+            .args([format!("-{signal}"), trainer.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let end = trainer.wait().unwrap();
+        assert!(!end.success(), "SIG{signal}: {end:?}");
+        assert_ends(&pid, &format!("after SIG{signal}"));
+        assert!(!dir.path().join("m.bin").exists());
+    }
+}
+
+#[test]
+fn a_simulator_that_writes_without_reading_ends_within_the_timeout_in_bounded_memory() {
+    // Replies a trainer accepts, written without end and without reading a
+    // message: the trainer's messages fill the pipe, and the next one
+    // waits the timeout.
+    let dir = tempfile::tempdir().unwrap();
+    let cmd = sim("--protocol 1 blind");
+    let t0 = std::time::Instant::now();
+    let out = learn(
+        dir.path(),
+        &cmd,
+        &[
+            "--env-timeout",
+            "2",
+            "--trial-cap",
+            "100000000",
+            "--trials",
+            "1",
+        ],
+    );
+    assert_clean_failure(&out, "it has not read its stdin for 2 s (--env-timeout)");
+    // Generous: the point is that it ends at all (it used to run on).
+    assert!(t0.elapsed() < std::time::Duration::from_secs(120));
+    // Lines without end that the trainer refuses end the run at once.
+    let out = learn(dir.path(), &sim("flood"), &[]);
+    assert_clean_failure(&out, "(a stray or repeated line)");
+    // Under a small --memory too: the buffers are bounded.
+    let out = learn(
+        dir.path(),
+        &sim("--protocol 1 blind"),
+        &[
+            "--env-timeout",
+            "1",
+            "--trial-cap",
+            "100000000",
+            "--memory",
+            "64MiB",
+        ],
+    );
+    assert_clean_failure(&out, "has not read its stdin");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_env_log_fifo_without_a_reader_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("log.fifo");
+    let status = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = learn(
+        dir.path(),
+        &sim("none"),
+        &["--env-log", fifo.to_str().unwrap()],
+    );
+    assert_clean_failure(&out, "a FIFO that no process is reading");
+}
+
+#[test]
+fn a_stray_line_after_the_last_reply_is_refused_in_protocol_1_too() {
+    for protocol in ["1", "2"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = learn(
+            dir.path(),
+            &sim(&format!("--protocol {protocol} stray-at-close")),
+            &[],
+        );
+        let line = assert_clean_failure(&out, "answers no message (a stray or repeated line)");
+        assert!(line.contains("at close"), "{line}");
+        assert!(!dir.path().join("m.bin").exists());
+    }
 }

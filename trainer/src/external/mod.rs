@@ -61,6 +61,8 @@ pub enum Stage {
         /// The trial.
         trial: u32,
     },
+    /// After the last message, `close`.
+    Close,
     /// Step `step` (from 1) of trial `trial`, action `action`.
     Step {
         /// The trial.
@@ -78,6 +80,7 @@ impl fmt::Display for Stage {
             Self::Start => f.write_str("at start"),
             Self::Declaration => f.write_str("at the declaration (its first line)"),
             Self::Reset { trial } => write!(f, "at trial {trial}, reset"),
+            Self::Close => f.write_str("at close (after the last reply)"),
             Self::Step {
                 trial,
                 step,
@@ -100,6 +103,11 @@ pub enum Failure {
     /// The simulator's output ended (it exited, crashed or closed stdout);
     /// its exit status if it had exited.
     Closed(Option<ExitStatus>),
+    /// The simulator has not read the previous message within the timeout.
+    NotReading(Duration),
+    /// The simulator exited, but a process it started holds its output
+    /// open, so no end of it comes.
+    ExitedHoldingOutput(ExitStatus),
     /// Writing to the simulator failed (it had exited or closed stdin).
     Write(std::io::Error, Option<ExitStatus>),
     /// A line longer than [`MAX_LINE`] bytes.
@@ -145,6 +153,16 @@ impl fmt::Display for Failure {
             Self::Closed(status) => {
                 f.write_str("its output ended before the reply")?;
                 fmt_status(f, *status)
+            }
+            Self::NotReading(t) => write!(
+                f,
+                "it has not read its stdin for {} s (--env-timeout): the previous message is still unread",
+                t.as_secs_f64()
+            ),
+            Self::ExitedHoldingOutput(status) => {
+                f.write_str("no reply, and the simulator has ended")?;
+                fmt_status(f, Some(*status))?;
+                f.write_str(": a process it started still holds its stdout")
             }
             Self::Write(e, status) => {
                 write!(f, "cannot send the message: {e}")?;

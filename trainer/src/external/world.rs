@@ -1,32 +1,26 @@
 //! [`ExternalWorld`]: the [`World`] a simulator process is, driven over the
 //! protocol.
 
-use std::collections::VecDeque;
-use std::io::Write;
-use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
-use std::sync::{Arc, Mutex};
-use std::thread;
+use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
 use rand::Rng;
 use svrl_core::world::{Bounds, Observation, StepOutcome, World, WorldError};
 
-use super::channel::{Line, read_lines};
-use super::process::keep_tail;
-use super::protocol::{Asked, Declaration, Reply, close_message, reset_message, step_message};
+use super::channel::{Lines, Writer};
+use super::process::Process;
+use super::protocol::{
+    Asked, Declaration, Reply, close_message, quote, reset_message, step_message,
+};
 use super::{EXIT_GRACE, ExternalError, Failure, Stage, split_command};
 
-/// A world simulated by a child process (see the [module](self) doc).
+/// A world simulated by a child process (see the [module](super) doc).
 #[derive(Debug)]
 pub struct ExternalWorld {
     command: String,
-    child: Child,
-    stdin: Option<ChildStdin>,
-    lines: Receiver<Line>,
-    stderr: Arc<Mutex<VecDeque<u8>>>,
-    stderr_done: Arc<AtomicBool>,
+    process: Process,
+    writer: Writer,
+    lines: Lines,
     timeout: Duration,
     decl: Declaration,
     obs: Observation,
@@ -39,9 +33,10 @@ pub struct ExternalWorld {
 }
 
 impl ExternalWorld {
-    /// Starts `command` (split by [`split_command`]) and reads its
-    /// declaration, waiting at most `timeout` for it (and for each reply
-    /// later). The simulator's stderr is copied to `stderr_copy` if given.
+    /// Starts `command` (split by [`split_command`]) in a process group of
+    /// its own and reads its declaration, waiting at most `timeout` for it
+    /// (and for each reply later). The simulator's stderr is copied to
+    /// `stderr_copy` if given ([`super::process::open_log`] opens it).
     pub fn spawn(
         command: &str,
         timeout: Duration,
@@ -54,30 +49,12 @@ impl ExternalWorld {
             stderr: None,
         };
         let words = split_command(command).map_err(|e| fail(Failure::BadCommand(e)))?;
-        let mut child = Command::new(&words[0])
-            .args(&words[1..])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| fail(Failure::Spawn(e)))?;
-        let (tx, rx) = mpsc::channel();
-        let stderr = Arc::new(Mutex::new(VecDeque::new()));
-        let stderr_done = Arc::new(AtomicBool::new(false));
-        if let Some(out) = child.stdout.take() {
-            thread::spawn(move || read_lines(out, tx));
-        }
-        if let Some(err) = child.stderr.take() {
-            let (tail, done) = (Arc::clone(&stderr), Arc::clone(&stderr_done));
-            thread::spawn(move || keep_tail(err, tail, done, stderr_copy));
-        }
+        let (process, stdin, stdout) = Process::spawn(&words, stderr_copy).map_err(fail)?;
         let mut w = Self {
             command: command.to_string(),
-            stdin: child.stdin.take(),
-            child,
-            lines: rx,
-            stderr,
-            stderr_done,
+            process,
+            writer: Writer::start(stdin),
+            lines: Lines::start(stdout),
             timeout,
             decl: Declaration {
                 protocol: 1,
@@ -116,95 +93,91 @@ impl ExternalWorld {
     }
 
     /// Sends `close`, closes the simulator's stdin and waits a moment for
-    /// it to exit (then it is killed, as on drop).
-    pub fn close(mut self) {
+    /// the simulator to exit (then its group is killed, as on drop). A line
+    /// the simulator writes before its output ends answers no message: an
+    /// error (in protocol 1, a repeated reply is found here at the latest).
+    pub fn close(mut self) -> Result<(), ExternalError> {
         self.seq += 1;
         let msg = close_message(self.decl.protocol, self.seq);
-        let _ = self.send(&msg);
-        self.stdin = None;
-        let _ = self.wait_exit();
-    }
-
-    /// The last line of the simulator's stderr, if any.
-    fn stderr_line(&mut self) -> Option<String> {
-        // The reader may still be copying what the process wrote last:
-        // wait for the end of stderr if the process has exited, else a
-        // moment.
-        let exited = matches!(self.child.try_wait(), Ok(Some(_)));
-        let t0 = Instant::now();
-        let wait = Duration::from_millis(if exited { 500 } else { 50 });
-        while !self.stderr_done.load(Ordering::Acquire) && t0.elapsed() < wait {
-            thread::sleep(Duration::from_millis(5));
+        let sent = self.writer.send(msg, self.timeout);
+        self.writer.close(EXIT_GRACE);
+        let stray = match sent {
+            Ok(()) => {
+                let t0 = Instant::now();
+                let pending = self.lines.try_recv();
+                match pending {
+                    Ok(None) => self
+                        .lines
+                        .expect_end(EXIT_GRACE.saturating_sub(t0.elapsed())),
+                    other => other,
+                }
+            }
+            Err(_) => self.lines.try_recv(),
+        };
+        let _ = self.process.wait_exit();
+        match stray {
+            Ok(None) => Ok(()),
+            Ok(Some(line)) => Err(self.error_at(
+                Stage::Close,
+                Failure::Malformed(format!(
+                    "{} answers no message (a stray or repeated line)",
+                    quote(&line)
+                )),
+            )),
+            Err(f) => Err(self.error_at(Stage::Close, f)),
         }
-        let t = self.stderr.lock().ok()?;
-        let bytes: Vec<u8> = t.iter().copied().collect();
-        let text = String::from_utf8_lossy(&bytes);
-        let line = text.lines().rev().find(|l| !l.trim().is_empty())?.trim();
-        let mut s: String = line.chars().take(300).collect();
-        if s.len() < line.len() {
-            s.push('…');
-        }
-        Some(s)
     }
 
     fn error_at(&mut self, stage: Stage, failure: Failure) -> ExternalError {
         // A process that stopped talking may be about to exit: report how.
         let failure = match failure {
-            Failure::Closed(None) => Failure::Closed(self.wait_exit()),
-            Failure::Write(e, None) => Failure::Write(e, self.wait_exit()),
+            Failure::Closed(None) => Failure::Closed(self.process.wait_exit()),
+            Failure::Write(e, None) => Failure::Write(e, self.process.wait_exit()),
             f => f,
         };
         ExternalError {
             command: self.command.clone(),
             stage,
             failure,
-            stderr: self.stderr_line(),
+            stderr: self.process.stderr_line(),
         }
     }
 
-    /// The exit status, waiting at most [`EXIT_GRACE`] for it.
-    fn wait_exit(&mut self) -> Option<ExitStatus> {
+    /// The next line, within the timeout; if the simulator exits without
+    /// its output ending (a process it started holds it), at most
+    /// [`EXIT_GRACE`] after the exit.
+    fn recv(&mut self) -> Result<String, Failure> {
         let t0 = Instant::now();
+        let mut exited: Option<(Instant, ExitStatus)> = None;
         loop {
-            match self.child.try_wait() {
-                Ok(Some(s)) => return Some(s),
-                Ok(None) if t0.elapsed() < EXIT_GRACE => thread::sleep(Duration::from_millis(10)),
-                _ => return None,
+            let left = self.timeout.saturating_sub(t0.elapsed());
+            let slice = left.min(Duration::from_millis(100));
+            match self.lines.recv(slice) {
+                Err(Failure::Timeout(_)) if !left.is_zero() => {}
+                Err(Failure::Timeout(_)) => return Err(Failure::Timeout(self.timeout)),
+                other => return other,
+            }
+            if exited.is_none() {
+                exited = self
+                    .process
+                    .wait_exit_for(Duration::ZERO)
+                    .map(|s| (Instant::now(), s));
+            }
+            if let Some((at, status)) = exited
+                && at.elapsed() >= EXIT_GRACE
+            {
+                return Err(Failure::ExitedHoldingOutput(status));
             }
         }
     }
 
-    fn send(&mut self, msg: &str) -> Result<(), Failure> {
-        let Some(stdin) = self.stdin.as_mut() else {
-            return Err(Failure::Write(
-                std::io::Error::from(std::io::ErrorKind::BrokenPipe),
-                None,
-            ));
-        };
-        stdin
-            .write_all(msg.as_bytes())
-            .and_then(|()| stdin.write_all(b"\n"))
-            .and_then(|()| stdin.flush())
-            .map_err(|e| Failure::Write(e, None))
-    }
-
-    fn recv(&mut self) -> Result<String, Failure> {
-        match self.lines.recv_timeout(self.timeout) {
-            Ok(Line::Text(s)) => Ok(s),
-            Ok(Line::TooLong) => Err(Failure::LineTooLong),
-            Ok(Line::NotUtf8) => Err(Failure::Malformed("a line is not UTF-8".into())),
-            Ok(Line::Io(e)) => Err(Failure::Malformed(format!("cannot read: {e}"))),
-            Ok(Line::Eof) | Err(RecvTimeoutError::Disconnected) => Err(Failure::Closed(None)),
-            Err(RecvTimeoutError::Timeout) => Err(Failure::Timeout(self.timeout)),
-        }
-    }
-
     /// Sends `msg` and checks the reply, recording a failure at `stage`.
-    fn exchange(&mut self, stage: Stage, msg: &str, asked: Asked) -> Result<Reply, WorldError> {
+    fn exchange(&mut self, stage: Stage, msg: String, asked: Asked) -> Result<Reply, WorldError> {
         let dim = self.decl.observation_names.len();
         let (protocol, seq) = (self.decl.protocol, self.seq);
         let r = self
-            .send(msg)
+            .writer
+            .send(msg, self.timeout)
             .and_then(|()| self.recv())
             .and_then(|line| Reply::parse(&line, dim, protocol, asked, seq));
         r.map_err(|f| {
@@ -212,16 +185,6 @@ impl ExternalWorld {
             self.error = Some(e);
             WorldError::External
         })
-    }
-}
-
-impl Drop for ExternalWorld {
-    fn drop(&mut self) {
-        self.stdin = None;
-        if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-        }
-        let _ = self.child.wait();
     }
 }
 
@@ -267,7 +230,7 @@ impl World for ExternalWorld {
         let seed = rng.next_u32();
         self.seq += 1;
         let msg = reset_message(self.decl.protocol, seed, self.seq);
-        let reply = self.exchange(Stage::Reset { trial: self.trial }, &msg, Asked::Reset)?;
+        let reply = self.exchange(Stage::Reset { trial: self.trial }, msg, Asked::Reset)?;
         self.obs = reply.observation;
         Ok(self.obs)
     }
@@ -295,7 +258,7 @@ impl World for ExternalWorld {
         };
         self.seq += 1;
         let msg = step_message(self.decl.protocol, action, self.seq);
-        let reply = self.exchange(stage, &msg, Asked::Step)?;
+        let reply = self.exchange(stage, msg, Asked::Step)?;
         self.obs = reply.observation;
         self.goal_obs = reply.goal.then_some(reply.observation);
         Ok(StepOutcome {

@@ -149,7 +149,10 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             let log = args
                 .env_log
                 .as_ref()
-                .map(|p| std::fs::File::create(p).with_context(|| p.display().to_string()))
+                .map(|p| {
+                    external::process::open_log(p)
+                        .with_context(|| format!("--env-log {}", p.display()))
+                })
                 .transpose()?;
             if config_sets(args.config.as_deref(), "world") {
                 bail!(
@@ -246,7 +249,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     };
     pb.finish_and_clear();
     if let Some(w) = sim {
-        w.close();
+        w.close()?;
     }
     let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.curve
