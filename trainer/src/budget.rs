@@ -168,34 +168,74 @@ impl Drop for Reservation {
     }
 }
 
-/// Parses a size: a number of bytes, or with a unit `K`/`KiB`, `M`/`MiB`,
-/// `G`/`GiB`, `T`/`TiB` (powers of 1024), e.g. `512MiB`, `8G`.
+/// Parses a size — the one grammar of every size flag (`--memory`,
+/// `inspect --flash`): a number of bytes, whole or decimal, optionally
+/// followed (spaces allowed) by a binary unit `B`, `K`/`KiB`/`KB`,
+/// `M`/`MiB`/`MB`, `G`/`GiB`/`GB`, `T`/`TiB`/`TB`, `P`/`PiB`/`PB` or
+/// `E`/`EiB`/`EB` (powers of 1024, case ignored), e.g. `65536`, `64KiB`,
+/// `1.5MiB`, `8G`. It must come to a whole number of bytes from 1 to
+/// 16 EiB (16 EiB itself is taken as 2⁶⁴ − 1 bytes, the most a count can
+/// be).
 ///
 /// # Errors
 ///
-/// A message naming the value.
+/// A message naming the value and the grammar.
 pub fn parse_size(s: &str) -> Result<u64, String> {
     let t = s.trim();
     let split = t
         .find(|c: char| !(c.is_ascii_digit() || c == '.'))
         .unwrap_or(t.len());
     let (num, unit) = t.split_at(split);
-    let n: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a size (e.g. 512MiB, 8GiB)"))?;
-    let mult: u64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1,
-        "k" | "kib" | "kb" => 1 << 10,
-        "m" | "mib" | "mb" => 1 << 20,
-        "g" | "gib" | "gb" => 1 << 30,
-        "t" | "tib" | "tb" => 1 << 40,
-        _ => return Err(format!("`{s}`: unknown unit (use KiB, MiB, GiB or TiB)")),
-    };
-    let bytes = n * mult as f64;
-    if !(bytes >= 1.0 && bytes < u64::MAX as f64) {
-        return Err(format!("`{s}` is not a size from 1 byte to 16 EiB"));
+    let (int, frac) = num.split_once('.').unwrap_or((num, ""));
+    let not_size = || format!("`{s}` is not a size (e.g. 65536, 64KiB, 1.5MiB, 8GiB)");
+    if int.is_empty() && frac.is_empty()
+        || !frac.bytes().all(|c| c.is_ascii_digit())
+        || int.len() > 30
+        || frac.len() > 30
+    {
+        return Err(not_size());
     }
-    Ok(bytes as u64)
+    let shift = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 0,
+        "k" | "kib" | "kb" => 10,
+        "m" | "mib" | "mb" => 20,
+        "g" | "gib" | "gb" => 30,
+        "t" | "tib" | "tb" => 40,
+        "p" | "pib" | "pb" => 50,
+        "e" | "eib" | "eb" => 60,
+        _ => {
+            return Err(format!(
+                "`{s}`: unknown unit (use B, KiB, MiB, GiB, TiB, PiB or EiB)"
+            ));
+        }
+    };
+    // Exactly, in u128: int·2^shift + frac·2^shift / 10^len(frac).
+    let whole: u128 = if int.is_empty() {
+        0
+    } else {
+        int.parse().map_err(|_| not_size())?
+    };
+    let f: u128 = if frac.is_empty() {
+        0
+    } else {
+        frac.parse().map_err(|_| not_size())?
+    };
+    let scale = 10u128.pow(frac.len() as u32);
+    let max = 16u128 << 60;
+    let bytes = whole
+        .checked_shl(shift)
+        .filter(|b| *b <= max)
+        .ok_or_else(|| format!("`{s}` is more than 16 EiB"))?;
+    let part = f << shift;
+    if part % scale != 0 {
+        return Err(format!("`{s}` is not a whole number of bytes"));
+    }
+    let bytes = bytes + part / scale;
+    match bytes {
+        0 => Err(format!("`{s}` is not a size from 1 byte to 16 EiB")),
+        b if b > max => Err(format!("`{s}` is more than 16 EiB")),
+        b => Ok(u64::try_from(b).unwrap_or(u64::MAX)),
+    }
 }
 
 #[cfg(test)]
@@ -203,14 +243,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sizes_parse() {
-        assert_eq!(parse_size("512MiB"), Ok(512 << 20));
-        assert_eq!(parse_size("1.5G"), Ok(3 << 29));
-        assert_eq!(parse_size("100"), Ok(100));
-        assert!(parse_size("0").is_err());
-        assert!(parse_size("lots").is_err());
-        assert!(parse_size("5 parsecs").is_err());
-        assert!(parse_size("99999999999T").is_err());
+    fn sizes_parse_by_one_grammar() {
+        for (text, bytes) in [
+            ("512MiB", 512 << 20),
+            ("1.5G", 3 << 29),
+            ("1.5MiB", 3 << 19),
+            ("100", 100),
+            ("65536", 65536),
+            ("64KiB", 65536),
+            ("64K", 65536),
+            ("64 kb", 65536),
+            ("1MiB", 1 << 20),
+            ("0.5KiB", 512),
+            (".5K", 512),
+            ("2PiB", 2 << 50),
+            ("15EiB", 15 << 60),
+            ("16EiB", u64::MAX),
+        ] {
+            assert_eq!(parse_size(text), Ok(bytes), "{text}");
+        }
+        for (text, needle) in [
+            ("0", "from 1 byte"),
+            ("0.0MiB", "from 1 byte"),
+            ("lots", "not a size"),
+            ("", "not a size"),
+            ("KiB", "not a size"),
+            (".", "not a size"),
+            ("1.2.3K", "not a size"),
+            ("5 parsecs", "unknown unit"),
+            ("64XB", "unknown unit"),
+            ("99999999999T", "more than 16 EiB"),
+            ("17EiB", "more than 16 EiB"),
+            ("16.5EiB", "more than 16 EiB"),
+            ("1.5", "whole number of bytes"),
+            ("0.1KiB", "whole number of bytes"),
+            ("-1K", "not a size"),
+        ] {
+            let e = parse_size(text).unwrap_err();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
     }
 
     #[test]

@@ -660,23 +660,6 @@ impl Footprint {
     }
 }
 
-/// Parses a byte count: `65536`, `64KiB`, `64K`, `1MiB`, `1M` (binary units).
-pub fn parse_size(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let (digits, unit) = t.split_at(t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len()));
-    let n: u64 = digits
-        .parse()
-        .map_err(|_| format!("`{s}` is not a size (e.g. 65536, 64KiB, 1MiB)"))?;
-    let mult = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1,
-        "k" | "kib" | "kb" => 1 << 10,
-        "m" | "mib" | "mb" => 1 << 20,
-        _ => return Err(format!("`{s}`: unknown unit (use KiB or MiB)")),
-    };
-    n.checked_mul(mult)
-        .ok_or_else(|| format!("`{s}` is too large"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -883,16 +866,5 @@ mod tests {
         assert!(f.render().contains("fits 65536"));
         let f = footprint(Encoding::F32, 4476, 89_600, Some(64 << 10));
         assert!(f.render().contains("does not fit"));
-    }
-
-    #[test]
-    fn sizes_parse() {
-        assert_eq!(parse_size("65536"), Ok(65536));
-        assert_eq!(parse_size("64KiB"), Ok(65536));
-        assert_eq!(parse_size("64K"), Ok(65536));
-        assert_eq!(parse_size("1MiB"), Ok(1 << 20));
-        assert!(parse_size("64XB").is_err());
-        assert!(parse_size("KiB").is_err());
-        assert!(parse_size("").is_err());
     }
 }

@@ -19,7 +19,7 @@ pub struct InspectArgs {
     pub json: bool,
     /// A flash budget to check the model (and the firmware's code) against,
     /// e.g. `64KiB`.
-    #[arg(long, value_name = "SIZE", value_parser = quantize::parse_size)]
+    #[arg(long, value_name = "SIZE", value_parser = svrl_trainer::budget::parse_size)]
     pub flash: Option<u64>,
 }
 
