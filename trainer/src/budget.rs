@@ -227,7 +227,7 @@ pub fn parse_size(s: &str) -> Result<u64, String> {
         .filter(|b| *b <= max)
         .ok_or_else(|| format!("`{s}` is more than 16 EiB"))?;
     let part = f << shift;
-    if part % scale != 0 {
+    if !part.is_multiple_of(scale) {
         return Err(format!("`{s}` is not a whole number of bytes"));
     }
     let bytes = bytes + part / scale;
