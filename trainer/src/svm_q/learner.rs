@@ -256,6 +256,7 @@ impl QLearner {
         } else {
             CostScale::Value {
                 lo,
+                hi,
                 unit: lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE),
             }
         }
@@ -420,11 +421,12 @@ enum CostScale {
     /// into steps ([`to_steps`]), exact, whatever the distance to the goal.
     Steps(f64),
     /// Anything else (e.g. +1 per step until a failure): the discounted
-    /// cost in units of the largest step cost `unit`; `lo` is the smallest
-    /// step cost.
+    /// cost in units of the largest step cost magnitude `unit`.
     Value {
         /// The smallest step cost.
         lo: f64,
+        /// The largest step cost.
+        hi: f64,
         /// The largest step cost magnitude.
         unit: f64,
     },
@@ -445,21 +447,23 @@ impl CostScale {
         }
     }
 
-    /// The cost-to-go a new state starts at: that of never reaching the
-    /// goal (or, for costs that are rewards, of failing at once).
+    /// The cost-to-go a new state starts at, the worst there can be: never
+    /// reaching the goal; for other costs the largest one forever, or (if
+    /// it is a reward) once before a terminal state.
     fn pessimistic(self, discount: f64) -> f64 {
         match self {
             Self::Steps(c) => c / (1.0 - discount),
-            Self::Value { unit, .. } => unit.max(unit / (1.0 - discount)).min(f64::MAX),
+            Self::Value { hi, .. } => hi.max(hi / (1.0 - discount)),
         }
     }
 
     /// The best cost-to-go there can be: the goal at once for a
-    /// goal-reaching task, the smallest step cost forever otherwise.
+    /// goal-reaching task; for other costs the smallest one forever, or (if
+    /// it is a cost) once before a terminal state.
     fn optimistic(self, discount: f64) -> f64 {
         match self {
             Self::Steps(_) => 0.0,
-            Self::Value { lo, .. } => (lo / (1.0 - discount)).min(0.0),
+            Self::Value { lo, .. } => lo.min(lo / (1.0 - discount)),
         }
     }
 }

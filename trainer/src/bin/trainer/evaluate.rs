@@ -123,7 +123,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
                 .unwrap_or(svrl_trainer::method::LearnParams::default().trial_cap);
             let s = score(&mut w, &model, policy, args.episodes, args.seed, cap)
                 .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?;
-            w.close();
+            w.close()?;
             (s, declared, cap)
         }
         None => {
