@@ -71,6 +71,20 @@ if ! command -v qemu-system-arm >/dev/null; then
     apt-get install -y -qq --no-install-recommends qemu-system-arm >/dev/null
 fi
 qemu-system-arm --version | head -n 1
+# llvm-objdump (the Cortex-M0 "no soft-float call" check), llvm-nm and
+# llvm-size (the footprints): Debian's `llvm` package, whose unversioned
+# names link to its llvm-N tools. Installed if missing; a check that needs
+# them fails rather than being skipped.
+if ! command -v llvm-objdump >/dev/null || ! command -v llvm-nm >/dev/null ||
+    ! command -v llvm-size >/dev/null; then
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends llvm >/dev/null
+fi
+for tool in llvm-objdump llvm-nm llvm-size; do
+    command -v "$tool" >/dev/null || { echo "FAILED: $tool not found (Debian package llvm)"; exit 1; }
+done
+llvm-objdump --version | grep -m 1 -i version
 echo "models: f32 $MODEL_F32, i16 $MODEL_I16; seed=$SVRL_SEED episodes=$SVRL_EPISODES"
 
 # --- 2. Builds ----------------------------------------------------------------
@@ -93,13 +107,11 @@ build m4f-f32 thumbv7em-none-eabihf "$MODEL_F32" || { finish; exit 1; }
 build m4f-i16 thumbv7em-none-eabihf "$MODEL_I16" || true
 build m0-i16 thumbv6m-none-eabi "$MODEL_I16" || true
 SVRL_EPISODES=$EPISODES_MC build m4f-mc thumbv7em-none-eabihf "$MODEL_MC" || true
-if command -v llvm-size >/dev/null; then
-    for name in m4f-f32 m4f-i16 m0-i16; do
-        [ -f "$WORK/$name.elf" ] || continue
-        echo "$name:"
-        llvm-size -A "$WORK/$name.elf" | grep -E '^\.(vector_table|text|rodata|svrl_model|data|bss|uninit) '
-    done
-fi
+for name in m4f-f32 m4f-i16 m0-i16; do
+    [ -f "$WORK/$name.elf" ] || continue
+    echo "$name:"
+    llvm-size -A "$WORK/$name.elf" | grep -E '^\.(vector_table|text|rodata|svrl_model|data|bss|uninit) '
+done
 
 # Link-time panic freedom: the panic handler of this build calls a symbol
 # that exists nowhere, so it links only if no panic is reachable.
@@ -115,7 +127,9 @@ done
 
 # The Cortex-M0's int16 decision path is integer only: no soft-float call in
 # the fixed-point kernel's functions (their disassembly, from the symbols).
-if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
+if [ ! -f "$WORK/m0-i16.elf" ]; then
+    fail "Cortex-M0 int16 decision path: no m0-i16.elf to disassemble"
+else
     llvm-objdump -d --no-show-raw-insn "$WORK/m0-i16.elf" >"$WORK/m0-i16.dis"
     awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16).*>:$/ {p=1; print; next}
          /^[0-9a-f]+ <.*>:$/ {p=0} p' "$WORK/m0-i16.dis" >"$WORK/m0-i16-kernel.dis"
