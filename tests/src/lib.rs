@@ -68,6 +68,51 @@ pub fn run(name: &str, args: &[&str]) -> Output {
         .unwrap_or_else(|e| panic!("cannot run {name}: {e}"))
 }
 
+/// Runs `cmd` to its end and returns its output, unless it is still
+/// running after `limit`: then it is killed and this panics. A guard
+/// against a hang, not a speed check: `limit` is minutes where the command
+/// takes seconds, so a loaded machine does not fail it.
+///
+/// # Panics
+///
+/// When the command cannot start or outlives `limit`.
+pub fn output_within(cmd: &mut Command, limit: std::time::Duration) -> Output {
+    use std::process::Stdio;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    let drain = |r: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut r) = r {
+                let _ = r.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(child.stdout.take().map(|r| Box::new(r) as _));
+    let err = drain(child.stderr.take().map(|r| Box::new(r) as _));
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().expect("wait for the child") {
+            break st;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{cmd:?} still ran after {limit:?}: killed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    }
+}
+
 /// Asserts that a run failed cleanly: non-zero exit, no panic, and a
 /// one-line error on stderr that contains `needle`. Returns the message.
 pub fn assert_clean_failure(out: &Output, needle: &str) -> String {
@@ -100,6 +145,21 @@ pub fn stdout_ok(out: &Output) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A case that cannot run on this machine (`why`, e.g. `mknod` refused):
+/// a notice on stderr, or a failure where `SVRL_REQUIRE_ALL` is set, as
+/// `.ci/run` sets it, so no check is skipped silently in CI.
+///
+/// # Panics
+///
+/// When `SVRL_REQUIRE_ALL` is set.
+pub fn skip(why: &str) {
+    assert!(
+        std::env::var_os("SVRL_REQUIRE_ALL").is_none(),
+        "SVRL_REQUIRE_ALL is set, but {why}"
+    );
+    eprintln!("notice: skipping a case: {why}");
 }
 
 /// The documented keys of the JSON outputs (README, "Commands").

@@ -108,7 +108,8 @@ fn devices_fifos_and_symlinks_are_written_through_not_replaced() {
     assert!(trace.starts_with("episode,step,"), "{trace}");
 
     // A device node made here (the null device's numbers) is written
-    // through and stays a device; skipped where mknod is not permitted.
+    // through and stays a device; skipped where mknod is not permitted
+    // (unless SVRL_REQUIRE_ALL is set).
     let dev = d.join("null-node");
     if Command::new("mknod")
         .args([s(&dev), "c", "1", "3"])
@@ -143,6 +144,8 @@ fn devices_fifos_and_symlinks_are_written_through_not_replaced() {
         // node is another file, so two outputs into it are refused.
         assert_clean_failure(&curve, "two outputs");
         std::fs::remove_file(&dev).unwrap();
+    } else {
+        svrl_tests::skip("`mknod` is not permitted here (the device-node case)");
     }
 
     // A symbolic link to a regular file: the file is replaced, the link
@@ -719,12 +722,24 @@ fn thread_counts_are_bounded_and_zero_episodes_is_not_a_success_rate() {
 }
 
 #[test]
-fn an_interrupted_trace_leaves_no_temp_file_and_no_partial_trace() {
+fn an_interrupted_trace_leaves_no_temp_file_and_the_previous_trace() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let (model, _) = model_and_log(d);
     let trace = d.join("trace.csv");
-    for signal in ["INT", "TERM"] {
+    // The trace's temporary file exists for the whole replay, so each
+    // signal arrives while it is being written.
+    // SIGINT with no trace before (none after), SIGTERM and SIGHUP with
+    // one (kept as it was).
+    // (Linux's signal numbers.)
+    for (signal, number, previous) in [
+        ("INT", 2, None),
+        ("TERM", 15, Some(&b"previous trace"[..])),
+        ("HUP", 1, Some(&b"an older trace"[..])),
+    ] {
+        if let Some(p) = previous {
+            std::fs::write(&trace, p).unwrap();
+        }
         let mut child = Command::new(bin("firmware-sim"))
             .args([
                 "replay",
@@ -742,7 +757,7 @@ fn an_interrupted_trace_leaves_no_temp_file_and_no_partial_trace() {
         let t0 = Instant::now();
         while !files_in(d).iter().any(|n| n.starts_with(".svrl-")) {
             assert!(
-                t0.elapsed() < Duration::from_secs(30),
+                t0.elapsed() < Duration::from_secs(300),
                 "no temp file appeared"
             );
             std::thread::sleep(Duration::from_millis(20));
@@ -753,9 +768,9 @@ fn an_interrupted_trace_leaves_no_temp_file_and_no_partial_trace() {
             .unwrap();
         assert!(st.success());
         let status = child.wait().unwrap();
-        assert!(status.signal().is_some(), "{status:?}");
+        assert_eq!(status.signal(), Some(number), "{signal}: {status:?}");
         no_temp_files(d);
-        assert!(!trace.exists());
+        assert_eq!(std::fs::read(&trace).ok().as_deref(), previous, "{signal}");
     }
 }
 
@@ -984,7 +999,8 @@ fn unwritable_and_directory_like_outputs_are_refused_before_work() {
         Command::new("sh").args(["-c", &cmd]).output().unwrap()
     };
     if root && String::from_utf8_lossy(&o.stderr).contains("su:") {
-        return; // no `nobody` to run as
+        svrl_tests::skip("there is no user `nobody` to run the read-only directory case as");
+        return;
     }
     let line = assert_clean_failure(&o, "Permission denied");
     assert!(line.contains("--out") && !line.contains(".svrl-"), "{line}");
