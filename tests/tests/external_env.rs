@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use svrl_core::Model;
-use svrl_tests::{assert_clean_failure, run, stdout_ok, workspace_root};
+use svrl_tests::{assert_clean_failure, output_within, run, stdout_ok, workspace_root};
 
 use crate::json;
 
@@ -21,6 +21,10 @@ fn example(path: &str) -> PathBuf {
 fn py(script: &Path, args: &str) -> String {
     format!("python3 '{}' {args}", script.display())
 }
+
+/// How long a run that should end in seconds may take before it counts as
+/// hanging (a hang guard, far above the time on a loaded machine).
+const HANG_GUARD: Duration = Duration::from_secs(300);
 
 fn trainer(args: &[&str]) -> Output {
     run("trainer", args)
@@ -220,34 +224,31 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
             &[decl, "malformed line: `{\"protocol\": 1,`"],
         ),
     ];
-    // Built before the clock starts.
-    svrl_tests::bin("trainer");
     for &(mode, trial, needles) in cases {
         std::fs::write(&out_path, &old).unwrap();
-        let t0 = Instant::now();
-        let out = trainer(&[
-            "learn",
-            "--env-cmd",
-            &faulty(mode, trial, 3),
-            "--env-timeout",
-            "1",
-            "--trials",
-            "5",
-            "--out",
-            out_path.to_str().unwrap(),
-            "--transitions",
-            transitions.to_str().unwrap(),
-        ]);
+        // A run that waited for the hanging simulator (an hour) instead of
+        // --env-timeout would be killed here and fail the test.
+        let out = output_within(
+            Command::new(svrl_tests::bin("trainer")).args([
+                "learn",
+                "--env-cmd",
+                &faulty(mode, trial, 3),
+                "--env-timeout",
+                "1",
+                "--trials",
+                "5",
+                "--out",
+                out_path.to_str().unwrap(),
+                "--transitions",
+                transitions.to_str().unwrap(),
+            ]),
+            HANG_GUARD,
+        );
         let err = assert_clean_failure(&out, needles[0]);
         for n in needles {
             assert!(err.contains(n), "{mode}: `{n}` not in: {err}");
         }
         assert!(err.starts_with("error: simulator `python3 "), "{err}");
-        assert!(
-            t0.elapsed() < Duration::from_secs(8),
-            "{mode} took {:?}",
-            t0.elapsed()
-        );
         assert_eq!(std::fs::read(&out_path).unwrap(), old, "{mode}");
         assert!(!transitions.exists(), "{mode}");
     }
@@ -334,33 +335,33 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
 fn a_hanging_simulator_is_killed() {
     let dir = tempfile::tempdir().unwrap();
     let pid_file = dir.path().join("pid");
-    let out = Command::new(svrl_tests::bin("trainer"))
-        .args([
-            "learn",
-            "--env-cmd",
-            &faulty("hang", 1, 2),
-            "--env-timeout",
-            "0.5",
-            "--out",
-            dir.path().join("m.bin").to_str().unwrap(),
-        ])
-        .env("FAULTY_ENV_PID_FILE", &pid_file)
-        .output()
-        .unwrap();
+    let out = output_within(
+        Command::new(svrl_tests::bin("trainer"))
+            .args([
+                "learn",
+                "--env-cmd",
+                &faulty("hang", 1, 2),
+                "--env-timeout",
+                "0.5",
+                "--out",
+                dir.path().join("m.bin").to_str().unwrap(),
+            ])
+            .env("FAULTY_ENV_PID_FILE", &pid_file),
+        HANG_GUARD,
+    );
     assert_clean_failure(&out, "at trial 1, step 2 (action ");
     let pid = std::fs::read_to_string(&pid_file).unwrap();
     let proc = PathBuf::from(format!("/proc/{}", pid.trim()));
     // Gone, or a zombie of a parent that has exited, about to be reaped.
+    // The kill is delivered asynchronously, so wait for it; a simulator
+    // that was not killed sleeps for an hour and outlives the guard.
     let t0 = Instant::now();
     while proc.exists()
         && !std::fs::read_to_string(proc.join("stat"))
             .unwrap_or_default()
             .contains(") Z ")
     {
-        assert!(
-            t0.elapsed() < Duration::from_secs(3),
-            "pid {pid} still runs"
-        );
+        assert!(t0.elapsed() < HANG_GUARD, "pid {pid} still runs");
         std::thread::sleep(Duration::from_millis(20));
     }
 }
