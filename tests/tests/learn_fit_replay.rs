@@ -148,3 +148,30 @@ fn same_seed_same_model_bytes_across_runs_and_thread_counts() {
     };
     assert_ne!(one, other, "another seed gave the same model");
 }
+
+#[test]
+fn the_papers_method_gives_the_same_model_bytes_on_one_and_two_threads() {
+    let run_with = |threads: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let model = dir.path().join("m.bin");
+        let out = Command::new(bin("trainer"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "learn", "--method", "paper", "--quiet", "--trials", "30", "--seed", "2", "--out",
+            ])
+            .arg(&model)
+            .output()
+            .unwrap();
+        stdout_ok(&out);
+        std::fs::read(model).unwrap()
+    };
+    let one = run_with("1");
+    let two = run_with("2");
+    let m = Model::from_bytes(&one).unwrap();
+    assert_eq!(m.provenance().method(), "paper");
+    assert!(m.total_support_vectors() > 0);
+    assert!(
+        one == two,
+        "the thread count changed the paper-method model"
+    );
+}

@@ -2,7 +2,7 @@
 //! `trainer learn` (no mode flag) → `model.bin` → `firmware-sim replay`
 //! with its default rule reaching the goal; `trainer fit` on the mode's
 //! transition log giving the same model bytes; `--method paper` still
-//! giving the paper's model; the mode's bad parameters rejected with one
+//! giving the paper's model (the pinned paper-exact bytes); the mode's bad parameters rejected with one
 //! clear line naming the key.
 
 use svrl_core::Model;
@@ -80,13 +80,26 @@ fn the_paper_mode_stays_selectable_and_bad_mode_parameters_name_their_key() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("paper.bin");
     let o = model.to_str().unwrap();
+    // The command of trainer/fixtures/paper-exact/README.md: the binary's
+    // `--method paper` gives the pinned paper-exact model byte for byte
+    // (trainer/tests/paper_exact.rs pins the library's run to it).
     stdout_ok(&run(
         "trainer",
         &[
-            "learn", "--method", "paper", "--trials", "20", "--quiet", "--out", o,
+            "learn", "--method", "paper", "--quiet", "--trials", "30", "--seed", "1", "--out", o,
         ],
     ));
     let paper = std::fs::read(&model).unwrap();
+    let pinned = std::fs::read(
+        svrl_tests::workspace_root().join("trainer/fixtures/paper-exact/learn-seed1-trials30.bin"),
+    )
+    .unwrap();
+    assert!(
+        paper == pinned,
+        "learn --method paper differs from the pinned paper-exact model ({} vs {} bytes)",
+        paper.len(),
+        pinned.len()
+    );
     let m = Model::from_bytes(&paper).unwrap();
     assert_eq!(m.provenance().method(), "paper");
     let cfg = dir.path().join("q.toml");
