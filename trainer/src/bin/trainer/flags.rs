@@ -188,6 +188,82 @@ pub fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser;
+    use proptest::prelude::*;
+
+    /// The flags as `learn` takes them.
+    #[derive(Debug, clap::Parser)]
+    struct Flags {
+        #[command(flatten)]
+        method: MethodFlags,
+        #[command(flatten)]
+        run: RunFlags,
+    }
+
+    /// A value of a flag as text: a number as Rust writes it (shortest
+    /// round trip), or any other short text.
+    fn text_of(number: impl Strategy<Value = String>) -> impl Strategy<Value = String> {
+        prop_oneof![4 => number, 1 => "[-+0-9.eEinfaNx ]{0,8}"]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        /// Any value given to the numeric flags: refused by the parser, or
+        /// read to exactly the number written and then either accepted as
+        /// that value or refused with an error naming its key.
+        #[test]
+        fn flag_values_are_read_exactly_or_refused_naming_the_key(
+            m in text_of(any::<i64>().prop_map(|v| v.to_string())),
+            d_th in text_of(any::<f64>().prop_map(|v| v.to_string())),
+            c in text_of((-1e40f64..1e40).prop_map(|v| v.to_string())),
+            epsilon in text_of(any::<f32>().prop_map(|v| v.to_string())),
+            trials in text_of((0u64..1_000_000).prop_map(|v| v.to_string())),
+        ) {
+            let args = [
+                "learn", "--m", &m, "--d-th", &d_th, "--c", &c, "--epsilon", &epsilon,
+                "--trials", &trials,
+            ];
+            let Ok(f) = Flags::try_parse_from(args) else {
+                // Then some value is not a number of its flag's type.
+                let numbers = m.parse::<usize>().is_ok()
+                    && d_th.parse::<f64>().is_ok()
+                    && c.parse::<f64>().is_ok()
+                    && epsilon.parse::<f32>().is_ok()
+                    && trials.parse::<u32>().is_ok();
+                prop_assert!(!numbers, "{:?} refused", args);
+                return Ok(());
+            };
+            prop_assert_eq!(f.method.m, m.parse().ok());
+            prop_assert_eq!(f.method.d_th.map(f64::to_bits), d_th.parse::<f64>().ok().map(f64::to_bits));
+            prop_assert_eq!(f.method.c.map(f64::to_bits), c.parse::<f64>().ok().map(f64::to_bits));
+            prop_assert_eq!(f.run.epsilon.map(f32::to_bits), epsilon.parse::<f32>().ok().map(f32::to_bits));
+            prop_assert_eq!(f.run.trials, trials.parse().ok());
+            match resolve(None, None, |p| {
+                f.method.apply(p);
+                f.run.apply(p);
+            }) {
+                Ok(p) => {
+                    prop_assert_eq!(Some(p.m), f.method.m);
+                    prop_assert_eq!(Some(p.d_th.to_bits()), f.method.d_th.map(f64::to_bits));
+                    prop_assert_eq!(Some(p.c.to_bits()), f.method.c.map(f64::to_bits));
+                    prop_assert_eq!(Some(p.epsilon.to_bits()), f.run.epsilon.map(f32::to_bits));
+                    prop_assert_eq!(Some(p.trials), f.run.trials);
+                }
+                Err(e) => {
+                    let e = e.to_string();
+                    prop_assert!(
+                        ["`m`", "`d_th`", "`c`", "`epsilon`", "`trials`"]
+                            .iter()
+                            .any(|k| e.contains(k)),
+                        "{}",
+                        e
+                    );
+                    prop_assert_eq!(e.lines().count(), 1);
+                }
+            }
+        }
+    }
 
     #[test]
     fn a_world_brings_its_defaults_under_the_config_and_the_flags() {
