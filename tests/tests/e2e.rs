@@ -10,6 +10,7 @@ mod experiment;
 mod external_env;
 mod learn_fit_replay;
 mod outputs_and_limits;
+mod quantized;
 mod svm_q;
 mod svm_tools;
 
