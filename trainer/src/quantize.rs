@@ -735,7 +735,7 @@ mod tests {
     }
 
     #[test]
-    fn the_bias_refit_does_not_increase_the_error() {
+    fn the_bias_refit_lowers_the_error() {
         let bytes = f32_model(4, 40);
         let m = Model::from_bytes(&bytes).unwrap();
         let mut r = SvrlRng::seed_from_u64(10);
@@ -752,9 +752,16 @@ mod tests {
         let err = |spec: &ModelSpec| squared_error(&m, spec, &samples);
         let plain = quantize(&m, &[], Refit::None).unwrap();
         let refit = quantize(&m, &samples, Refit::Bias).unwrap();
+        // A refit that kept the rounded biases would leave the error as it
+        // was: it must move them and lower it.
+        let biases = |spec: &ModelSpec| -> Vec<i64> {
+            let q = spec.quantized.as_ref().expect("an int16 model");
+            q.actions.iter().map(|a| a.bias).collect()
+        };
+        assert_ne!(biases(&refit), biases(&plain), "no bias moved");
         assert!(
-            err(&refit) <= err(&plain),
-            "{} > {}",
+            err(&refit) < err(&plain),
+            "{} >= {}",
             err(&refit),
             err(&plain)
         );
@@ -806,7 +813,7 @@ mod tests {
             err(&bias, &fit_on),
             err(&lsq, &fit_on),
         );
-        assert!(e2 < 0.95 * e1 && e1 <= e0, "{e0} {e1} {e2}");
+        assert!(e2 < 0.95 * e1 && e1 < e0, "{e0} {e1} {e2}");
         let (e1, e2) = (err(&bias, &held_out), err(&lsq, &held_out));
         assert!(e2 < 1.1 * e1, "{e1} {e2}");
         // The coefficients moved; the support vectors did not.
