@@ -151,7 +151,7 @@ proptest! {
         // Two rows swapped out of order: refused, naming the later row.
         let i = swap.index(log.len());
         if let Some(j) = (i + 1..log.len())
-            .find(|&j| (log[j].trial, log[j].part) < (log[i].trial, log[i].part))
+            .find(|&j| (log[j].trial, log[j].part) > (log[i].trial, log[i].part))
         {
             let mut bad = log.clone();
             bad.swap(i, j);
