@@ -8,7 +8,7 @@
 //! control loop runs; the writer re-encodes the model losslessly (in format
 //! version 2, also a version-1 file).
 
-use svrl_core::control::{ControlLoop, NoClock};
+use svrl_core::control::{ControlError, ControlLoop, NoClock};
 use svrl_core::kernel::OBSERVATION_LIMIT;
 use svrl_core::model::{
     ActionSpec, ModelSpec, ProvenanceSpec, QuantizedActionSpec, QuantizedSpec, crc32,
@@ -245,10 +245,19 @@ pub fn check_file(file: &[u8], obs: &[u8]) {
         }
     }
 
-    // A navigation-shaped model drives the control loop.
-    if dim == 4 && n == 4 {
+    // A navigation model drives the control loop; a model of another world
+    // is refused by it, with the model otherwise untouched.
+    if dim == 4 && n == 4 && model.world() != svrl_core::model::NAVIGATION {
         let mut world = NavWorld::new(NavConfig::default()).expect("default config");
-        let mut lp = ControlLoop::start(&mut world, &mut rng, 30);
+        let mut lp = ControlLoop::start(&mut world, &mut rng, 30).expect("the world resets");
+        assert!(matches!(
+            lp.tick(Some(&model), Policy::Greedy, &mut rng, &mut NoClock),
+            Err(ControlError::WrongWorld)
+        ));
+    }
+    if dim == 4 && n == 4 && model.world() == svrl_core::model::NAVIGATION {
+        let mut world = NavWorld::new(NavConfig::default()).expect("default config");
+        let mut lp = ControlLoop::start(&mut world, &mut rng, 30).expect("the world resets");
         while let Some(rec) = lp
             .tick(Some(&model), Policy::Greedy, &mut rng, &mut NoClock)
             .expect("a valid model runs in the loop")
