@@ -153,24 +153,42 @@ fn no_success_or_failed_write_leaves_the_existing_model_intact() {
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
+/// Learning interrupted by each signal the README lists ends by that signal
+/// and leaves the existing model. (Signals during the write itself, while
+/// the temporary file exists: svrl-io's `tests/signals.rs`, and firmware-sim's
+/// trace in `outputs_and_limits`.)
 #[cfg(unix)]
 #[test]
 fn interrupting_learn_keeps_the_previous_model() {
+    use std::os::unix::process::ExitStatusExt;
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("model.bin");
-    std::fs::write(&model, b"previous model").unwrap();
-    let mut child = Command::new(bin("trainer"))
-        .args(["learn", "--quiet", "--trials", "100000", "--out"])
-        .arg(&model)
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let exit = child.wait().unwrap();
-    assert!(!exit.success());
-    assert_eq!(std::fs::read(&model).unwrap(), b"previous model");
+    // (Linux's signal numbers.)
+    for (signal, number) in [("INT", 2), ("TERM", 15), ("HUP", 1)] {
+        std::fs::write(&model, b"previous model").unwrap();
+        let mut child = Command::new(bin("trainer"))
+            .args(["learn", "--quiet", "--trials", "100000", "--out"])
+            .arg(&model)
+            .spawn()
+            .unwrap();
+        // While it learns (the run takes minutes; this is no timing limit).
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let status = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let exit = child.wait().unwrap();
+        assert_eq!(exit.signal(), Some(number), "{signal}: {exit:?}");
+        assert_eq!(
+            std::fs::read(&model).unwrap(),
+            b"previous model",
+            "{signal}"
+        );
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "{signal}: {names:?}");
+    }
 }
