@@ -187,7 +187,7 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
                 "stderr ended with: RuntimeError: simulated crash",
             ],
         ),
-        ("hang", 2, &[step, "no reply within 1 s (--env-timeout)"]),
+        ("hang", 2, &[step, "no reply within 10 s (--env-timeout)"]),
         (
             "malformed",
             2,
@@ -233,8 +233,11 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
                 "learn",
                 "--env-cmd",
                 &faulty(mode, trial, 3),
+                // Long enough for Python to start on a loaded machine (a
+                // shorter one timed out at the declaration there); only
+                // the hanging case waits for it.
                 "--env-timeout",
-                "1",
+                "10",
                 "--trials",
                 "5",
                 "--out",
@@ -342,7 +345,7 @@ fn a_hanging_simulator_is_killed() {
                 "--env-cmd",
                 &faulty("hang", 1, 2),
                 "--env-timeout",
-                "0.5",
+                "10",
                 "--out",
                 dir.path().join("m.bin").to_str().unwrap(),
             ])
