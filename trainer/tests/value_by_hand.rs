@@ -31,8 +31,15 @@
 //! At stage 5 no label changes, so the estimation stops after 5 stages
 //! (of m = 30) and 8 fits (2 + 1 + 2 + 2 + 1). The goal `4` and the island
 //! are in no set.
+//!
+//! Generalization (SPEC §2, `v > v'` positive, `v ≤ v'` negative, both
+//! unknown left out): every chain move of action 0 lowers the value index
+//! (3→2, 2→1, 1→0, 0→−1 at the goal), so all four are positive; every one
+//! of action 1 raises it (2→3, 1→2, 0→1), so all three are negative; the
+//! island is left out. `g_0` is positive on the chain, `g_1` negative.
 
 use svrl_trainer::method::fit_log::FitProblem;
+use svrl_trainer::method::generalize::generalize;
 use svrl_trainer::method::value::estimate;
 use svrl_trainer::method::warm_start::WarmStart;
 use svrl_trainer::method::{Dataset, KernelCache, Transition, ValidParams};
@@ -157,6 +164,45 @@ fn a_chain_to_the_goal_gets_its_stages_and_labels_as_worked_by_hand() {
     assert_eq!(&v.v_s2[..7], &want_s2, "v(s') on the chain");
     assert!(v.v_s[7..].iter().all(Option::is_none), "{:?}", v.v_s);
     assert!(v.v_s2[7..].iter().all(Option::is_none), "{:?}", v.v_s2);
+
+    // Generalization from these values.
+    let mut log = Vec::new();
+    let g = generalize(
+        &data,
+        &cache,
+        &v,
+        &p.svm_params(p.sigma_gen),
+        &WarmStart::default(),
+        Some(&mut log),
+    )
+    .expect("generalize");
+    let labels: Vec<(usize, Vec<(f32, i8)>)> = log
+        .iter()
+        .map(|f| {
+            let of_k = data.of_action(f.action);
+            let l = f
+                .points
+                .iter()
+                .zip(&f.labels)
+                .map(|(&i, &y)| (data.transitions()[of_k[i]].s.as_slice()[0], y))
+                .collect();
+            (f.action, l)
+        })
+        .collect();
+    assert_eq!(
+        labels,
+        vec![
+            (0, vec![(0.0, 1), (1.0, 1), (2.0, 1), (3.0, 1)]),
+            (1, vec![(1.0, -1), (2.0, -1), (3.0, -1)]),
+        ],
+        "the generalization labels (the island left out)"
+    );
+    // g_0 (all positive) and g_1 (all negative) have one class each: the
+    // constant decisions +1 and −1 (SPEC §3).
+    let at = |k: usize, x: f64| g.gens[k].decision(&[x]);
+    for x in [0.0, 1.0, 2.0, 3.0] {
+        assert!(at(0, x) > 0.0 && at(1, x) < 0.0, "x = {x}");
+    }
 }
 
 #[test]
