@@ -202,3 +202,53 @@ fn results_do_not_depend_on_the_thread_count() {
     let seeds: Vec<u64> = a.methods[0].runs.iter().map(|r| r.seed).collect();
     assert_eq!(seeds, [1, 2, 3]);
 }
+
+/// `runs.csv` without its wall-time column `retrain_ms`.
+fn runs_without_times(bytes: &[u8]) -> Vec<String> {
+    let text = String::from_utf8(bytes.to_vec()).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let ms = header.iter().position(|c| *c == "retrain_ms").unwrap();
+    text.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != ms)
+                .map(|(_, c)| c)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn the_svm_methods_results_do_not_depend_on_the_thread_count() {
+    // The paper's method (`svm`) and `svm-q`, whose runs share the thread
+    // pool with their own parallel retrainings.
+    let methods = [Method::Svm, Method::SvmQ];
+    let one = tempfile::tempdir().unwrap();
+    let two = tempfile::tempdir().unwrap();
+    let a = tiny(one.path(), &methods, 2, 8, 1);
+    let b = tiny(two.path(), &methods, 2, 8, 2);
+    let read = |d: &Path, f: &str| std::fs::read(d.join("out").join(f)).unwrap();
+    assert_eq!(read(one.path(), "curve.csv"), read(two.path(), "curve.csv"));
+    let runs = runs_without_times(&read(one.path(), "runs.csv"));
+    assert_eq!(runs, runs_without_times(&read(two.path(), "runs.csv")));
+    assert_eq!(
+        read(one.path(), "deployed.csv"),
+        read(two.path(), "deployed.csv")
+    );
+    for (x, y) in a.methods.iter().zip(&b.methods) {
+        assert_eq!(x.curve, y.curve);
+        assert_eq!(x.summary.deployed, y.summary.deployed);
+        assert_eq!(x.summary.threads + 1, y.summary.threads);
+    }
+    // Both methods reached the goal (the `success` column) in some trial.
+    for m in ["svm,", "svm-q,"] {
+        assert!(
+            runs.iter()
+                .any(|l| l.starts_with(m) && l.split(',').nth(5) == Some("1")),
+            "{m} {runs:?}"
+        );
+    }
+}
