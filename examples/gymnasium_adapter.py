@@ -62,7 +62,28 @@ FINITE_RANGES = {
 
 # Parameter defaults declared to the trainer per environment (a table of
 # the `--config` file's structure, e.g. {"svm_q": {"sigma_gen": 0.4}}).
-TRAINER_DEFAULTS = {}
+# What each environment brings to the trainer (a table of the `--config`
+# file's structure): the learning budget in environment steps at which
+# svrl is scored (`max_steps`, Stable-Baselines3's `total_timesteps`), and
+# for MountainCar-v0, whose value function changes on a finer scale than
+# the trainer's defaults for a simulator assume, the widths of the built-in
+# Mountain Car world (svrl-trainer's `QParams::mountain_car`).
+TRAINER_DEFAULTS = {
+    "MountainCar-v0": {
+        "max_steps": 30_000,
+        "svm_q": {
+            "d_th": 0.01,
+            "sigma_value": 0.02,
+            "sigma_gen": 0.03,
+            "net_radius": 0.03,
+            "epsilon": 0.05,
+        },
+    },
+    "Acrobot-v1": {"max_steps": 25_000},
+    # Episodes of 500 steps: a discount whose horizon 1/(1 − γ) = 200
+    # steps sees a fall coming from farther away.
+    "CartPole-v1": {"max_steps": 12_500, "svm_q": {"discount": 0.995}},
+}
 
 
 def send(obj):

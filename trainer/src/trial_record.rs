@@ -23,10 +23,14 @@ pub struct TrialRecord {
     pub stages: usize,
     /// Wall time of the retraining after this trial, in milliseconds.
     pub retrain_ms: f64,
+    /// The trial's return: the sum of its step rewards (minus its steps in
+    /// a goal-reaching task).
+    pub total_reward: f32,
 }
 
 /// The header of the per-trial curve CSV (`trainer learn --curve`).
-pub const CURVE_HEADER: &str = "trial,steps,success,transitions,support_vectors,stages,retrain_ms";
+pub const CURVE_HEADER: &str =
+    "trial,steps,success,transitions,support_vectors,stages,retrain_ms,return";
 
 /// Writes `records` as the per-trial curve CSV.
 pub fn write_curve(w: &mut dyn Write, records: &[TrialRecord]) -> std::io::Result<()> {
@@ -34,14 +38,15 @@ pub fn write_curve(w: &mut dyn Write, records: &[TrialRecord]) -> std::io::Resul
     for r in records {
         writeln!(
             w,
-            "{},{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{:.3},{}",
             r.trial,
             r.steps,
             u8::from(r.success),
             r.transitions,
             r.support_vectors,
             r.stages,
-            r.retrain_ms
+            r.retrain_ms,
+            r.total_reward
         )?;
     }
     Ok(())

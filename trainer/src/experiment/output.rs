@@ -45,7 +45,7 @@ pub fn create_dir(path: &Path) -> Result<(), ExperimentError> {
 pub const CURVE_CSV_HEADER: &str = "method,trial,mean,median,p25,p75,success_rate";
 /// The header of `runs.csv`.
 pub const RUNS_CSV_HEADER: &str =
-    "method,run,seed,trial,steps,success,transitions,support_vectors,stages,retrain_ms";
+    "method,run,seed,trial,steps,success,transitions,support_vectors,stages,retrain_ms,return";
 
 fn write_curve_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteError> {
     write_atomic_with(path, |w| {
@@ -100,7 +100,7 @@ fn write_runs_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErro
                 for t in &r.records {
                     writeln!(
                         w,
-                        "{},{},{},{},{},{},{},{},{},{:.3}",
+                        "{},{},{},{},{},{},{},{},{},{:.3},{}",
                         m.summary.method,
                         r.run,
                         r.seed,
@@ -110,7 +110,8 @@ fn write_runs_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErro
                         t.transitions,
                         t.support_vectors,
                         t.stages,
-                        t.retrain_ms
+                        t.retrain_ms,
+                        t.total_reward
                     )?;
                 }
             }

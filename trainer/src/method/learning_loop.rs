@@ -104,9 +104,19 @@ pub fn run_in<W: World>(
             support_vectors: learner.gens().iter().map(|g| g.n_sv()).sum(),
             stages,
             retrain_ms,
+            total_reward: summary.total_reward,
         };
+        let total: u64 = records
+            .iter()
+            .map(|r: &TrialRecord| u64::from(r.steps))
+            .sum();
+        let out_of_budget =
+            params.max_steps > 0 && total + u64::from(rec.steps) >= params.max_steps;
         on_trial(&rec);
         records.push(rec);
+        if out_of_budget {
+            break;
+        }
     }
     Ok(RunOutput { records, learner })
 }

@@ -127,6 +127,11 @@ pub struct LearnParams {
     pub world: WorldKind,
     /// Trials of learning (200).
     pub trials: u32,
+    /// Environment steps of learning at most, over all trials (0: no
+    /// limit), Stable-Baselines3's `total_timesteps`: mode `svm-q` ends at
+    /// the step that reaches it (the trial so far is learned from), the
+    /// paper's method after the trial that reaches it.
+    pub max_steps: u64,
     /// Seed of the run (1).
     pub seed: u64,
     /// Transitions collected back from the goal, L (300, paper).
@@ -169,6 +174,7 @@ impl Default for LearnParams {
         Self {
             world: WorldKind::Navigation,
             trials: 200,
+            max_steps: 0,
             seed: 1,
             l: 300,
             m: 30,
@@ -263,9 +269,20 @@ impl LearnParams {
                 sigma_value: MC_SIGMA_VALUE,
                 sigma_gen: MC_SIGMA_GEN,
                 trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
-                svm_q: crate::svm_q::QParams::generic(),
+                svm_q: crate::svm_q::QParams::mountain_car(),
                 ..Self::default()
             },
+        }
+    }
+
+    /// The defaults for a world simulated by another program: the run's
+    /// as for navigation, the `svm-q` mode's for every world but navigation
+    /// ([`crate::svm_q::QParams::generic`]); the simulator's declaration
+    /// may bring its own over them.
+    pub fn for_simulator() -> Self {
+        Self {
+            svm_q: crate::svm_q::QParams::generic(),
+            ..Self::default()
         }
     }
 

@@ -251,7 +251,7 @@ impl QLearner {
             lo = lo.min(c);
             hi = hi.max(c);
         }
-        if lo == hi && lo > 0.0 {
+        if lo == hi && lo != 0.0 {
             CostScale::Steps(lo)
         } else {
             CostScale::Value {
@@ -417,8 +417,11 @@ const STEPS_CAP: f64 = 3000.0;
 /// targets' units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum CostScale {
-    /// Every step costs this (> 0; a goal-reaching task): costs turn back
-    /// into steps ([`to_steps`]), exact, whatever the distance to the goal.
+    /// Every step costs this: a goal-reaching task (> 0: −1 per step to
+    /// the goal) or a survival task (< 0: +1 per step until a failure).
+    /// Costs turn back into steps to the terminal state ([`to_steps`]),
+    /// exactly, whatever the distance to it, so that one step more or less
+    /// weighs the same near and far.
     Steps(f64),
     /// Anything else (e.g. +1 per step until a failure): the discounted
     /// cost in units of the largest step cost magnitude `unit`.
@@ -436,7 +439,14 @@ impl CostScale {
     /// The discounted cost `q` in the targets' units.
     fn steps(self, q: f64, discount: f64) -> f64 {
         match self {
-            Self::Steps(c) => to_steps(q / c, discount),
+            Self::Steps(c) => {
+                if !q.is_finite() {
+                    return STEPS_CAP;
+                }
+                let t = to_steps(q / c, discount);
+                // Steps to the goal cost; steps until a failure are won.
+                if c > 0.0 { t } else { -t }
+            }
             Self::Value { unit, .. } => {
                 if q.is_finite() {
                     (q / unit).min(STEPS_CAP)
@@ -452,7 +462,7 @@ impl CostScale {
     /// it is a reward) once before a terminal state.
     fn pessimistic(self, discount: f64) -> f64 {
         match self {
-            Self::Steps(c) => c / (1.0 - discount),
+            Self::Steps(c) => c.max(c / (1.0 - discount)),
             Self::Value { hi, .. } => hi.max(hi / (1.0 - discount)),
         }
     }
@@ -462,7 +472,7 @@ impl CostScale {
     /// it is a cost) once before a terminal state.
     fn optimistic(self, discount: f64) -> f64 {
         match self {
-            Self::Steps(_) => 0.0,
+            Self::Steps(c) => c.min(c / (1.0 - discount)).min(0.0),
             Self::Value { lo, .. } => lo.min(lo / (1.0 - discount)),
         }
     }

@@ -78,6 +78,9 @@ pub fn run_in<W: World>(
     } else {
         0
     };
+    // Environment steps so far, against `params.max_steps`.
+    let mut env_steps = 0u64;
+    let budget = |steps: u64| params.max_steps == 0 || steps < params.max_steps;
     for trial in 1..=params.trials {
         let policy = Policy::epsilon_greedy(q.epsilon)?;
         let mut bytes = learner.model_bytes().map(<[u8]>::to_vec);
@@ -88,10 +91,11 @@ pub fn run_in<W: World>(
             part.clear();
             {
                 let model = bytes.as_deref().map(Model::from_bytes).transpose()?;
-                while chunk == 0 || part.len() < chunk as usize {
+                while (chunk == 0 || part.len() < chunk as usize) && budget(env_steps) {
                     let Some(rec) = lp.tick(model.as_ref(), policy, &mut rng, &mut NoClock)? else {
                         break;
                     };
+                    env_steps += 1;
                     let o = &rec.outcome;
                     part.push((
                         Transition {
@@ -107,7 +111,7 @@ pub fn run_in<W: World>(
                     ));
                 }
             }
-            let done = lp.is_done();
+            let done = lp.is_done() || !budget(env_steps);
             let offered: &[(Transition, Outcome)] =
                 if q.collect_failures || (done && lp.summary().success) {
                     &part
@@ -146,9 +150,13 @@ pub fn run_in<W: World>(
             support_vectors: learner.support_vectors().iter().sum(),
             stages: sweeps,
             retrain_ms: ms,
+            total_reward: summary.total_reward,
         };
         on_trial(&rec);
         records.push(rec);
+        if !budget(env_steps) {
+            break;
+        }
     }
     Ok(QRunOutput { records, learner })
 }

@@ -161,19 +161,38 @@ impl QParams {
     /// The defaults of every other world: distances in units of each
     /// component's declared range, widths for that unit, no obstacle
     /// margin, and optimism (so that a task whose goal a random walk does
-    /// not find, or that has no goal, is explored and learned).
+    /// not find, or that has no goal, is explored and learned). Measured on
+    /// Gymnasium's CartPole-v1 (`docs/results/gymnasium/`); a world whose
+    /// values change on a finer scale brings finer widths
+    /// ([`QParams::mountain_car`]).
     pub fn generic() -> Self {
         Self {
             normalize: true,
-            d_th: 0.01,
-            sigma_value: 0.02,
+            d_th: 0.02,
+            sigma_value: 0.05,
             angle_scale: 1.0,
             proximity_cost: 0.0,
-            sigma_gen: 0.05,
-            net_radius: 0.05,
+            sigma_gen: 0.1,
+            net_radius: 0.1,
             epsilon: 0.1,
             optimism: 0.1,
             ..Self::default()
+        }
+    }
+
+    /// The defaults of Mountain Car (built in, and Gymnasium's
+    /// MountainCar-v0 through the adapter's declaration): [`QParams::generic`]
+    /// with the finer widths its value function needs (the boundary
+    /// between "push on" and "swing back once more" is a thin spiral in
+    /// the position–velocity plane) and less random exploration.
+    pub fn mountain_car() -> Self {
+        Self {
+            d_th: 0.01,
+            sigma_value: 0.02,
+            sigma_gen: 0.03,
+            net_radius: 0.03,
+            epsilon: 0.05,
+            ..Self::generic()
         }
     }
 }

@@ -42,18 +42,18 @@ pub fn resolve(
     p.validate()
 }
 
-/// [`resolve`] for a world simulated by another program: the defaults of
-/// `world` ← `sim` (the parameters the simulator declares, a table of the
+/// [`resolve`] for a world simulated by another program: `base` (the
+/// defaults of a simulator, [`LearnParams::for_simulator`]) ← `sim` (the parameters the simulator declares, a table of the
 /// config file's structure) ← the TOML file `config` ← `apply` (the flags),
 /// validated. Tables merge key by key, so a config's `[svm_q]` keeps the
 /// simulator's other `svm_q` keys.
 pub fn resolve_with(
     config: Option<&Path>,
-    world: WorldKind,
+    base: LearnParams,
     sim: &toml::Table,
     apply: impl FnOnce(&mut LearnParams),
 ) -> anyhow::Result<ValidParams> {
-    let base = LearnParams::for_world(world);
+    let base_world = base.world;
     let table = |p: &LearnParams| -> anyhow::Result<toml::Table> {
         let mut t = toml::Table::try_from(p)?;
         t.insert("svm_q".into(), toml::Value::try_from(&p.svm_q)?);
@@ -80,7 +80,7 @@ pub fn resolve_with(
             anyhow::anyhow!("config {}: {}", path.display(), e.message())
         })?;
     }
-    p.world = world;
+    p.world = base_world;
     apply(&mut p);
     Ok(p.validate()?)
 }
@@ -171,6 +171,9 @@ pub struct RunFlags {
     #[arg(long, allow_negative_numbers = true,
           help = help("Trials of learning", defaults().trials))]
     pub trials: Option<u32>,
+    #[arg(long, allow_negative_numbers = true, value_name = "STEPS",
+          help = help("Environment steps of learning at most, over all trials (0: no limit)", defaults().max_steps))]
+    pub max_steps: Option<u64>,
     #[arg(long, allow_negative_numbers = true,
           help = help("Seed of the run", defaults().seed))]
     pub seed: Option<u64>,
@@ -195,6 +198,7 @@ impl RunFlags {
             self,
             p,
             trials,
+            max_steps,
             seed,
             epsilon,
             step,

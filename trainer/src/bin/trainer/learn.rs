@@ -169,13 +169,17 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             {
                 sim.insert("trial_cap".into(), i64::from(cap).into());
             }
-            params = resolve_with(args.config.as_deref(), WorldKind::default(), &sim, apply)
-                .with_context(|| format!("simulator `{cmd}`"))?;
+            params = resolve_with(
+                args.config.as_deref(),
+                LearnParams::for_simulator(),
+                &sim,
+                apply,
+            )
+            .with_context(|| format!("simulator `{cmd}`"))?;
             Some(w)
         }
         None => None,
     };
-    // A simulator's world is not navigation: the paper's method.
     let mode = match &sim {
         Some(w) => LearnMethod::resolve(params.method, &w.declaration().world)?,
         None => params.learn_method()?,

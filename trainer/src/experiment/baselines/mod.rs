@@ -132,9 +132,11 @@ pub fn run_agent<W: World>(
         let mut a = agent.start(&s, &mut rng);
         let mut steps = 0u32;
         let mut success = false;
+        let mut total_reward = 0.0f32;
         loop {
             let out = world.step(a, &mut rng)?;
             steps += 1;
+            total_reward += out.reward;
             let s2 = obs(out.observation.as_ref());
             let t = Transition {
                 s,
@@ -147,7 +149,7 @@ pub fn run_agent<W: World>(
                 success = true;
                 break;
             }
-            if steps >= cap {
+            if out.terminated || out.truncated || steps >= cap {
                 break;
             }
             s = s2;
@@ -163,6 +165,7 @@ pub fn run_agent<W: World>(
             support_vectors: 0,
             stages: 0,
             retrain_ms: 0.0,
+            total_reward,
         };
         on_trial(&rec);
         records.push(rec);
