@@ -8,8 +8,9 @@
 //!   world's: [`COLUMNS`] `d1,th1,d2,th2` for navigation); **other columns
 //!   are ignored**, so a `--trace` file (which has
 //!   `episode,step,d1,th1,d2,th2,…`) is a valid observation file; a column
-//!   `s_<name>` stands for `<name>` when there is no `<name>` column, so a
-//!   transition log is one too (its `s` observations).
+//!   `s_<name>` stands for `<name>`, before a plain `<name>` column, so a
+//!   transition log is one too (its `s` observations, even for components
+//!   named like the log's `action` and `goal` columns).
 //! * Every other non-blank line is a row with exactly as many fields as the
 //!   header. The observation fields are parsed as f32 (Rust syntax:
 //!   plain decimal or exponent notation; `NaN`/`inf` parse, and are then
@@ -113,12 +114,14 @@ pub fn parse<S: AsRef<str>>(text: &str, columns: &[S]) -> Result<Vec<Observation
     for (slot, column) in positions.iter_mut().zip(columns) {
         let column = column.as_ref();
         // A transition log names the observation `s_<name>`: it is a valid
-        // observation file too (when it has no plain `<name>` column).
+        // observation file too. Its `s_` column is the observation even
+        // where a plain `<name>` column exists (a log's `action` and
+        // `goal`, or an observation `s_x` beside `x`).
         let prefixed = format!("s_{column}");
-        let wanted = if names.contains(&column) {
-            column
-        } else {
+        let wanted = if names.contains(&prefixed.as_str()) {
             prefixed.as_str()
+        } else {
+            column
         };
         let mut found = names.iter().enumerate().filter(|(_, n)| **n == wanted);
         let (pos, _) = found.next().ok_or_else(|| CsvError::MissingColumn {
@@ -202,6 +205,17 @@ mod tests {
                 },
             ]
         );
+    }
+
+    #[test]
+    fn a_logs_s_columns_are_the_observation_whatever_the_names() {
+        // Components named like the log's own columns, and `x` beside `s_x`.
+        let log = "s_action,s_goal,action,t_action,t_goal,goal\n1,2,3,4,5,1\n";
+        let rows = super::parse(log, &["action", "goal"]).unwrap();
+        assert_eq!(rows[0].values, [1.0, 2.0]);
+        let log = "s_x,s_s_x,action,t_x,t_s_x,goal\n1,2,0,3,4,0\n";
+        let rows = super::parse(log, &["x", "s_x"]).unwrap();
+        assert_eq!(rows[0].values, [1.0, 2.0]);
     }
 
     #[test]

@@ -52,6 +52,9 @@ pub enum ExportError {
         "--name {0:?} is not a C identifier (letters, digits and `_`, not starting with a digit, at most 63 characters)"
     )]
     Name(String),
+    /// The C name is an identifier that the generated C cannot use.
+    #[error("--name {0:?} {1}; choose another")]
+    ReservedName(String, &'static str),
     /// The bytes are not a valid model file.
     #[error("invalid model: {0}")]
     Model(#[from] svrl_core::ModelError),
@@ -83,7 +86,13 @@ pub fn export(
     }
 }
 
-/// Whether `name` can be the C name: a C identifier of at most 63 characters.
+/// Whether `name` can be the C name: a C identifier of at most 63
+/// characters that the generated files can use as it is — not a C or C++
+/// keyword ([`C_KEYWORDS`]), not a name the C standard reserves (a leading
+/// `_`; `_t` at the end; `str`, `mem`, `wcs`, `is` or `to` and a lowercase
+/// letter), not a name of the C library or of the headers the exports
+/// include ([`LIBRARY_NAMES`]), and not the name of a header that
+/// `NAME.h` would shadow ([`HEADER_NAMES`]).
 pub fn check_name(name: &str) -> Result<(), ExportError> {
     let mut chars = name.chars();
     let ok = chars
@@ -91,16 +100,285 @@ pub fn check_name(name: &str) -> Result<(), ExportError> {
         .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         && name.len() <= 63;
-    if ok {
-        Ok(())
-    } else {
-        Err(ExportError::Name(name.to_string()))
+    if !ok {
+        return Err(ExportError::Name(name.to_string()));
+    }
+    let reserved = |why| Err(ExportError::ReservedName(name.to_string(), why));
+    if C_KEYWORDS.contains(&name) {
+        return reserved("is a C or C++ keyword");
+    }
+    if name.starts_with('_') {
+        return reserved("begins with `_`, which the C standard reserves");
+    }
+    if name.ends_with("_t") {
+        return reserved("ends in `_t`, which POSIX reserves for types");
+    }
+    let lower_after = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.chars().next())
+            .is_some_and(|c| c.is_ascii_lowercase())
+    };
+    if ["str", "mem", "wcs", "is", "to"]
+        .into_iter()
+        .any(lower_after)
+    {
+        return reserved(
+            "begins like the C library's future names (str, mem, wcs, is, to + a lowercase letter)",
+        );
+    }
+    if LIBRARY_NAMES.contains(&name) {
+        return reserved("is a name of the C library or of the headers the export includes");
+    }
+    if HEADER_NAMES.contains(&name) || name.starts_with("arm_") || name.starts_with("cmsis") {
+        return reserved("would name a header (NAME.h) that shadows a system or CMSIS header");
+    }
+    Ok(())
+}
+
+/// The keywords of C (C89 to C23) and C++ (the header is C++-ready).
+pub const C_KEYWORDS: &[&str] = &[
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "alignas",
+    "alignof",
+    "bool",
+    "constexpr",
+    "false",
+    "nullptr",
+    "static_assert",
+    "thread_local",
+    "true",
+    "typeof",
+    "typeof_unqual",
+    "asm",
+    "catch",
+    "class",
+    "const_cast",
+    "delete",
+    "dynamic_cast",
+    "explicit",
+    "export",
+    "friend",
+    "mutable",
+    "namespace",
+    "new",
+    "noexcept",
+    "operator",
+    "private",
+    "protected",
+    "public",
+    "reinterpret_cast",
+    "static_cast",
+    "template",
+    "this",
+    "throw",
+    "try",
+    "typeid",
+    "typename",
+    "using",
+    "virtual",
+    "wchar_t",
+    "char8_t",
+    "char16_t",
+    "char32_t",
+    "concept",
+    "requires",
+    "co_await",
+    "co_return",
+    "co_yield",
+    "decltype",
+    "and",
+    "and_eq",
+    "bitand",
+    "bitor",
+    "compl",
+    "not",
+    "not_eq",
+    "or",
+    "or_eq",
+    "xor",
+    "xor_eq",
+];
+
+/// Names of the C library and of the headers the exports include that a
+/// generated identifier must not take (the standard macros and the
+/// functions a firmware is most likely to use beside the model).
+pub const LIBRARY_NAMES: &[&str] = &[
+    "main",
+    "NULL",
+    "EOF",
+    "errno",
+    "assert",
+    "offsetof",
+    "abs",
+    "labs",
+    "div",
+    "exit",
+    "abort",
+    "atexit",
+    "atoi",
+    "atof",
+    "atol",
+    "calloc",
+    "malloc",
+    "realloc",
+    "free",
+    "rand",
+    "srand",
+    "qsort",
+    "bsearch",
+    "getenv",
+    "system",
+    "printf",
+    "sprintf",
+    "snprintf",
+    "fprintf",
+    "puts",
+    "putchar",
+    "getchar",
+    "fopen",
+    "fclose",
+    "fread",
+    "fwrite",
+    "exp",
+    "expf",
+    "log",
+    "logf",
+    "pow",
+    "powf",
+    "sqrt",
+    "sqrtf",
+    "sin",
+    "sinf",
+    "cos",
+    "cosf",
+    "tan",
+    "atan2",
+    "fabs",
+    "fabsf",
+    "floor",
+    "ceil",
+    "round",
+    "fmin",
+    "fmax",
+    "signal",
+    "raise",
+    "setjmp",
+    "longjmp",
+    "clock",
+    "time",
+    "va_list",
+    "va_start",
+    "va_end",
+    "INFINITY",
+    "NAN",
+    "HUGE_VAL",
+    "PI",
+    "svrl_model",
+    "svrl_status",
+    "svrl_model_load",
+    "svrl_decide",
+];
+
+/// Headers `NAME.h` would shadow (C standard, POSIX basics, CMSIS, svrl).
+pub const HEADER_NAMES: &[&str] = &[
+    "assert",
+    "complex",
+    "ctype",
+    "errno",
+    "fenv",
+    "float",
+    "inttypes",
+    "iso646",
+    "limits",
+    "locale",
+    "math",
+    "setjmp",
+    "signal",
+    "stdalign",
+    "stdarg",
+    "stdatomic",
+    "stdbit",
+    "stdbool",
+    "stdckdint",
+    "stddef",
+    "stdint",
+    "stdio",
+    "stdlib",
+    "stdnoreturn",
+    "string",
+    "tgmath",
+    "threads",
+    "time",
+    "uchar",
+    "wchar",
+    "wctype",
+    "unistd",
+    "svrl",
+    "core_cm0",
+    "core_cm3",
+    "core_cm4",
+    "core_cm7",
+    "core_cm33",
+];
+
+/// The deploy rule of a model made by `method`, for the generated comments.
+pub fn deploy_rule(method: &str) -> String {
+    match method {
+        "svm-q" => "Deploy rule (svm-q model): take the action with the largest
+              * decision value g_k(x) (greedy; epsilon-greedy while exploring). The
+              * sign of g_k does not choose the action: every g_k may be negative."
+            .into(),
+        svrl_core::model::PAPER_METHOD => {
+            "Deploy rule (paper model): pick uniformly among the actions with
+              * g_k(x) > 0 (a uniformly random one if none is, or with probability
+              * epsilon)."
+                .into()
+        }
+        other => format!(
+            "Deploy rule: unknown to this export (the model's method is `{}`);
+              * see that method's documentation.",
+            crate::names::comment_text(other)
+        ),
     }
 }
 
 /// A description of the model file for the generated comments.
 fn describe(bytes: &[u8], version: u16, origin: &str) -> String {
     let crc = bytes.get(HEADER_LEN..).map_or(0, crc32);
+    let origin = crate::names::comment_text(origin);
     format!(
         "the svrl model file {origin} ({} bytes, format version {version}, payload CRC-32 {crc:#010x})",
         bytes.len()
@@ -111,9 +389,15 @@ fn describe(bytes: &[u8], version: u16, origin: &str) -> String {
 pub fn c_array(bytes: &[u8], version: u16, name: &str, origin: &str) -> (String, String) {
     let upper = name.to_ascii_uppercase();
     let what = describe(bytes, version, origin);
+    let rule = Model::from_bytes(bytes).map_or_else(
+        |_| "Deploy rule: the bytes are not a model svrl can read.".to_string(),
+        |m| deploy_rule(m.provenance().method()),
+    );
     let header = format!(
         "/* {name}.h: {what}, as a C array.\n\
          \x20* Generated by `trainer export --format c-array`; do not edit.\n\
+         \x20*\n\
+         \x20* {rule}\n\
          \x20*\n\
          \x20* Load it with svrl-ffi (svrl.h), which borrows the bytes in place:\n\
          \x20*     static svrl_model model;\n\
@@ -211,6 +495,7 @@ pub fn cmsis_dsp(model: &Model<'_>, name: &str, origin: &str) -> (String, String
     let dim = model.dim();
     let n = model.n_actions();
     let actions = model.actions();
+    let origin = crate::names::comment_text(origin);
     let what = format!(
         "the svrl model {origin} ({n} actions, dimension {dim}, {} support vectors)",
         model.total_support_vectors()
@@ -219,9 +504,17 @@ pub fn cmsis_dsp(model: &Model<'_>, name: &str, origin: &str) -> (String, String
     let obs = if names.is_empty() {
         format!("{dim} unnamed components")
     } else {
-        names.iter().collect::<Vec<_>>().join(", ")
+        crate::names::comment_text(&names.iter().collect::<Vec<_>>().join(", "))
     };
-    let world = model.world();
+    let world = crate::names::comment_text(model.world());
+    let method = model.provenance().method();
+    let mut rule = deploy_rule(method);
+    if method == "svm-q" {
+        rule.push_str(
+            "\n\x20* arm_svm_rbf_predict_f32 gives only that sign: evaluate g_k by the sum\n\
+             \x20* above from these tables, or use the c-array export with svrl-ffi.",
+        );
+    }
     let mut header = format!(
         "/* {name}.h: {what} as CMSIS-DSP RBF SVMs, one arm_svm_rbf_instance_f32 per action.\n\
          \x20* Generated by `trainer export --format cmsis-dsp`; do not edit.\n\
@@ -230,9 +523,11 @@ pub fn cmsis_dsp(model: &Model<'_>, name: &str, origin: &str) -> (String, String
          \x20*     intercept[k] + sum_i dual_k[i] * exp(-gamma[k] * |x - sv_k[i]|^2) > 0,\n\
          \x20* svrl's g_k(x) > 0: arm_svm_rbf_predict_f32(&instances[k], x, &c) sets c to\n\
          \x20* {name}_classes[1] = 1 then, else to {name}_classes[0] = 0 (a sum of exactly\n\
-         \x20* 0 is negative, as in svrl). The paper's policy picks uniformly among the\n\
-         \x20* positive actions (a uniformly random one if none is, or with probability\n\
-         \x20* epsilon). CMSIS-DSP evaluates with expf and its own summation order, so\n\
+         \x20* 0 is negative, as in svrl).\n\
+         \x20*\n\
+         \x20* {rule}\n\
+         \x20*\n\
+         \x20* CMSIS-DSP evaluates with expf and its own summation order, so\n\
          \x20* the sign can differ from svrl-core's where g_k is within rounding of 0;\n\
          \x20* for svrl-core's exact decisions and values use the c-array export and\n\
          \x20* svrl-ffi. Observations are ({obs}), the model's world {world}.\n\
@@ -499,12 +794,105 @@ mod tests {
     }
 
     #[test]
-    fn names_must_be_c_identifiers() {
-        for ok in ["a", "_x", "svrl_model_data", "M1"] {
+    fn names_must_be_c_identifiers_the_generated_c_can_use() {
+        for ok in [
+            "a",
+            "svrl_model_data",
+            "M1",
+            "model",
+            "nav_policy",
+            "item",
+            "stdint2",
+        ] {
             assert!(check_name(ok).is_ok(), "{ok}");
         }
-        for bad in ["", "1a", "a-b", "a b", "é", &"x".repeat(64)] {
-            assert!(check_name(bad).is_err(), "{bad}");
+        for bad in [
+            "",
+            "1a",
+            "a-b",
+            "a b",
+            "é",
+            &"x".repeat(64),
+            &"x".repeat(300),
+        ] {
+            assert!(
+                matches!(check_name(bad), Err(ExportError::Name(_))),
+                "{bad}"
+            );
         }
+        for (bad, needle) in [
+            ("int", "keyword"),
+            ("_Bool", "begins with `_`"),
+            ("_x", "begins with `_`"),
+            ("class", "keyword"),
+            ("NULL", "C library"),
+            ("size_t", "`_t`"),
+            ("main", "C library"),
+            ("stdint", "shadows"),
+            ("arm_math", "shadows"),
+            ("math", "shadows"),
+            ("strategy", "future names"),
+            ("island", "future names"),
+            ("expf", "C library"),
+        ] {
+            let e = check_name(bad).unwrap_err().to_string();
+            assert!(e.contains(needle), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn names_and_paths_from_the_model_cannot_end_a_comment() {
+        // A model file as another tool could write it: the format allows
+        // `*` and `/` in names.
+        let evil = "s_a*/int evil_v=42;/*";
+        let mut spec = spec();
+        spec.world = evil.into();
+        spec.observation_names = vec![evil.into(), "b".into()];
+        let bytes = spec.to_bytes().unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        for (c, h) in [
+            cmsis_dsp(&model, "p", "x*/y.bin"),
+            c_array(&bytes, 2, "p", "x*/y.bin"),
+        ] {
+            for text in [&c, &h] {
+                // Every comment closes where the generator closes it: no
+                // `int evil_v` outside a comment.
+                let outside: String = text
+                    .split("/*")
+                    .map(|part| part.split_once("*/").map_or("", |(_, rest)| rest))
+                    .collect();
+                assert!(!outside.contains("evil_v"), "{text}");
+                assert!(!outside.contains("y.bin"), "{text}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_export_states_the_deploy_rule_of_the_models_method() {
+        let mut s = spec();
+        s.provenance.method = "svm-q".into();
+        let svm_q = s.to_bytes().unwrap();
+        let (_, h) = c_array(&spec().to_bytes().unwrap(), 2, "p", "m.bin");
+        assert!(h.contains("Deploy rule: unknown to this export"), "{h}");
+        let mut s = spec();
+        s.provenance.method = "paper".into();
+        let paper = s.to_bytes().unwrap();
+        let m = Model::from_bytes(&svm_q).unwrap();
+        let (_, h) = cmsis_dsp(&m, "p", "m.bin");
+        assert!(
+            h.contains("Deploy rule (svm-q model): take the action with the largest"),
+            "{h}"
+        );
+        assert!(!h.contains("among the actions with"), "{h}");
+        let (_, h) = c_array(&svm_q, 2, "p", "m.bin");
+        assert!(h.contains("Deploy rule (svm-q model)"), "{h}");
+        let m = Model::from_bytes(&paper).unwrap();
+        let (_, h) = cmsis_dsp(&m, "p", "m.bin");
+        assert!(
+            h.contains("Deploy rule (paper model): pick uniformly among"),
+            "{h}"
+        );
+        let (_, h) = c_array(&paper, 2, "p", "m.bin");
+        assert!(h.contains("Deploy rule (paper model)"), "{h}");
     }
 }

@@ -36,6 +36,7 @@ pub mod export;
 pub mod external;
 pub mod io;
 pub mod method;
+pub mod names;
 pub mod quantize;
 mod simd;
 pub mod svm;

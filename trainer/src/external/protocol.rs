@@ -4,11 +4,11 @@
 //! message's sequence number), and the trainer's messages.
 
 use serde_json::{Map, Value};
-use svrl_core::model::NAME_MAX;
 use svrl_core::world::{Bounds, Observation, STEP_REWARD};
 use svrl_core::{MAX_ACTIONS, MAX_DIM};
 
 use super::{Failure, PROTOCOL};
+use crate::names::{NameKind, name_problem};
 use crate::task::WorldKind;
 
 /// A checked declaration: what the simulator's world is.
@@ -130,22 +130,17 @@ impl<'a> Fields<'a> {
     }
 }
 
-/// Why `name` cannot be a model-file name, if it cannot (the rules of
-/// svrl-core's model format).
-fn name_problem(name: &str) -> Option<&'static str> {
-    if name.is_empty() || name.len() > NAME_MAX {
-        Some("must be 1 to 32 bytes")
-    } else if name
-        .bytes()
-        .any(|c| c < 0x20 || c == 0x7f || c == b',' || c == b'"')
-    {
-        Some("must not contain control characters, commas or double quotes")
+fn names(
+    given: Option<Value>,
+    n: usize,
+    kind: NameKind,
+    prefix: &str,
+) -> Result<Vec<String>, String> {
+    let what = if kind == NameKind::Action {
+        "action"
     } else {
-        None
-    }
-}
-
-fn names(given: Option<Value>, n: usize, what: &str, prefix: &str) -> Result<Vec<String>, String> {
+        "observation"
+    };
     let Some(value) = given else {
         return Ok((0..n).map(|i| format!("{prefix}{i}")).collect());
     };
@@ -160,8 +155,8 @@ fn names(given: Option<Value>, n: usize, what: &str, prefix: &str) -> Result<Vec
         let Value::String(name) = item else {
             return Err(format!("{what} name {i} is {item}, not a string"));
         };
-        if let Some(why) = name_problem(&name) {
-            return Err(format!("{what} name {i} `{name}` {why}"));
+        if let Some(why) = name_problem(&name, kind) {
+            return Err(format!("{what} name {i} {name:?} {why}"));
         }
         if list.contains(&name) {
             return Err(format!("{what} name `{name}` appears twice"));
@@ -247,8 +242,8 @@ impl Declaration {
         let protocol = protocol as u32;
         let world = f.string("world")?;
         let world = f.required("world", world)?;
-        if let Some(why) = name_problem(&world) {
-            return Err(bad(format!("world name `{world}` {why}")));
+        if let Some(why) = name_problem(&world, NameKind::World) {
+            return Err(bad(format!("world name {world:?} {why}")));
         }
         if WorldKind::from_name(&world).is_some() {
             return Err(bad(format!(
@@ -268,9 +263,15 @@ impl Declaration {
             )));
         }
         let (obs_dim, n_actions) = (obs_dim as usize, n_actions as usize);
-        let observation_names =
-            names(f.take("observation_names"), obs_dim, "observation", "x").map_err(bad)?;
-        let action_names = names(f.take("action_names"), n_actions, "action", "a").map_err(bad)?;
+        let observation_names = names(
+            f.take("observation_names"),
+            obs_dim,
+            NameKind::Observation,
+            "x",
+        )
+        .map_err(bad)?;
+        let action_names =
+            names(f.take("action_names"), n_actions, NameKind::Action, "a").map_err(bad)?;
         let bounds = match f.take("bounds") {
             None => vec![None; obs_dim],
             Some(Value::Array(b)) if b.len() == obs_dim => b
@@ -575,7 +576,7 @@ mod tests {
             ),
             (
                 r#"{"protocol":1,"world":"a,b","obs_dim":2,"n_actions":3}"#,
-                "commas",
+                "holds ','",
             ),
             (
                 r#"{"protocol":1,"world":"w","obs_dim":17,"n_actions":3}"#,
@@ -618,6 +619,22 @@ mod tests {
                 "beyond the range",
             ),
             (r#"{"error":"no licence"}"#, "reported an error: no licence"),
+            (
+                r#"{"protocol":1,"world":"w*/int x;/*","obs_dim":1,"n_actions":2}"#,
+                "holds '*'",
+            ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":2,"n_actions":2,"observation_names":["action","b"]}"#,
+                "column of the transition log",
+            ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":2,"n_actions":2,"observation_names":["x","s_x"]}"#,
+                "begins with `s_`",
+            ),
+            (
+                r#"{"protocol":1,"world":"w","obs_dim":1,"n_actions":2,"action_names":["a b","c"]}"#,
+                "action name 0 \"a b\" holds ' '",
+            ),
             ("[1]", "not a JSON object"),
         ] {
             let e = Declaration::parse(line).unwrap_err().to_string();

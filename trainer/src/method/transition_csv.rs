@@ -216,6 +216,13 @@ fn layout(
             if name.is_empty() {
                 return Err(bad(Some(i + 1), "column `s_` has no component name".into()));
             }
+            if let Some(why) = crate::names::name_problem(name, crate::names::NameKind::Observation)
+            {
+                return Err(bad(
+                    Some(i + 1),
+                    format!("observation name {name:?} (column {c:?}) {why}"),
+                ));
+            }
             let partner = find(&format!("t_{name}")).ok_or_else(|| {
                 bad(
                     Some(i + 1),

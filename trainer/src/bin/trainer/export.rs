@@ -54,6 +54,8 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
         .name
         .clone()
         .unwrap_or_else(|| format.default_name().to_string());
+    // Before any path is made of it.
+    export::check_name(&name)?;
     let path = &args.model;
     let c = args.out_dir.join(format!("{name}.c"));
     let h = args.out_dir.join(format!("{name}.h"));

@@ -33,7 +33,7 @@ pub struct FitArgs {
     /// The world name recorded in the model [default: the built-in world
     /// whose observation names the log has (navigation: d1,th1,d2,th2;
     /// mountain-car: position,velocity), else `custom`].
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = world_name)]
     pub world: Option<String>,
     /// Number of actions of the model [default: the built-in world's, else
     /// one more than the largest action index in the log].
@@ -243,6 +243,15 @@ fn custom_task(
         observation_names: log.observation_names.clone(),
         action_names: (0..n).map(|k| format!("a{k}")).collect(),
         bounds: Vec::new(),
+    }
+}
+
+/// `--world`: a name by the rule of [`svrl_trainer::names`].
+fn world_name(s: &str) -> Result<String, String> {
+    use svrl_trainer::names::{NameKind, name_problem};
+    match name_problem(s, NameKind::World) {
+        None => Ok(s.to_string()),
+        Some(why) => Err(format!("{s:?} {why}")),
     }
 }
 
