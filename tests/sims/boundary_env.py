@@ -20,6 +20,8 @@ step; episodes capped at 50 steps. At step STEP of trial TRIAL (default 1,
     terminate-at:N  (every trial) terminated at step N, no goal
     reward:R        (every step) reward R
     defaults:JSON   declare `defaults` JSON (in the declaration)
+    names:JSON      declare `observation_names` JSON (a list of two)
+    world:NAME      declare the world NAME
     decl-extra:F    add F to the declaration
     flood           after the declaration, write reply lines forever
                     without reading stdin
@@ -81,6 +83,10 @@ def main():
     }
     if kind == "defaults":
         decl["defaults"] = json.loads(arg)
+    if kind == "names":
+        decl["observation_names"] = json.loads(arg)
+    if kind == "world":
+        decl["world"] = arg
     emit(with_extra(decl, arg if kind == "decl-extra" else ""))
 
     if kind == "flood":

@@ -463,3 +463,159 @@ fn a_stray_line_after_the_last_reply_is_refused_in_protocol_1_too() {
         assert!(!dir.path().join("m.bin").exists());
     }
 }
+
+#[test]
+fn names_are_checked_where_they_enter_by_one_rule() {
+    // From a simulator's declaration: C comment delimiters, CSV
+    // separators, the log's own columns, colliding prefixes.
+    for (args, needle) in [
+        (
+            "world:w*/int_evil_v=42;/*",
+            "world name \"w*/int_evil_v=42;/*\" holds '*'",
+        ),
+        ("world:a,b", "holds ','"),
+        ("names:[\"s_a*/x\",\"y\"]", "holds '*'"),
+        (
+            "names:[\"action\",\"goal\"]",
+            "is a column of the transition log",
+        ),
+        ("names:[\"x\",\"s_x\"]", "begins with `s_`"),
+        ("names:[\"a\",\"a\"]", "appears twice"),
+        ("names:[\"a\\\\b\",\"c\"]", "holds '\\\\'"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let line = assert_clean_failure(&learn(dir.path(), &sim(args), &[]), needle);
+        assert!(line.contains("at the declaration"), "{args}: {line}");
+    }
+    // From a log's header, before any row is read.
+    let dir = tempfile::tempdir().unwrap();
+    for (header, needle) in [
+        (
+            "s_a*/int evil_v=42;/*,action,t_a*/int evil_v=42;/*,goal",
+            "holds '*'",
+        ),
+        ("s_s_x,s_x,action,t_s_x,t_x,goal", "begins with `s_`"),
+        (
+            "s_goal,action,t_goal,goal",
+            "is a column of the transition log",
+        ),
+    ] {
+        let log = dir.path().join("log.csv");
+        std::fs::write(&log, format!("{header}\n")).unwrap();
+        let out = run(
+            "trainer",
+            &[
+                "fit",
+                "--transitions",
+                log.to_str().unwrap(),
+                "--out",
+                dir.path().join("m.bin").to_str().unwrap(),
+            ],
+        );
+        assert_clean_failure(&out, needle);
+    }
+    // `fit --world`, at once.
+    let log = dir.path().join("log.csv");
+    let out = run(
+        "trainer",
+        &[
+            "fit",
+            "--transitions",
+            log.to_str().unwrap(),
+            "--out",
+            "m.bin",
+            "--world",
+            "",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("1 to 32 bytes"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn exports_refuse_names_the_c_cannot_use_and_state_the_models_deploy_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = crate::learn(dir.path(), &[]);
+    assert!(s["successes"].as_u64().unwrap() > 0, "{s}");
+    let model = dir.path().join("model.bin");
+    let export = |format: &str, name: &str| {
+        run(
+            "trainer",
+            &[
+                "export",
+                "--model",
+                model.to_str().unwrap(),
+                "--format",
+                format,
+                "--out-dir",
+                dir.path().to_str().unwrap(),
+                "--name",
+                name,
+            ],
+        )
+    };
+    let long = "x".repeat(300);
+    for (name, needle) in [
+        ("int", "keyword"),
+        ("_Bool", "begins with `_`"),
+        ("NULL", "C library"),
+        ("size_t", "`_t`"),
+        ("main", "C library"),
+        ("stdint", "shadows"),
+        ("arm_math", "shadows"),
+        (long.as_str(), "not a C identifier"),
+        ("a*/b", "not a C identifier"),
+    ] {
+        for format in ["c-array", "cmsis-dsp"] {
+            assert_clean_failure(&export(format, name), needle);
+        }
+    }
+    let written: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".h"))
+        .collect();
+    assert!(written.is_empty(), "{written:?}");
+    // The default mode's model: its rule, not the paper's.
+    for format in ["c-array", "cmsis-dsp"] {
+        stdout_ok(&export(format, "policy"));
+        let h = std::fs::read_to_string(dir.path().join("policy.h")).unwrap();
+        assert!(
+            h.contains("Deploy rule (svm-q model): take the action with the largest"),
+            "{h}"
+        );
+        assert!(
+            !h.contains("positive actions") && !h.contains("among the actions"),
+            "{h}"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    crate::learn(dir.path(), &["--method", "paper"]);
+    let model = dir.path().join("model.bin");
+    let out = run(
+        "trainer",
+        &[
+            "export",
+            "--model",
+            model.to_str().unwrap(),
+            "--format",
+            "cmsis-dsp",
+            "--out-dir",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    stdout_ok(&out);
+    let header = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "h"))
+        .unwrap();
+    let h = std::fs::read_to_string(header).unwrap();
+    assert!(
+        h.contains("Deploy rule (paper model): pick uniformly among"),
+        "{h}"
+    );
+}
