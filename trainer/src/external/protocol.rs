@@ -4,6 +4,7 @@
 //! message's sequence number), and the trainer's messages.
 
 use serde_json::{Map, Value};
+use svrl_core::kernel::OBSERVATION_LIMIT;
 use svrl_core::world::{Bounds, Observation, STEP_REWARD};
 use svrl_core::{MAX_ACTIONS, MAX_DIM};
 
@@ -457,6 +458,11 @@ impl Reply {
             if !slot.is_finite() {
                 return Err(Failure::NotFinite { index: i });
             }
+            if slot.abs() > OBSERVATION_LIMIT {
+                return Err(Failure::Malformed(format!(
+                    "observation component {i} is {x}, beyond ±{OBSERVATION_LIMIT:e}, the largest a model takes"
+                )));
+            }
         }
         let observation = Observation::from_slice(&v[..dim])
             .ok_or_else(|| Failure::Malformed("observation too long".into()))?;
@@ -695,6 +701,7 @@ mod tests {
                 "NaN or Infinity",
             ),
             (r#"{"observation":[1,1e39],"goal":false}"#, "component 1"),
+            (r#"{"observation":[1,-1.5e6],"goal":false}"#, "beyond ±1e6"),
             (r#"{"observation":[1,2]}"#, "no `goal`"),
             (r#"{"goal":true}"#, "no `observation`"),
             (r#"{"error":"motor fault"}"#, "motor fault"),

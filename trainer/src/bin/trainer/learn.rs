@@ -60,7 +60,7 @@ pub struct LearnArgs {
     /// Seconds the simulator may take for its declaration and for each
     /// reply before the run ends with an error.
     #[arg(long, value_name = "SECS", default_value_t = external::DEFAULT_TIMEOUT.as_secs_f64(),
-          value_parser = parse_timeout, requires = "env_cmd")]
+          value_parser = parse_timeout, requires = "env_cmd", allow_negative_numbers = true)]
     pub env_timeout: f64,
     /// Copy the simulator's stderr to this file (by default only its last
     /// line is shown, in an error message).
@@ -154,10 +154,21 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
                         .with_context(|| format!("--env-log {}", p.display()))
                 })
                 .transpose()?;
-            if config_sets(args.config.as_deref(), "world") {
-                bail!(
-                    "--env-cmd: the config's `world` does not apply (the simulator is the world); remove it"
-                );
+            // What only a built-in world has does not apply to a simulator.
+            for (key, given) in [
+                ("world", false),
+                ("step", args.run.step.is_some()),
+                ("start_heading", args.run.start_heading.is_some()),
+            ] {
+                let flag = svrl_trainer::method::params::flag_of(key);
+                if given {
+                    bail!("--env-cmd: {flag} does not apply to a simulator's world; remove it");
+                }
+                if config_sets(args.config.as_deref(), key) {
+                    bail!(
+                        "--env-cmd: the config's `{key}` does not apply to a simulator's world (the simulator is the world); remove it"
+                    );
+                }
             }
             let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
             // The simulator's parameters (and trial cap) under the config
@@ -365,7 +376,7 @@ impl LearnSummary {
             .map_or(String::new(), |f| format!("\n{}", f.render()));
         format!(
             "trials {} (seed {}), first success at trial {first}, {} successes\n\
-             mean steps over the last 50 trials: {:.1}\n\
+             mean steps over {}: {:.1}\n\
              transitions: {}\n\
              support vectors: {} ({})\n\
              model: {} ({} bytes)\n\
@@ -374,6 +385,11 @@ impl LearnSummary {
             self.trials,
             self.seed,
             self.successes,
+            if self.trials > 50 {
+                "the last 50 trials".to_string()
+            } else {
+                format!("all {} trials", self.trials)
+            },
             self.last50_mean_steps,
             self.transitions,
             self.support_vectors,
