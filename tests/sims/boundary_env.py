@@ -32,6 +32,10 @@ step; episodes capped at 50 steps. At step STEP of trial TRIAL (default 1,
     fork            start a grandchild that keeps stdout and sleeps, then
                     sleep (hold the pipe) at the step
     ignore-stdin    after the declaration, ignore stdin and sleep
+    obs:JSON        reply with the observation JSON at the step
+    decl-error      an `error` message in place of the declaration
+    orphan          start a grandchild that keeps stdout, and exit at the
+                    step without replying
 
 With --pid-file, it writes its process id there (and a grandchild's, one a
 line) for the tests that check the processes were ended.
@@ -81,6 +85,9 @@ def main():
         "bounds": [[0.0, 1.0], [-1.0, 1.0]],
         ("max_episode_steps" if protocol >= 2 else "trial_cap"): 50,
     }
+    if kind == "decl-error":
+        emit(json.dumps({"error": "no licence for this simulator"}))
+        time.sleep(3600)
     if kind == "defaults":
         decl["defaults"] = json.loads(arg)
     if kind == "names":
@@ -134,6 +141,14 @@ def main():
                 reply.pop("seq", None)
             elif kind == "extra":
                 extra = arg
+            elif kind == "obs":
+                reply["observation"] = json.loads(arg)
+            elif kind == "orphan":
+                child = subprocess.Popen(["sleep", "3600"])
+                if pid_file:
+                    with open(pid_file, "a") as f:
+                        f.write(f"{child.pid}\n")
+                sys.exit(3)
             elif kind == "fork":
                 child = subprocess.Popen(["sleep", "3600"])
                 if pid_file:

@@ -619,3 +619,75 @@ fn exports_refuse_names_the_c_cannot_use_and_state_the_models_deploy_rule() {
         "{h}"
     );
 }
+
+#[test]
+fn messages_name_the_simulator_and_what_went_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, extra, needle) in [
+        // An observation a model would refuse, named at its step.
+        ("obs:[2e6,0] 1 2", &[][..], "at trial 1, step 2 (action"),
+        ("obs:[0,-1.5e6] 1 1", &[], "beyond ±1e6"),
+        // An error in place of the declaration is the simulator's message.
+        (
+            "decl-error",
+            &[],
+            "reported an error: no licence for this simulator",
+        ),
+        // What only a built-in world has is refused, not ignored.
+        (
+            "none",
+            &["--step", "0.2"],
+            "--step does not apply to a simulator's world",
+        ),
+        (
+            "none",
+            &["--start-heading", "north"],
+            "--start-heading does not apply",
+        ),
+    ] {
+        let line = assert_clean_failure(&learn(dir.path(), &sim(args), extra), needle);
+        if !needle.contains("apply") {
+            assert!(line.contains("simulator `python3"), "{args}: {line}");
+        }
+    }
+    // A negative timeout is a value to refuse, not an unknown flag.
+    for t in ["-1", "0", "1e9"] {
+        let out = learn(dir.path(), &sim("none"), &["--env-timeout", t]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(&format!("`{t}` is not a number of seconds")),
+            "{stderr}"
+        );
+    }
+    let config = dir.path().join("c.toml");
+    std::fs::write(&config, "step = 0.2\n").unwrap();
+    assert_clean_failure(
+        &learn(
+            dir.path(),
+            &sim("none"),
+            &["--config", config.to_str().unwrap()],
+        ),
+        "the config's `step` does not apply",
+    );
+    // The summary's mean is over the trials there are.
+    let text = stdout_ok(&learn(dir.path(), &sim("none"), &[]));
+    assert!(text.contains("mean steps over all 4 trials:"), "{text}");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_simulator_that_exits_while_its_child_holds_the_output_is_named_and_both_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pids");
+    let cmd = sim(&format!("--pid-file {} orphan 1 2", pid_file.display()));
+    let out = learn(dir.path(), &cmd, &["--env-timeout", "600"]);
+    let line = assert_clean_failure(&out, "a process it started still holds its stdout");
+    assert!(
+        line.contains("at trial 1, step 2") && line.contains("status 3"),
+        "{line}"
+    );
+    for pid in pids(&pid_file, 2) {
+        assert_ends(&pid, "after the simulator exited");
+    }
+}
