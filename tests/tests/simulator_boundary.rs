@@ -691,3 +691,90 @@ fn a_simulator_that_exits_while_its_child_holds_the_output_is_named_and_both_end
         assert_ends(&pid, "after the simulator exited");
     }
 }
+
+/// Whether `python3` can import gymnasium (required when
+/// `SVRL_REQUIRE_GYMNASIUM` is set; otherwise a test without it is skipped
+/// with a notice).
+fn gymnasium() -> bool {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", "import gymnasium"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
+            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
+        );
+        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
+    }
+    ok
+}
+
+fn adapter() -> PathBuf {
+    workspace_root().join("examples/gymnasium_adapter.py")
+}
+
+#[test]
+fn the_gymnasium_adapter_speaks_protocol_2_with_the_registered_time_limit() {
+    if !gymnasium() {
+        return;
+    }
+    // Its own lines: the declaration and two replies, by hand.
+    let mut child = std::process::Command::new("python3")
+        .arg(adapter())
+        .arg("CartPole-v1")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(
+            b"{\"op\":\"reset\",\"seed\":3,\"seq\":1}\n{\"op\":\"step\",\"action\":1,\"seq\":2}\n\
+              {\"op\":\"close\",\"seq\":3}\n",
+        )
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(json).collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    let decl = &lines[0];
+    assert_eq!(decl["protocol"], 2);
+    assert_eq!(decl["max_episode_steps"], 500);
+    assert_eq!(decl["reward_threshold"], 475.0);
+    // Finite bounds for every component: the space's, and the table's for
+    // the unbounded velocities.
+    let bounds = decl["bounds"].as_array().unwrap();
+    assert!(
+        bounds.iter().all(|b| b[0].is_f64() && b[1].is_f64()),
+        "{decl}"
+    );
+    assert_eq!(bounds[1], serde_json::json!([-3.0, 3.0]));
+    assert_eq!(bounds[3], serde_json::json!([-3.5, 3.5]));
+    assert_eq!(lines[1]["seq"], 1);
+    assert_eq!(lines[2]["seq"], 2);
+    assert_eq!(lines[2]["reward"], 1.0);
+    assert_eq!(lines[2]["terminated"], false);
+    assert_eq!(
+        lines[2]["goal"], false,
+        "CartPole's terminated is a failure"
+    );
+
+    // Through the trainer: MountainCar-v0 keeps Gymnasium's 200 steps (no
+    // random trial reaches the flag in them); CartPole-v1's pole falls
+    // (terminated) long before its 500.
+    let dir = tempfile::tempdir().unwrap();
+    let mc = format!("python3 '{}' MountainCar-v0", adapter().display());
+    let out = learn(dir.path(), &mc, &["--trials", "2"]);
+    assert_clean_failure(&out, "no trial reached the goal in 2 trials");
+    assert_eq!(curve_steps(dir.path()), [200, 200]);
+    let cp = format!("python3 '{}' CartPole-v1", adapter().display());
+    let out = learn(dir.path(), &cp, &["--trials", "3"]);
+    assert_clean_failure(&out, "no trial reached the goal in 3 trials");
+    let steps = curve_steps(dir.path());
+    assert_eq!(steps.len(), 3);
+    assert!(steps.iter().all(|&s| (1..500).contains(&s)), "{steps:?}");
+}
