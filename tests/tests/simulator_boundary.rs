@@ -778,3 +778,84 @@ fn the_gymnasium_adapter_speaks_protocol_2_with_the_registered_time_limit() {
     assert_eq!(steps.len(), 3);
     assert!(steps.iter().all(|&s| (1..500).contains(&s)), "{steps:?}");
 }
+
+/// The largest resident set of a running `trainer ARGS`, sampled until it
+/// exits, in KiB, and its exit status (`None` if it still ran after two
+/// minutes or grew past `limit` KiB: then it is killed).
+#[cfg(target_os = "linux")]
+fn peak_rss_kib(args: &[&str], limit: u64) -> (u64, Option<std::process::ExitStatus>) {
+    let mut child = std::process::Command::new(svrl_tests::bin("trainer"))
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let status_file = PathBuf::from(format!("/proc/{}/status", child.id()));
+    let mut peak = 0;
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (peak, Some(status));
+        }
+        if peak > limit || t0.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return (peak, None);
+        }
+        let rss = std::fs::read_to_string(&status_file)
+            .unwrap_or_default()
+            .lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .unwrap_or(0);
+        peak = peak.max(rss);
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_flooding_simulator_does_not_grow_the_trainers_memory() {
+    // The simulator writes accepted replies without end and reads nothing
+    // for 3 s of timeout: the trainer holds a few lines, not the flood
+    // (it used to grow by tens of MB a second).
+    let dir = tempfile::tempdir().unwrap();
+    let cmd = sim("--protocol 1 blind");
+    let model = dir.path().join("m.bin");
+    let (peak, status) = peak_rss_kib(
+        &[
+            "learn",
+            "--env-cmd",
+            &cmd,
+            "--env-timeout",
+            "3",
+            "--trial-cap",
+            "100000000",
+            "--trials",
+            "1",
+            "--out",
+            model.to_str().unwrap(),
+        ],
+        128 * 1024,
+    );
+    let status = status.expect("the trainer still ran (or grew) after the timeout");
+    assert!(!status.success());
+    assert!(peak > 0, "no sample of the trainer's memory");
+    assert!(peak < 128 * 1024, "peak resident set {peak} KiB");
+}
+
+#[test]
+fn the_firmwares_runners_count_instructions() {
+    // `cargo run` in firmware/ prints "instructions": each QEMU runner must
+    // pass -icount, or the figures are host time.
+    let config =
+        std::fs::read_to_string(workspace_root().join("firmware/.cargo/config.toml")).unwrap();
+    let runners: Vec<&str> = config
+        .lines()
+        .filter(|l| l.trim_start().starts_with("runner") && l.contains("qemu-system-arm"))
+        .collect();
+    assert!(runners.len() >= 2, "{config}");
+    for r in runners {
+        assert!(r.contains("-icount shift=0,sleep=off"), "{r}");
+    }
+}
