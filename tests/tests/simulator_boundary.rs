@@ -42,6 +42,14 @@ fn learn(dir: &std::path::Path, cmd: &str, extra: &[&str]) -> Output {
     run("trainer", &args)
 }
 
+/// A run in which no trial reached the goal: the paper's method writes no
+/// model then (an error), `svm-q` its model; either way the curve.
+fn no_goal_run(out: &Output) {
+    if !out.status.success() {
+        assert_clean_failure(out, "no trial reached the goal");
+    }
+}
+
 /// The steps of each trial in `DIR/curve.csv`.
 fn curve_steps(dir: &std::path::Path) -> Vec<u32> {
     std::fs::read_to_string(dir.join("curve.csv"))
@@ -296,12 +304,12 @@ fn protocol_2_episodes_end_at_terminated_and_truncated() {
     // reached and no trial is longer than 2 steps.
     let dir = tempfile::tempdir().unwrap();
     let out = learn(dir.path(), &sim("truncate-at:2"), &[]);
-    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    no_goal_run(&out);
     assert_eq!(curve_steps(dir.path()), [2, 2, 2, 2]);
     // Terminated (a failure, no goal) at step 3 of every trial.
     let dir = tempfile::tempdir().unwrap();
     let out = learn(dir.path(), &sim("terminate-at:3"), &[]);
-    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    no_goal_run(&out);
     assert_eq!(curve_steps(dir.path()), [3, 3, 3, 3]);
 }
 
@@ -769,11 +777,11 @@ fn the_gymnasium_adapter_speaks_protocol_2_with_the_registered_time_limit() {
     let dir = tempfile::tempdir().unwrap();
     let mc = format!("python3 '{}' MountainCar-v0", adapter().display());
     let out = learn(dir.path(), &mc, &["--trials", "2"]);
-    assert_clean_failure(&out, "no trial reached the goal in 2 trials");
+    no_goal_run(&out);
     assert_eq!(curve_steps(dir.path()), [200, 200]);
     let cp = format!("python3 '{}' CartPole-v1", adapter().display());
     let out = learn(dir.path(), &cp, &["--trials", "3"]);
-    assert_clean_failure(&out, "no trial reached the goal in 3 trials");
+    no_goal_run(&out);
     let steps = curve_steps(dir.path());
     assert_eq!(steps.len(), 3);
     assert!(steps.iter().all(|&s| (1..500).contains(&s)), "{steps:?}");
