@@ -39,10 +39,13 @@ fn the_python_example_learns_and_its_six_d_five_action_log_fits_and_replays_open
         &example("examples/env/point_world.py"),
         "--dim 6 --actions 5",
     );
+    // The paper's method (the default mode, svm-q, has tests of its own).
     let s = json(&stdout_ok(&trainer(&[
         "learn",
         "--env-cmd",
         &cmd,
+        "--method",
+        "paper",
         "--trials",
         "20",
         "--out",
@@ -96,6 +99,8 @@ fn the_python_example_learns_and_its_six_d_five_action_log_fits_and_replays_open
     let fitted = p("fit.bin");
     let f = json(&stdout_ok(&trainer(&[
         "fit",
+        "--method",
+        "paper",
         "--transitions",
         &log,
         "--out",
@@ -299,17 +304,6 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
     );
     let out = trainer(&["learn", "--env-cmd", "python3 'sim.py", "--out", "m.bin"]);
     assert_clean_failure(&out, "a single quote is not closed");
-    // The navigation task's svm-q mode is refused; the paper's is the method.
-    let out = trainer(&[
-        "learn",
-        "--env-cmd",
-        &faulty("none", 0, 0),
-        "--method",
-        "svm-q",
-        "--out",
-        out_path.to_str().unwrap(),
-    ]);
-    assert_clean_failure(&out, "use --method paper for faulty");
     // Flags that do not go with it.
     let out = trainer(&[
         "learn",
@@ -402,8 +396,11 @@ fn gymnasium_mountain_car_through_the_adapter_reaches_the_goal_like_the_built_in
         "MountainCar-v0 --max-episode-steps 10000",
     );
     let learn = |extra: &[&str], model: &str, log: &str, curve: &str| {
+        // The paper's method in both: the same random first trial.
         let mut args = vec![
             "learn",
+            "--method",
+            "paper",
             "--trials",
             "3",
             "--out",
