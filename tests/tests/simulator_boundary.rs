@@ -42,6 +42,14 @@ fn learn(dir: &std::path::Path, cmd: &str, extra: &[&str]) -> Output {
     run("trainer", &args)
 }
 
+/// A run in which no trial reached the goal: the paper's method writes no
+/// model then (an error), `svm-q` its model; either way the curve.
+fn no_goal_run(out: &Output) {
+    if !out.status.success() {
+        assert_clean_failure(out, "no trial reached the goal");
+    }
+}
+
 /// The steps of each trial in `DIR/curve.csv`.
 fn curve_steps(dir: &std::path::Path) -> Vec<u32> {
     std::fs::read_to_string(dir.join("curve.csv"))
@@ -296,12 +304,12 @@ fn protocol_2_episodes_end_at_terminated_and_truncated() {
     // reached and no trial is longer than 2 steps.
     let dir = tempfile::tempdir().unwrap();
     let out = learn(dir.path(), &sim("truncate-at:2"), &[]);
-    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    no_goal_run(&out);
     assert_eq!(curve_steps(dir.path()), [2, 2, 2, 2]);
     // Terminated (a failure, no goal) at step 3 of every trial.
     let dir = tempfile::tempdir().unwrap();
     let out = learn(dir.path(), &sim("terminate-at:3"), &[]);
-    assert_clean_failure(&out, "no trial reached the goal in 4 trials");
+    no_goal_run(&out);
     assert_eq!(curve_steps(dir.path()), [3, 3, 3, 3]);
 }
 
@@ -461,5 +469,401 @@ fn a_stray_line_after_the_last_reply_is_refused_in_protocol_1_too() {
         let line = assert_clean_failure(&out, "answers no message (a stray or repeated line)");
         assert!(line.contains("at close"), "{line}");
         assert!(!dir.path().join("m.bin").exists());
+    }
+}
+
+#[test]
+fn names_are_checked_where_they_enter_by_one_rule() {
+    // From a simulator's declaration: C comment delimiters, CSV
+    // separators, the log's own columns, colliding prefixes.
+    for (args, needle) in [
+        (
+            "world:w*/int_evil_v=42;/*",
+            "world name \"w*/int_evil_v=42;/*\" holds '*'",
+        ),
+        ("world:a,b", "holds ','"),
+        ("names:[\"s_a*/x\",\"y\"]", "holds '*'"),
+        (
+            "names:[\"action\",\"goal\"]",
+            "is a column of the transition log",
+        ),
+        ("names:[\"x\",\"s_x\"]", "begins with `s_`"),
+        ("names:[\"a\",\"a\"]", "appears twice"),
+        ("names:[\"a\\\\b\",\"c\"]", "holds '\\\\'"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let line = assert_clean_failure(&learn(dir.path(), &sim(args), &[]), needle);
+        assert!(line.contains("at the declaration"), "{args}: {line}");
+    }
+    // From a log's header, before any row is read.
+    let dir = tempfile::tempdir().unwrap();
+    for (header, needle) in [
+        (
+            "s_a*/int evil_v=42;/*,action,t_a*/int evil_v=42;/*,goal",
+            "holds '*'",
+        ),
+        ("s_s_x,s_x,action,t_s_x,t_x,goal", "begins with `s_`"),
+        (
+            "s_goal,action,t_goal,goal",
+            "is a column of the transition log",
+        ),
+    ] {
+        let log = dir.path().join("log.csv");
+        std::fs::write(&log, format!("{header}\n")).unwrap();
+        let out = run(
+            "trainer",
+            &[
+                "fit",
+                "--transitions",
+                log.to_str().unwrap(),
+                "--out",
+                dir.path().join("m.bin").to_str().unwrap(),
+            ],
+        );
+        assert_clean_failure(&out, needle);
+    }
+    // `fit --world`, at once.
+    let log = dir.path().join("log.csv");
+    let out = run(
+        "trainer",
+        &[
+            "fit",
+            "--transitions",
+            log.to_str().unwrap(),
+            "--out",
+            "m.bin",
+            "--world",
+            "",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("1 to 32 bytes"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn exports_refuse_names_the_c_cannot_use_and_state_the_models_deploy_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = crate::learn(dir.path(), &[]);
+    assert!(s["successes"].as_u64().unwrap() > 0, "{s}");
+    let model = dir.path().join("model.bin");
+    let export = |format: &str, name: &str| {
+        run(
+            "trainer",
+            &[
+                "export",
+                "--model",
+                model.to_str().unwrap(),
+                "--format",
+                format,
+                "--out-dir",
+                dir.path().to_str().unwrap(),
+                "--name",
+                name,
+            ],
+        )
+    };
+    let long = "x".repeat(300);
+    for (name, needle) in [
+        ("int", "keyword"),
+        ("_Bool", "begins with `_`"),
+        ("NULL", "C library"),
+        ("size_t", "`_t`"),
+        ("main", "C library"),
+        ("stdint", "shadows"),
+        ("arm_math", "shadows"),
+        (long.as_str(), "not a C identifier"),
+        ("a*/b", "not a C identifier"),
+    ] {
+        for format in ["c-array", "cmsis-dsp"] {
+            assert_clean_failure(&export(format, name), needle);
+        }
+    }
+    let written: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".h"))
+        .collect();
+    assert!(written.is_empty(), "{written:?}");
+    // The default mode's model: its rule, not the paper's.
+    for format in ["c-array", "cmsis-dsp"] {
+        stdout_ok(&export(format, "policy"));
+        let h = std::fs::read_to_string(dir.path().join("policy.h")).unwrap();
+        assert!(
+            h.contains("Deploy rule (svm-q model): take the action with the largest"),
+            "{h}"
+        );
+        assert!(
+            !h.contains("positive actions") && !h.contains("among the actions"),
+            "{h}"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    crate::learn(dir.path(), &["--method", "paper"]);
+    let model = dir.path().join("model.bin");
+    let out = run(
+        "trainer",
+        &[
+            "export",
+            "--model",
+            model.to_str().unwrap(),
+            "--format",
+            "cmsis-dsp",
+            "--out-dir",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    stdout_ok(&out);
+    let header = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "h"))
+        .unwrap();
+    let h = std::fs::read_to_string(header).unwrap();
+    assert!(
+        h.contains("Deploy rule (paper model): pick uniformly among"),
+        "{h}"
+    );
+}
+
+#[test]
+fn messages_name_the_simulator_and_what_went_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, extra, needle) in [
+        // An observation a model would refuse, named at its step.
+        ("obs:[2e6,0] 1 2", &[][..], "at trial 1, step 2 (action"),
+        ("obs:[0,-1.5e6] 1 1", &[], "beyond ±1e6"),
+        // An error in place of the declaration is the simulator's message.
+        (
+            "decl-error",
+            &[],
+            "reported an error: no licence for this simulator",
+        ),
+        // What only a built-in world has is refused, not ignored.
+        (
+            "none",
+            &["--step", "0.2"],
+            "--step does not apply to a simulator's world",
+        ),
+        (
+            "none",
+            &["--start-heading", "north"],
+            "--start-heading does not apply",
+        ),
+    ] {
+        let line = assert_clean_failure(&learn(dir.path(), &sim(args), extra), needle);
+        if !needle.contains("apply") {
+            assert!(line.contains("simulator `python3"), "{args}: {line}");
+        }
+    }
+    // A negative timeout is a value to refuse, not an unknown flag.
+    for t in ["-1", "0", "1e9"] {
+        let out = learn(dir.path(), &sim("none"), &["--env-timeout", t]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(&format!("`{t}` is not a number of seconds")),
+            "{stderr}"
+        );
+    }
+    let config = dir.path().join("c.toml");
+    std::fs::write(&config, "step = 0.2\n").unwrap();
+    assert_clean_failure(
+        &learn(
+            dir.path(),
+            &sim("none"),
+            &["--config", config.to_str().unwrap()],
+        ),
+        "the config's `step` does not apply",
+    );
+    // The summary's mean is over the trials there are.
+    let text = stdout_ok(&learn(dir.path(), &sim("none"), &[]));
+    assert!(text.contains("mean steps over all 4 trials:"), "{text}");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_simulator_that_exits_while_its_child_holds_the_output_is_named_and_both_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pids");
+    let cmd = sim(&format!("--pid-file {} orphan 1 2", pid_file.display()));
+    let out = learn(dir.path(), &cmd, &["--env-timeout", "600"]);
+    let line = assert_clean_failure(&out, "a process it started still holds its stdout");
+    assert!(
+        line.contains("at trial 1, step 2") && line.contains("status 3"),
+        "{line}"
+    );
+    for pid in pids(&pid_file, 2) {
+        assert_ends(&pid, "after the simulator exited");
+    }
+}
+
+/// Whether `python3` can import gymnasium (required when
+/// `SVRL_REQUIRE_GYMNASIUM` is set; otherwise a test without it is skipped
+/// with a notice).
+fn gymnasium() -> bool {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", "import gymnasium"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
+            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
+        );
+        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
+    }
+    ok
+}
+
+fn adapter() -> PathBuf {
+    workspace_root().join("examples/gymnasium_adapter.py")
+}
+
+#[test]
+fn the_gymnasium_adapter_speaks_protocol_2_with_the_registered_time_limit() {
+    if !gymnasium() {
+        return;
+    }
+    // Its own lines: the declaration and two replies, by hand.
+    let mut child = std::process::Command::new("python3")
+        .arg(adapter())
+        .arg("CartPole-v1")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(
+            b"{\"op\":\"reset\",\"seed\":3,\"seq\":1}\n{\"op\":\"step\",\"action\":1,\"seq\":2}\n\
+              {\"op\":\"close\",\"seq\":3}\n",
+        )
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(json).collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    let decl = &lines[0];
+    assert_eq!(decl["protocol"], 2);
+    assert_eq!(decl["max_episode_steps"], 500);
+    assert_eq!(decl["reward_threshold"], 475.0);
+    // Finite bounds for every component: the space's, and the table's for
+    // the unbounded velocities.
+    let bounds = decl["bounds"].as_array().unwrap();
+    assert!(
+        bounds.iter().all(|b| b[0].is_f64() && b[1].is_f64()),
+        "{decl}"
+    );
+    assert_eq!(bounds[1], serde_json::json!([-3.0, 3.0]));
+    assert_eq!(bounds[3], serde_json::json!([-3.5, 3.5]));
+    assert_eq!(lines[1]["seq"], 1);
+    assert_eq!(lines[2]["seq"], 2);
+    assert_eq!(lines[2]["reward"], 1.0);
+    assert_eq!(lines[2]["terminated"], false);
+    assert_eq!(
+        lines[2]["goal"], false,
+        "CartPole's terminated is a failure"
+    );
+
+    // Through the trainer: MountainCar-v0 keeps Gymnasium's 200 steps (no
+    // random trial reaches the flag in them); CartPole-v1's pole falls
+    // (terminated) long before its 500.
+    let dir = tempfile::tempdir().unwrap();
+    let mc = format!("python3 '{}' MountainCar-v0", adapter().display());
+    let out = learn(dir.path(), &mc, &["--trials", "2"]);
+    no_goal_run(&out);
+    assert_eq!(curve_steps(dir.path()), [200, 200]);
+    let cp = format!("python3 '{}' CartPole-v1", adapter().display());
+    let out = learn(dir.path(), &cp, &["--trials", "3"]);
+    no_goal_run(&out);
+    let steps = curve_steps(dir.path());
+    assert_eq!(steps.len(), 3);
+    assert!(steps.iter().all(|&s| (1..500).contains(&s)), "{steps:?}");
+}
+
+/// The largest resident set of a running `trainer ARGS`, sampled until it
+/// exits, in KiB, and its exit status (`None` if it still ran after two
+/// minutes or grew past `limit` KiB: then it is killed).
+#[cfg(target_os = "linux")]
+fn peak_rss_kib(args: &[&str], limit: u64) -> (u64, Option<std::process::ExitStatus>) {
+    let mut child = std::process::Command::new(svrl_tests::bin("trainer"))
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let status_file = PathBuf::from(format!("/proc/{}/status", child.id()));
+    let mut peak = 0;
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (peak, Some(status));
+        }
+        if peak > limit || t0.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return (peak, None);
+        }
+        let rss = std::fs::read_to_string(&status_file)
+            .unwrap_or_default()
+            .lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .unwrap_or(0);
+        peak = peak.max(rss);
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_flooding_simulator_does_not_grow_the_trainers_memory() {
+    // The simulator writes accepted replies without end and reads nothing
+    // for 3 s of timeout: the trainer holds a few lines, not the flood
+    // (it used to grow by tens of MB a second).
+    let dir = tempfile::tempdir().unwrap();
+    let cmd = sim("--protocol 1 blind");
+    let model = dir.path().join("m.bin");
+    let (peak, status) = peak_rss_kib(
+        &[
+            "learn",
+            "--env-cmd",
+            &cmd,
+            "--env-timeout",
+            "3",
+            "--trial-cap",
+            "100000000",
+            "--trials",
+            "1",
+            "--out",
+            model.to_str().unwrap(),
+        ],
+        128 * 1024,
+    );
+    let status = status.expect("the trainer still ran (or grew) after the timeout");
+    assert!(!status.success());
+    assert!(peak > 0, "no sample of the trainer's memory");
+    assert!(peak < 128 * 1024, "peak resident set {peak} KiB");
+}
+
+#[test]
+fn the_firmwares_runners_count_instructions() {
+    // `cargo run` in firmware/ prints "instructions": each QEMU runner must
+    // pass -icount, or the figures are host time.
+    let config =
+        std::fs::read_to_string(workspace_root().join("firmware/.cargo/config.toml")).unwrap();
+    let runners: Vec<&str> = config
+        .lines()
+        .filter(|l| l.trim_start().starts_with("runner") && l.contains("qemu-system-arm"))
+        .collect();
+    assert!(runners.len() >= 2, "{config}");
+    for r in runners {
+        assert!(r.contains("-icount shift=0,sleep=off"), "{r}");
     }
 }
