@@ -8,6 +8,7 @@ mod any_world;
 mod bad_input;
 mod experiment;
 mod external_env;
+mod gymnasium;
 mod learn_fit_replay;
 mod outputs_and_limits;
 mod quantized;

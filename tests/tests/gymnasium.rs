@@ -1,0 +1,140 @@
+//! Gymnasium's classic-control tasks learned by the default mode through
+//! the adapter (`examples/gymnasium_adapter.py`) with `trainer learn`
+//! defaults and the task's name only, then scored by `trainer evaluate`
+//! with the environment's registered time limit (the adapter's default).
+//! CI installs gymnasium and sets `SVRL_REQUIRE_GYMNASIUM`, so these tests
+//! cannot skip there.
+//!
+//! CartPole-v1 must reach Gymnasium's `reward_threshold` (475) greedily.
+//! MountainCar-v0 and Acrobot-v1 must learn (well above the random policy,
+//! which scores −200 and about −500 and never reaches the goal); the
+//! figures against their thresholds are in docs/results/gymnasium/.
+
+use std::process::Command;
+
+use svrl_tests::{run, stdout_ok, workspace_root};
+
+use crate::json;
+
+/// Whether `python3` can import gymnasium (required when
+/// `SVRL_REQUIRE_GYMNASIUM` is set).
+fn gymnasium() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import gymnasium"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
+            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
+        );
+        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
+    }
+    ok
+}
+
+/// Learns `task` with seed 1 and the defaults; scores it over 100 episodes
+/// with `policy`: the learning summary, the environment steps of learning,
+/// and the evaluation.
+fn learn_and_score(task: &str, policy: &str) -> (serde_json::Value, u64, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let (model, curve) = (dir.path().join("m.bin"), dir.path().join("curve.csv"));
+    let (m, c) = (model.to_str().unwrap(), curve.to_str().unwrap());
+    let adapter = workspace_root().join("examples/gymnasium_adapter.py");
+    let cmd = format!("python3 {} {task}", adapter.display());
+    let learned = json(&stdout_ok(&run(
+        "trainer",
+        &[
+            "learn",
+            "--env-cmd",
+            &cmd,
+            "--seed",
+            "1",
+            "--out",
+            m,
+            "--curve",
+            c,
+            "--quiet",
+            "--json",
+        ],
+    )));
+    let text = std::fs::read_to_string(&curve).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (steps_at, return_at) = (
+        header.iter().position(|&h| h == "steps").unwrap(),
+        header.iter().position(|&h| h == "return").unwrap(),
+    );
+    let mut env_steps = 0u64;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        env_steps += f[steps_at].parse::<u64>().unwrap();
+        // The return column is the episode's return: −1 per step for the
+        // goal tasks, +1 per step for CartPole.
+        let r: f32 = f[return_at].parse().unwrap();
+        assert!(r.is_finite());
+    }
+    let score = json(&stdout_ok(&run(
+        "trainer",
+        &[
+            "evaluate",
+            "--model",
+            m,
+            "--env-cmd",
+            &cmd,
+            "--episodes",
+            "100",
+            "--policy",
+            policy,
+            "--json",
+        ],
+    )));
+    assert_eq!(score["episodes"], 100);
+    (learned, env_steps, score)
+}
+
+fn mean_return(score: &serde_json::Value) -> f64 {
+    score["total_reward"]["mean"].as_f64().unwrap()
+}
+
+#[test]
+fn cartpole_reaches_gymnasiums_threshold_within_its_budget() {
+    if !gymnasium() {
+        return;
+    }
+    let (_, steps, score) = learn_and_score("CartPole-v1", "greedy");
+    // The adapter's declared budget.
+    assert!(steps <= 12_500, "{steps} environment steps");
+    // The registered time limit caps the episodes at 500.
+    assert_eq!(score["trial_cap"], 500);
+    let r = mean_return(&score);
+    assert!(
+        r >= 475.0,
+        "CartPole-v1 mean return {r} (threshold 475): {score}"
+    );
+}
+
+#[test]
+fn mountain_car_v0_learns_within_its_budget() {
+    if !gymnasium() {
+        return;
+    }
+    let (_, steps, score) = learn_and_score("MountainCar-v0", "greedy");
+    assert!(steps <= 30_000, "{steps} environment steps");
+    assert_eq!(score["trial_cap"], 200);
+    let r = mean_return(&score);
+    assert!(r >= -150.0, "MountainCar-v0 mean return {r}: {score}");
+    assert!(score["success_rate"].as_f64().unwrap() >= 0.9, "{score}");
+}
+
+#[test]
+fn acrobot_learns_within_its_budget() {
+    if !gymnasium() {
+        return;
+    }
+    let (_, steps, score) = learn_and_score("Acrobot-v1", "greedy");
+    assert!(steps <= 25_000, "{steps} environment steps");
+    assert_eq!(score["trial_cap"], 500);
+    let r = mean_return(&score);
+    assert!(r >= -300.0, "Acrobot-v1 mean return {r}: {score}");
+}
