@@ -1,0 +1,150 @@
+//! The model file: a versioned, CRC-checked payload that the chip reads
+//! **zero-copy** from flash, and (feature `alloc`) the writer that the
+//! trainer uses, kept in this one module so reader and writer cannot drift:
+//! [`error`](ModelError) (why a file is refused), the cursor and name checks,
+//! [`provenance`](Provenance), [`quantization`](Quantization), the per-action
+//! views ([`ActionSvm`]), the loader ([`Model::from_bytes`]) and the writer
+//! ([`ModelSpec::to_bytes`], which reads its output back before returning).
+//!
+//! # Header (every version)
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 0..4 | magic `b"SVRL"` |
+//! | 4..6 | format version, u16 little-endian: 1 or 2 ([`FORMAT_VERSION`]) |
+//! | 6..8 | flags, u16 LE, must be 0 (reserved) |
+//! | 8..12 | payload length in bytes, u32 LE |
+//! | 12..16 | CRC-32 (ISO-HDLC, as zlib) of the payload, u32 LE |
+//! | 16.. | payload |
+//!
+//! The payload uses postcard's encoding of its fields: `u8` as one byte,
+//! `f32` as 4 bytes LE, unsigned integers as varints (LEB128), signed ones
+//! zigzag-encoded, a string or byte string as a varint length and the bytes,
+//! an `Option` as a tag byte 0/1 and the value. The reader decodes it field
+//! by field (a small cursor), so each field has its own error and no generic
+//! deserializer is linked into the firmware.
+//!
+//! # Version 2 (written by this crate)
+//!
+//! `dim: u8`, `n_actions: u8`, `encoding: u8` (0 = f32, 1 = i16), then
+//!
+//! * `world: str` — the task the model was trained on (`"navigation"`);
+//! * observation names: `varint count` (0, or `dim`) and that many `str`;
+//! * action names: `varint count` (0, or `n_actions`) and that many `str`;
+//! * provenance: `method: str` (`"paper"`, …), `varint count` and that many
+//!   `(name: str, value: f32)` parameters, `seed: Option<u64>`,
+//!   `trials: Option<u32>`, `transitions: Option<u32>` (absent = unknown);
+//! * for i16 only, the quantization: `gamma: f32`, `coef_frac: u8`, then
+//!   per dimension `offset: f32`, `scale: f32`, `exponent: u8` (see
+//!   [`crate::fixed`]);
+//! * per action: f32 — `gamma: f32, bias: f32, n_sv: varint`; i16 —
+//!   `n_sv: varint`;
+//! * zero bytes up to the next multiple of 4 from the start of the file;
+//! * the data, per action in order, each block padded with zeros to a
+//!   multiple of 4 bytes: f32 — `n_sv` rows of `dim + 1` f32
+//!   `(sv_0, …, sv_{dim−1}, coef)` in the lane-major order of
+//!   [`crate::kernel::lane_len`] (20 bytes per support vector in 4-D); i16 — the
+//!   bias as i64 LE (units `2^−(F+16)`), then `n_sv` rows of `dim + 1` i16
+//!   `(v_0, …, v_{dim−1}, c)` in index order (10 bytes per support vector in
+//!   4-D).
+//!
+//! Names (world, observations, actions, method, parameters) are 1 to
+//! [`NAME_MAX`] bytes of UTF-8 without ASCII control characters, commas or
+//! double quotes (so that they can be CSV column names).
+//!
+//! # Version 1 (still read)
+//!
+//! `dim: u8`, the paper mode's [`TrainParams`] (five f32, then `l`, `m`,
+//! `seed`, `trials`, `transitions` as varints), then a varint count of
+//! actions, each `gamma: f32, bias: f32, n_sv: varint, sv: bytes, coef:
+//! bytes` (`n_sv·dim` and `n_sv` raw f32). A version-1 file loads as an f32
+//! model of the `"navigation"` world, trained by method `"paper"`, without
+//! names.
+//!
+//! Every check happens once, at load: magic, version, flags, length, CRC,
+//! structure, no trailing bytes, dimension and action count in range, names,
+//! byte lengths consistent with `n_sv` and `dim`, every float finite,
+//! `gamma > 0`, coefficients small enough that no decision value overflows.
+//! After a successful load, evaluating decisions cannot fail except on an
+//! invalid observation.
+
+use core::fmt;
+
+mod action;
+mod cursor;
+mod error;
+mod provenance;
+mod quantization;
+mod reader;
+#[cfg(feature = "alloc")]
+mod writer;
+
+pub use action::{ActionSvm, DecisionValues};
+pub use cursor::Names;
+pub use error::{ModelError, NameField};
+pub use provenance::{Provenance, TrainParams};
+pub use quantization::{Quantization, QuantizedObservation};
+pub use reader::Model;
+#[cfg(feature = "alloc")]
+pub use writer::{ActionSpec, ModelSpec, ProvenanceSpec, QuantizedActionSpec, QuantizedSpec};
+
+/// The first four bytes of every model file.
+pub const MAGIC: [u8; 4] = *b"SVRL";
+/// The format version this crate writes (and the newest it reads).
+pub const FORMAT_VERSION: u16 = 2;
+/// The oldest format version this build reads: 1 with the feature
+/// `format-v1` (default), else 2.
+pub const OLDEST_FORMAT_VERSION: u16 = if cfg!(feature = "format-v1") { 1 } else { 2 };
+/// Size of the fixed header in bytes.
+pub const HEADER_LEN: usize = 16;
+/// Longest name (world, observation, action, method, parameter) in bytes.
+pub const NAME_MAX: usize = 32;
+/// The world of every version-1 file.
+pub const NAVIGATION: &str = "navigation";
+/// The method name of the paper-exact learning mode (and of every version-1 file).
+pub const PAPER_METHOD: &str = "paper";
+
+/// The CRC-32 without a lookup table (`crc::NoTable`): bit by bit, 8 steps
+/// per byte, so the loader carries no 1 KiB table into flash; a model is
+/// checked once, at load.
+const CRC32: crc::Crc<u32, crc::NoTable> =
+    crc::Crc::<u32, crc::NoTable>::new(&crc::CRC_32_ISO_HDLC);
+
+/// The CRC-32 (ISO-HDLC, the zlib/PNG one) of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    CRC32.checksum(bytes)
+}
+
+/// How a model's decision functions are stored and evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Encoding {
+    /// f32 support vectors and coefficients; the RBF kernel of [`crate::kernel`].
+    F32,
+    /// int16 support vectors and coefficients in fixed point; the
+    /// float-free kernel of [`crate::fixed`].
+    I16,
+}
+
+impl Encoding {
+    /// The encoding's name: `"f32"` or `"i16"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F32 => "f32",
+            Self::I16 => "i16",
+        }
+    }
+
+    /// The encoding byte of a version-2 file.
+    pub fn code(self) -> u8 {
+        match self {
+            Self::F32 => 0,
+            Self::I16 => 1,
+        }
+    }
+}
+
+impl fmt::Display for Encoding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
