@@ -35,6 +35,8 @@
 //! can feed [`Model::decisions_quantized`](crate::Model::decisions_quantized)
 //! directly.
 
+use crate::MAX_ACTIONS;
+
 /// Fraction bits of the kernel argument `q` (Q16).
 pub const Z_FRAC: u32 = 16;
 /// Arguments (in real units) from which the kernel value is 0.
@@ -201,6 +203,123 @@ pub fn decision_i16_bytes(rows: &[u8], u: &[i32], h: &[u8], e: u8, bias: i64) ->
             continue;
         };
         acc += i64::from(i32::from(i16::from_le_bytes(*c)) * exp_q16((z + half) >> shift) as i32);
+    }
+    acc
+}
+
+/// The decision values `Σ_i c_{i,k}·K_i + b_k` (units `2^−(F+16)`) of the
+/// `biases.len()` actions (at most [`MAX_ACTIONS`]; the rest of the result
+/// is 0) of a shared-basis model: `rows` holds per support vector `dim + A`
+/// values `(v_0, …, v_{dim−1}, c_0, …, c_{A−1})`, `u`, `h` and `e` as in
+/// [`decision_i16`]. Each row's kernel value is computed once and weighs
+/// every action's coefficient; the sums are exact, so every action's value
+/// equals [`decision_i16`] of its own rows bit for bit.
+pub fn decisions_i16_shared(
+    rows: &[i16],
+    u: &[i32],
+    h: &[u8],
+    e: u8,
+    biases: &[i64],
+) -> [i64; MAX_ACTIONS] {
+    let (limit, shift, half) = limits(e);
+    let mut acc = [0i64; MAX_ACTIONS];
+    for (a, &b) in acc.iter_mut().zip(biases) {
+        *a = b;
+    }
+    let n_actions = biases.len().min(MAX_ACTIONS);
+    if let (Ok(u4), Ok(h4), 4) = (<&[i32; 4]>::try_from(u), <&[u8; 4]>::try_from(h), n_actions) {
+        let (rows, _) = rows.as_chunks::<8>();
+        let h4 = h4.map(|x| u32::from(x & 31));
+        let sums = shared_sum_4x4(rows, u4, &h4, limit, shift, half);
+        for (a, s) in acc.iter_mut().zip(sums) {
+            *a += s;
+        }
+        return acc;
+    }
+    let dim = u.len();
+    for row in rows.chunks_exact((dim + n_actions).max(1)) {
+        let (v, c) = row.split_at(dim.min(row.len()));
+        let Some(z) = argument(u, h, v.iter().map(|&x| i32::from(x)), limit) else {
+            continue;
+        };
+        let k = exp_q16((z + half) >> shift) as i32;
+        for (a, &ck) in acc.iter_mut().zip(c) {
+            *a += i64::from(i32::from(ck) * k);
+        }
+    }
+    acc
+}
+
+/// `Σ_i c_{i,k}·K_i` of 4 actions over dimension-4 shared rows (the
+/// navigation task), written out so that the observation stays in registers
+/// and each row's kernel value is computed once.
+#[inline(never)]
+fn shared_sum_4x4(
+    rows: &[[i16; 8]],
+    u: &[i32; 4],
+    h: &[u32; 4],
+    limit: u32,
+    shift: u32,
+    half: u32,
+) -> [i64; 4] {
+    let [u0, u1, u2, u3] = *u;
+    let [h0, h1, h2, h3] = *h;
+    let mut acc = [0i64; 4];
+    for &[v0, v1, v2, v3, c0, c1, c2, c3] in rows {
+        let sq = |a: i32, v: i16, h: u32| {
+            let d = a.wrapping_sub(i32::from(v));
+            (d.wrapping_mul(d) as u32) >> h
+        };
+        // Each term is below 2^32; an overflowing sum means K = 0.
+        let Some(z) = sq(u0, v0, h0)
+            .checked_add(sq(u1, v1, h1))
+            .and_then(|z| z.checked_add(sq(u2, v2, h2)))
+            .and_then(|z| z.checked_add(sq(u3, v3, h3)))
+        else {
+            continue;
+        };
+        if z >= limit {
+            continue;
+        }
+        let k = exp_q16((z + half) >> shift) as i32;
+        let [a0, a1, a2, a3] = &mut acc;
+        *a0 += i64::from(i32::from(c0) * k);
+        *a1 += i64::from(i32::from(c1) * k);
+        *a2 += i64::from(i32::from(c2) * k);
+        *a3 += i64::from(i32::from(c3) * k);
+    }
+    acc
+}
+
+/// [`decisions_i16_shared`] over little-endian bytes at any alignment.
+pub fn decisions_i16_shared_bytes(
+    rows: &[u8],
+    u: &[i32],
+    h: &[u8],
+    e: u8,
+    biases: &[i64],
+) -> [i64; MAX_ACTIONS] {
+    let (limit, shift, half) = limits(e);
+    let mut acc = [0i64; MAX_ACTIONS];
+    for (a, &b) in acc.iter_mut().zip(biases) {
+        *a = b;
+    }
+    let dim = u.len();
+    let n_actions = biases.len().min(MAX_ACTIONS);
+    let i16_le = |b: &[u8]| match <[u8; 2]>::try_from(b) {
+        Ok(b) => i16::from_le_bytes(b),
+        Err(_) => 0,
+    };
+    for row in rows.chunks_exact((dim + n_actions).max(1) * 2) {
+        let (v, c) = row.split_at((2 * dim).min(row.len()));
+        let v = v.chunks_exact(2).map(|b| i32::from(i16_le(b)));
+        let Some(z) = argument(u, h, v, limit) else {
+            continue;
+        };
+        let k = exp_q16((z + half) >> shift) as i32;
+        for (a, ck) in acc.iter_mut().zip(c.chunks_exact(2)) {
+            *a += i64::from(i32::from(i16_le(ck)) * k);
+        }
     }
     acc
 }

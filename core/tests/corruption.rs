@@ -16,7 +16,9 @@ mod common;
 
 use common::*;
 use proptest::prelude::*;
-use svrl_core::model::{ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, NameField};
+use svrl_core::model::{
+    ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, NameField, PER_ACTION_VERSION,
+};
 use svrl_core::{MAX_ACTIONS, MAX_DIM, Model, ModelError, TrainParams};
 
 /// A few valid files of different shapes.
@@ -104,6 +106,14 @@ fn every_single_byte_flip_is_detected_by_the_responsible_check() {
                 let got = Model::from_bytes(&f);
                 let ok = match pos {
                     0..4 => got == Err(ModelError::BadMagic),
+                    // A flip to another readable version (2 ↔ 3) is refused by
+                    // that version's structure checks instead.
+                    4..6 if (1..=FORMAT_VERSION).contains(&version_of(&f)) => {
+                        matches!(
+                            got,
+                            Err(ModelError::UnknownLayout { .. } | ModelError::NameCharacter { .. })
+                        )
+                    }
                     4..6 => matches!(got, Err(ModelError::UnsupportedVersion { .. })),
                     6..8 => matches!(got, Err(ModelError::UnknownFlags { .. })),
                     8..12 => matches!(got, Err(ModelError::LengthMismatch { .. })),
@@ -149,7 +159,7 @@ fn every_payload_byte_value_behind_a_fixed_up_crc_never_panics() {
 fn wrong_magic_is_bad_magic() {
     let file = seeds().remove(0);
     for magic in [*b"SVRM", *b"svrl", [0; 4], [0xff; 4], *b"LRVS"] {
-        let f = wrap_with(magic, FORMAT_VERSION, 0, payload(&file));
+        let f = wrap_with(magic, PER_ACTION_VERSION, 0, payload(&file));
         assert_eq!(Model::from_bytes(&f), Err(ModelError::BadMagic));
     }
     // Magic is checked before everything but the length of the header.
@@ -166,7 +176,7 @@ fn wrong_magic_is_bad_magic() {
 #[test]
 fn wrong_version_is_unsupported() {
     let file = seeds().remove(0);
-    for version in [0u16, 3, 4, 0x0100, u16::MAX] {
+    for version in [0u16, 4, 5, 0x0100, u16::MAX] {
         let f = wrap_with(MAGIC, version, 0, payload(&file));
         assert_eq!(
             Model::from_bytes(&f),
@@ -183,7 +193,7 @@ fn reserved_flags_length_and_crc_are_checked() {
     let file = seeds().remove(0);
     let p = payload(&file);
     for flags in [1u16, 0x8000, u16::MAX] {
-        let f = wrap_with(MAGIC, FORMAT_VERSION, flags, p);
+        let f = wrap_with(MAGIC, PER_ACTION_VERSION, flags, p);
         assert_eq!(
             Model::from_bytes(&f),
             Err(ModelError::UnknownFlags { flags })
@@ -564,6 +574,8 @@ fn every_model_error_displays_distinctly() {
         ModelError::BadGamma { action: 3 },
         ModelError::DecisionOverflow { action: 3 },
         ModelError::TooLarge,
+        ModelError::NotSharedBasis { action: 2 },
+        ModelError::UnknownLayout { code: 5 },
         ModelError::UnknownEncoding { code: 7 },
         ModelError::NameNotUtf8 {
             field: NameField::World,

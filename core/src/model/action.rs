@@ -1,8 +1,10 @@
 //! One action's decision function borrowed from the file ([`ActionSvm`]),
 //! the typed views of its data, and the decision values of all actions at
-//! one observation ([`DecisionValues`]).
+//! one observation ([`DecisionValues`]); a shared-basis model's common
+//! support set ([`SharedBasis`]), of which each action's view reads one
+//! coefficient column.
 
-use super::Quantization;
+use super::{Encoding, Quantization};
 use crate::{MAX_ACTIONS, MAX_DIM, fixed, kernel};
 
 /// One action's stored data, borrowed from the file.
@@ -16,6 +18,20 @@ pub(super) enum Data<'a> {
     /// Version 2 i16: the bias (i64 LE), then the rows in index order
     /// (read as `&[i16]` when aligned).
     I16Rows(&'a [u8]),
+    /// Version 3 f32: column `action` of the shared lane-major rows.
+    SharedF32 {
+        rows: &'a [u8],
+        action: u8,
+        n_actions: u8,
+    },
+    /// Version 3 i16: column `action` of the shared rows (index order,
+    /// after the biases), and this action's bias.
+    SharedI16 {
+        rows: &'a [u8],
+        action: u8,
+        n_actions: u8,
+        bias: i64,
+    },
 }
 
 /// The bytes as f32 if they start at a 4-byte boundary and the target is
@@ -76,6 +92,7 @@ impl<'a> ActionSvm<'a> {
     pub fn bias_fixed(&self) -> i64 {
         match self.data {
             Data::I16Rows(bytes) => i16_block_bias(bytes),
+            Data::SharedI16 { bias, .. } => bias,
             _ => 0,
         }
     }
@@ -99,6 +116,7 @@ impl<'a> ActionSvm<'a> {
         match self.data {
             Data::F32Split { sv, .. } => sv,
             Data::F32Rows(bytes) | Data::I16Rows(bytes) => bytes,
+            Data::SharedF32 { rows, .. } | Data::SharedI16 { rows, .. } => rows,
         }
     }
 
@@ -111,6 +129,11 @@ impl<'a> ActionSvm<'a> {
             b.get(4 * k..4 * k + 4)
                 .and_then(|s| <[u8; 4]>::try_from(s).ok())
                 .map_or(0.0, f32::from_le_bytes)
+        };
+        let i16_le_at = |b: &[u8], k: usize| {
+            b.get(2 * k..2 * k + 2)
+                .and_then(|s| <[u8; 2]>::try_from(s).ok())
+                .map_or(0, i16::from_le_bytes)
         };
         match self.data {
             Data::F32Split { sv, coef } => {
@@ -125,6 +148,30 @@ impl<'a> ActionSvm<'a> {
                     *o = f32_at(bytes, p + j);
                 }
                 f32_at(bytes, p + dim)
+            }
+            Data::SharedF32 {
+                rows,
+                action,
+                n_actions,
+            } => {
+                let row_len = dim + usize::from(n_actions);
+                let p = kernel::lane_major_position(self.n_sv, i) * row_len;
+                for (j, o) in out.iter_mut().enumerate().take(dim) {
+                    *o = f32_at(rows, p + j);
+                }
+                f32_at(rows, p + dim + usize::from(action))
+            }
+            Data::SharedI16 {
+                rows,
+                action,
+                n_actions,
+                ..
+            } => {
+                let p = i * (dim + usize::from(n_actions));
+                for (j, o) in out.iter_mut().enumerate().take(dim) {
+                    *o = f32::from(i16_le_at(rows, p + j));
+                }
+                f32::from(i16_le_at(rows, p + dim + usize::from(action)))
             }
             Data::I16Rows(bytes) => {
                 let i16_at = |k: usize| {
@@ -179,7 +226,22 @@ impl<'a> ActionSvm<'a> {
                 }
                 _ => kernel::decision_lane_major_bytes(bytes, self.n_sv, self.gamma, self.bias, x),
             },
-            Data::I16Rows(_) => self.bias,
+            Data::SharedF32 {
+                rows,
+                action,
+                n_actions,
+            } => {
+                let n = usize::from(n_actions);
+                let sums = match aligned_f32(rows) {
+                    Some(r) => kernel::shared_lane_sums(r, self.n_sv, n, self.gamma, x),
+                    None => kernel::shared_lane_sums_bytes(rows, self.n_sv, n, self.gamma, x),
+                };
+                match sums.get(usize::from(action)) {
+                    Some(lanes) => kernel::decision_from_lanes(lanes, self.bias),
+                    None => self.bias,
+                }
+            }
+            Data::I16Rows(_) | Data::SharedI16 { .. } => self.bias,
         }
     }
 
@@ -195,7 +257,99 @@ impl<'a> ActionSvm<'a> {
                     None => fixed::decision_i16_bytes(rows, u, q.dim_shifts(), q.base, bias),
                 }
             }
+            Data::SharedI16 {
+                rows,
+                action,
+                n_actions,
+                bias,
+            } => {
+                let zeros = [0i64; MAX_ACTIONS];
+                let zeros = zeros.get(..usize::from(n_actions)).unwrap_or(&[]);
+                let sums = shared_fixed(rows, u, q, zeros);
+                sums.get(usize::from(action)).copied().unwrap_or(0) + bias
+            }
             _ => 0,
+        }
+    }
+}
+
+/// The fixed-point sums of shared-basis rows (units `2^−(F+16)`, biases
+/// added) at `u`: the aligned or the byte-wise kernel.
+pub(super) fn shared_fixed(
+    rows: &[u8],
+    u: &[i32],
+    q: &Quantization<'_>,
+    biases: &[i64],
+) -> [i64; MAX_ACTIONS] {
+    match aligned_i16(rows) {
+        Some(r) => fixed::decisions_i16_shared(r, u, q.dim_shifts(), q.base, biases),
+        None => fixed::decisions_i16_shared_bytes(rows, u, q.dim_shifts(), q.base, biases),
+    }
+}
+
+/// A shared-basis model's common data (format version 3), borrowed from
+/// the file: one support set and γ for every action, a coefficient per
+/// (support vector, action) and a bias per action.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SharedBasis<'a> {
+    pub(super) gamma: f32,
+    pub(super) n_sv: usize,
+    pub(super) dim: u8,
+    pub(super) n_actions: u8,
+    /// The biases as f32 (for i16 the nearest f32 of the fixed-point bias).
+    pub(super) biases: [f32; MAX_ACTIONS],
+    /// An i16 model's biases in units of `2^−(F+16)` (0 for f32).
+    pub(super) biases_fixed: [i64; MAX_ACTIONS],
+    /// The rows: f32 lane-major, or i16 in index order (after the biases).
+    pub(super) rows: &'a [u8],
+    pub(super) encoding: Encoding,
+}
+
+impl<'a> SharedBasis<'a> {
+    /// Kernel γ of every action.
+    pub fn gamma(&self) -> f32 {
+        self.gamma
+    }
+    /// Distinct support vectors (rows).
+    pub fn n_sv(&self) -> usize {
+        self.n_sv
+    }
+    /// Values per row: `dim + n_actions` (the support vector, then one
+    /// coefficient per action).
+    pub fn row_len(&self) -> usize {
+        usize::from(self.dim) + usize::from(self.n_actions)
+    }
+    /// The biases in action order (f32; for i16 the nearest f32).
+    pub fn biases(&self) -> &[f32] {
+        self.biases
+            .get(..usize::from(self.n_actions))
+            .unwrap_or(&[])
+    }
+    /// An i16 model's biases in units of `2^−(F+16)` (zeros for f32).
+    pub fn biases_fixed(&self) -> &[i64] {
+        self.biases_fixed
+            .get(..usize::from(self.n_actions))
+            .unwrap_or(&[])
+    }
+    /// The rows' bytes as stored (f32: lane-major; i16: index order).
+    pub fn data_bytes(&self) -> &'a [u8] {
+        self.rows
+    }
+    /// An f32 model's lane-major rows as f32 (see
+    /// [`kernel::shared_decisions`]), when they sit at a 4-byte boundary of
+    /// a little-endian target.
+    pub fn lane_major_rows(&self) -> Option<&'a [f32]> {
+        match self.encoding {
+            Encoding::F32 => aligned_f32(self.rows),
+            Encoding::I16 => None,
+        }
+    }
+    /// An i16 model's rows as i16, when they sit at a 2-byte boundary of a
+    /// little-endian target.
+    pub fn i16_rows(&self) -> Option<&'a [i16]> {
+        match self.encoding {
+            Encoding::F32 => None,
+            Encoding::I16 => aligned_i16(self.rows),
         }
     }
 }

@@ -101,6 +101,11 @@ pub enum ModelError {
         /// The byte.
         code: u8,
     },
+    /// A version-3 file's layout byte names no known layout.
+    UnknownLayout {
+        /// The byte.
+        code: u8,
+    },
     /// A name is not valid UTF-8.
     NameNotUtf8 {
         /// Which name.
@@ -181,6 +186,12 @@ pub enum ModelError {
     },
     /// The model does not fit in the output (writer only).
     TooLarge,
+    /// A shared-basis model was asked for, but this action's support
+    /// vectors or γ differ from action 0's (writer only).
+    NotSharedBasis {
+        /// Action index.
+        action: usize,
+    },
 }
 
 impl fmt::Display for ModelError {
@@ -228,6 +239,10 @@ impl fmt::Display for ModelError {
                 } else {
                     "0 = f32 only: i16 needs the feature `int16`"
                 }
+            ),
+            Self::UnknownLayout { code } => write!(
+                f,
+                "model layout {code} is unknown (this build reads 1 = shared basis in format version 3)"
             ),
             Self::NameNotUtf8 { field, index } => {
                 write!(f, "model {field} {index} is not valid UTF-8")
@@ -283,6 +298,10 @@ impl fmt::Display for ModelError {
                 write!(f, "action {action}: quantized bias is beyond ±2^62")
             }
             Self::TooLarge => f.write_str("model too large for the format"),
+            Self::NotSharedBasis { action } => write!(
+                f,
+                "action {action}: its support vectors or kernel gamma differ from action 0's, so the model cannot be written with a shared basis"
+            ),
         }
     }
 }

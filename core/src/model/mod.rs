@@ -11,7 +11,7 @@
 //! | bytes | field |
 //! |---|---|
 //! | 0..4 | magic `b"SVRL"` |
-//! | 4..6 | format version, u16 little-endian: 1 or 2 ([`FORMAT_VERSION`]) |
+//! | 4..6 | format version, u16 little-endian: 1, 2 or 3 ([`FORMAT_VERSION`]) |
 //! | 6..8 | flags, u16 LE, must be 0 (reserved) |
 //! | 8..12 | payload length in bytes, u32 LE |
 //! | 12..16 | CRC-32 (ISO-HDLC, as zlib) of the payload, u32 LE |
@@ -24,7 +24,7 @@
 //! by field (a small cursor), so each field has its own error and no generic
 //! deserializer is linked into the firmware.
 //!
-//! # Version 2 (written by this crate)
+//! # Version 2: per action (written for [`Layout::PerAction`])
 //!
 //! `dim: u8`, `n_actions: u8`, `encoding: u8` (0 = f32, 1 = i16), then
 //!
@@ -52,6 +52,30 @@
 //! [`NAME_MAX`] bytes of UTF-8 without ASCII control characters, commas or
 //! double quotes (so that they can be CSV column names).
 //!
+//! # Version 3: shared basis (written for [`Layout::SharedBasis`])
+//!
+//! One support set and γ for all actions, each support vector stored once
+//! with one coefficient per action. As version 2, except for a `layout: u8`
+//! = 1 ([`SHARED_BASIS_CODE`]) right after `encoding`; after the
+//! quantization:
+//!
+//! * f32 — `gamma: f32`, `n_sv: varint`, then per action `bias: f32`;
+//!   i16 — `n_sv: varint`;
+//! * zero bytes up to the next multiple of 4 from the start of the file;
+//! * the data, padded with zeros to a multiple of 4 bytes: f32 — `n_sv`
+//!   rows of `dim + n_actions` f32 `(sv_0, …, sv_{dim−1}, coef_0, …,
+//!   coef_{n_actions−1})` in the lane-major order of
+//!   [`crate::kernel::lane_len`] (32 bytes per support vector in 4-D with 4
+//!   actions, against 4 × 20 in version 2); i16 — per action the bias as i64
+//!   LE, then `n_sv` rows of `dim + n_actions` i16 `(v_0, …, v_{dim−1},
+//!   c_0, …, c_{n_actions−1})` in index order (16 bytes per support vector
+//!   in 4-D with 4 actions, against 4 × 10).
+//!
+//! Each action's decision value is bit for bit the value of the version-2
+//! file of the same model ([`crate::kernel::shared_decisions`],
+//! [`crate::fixed::decisions_i16_shared`]); a reader that knows only
+//! versions 1 and 2 refuses the file as an unsupported version.
+//!
 //! # Version 1 (still read)
 //!
 //! `dim: u8`, the paper mode's [`TrainParams`] (five f32, then `l`, `m`,
@@ -76,10 +100,11 @@ mod error;
 mod provenance;
 mod quantization;
 mod reader;
+mod shared;
 #[cfg(feature = "alloc")]
 mod writer;
 
-pub use action::{ActionSvm, DecisionValues};
+pub use action::{ActionSvm, DecisionValues, SharedBasis};
 pub use cursor::Names;
 pub use error::{ModelError, NameField};
 pub use provenance::{Provenance, TrainParams};
@@ -90,8 +115,18 @@ pub use writer::{ActionSpec, ModelSpec, ProvenanceSpec, QuantizedActionSpec, Qua
 
 /// The first four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"SVRL";
-/// The format version this crate writes (and the newest it reads).
-pub const FORMAT_VERSION: u16 = 2;
+/// The newest format version this crate reads (and writes, for a
+/// shared-basis model): [`SHARED_BASIS_VERSION`].
+pub const FORMAT_VERSION: u16 = 3;
+/// The version of a per-action file ([`Layout::PerAction`]), which the
+/// writer still writes for models whose actions have their own support sets.
+pub const PER_ACTION_VERSION: u16 = 2;
+/// The version of a shared-basis file ([`Layout::SharedBasis`]).
+pub const SHARED_BASIS_VERSION: u16 = 3;
+/// The layout byte of a version-3 file (the only one defined). It sits
+/// where a version-2 file has the world name's length, which is never 1
+/// with a valid name there, so neither version's body reads as the other's.
+pub const SHARED_BASIS_CODE: u8 = 1;
 /// The oldest format version this build reads: 1 with the feature
 /// `format-v1` (default), else 2.
 pub const OLDEST_FORMAT_VERSION: u16 = if cfg!(feature = "format-v1") { 1 } else { 2 };
@@ -140,6 +175,44 @@ impl Encoding {
             Self::F32 => 0,
             Self::I16 => 1,
         }
+    }
+}
+
+/// How a model's support vectors are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Layout {
+    /// Every action has its own support set and γ (format version 2; the
+    /// paper's method, whose per-action SVMs have different support sets).
+    #[default]
+    PerAction,
+    /// One support set and γ for every action, a coefficient per (support
+    /// vector, action) and a bias per action (format version 3; `svm-q`,
+    /// whose regressions share their support set): each support vector is
+    /// stored and evaluated once for all actions.
+    SharedBasis,
+}
+
+impl Layout {
+    /// The layout's name: `"per-action"` or `"shared-basis"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PerAction => "per-action",
+            Self::SharedBasis => "shared-basis",
+        }
+    }
+
+    /// The format version of a file with this layout.
+    pub fn version(self) -> u16 {
+        match self {
+            Self::PerAction => PER_ACTION_VERSION,
+            Self::SharedBasis => SHARED_BASIS_VERSION,
+        }
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 

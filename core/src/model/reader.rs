@@ -2,7 +2,9 @@
 //! structure, names, values) and keeps typed views of its bytes; the
 //! decisions of a loaded model cannot fail except on an invalid observation.
 
-use super::action::{ActionSvm, Data, I16_BIAS_BYTES, i16_block_bias};
+use super::action::{
+    ActionSvm, Data, I16_BIAS_BYTES, SharedBasis, aligned_f32, i16_block_bias, shared_fixed,
+};
 use super::cursor::{Cursor, Names, read_names};
 use super::provenance::{ParamSource, Provenance};
 use super::quantization::{quantize, read_quantization};
@@ -22,6 +24,8 @@ pub struct Model<'a> {
     pub(super) provenance: Provenance<'a>,
     pub(super) quantization: Option<Quantization<'a>>,
     pub(super) actions: heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
+    /// The common support set of a shared-basis file (version 3).
+    pub(super) basis: Option<SharedBasis<'a>>,
 }
 
 impl<'a> Model<'a> {
@@ -98,7 +102,7 @@ impl<'a> Model<'a> {
         let model = if version == 1 {
             Self::read_v1(&mut c)?
         } else {
-            Self::read_v2(&mut c, payload.len())?
+            Self::read_v2(&mut c, payload.len(), version)?
         };
         if !c.rest.is_empty() {
             return Err(ModelError::TrailingBytes {
@@ -179,10 +183,15 @@ impl<'a> Model<'a> {
             },
             quantization: None,
             actions,
+            basis: None,
         })
     }
 
-    pub(super) fn read_v2(c: &mut Cursor<'a>, payload_len: usize) -> Result<Self, ModelError> {
+    pub(super) fn read_v2(
+        c: &mut Cursor<'a>,
+        payload_len: usize,
+        version: u16,
+    ) -> Result<Self, ModelError> {
         let dim = check_dim(c.u8()?)?;
         let count = usize::from(c.u8()?);
         check_action_count(count)?;
@@ -191,6 +200,12 @@ impl<'a> Model<'a> {
             1 if cfg!(feature = "int16") => Encoding::I16,
             code => return Err(ModelError::UnknownEncoding { code }),
         };
+        if version == SHARED_BASIS_VERSION {
+            match c.u8()? {
+                SHARED_BASIS_CODE => {}
+                code => return Err(ModelError::UnknownLayout { code }),
+            }
+        }
         let world = c.name(NameField::World, 0)?;
         let observation_names = read_names(c, NameField::Observation, dim)?;
         let action_names = read_names(c, NameField::Action, count)?;
@@ -227,69 +242,17 @@ impl<'a> Model<'a> {
             Encoding::F32 => None,
             Encoding::I16 => Some(read_quantization(c, dim)?),
         };
-        // Per-action headers.
-        let mut heads: heapless::Vec<(f32, f32, usize), MAX_ACTIONS> = heapless::Vec::new();
-        for _ in 0..count {
-            let head = match &quantization {
-                Some(q) => (q.gamma, 0.0, c.len()?),
-                None => {
-                    let gamma = c.f32()?;
-                    let bias = c.f32()?;
-                    (gamma, bias, c.len()?)
-                }
-            };
-            heads
-                .push(head)
-                .map_err(|_| ModelError::BadActionCount { count })?;
-        }
-        let at = payload_len - c.rest.len();
-        skip_padding(c, at)?;
-        let value_bytes = match encoding {
-            Encoding::F32 => 4,
-            Encoding::I16 => 2,
+        let (actions, basis) = if version == SHARED_BASIS_VERSION {
+            let (basis, actions) =
+                super::shared::read(c, payload_len, dim, count, encoding, quantization.as_ref())?;
+            (actions, Some(basis))
+        } else {
+            let actions =
+                read_per_action(c, payload_len, dim, count, encoding, quantization.as_ref())?;
+            (actions, None)
         };
-        let mut actions = heapless::Vec::new();
-        for (k, &(gamma, bias, n)) in heads.iter().enumerate() {
-            let prefix = match encoding {
-                Encoding::F32 => 0,
-                Encoding::I16 => I16_BIAS_BYTES,
-            };
-            let len = n
-                .checked_mul(dim + 1)
-                .and_then(|v| v.checked_mul(value_bytes))
-                .and_then(|v| v.checked_add(prefix))
-                .ok_or(ModelError::Malformed)?;
-            let bytes = c.take(len)?;
-            let mut bias = bias;
-            if let (Encoding::I16, Some(q)) = (encoding, &quantization) {
-                let b = i16_block_bias(bytes);
-                if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&b) {
-                    return Err(ModelError::BiasRange { action: k });
-                }
-                bias = fixed::fixed_to_f32(b, q.decision_frac());
-            }
-            let at = payload_len - c.rest.len();
-            skip_padding(c, at)?;
-            let data = match encoding {
-                Encoding::F32 => Data::F32Rows(bytes),
-                Encoding::I16 => Data::I16Rows(bytes),
-            };
-            let svm = ActionSvm {
-                gamma,
-                bias,
-                n_sv: n,
-                dim: dim as u8,
-                data,
-            };
-            if encoding == Encoding::F32 {
-                check_f32_action(k, &svm, [bytes, &[]], bytes, dim, dim + 1)?;
-            }
-            actions
-                .push(svm)
-                .map_err(|_| ModelError::BadActionCount { count })?;
-        }
         Ok(Self {
-            version: 2,
+            version,
             dim,
             encoding,
             world,
@@ -304,12 +267,26 @@ impl<'a> Model<'a> {
             },
             quantization,
             actions,
+            basis,
         })
     }
 
-    /// The file's format version (1 or 2).
+    /// The file's format version (1, 2 or 3).
     pub fn version(&self) -> u16 {
         self.version
+    }
+
+    /// How the support vectors are laid out (shared basis for version 3).
+    pub fn layout(&self) -> Layout {
+        match self.basis {
+            Some(_) => Layout::SharedBasis,
+            None => Layout::PerAction,
+        }
+    }
+
+    /// A shared-basis model's common support set (`None` per action).
+    pub fn shared_basis(&self) -> Option<&SharedBasis<'a>> {
+        self.basis.as_ref()
     }
 
     /// How the decision functions are stored.
@@ -362,17 +339,33 @@ impl<'a> Model<'a> {
         &self.actions
     }
 
-    /// Support vectors over all actions.
+    /// Support vectors over all actions (a shared-basis model's support
+    /// vectors count once per action, as in its per-action file).
     pub fn total_support_vectors(&self) -> usize {
         self.actions.iter().map(|a| a.n_sv).sum()
     }
 
-    /// Bytes one support vector takes in the file: `4·(dim + 1)` for f32,
-    /// `2·(dim + 1)` for i16.
+    /// Support vectors stored and evaluated: the rows of a shared-basis
+    /// model, [`Model::total_support_vectors`] per action.
+    pub fn distinct_support_vectors(&self) -> usize {
+        match &self.basis {
+            Some(b) => b.n_sv,
+            None => self.total_support_vectors(),
+        }
+    }
+
+    /// Bytes one stored support vector takes in the file (with its
+    /// coefficients): per action `4·(dim + 1)` for f32 and `2·(dim + 1)` for
+    /// i16; with a shared basis `4·(dim + n_actions)` and `2·(dim +
+    /// n_actions)`.
     pub fn bytes_per_support_vector(&self) -> usize {
+        let values = match self.basis {
+            Some(_) => self.dim + self.actions.len(),
+            None => self.dim + 1,
+        };
         match self.encoding {
-            Encoding::F32 => 4 * (self.dim + 1),
-            Encoding::I16 => 2 * (self.dim + 1),
+            Encoding::F32 => 4 * values,
+            Encoding::I16 => 2 * values,
         }
     }
 
@@ -385,10 +378,18 @@ impl<'a> Model<'a> {
             return Ok(self.fixed_decisions(&quantize(q, x), q));
         }
         let mut out = DecisionValues::EMPTY;
+        out.len = self.actions.len() as u8;
+        if let Some(b) = &self.basis {
+            let biases = b.biases();
+            out.values = match aligned_f32(b.rows) {
+                Some(r) => kernel::shared_decisions(r, b.n_sv, b.gamma, biases, x),
+                None => kernel::shared_decisions_bytes(b.rows, b.n_sv, b.gamma, biases, x),
+            };
+            return Ok(out);
+        }
         for (slot, a) in out.values.iter_mut().zip(self.actions.iter()) {
             *slot = a.decision_unchecked(x);
         }
-        out.len = self.actions.len() as u8;
         Ok(out)
     }
 
@@ -418,10 +419,25 @@ impl<'a> Model<'a> {
     ) -> DecisionValues {
         let mut out = DecisionValues::EMPTY;
         let frac = q.decision_frac();
-        for (v, a) in out.values.iter_mut().zip(self.actions.iter()) {
-            *v = fixed::fixed_to_f32(a.decision_fixed(u.as_slice(), q), frac);
+        let sums = self.fixed_sums(u, q);
+        for (v, &s) in out.values.iter_mut().zip(&sums).take(self.actions.len()) {
+            *v = fixed::fixed_to_f32(s, frac);
         }
         out.len = self.actions.len() as u8;
+        out
+    }
+
+    /// Every action's fixed-point decision value at `u` (0 beyond the
+    /// actions): the shared-basis kernel in one pass, or action by action.
+    #[inline(always)]
+    fn fixed_sums(&self, u: &QuantizedObservation, q: &Quantization<'_>) -> [i64; MAX_ACTIONS] {
+        if let Some(b) = &self.basis {
+            return shared_fixed(b.rows, u.as_slice(), q, b.biases_fixed());
+        }
+        let mut out = [0i64; MAX_ACTIONS];
+        for (v, a) in out.iter_mut().zip(self.actions.iter()) {
+            *v = a.decision_fixed(u.as_slice(), q);
+        }
         out
     }
 
@@ -432,11 +448,7 @@ impl<'a> Model<'a> {
         if u.as_slice().len() != self.dim {
             return None;
         }
-        let mut out = [0i64; MAX_ACTIONS];
-        for (v, a) in out.iter_mut().zip(self.actions.iter()) {
-            *v = a.decision_fixed(u.as_slice(), q);
-        }
-        Some(out)
+        Some(self.fixed_sums(u, q))
     }
 
     /// Validates `x` and evaluates action `k` (`None` if there is no such action).
@@ -516,4 +528,77 @@ pub(super) fn check_f32_action(
         return Err(ModelError::DecisionOverflow { action: k });
     }
     Ok(())
+}
+
+/// The per-action headers and data blocks of a version-2 file.
+fn read_per_action<'a>(
+    c: &mut Cursor<'a>,
+    payload_len: usize,
+    dim: usize,
+    count: usize,
+    encoding: Encoding,
+    quantization: Option<&Quantization<'a>>,
+) -> Result<heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>, ModelError> {
+    // Per-action headers.
+    let mut heads: heapless::Vec<(f32, f32, usize), MAX_ACTIONS> = heapless::Vec::new();
+    for _ in 0..count {
+        let head = match quantization {
+            Some(q) => (q.gamma, 0.0, c.len()?),
+            None => {
+                let gamma = c.f32()?;
+                let bias = c.f32()?;
+                (gamma, bias, c.len()?)
+            }
+        };
+        heads
+            .push(head)
+            .map_err(|_| ModelError::BadActionCount { count })?;
+    }
+    let at = payload_len - c.rest.len();
+    skip_padding(c, at)?;
+    let value_bytes = match encoding {
+        Encoding::F32 => 4,
+        Encoding::I16 => 2,
+    };
+    let mut actions = heapless::Vec::new();
+    for (k, &(gamma, bias, n)) in heads.iter().enumerate() {
+        let prefix = match encoding {
+            Encoding::F32 => 0,
+            Encoding::I16 => I16_BIAS_BYTES,
+        };
+        let len = n
+            .checked_mul(dim + 1)
+            .and_then(|v| v.checked_mul(value_bytes))
+            .and_then(|v| v.checked_add(prefix))
+            .ok_or(ModelError::Malformed)?;
+        let bytes = c.take(len)?;
+        let mut bias = bias;
+        if let (Encoding::I16, Some(q)) = (encoding, quantization) {
+            let b = i16_block_bias(bytes);
+            if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&b) {
+                return Err(ModelError::BiasRange { action: k });
+            }
+            bias = fixed::fixed_to_f32(b, q.decision_frac());
+        }
+        let at = payload_len - c.rest.len();
+        skip_padding(c, at)?;
+        let data = match encoding {
+            Encoding::F32 => Data::F32Rows(bytes),
+            Encoding::I16 => Data::I16Rows(bytes),
+        };
+        let svm = ActionSvm {
+            gamma,
+            bias,
+            n_sv: n,
+            dim: dim as u8,
+            data,
+        };
+        if encoding == Encoding::F32 {
+            check_f32_action(k, &svm, [bytes, &[]], bytes, dim, dim + 1)?;
+        }
+        actions
+            .push(svm)
+            .map_err(|_| ModelError::BadActionCount { count })?;
+    }
+    Ok(actions)
 }

@@ -119,6 +119,9 @@ pub struct ModelSpec {
     pub actions: Vec<ActionSpec>,
     /// `Some`: the model is written as i16 from this data.
     pub quantized: Option<QuantizedSpec>,
+    /// How [`ModelSpec::to_bytes`] lays out the support vectors (per
+    /// action by default; [`ModelSpec::with_layout`]).
+    pub layout: Layout,
 }
 
 impl ModelSpec {
@@ -133,6 +136,7 @@ impl ModelSpec {
             provenance: ProvenanceSpec::unknown(),
             actions,
             quantized: None,
+            layout: Layout::PerAction,
         }
     }
 
@@ -151,9 +155,11 @@ impl ModelSpec {
         }
     }
 
-    /// Encodes the model file (format version 2). The result passes
-    /// every check of [`Model::from_bytes`], which is run on it before
-    /// returning.
+    /// Encodes the model file: format version 2 for
+    /// [`Layout::PerAction`], 3 for [`Layout::SharedBasis`] (every action
+    /// must then have the same support vectors and γ as action 0, else
+    /// [`ModelError::NotSharedBasis`]). The result passes every check of
+    /// [`Model::from_bytes`], which is run on it before returning.
     pub fn to_bytes(&self) -> Result<Vec<u8>, ModelError> {
         let dim = u8::try_from(self.dim)
             .ok()
@@ -212,6 +218,10 @@ impl ModelSpec {
             dim,
             n_actions: count,
             encoding: self.encoding().code(),
+            layout: wire::Fixed(match self.layout {
+                Layout::PerAction => &[],
+                Layout::SharedBasis => &[SHARED_BASIS_CODE],
+            }),
             world: &self.world,
             observation_names: self.observation_names.iter().map(String::as_str).collect(),
             action_names: self.action_names.iter().map(String::as_str).collect(),
@@ -228,6 +238,12 @@ impl ModelSpec {
         if let Some(q) = &quantization {
             p.extend(wire::encode(q)?);
         }
+        if self.layout == Layout::SharedBasis {
+            let (head, block) = self.shared_parts(count)?;
+            heads.clear();
+            data = vec![block];
+            p.extend(head);
+        }
         p.extend(wire::encode(&wire::Fixed(&heads))?);
         wire::pad4(&mut p)?;
         for block in &data {
@@ -237,7 +253,7 @@ impl ModelSpec {
         let len = u32::try_from(p.len()).map_err(|_| ModelError::TooLarge)?;
         let mut out = Vec::with_capacity(HEADER_LEN + p.len());
         out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&self.layout.version().to_le_bytes());
         out.extend_from_slice(&0u16.to_le_bytes());
         out.extend_from_slice(&len.to_le_bytes());
         out.extend_from_slice(&crc32(&p).to_le_bytes());
@@ -245,6 +261,133 @@ impl ModelSpec {
         Model::from_bytes(&out)?;
         Ok(out)
     }
+}
+
+impl ModelSpec {
+    /// The same model written with layout `layout`.
+    pub fn with_layout(mut self, layout: Layout) -> Self {
+        self.layout = layout;
+        self
+    }
+
+    /// Whether every action has the same support vectors (bit for bit) and
+    /// γ as action 0, so that the model can be written with
+    /// [`Layout::SharedBasis`] (for a quantized model: the same integer
+    /// support vectors).
+    pub fn can_share_basis(&self) -> bool {
+        self.shared_mismatch().is_none()
+    }
+
+    /// The first action whose support set or γ differs from action 0's.
+    fn shared_mismatch(&self) -> Option<usize> {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        match &self.quantized {
+            Some(q) => {
+                let first = q.actions.first()?;
+                q.actions
+                    .iter()
+                    .position(|a| a.support_vectors != first.support_vectors)
+            }
+            None => {
+                let first = self.actions.first()?;
+                let sv = bits(&first.support_vectors);
+                self.actions.iter().position(|a| {
+                    a.gamma.to_bits() != first.gamma.to_bits() || bits(&a.support_vectors) != sv
+                })
+            }
+        }
+    }
+
+    /// The version-3 headers after the quantization, and the one data block.
+    fn shared_parts(&self, count: u8) -> Result<(Vec<u8>, wire::Block), ModelError> {
+        if let Some(action) = self.shared_mismatch() {
+            return Err(ModelError::NotSharedBasis { action });
+        }
+        let dim = self.dim;
+        let a = usize::from(count);
+        match &self.quantized {
+            None => {
+                let first = self.actions.first();
+                let gamma = first.map_or(1.0, |f| f.gamma);
+                let sv: &[f32] = first.map_or(&[], |f| &f.support_vectors);
+                let n = first.map_or(0, |f| f.coefs.len());
+                check_lengths(
+                    self.actions
+                        .iter()
+                        .map(|x| (x.support_vectors.len(), x.coefs.len())),
+                    n,
+                    dim,
+                    4,
+                )?;
+                let biases: Vec<f32> = self.actions.iter().map(|x| x.bias).collect();
+                let head = wire::encode(&(gamma, sv_count(n)?, wire::Fixed(&biases)))?;
+                let mut out = Vec::with_capacity(n * (dim + a));
+                for lane in 0..kernel::LANES {
+                    for i in (lane..n).step_by(kernel::LANES) {
+                        out.extend(sv.iter().skip(i * dim).take(dim));
+                        out.extend(
+                            self.actions
+                                .iter()
+                                .map(|x| x.coefs.get(i).copied().unwrap_or(0.0)),
+                        );
+                    }
+                }
+                Ok((head, wire::Block::F32(out)))
+            }
+            Some(q) => {
+                let first = q.actions.first();
+                let sv: &[i16] = first.map_or(&[], |f| &f.support_vectors);
+                let n = first.map_or(0, |f| f.coefs.len());
+                check_lengths(
+                    q.actions
+                        .iter()
+                        .map(|x| (x.support_vectors.len(), x.coefs.len())),
+                    n,
+                    dim,
+                    2,
+                )?;
+                let head = wire::encode(&(sv_count(n)?,))?;
+                let biases = q.actions.iter().map(|x| x.bias.to_le_bytes()).collect();
+                let mut rows = Vec::with_capacity(n * (dim + a));
+                for i in 0..n {
+                    rows.extend(sv.iter().skip(i * dim).take(dim).map(|v| v.to_le_bytes()));
+                    rows.extend(
+                        q.actions
+                            .iter()
+                            .map(|x| x.coefs.get(i).copied().unwrap_or(0).to_le_bytes()),
+                    );
+                }
+                Ok((head, wire::Block::I16Shared { biases, rows }))
+            }
+        }
+    }
+}
+
+/// Every action's `(support-vector values, coefficients)` counts agree with
+/// `n` support vectors in dimension `dim` (values of `size` bytes).
+fn check_lengths(
+    lens: impl Iterator<Item = (usize, usize)>,
+    n: usize,
+    dim: usize,
+    size: usize,
+) -> Result<(), ModelError> {
+    for (action, (svs, coefs)) in lens.enumerate() {
+        if svs != n * dim {
+            return Err(ModelError::SupportVectorLength {
+                action,
+                bytes: size * svs,
+                expected: size * n * dim,
+            });
+        }
+        if coefs != n {
+            return Err(ModelError::CoefficientLength {
+                action,
+                bytes: size * coefs,
+                expected: size * n,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A support-vector count as the `u32` varint of the action headers.
@@ -323,6 +466,8 @@ pub(super) mod wire {
         pub dim: u8,
         pub n_actions: u8,
         pub encoding: u8,
+        /// Version 3's layout byte; nothing in version 2.
+        pub layout: Fixed<'a, u8>,
         pub world: &'a str,
         pub observation_names: Vec<&'a str>,
         pub action_names: Vec<&'a str>,
@@ -370,10 +515,15 @@ pub(super) mod wire {
         pub rows: Vec<[u8; 2]>,
     }
 
-    /// One action's data block, serialised without a length or tag.
+    /// One action's data block (or a shared-basis model's one block),
+    /// serialised without a length or tag.
     pub enum Block {
         F32(Vec<f32>),
         I16(I16Block),
+        I16Shared {
+            biases: Vec<[u8; 8]>,
+            rows: Vec<[u8; 2]>,
+        },
     }
 
     impl Serialize for Block {
@@ -384,6 +534,12 @@ pub(super) mod wire {
                     let mut t = s.serialize_tuple(2)?;
                     t.serialize_element(&b.bias)?;
                     t.serialize_element(&Fixed(&b.rows))?;
+                    t.end()
+                }
+                Self::I16Shared { biases, rows } => {
+                    let mut t = s.serialize_tuple(2)?;
+                    t.serialize_element(&Fixed(biases))?;
+                    t.serialize_element(&Fixed(rows))?;
                     t.end()
                 }
             }
@@ -477,6 +633,7 @@ impl Model<'_> {
             provenance: ProvenanceSpec::from(&self.provenance),
             actions,
             quantized,
+            layout: self.layout(),
         }
     }
 }

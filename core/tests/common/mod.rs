@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use svrl_core::SvrlRng;
 use svrl_core::kernel::lane_major_position;
 use svrl_core::model::{
-    ActionSpec, FORMAT_VERSION, HEADER_LEN, MAGIC, ModelSpec, ProvenanceSpec, crc32,
+    ActionSpec, HEADER_LEN, MAGIC, ModelSpec, PER_ACTION_VERSION, ProvenanceSpec, crc32,
 };
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::{Model, TrainParams};
@@ -80,7 +80,7 @@ pub fn random_obs(r: &mut SvrlRng, dim: usize) -> Vec<f32> {
 /// The 16-byte header of format version 2 + `payload`, with correct length
 /// and CRC.
 pub fn wrap(payload: &[u8]) -> Vec<u8> {
-    wrap_with(MAGIC, FORMAT_VERSION, 0, payload)
+    wrap_with(MAGIC, PER_ACTION_VERSION, 0, payload)
 }
 
 /// The 16-byte header of format version 1 + `payload`, with correct length

@@ -1,0 +1,108 @@
+//! The shared-basis body of a version-3 file: one support set and γ for all
+//! actions, read into a [`SharedBasis`] and one [`ActionSvm`] view per
+//! action (its coefficient column), with the checks of a version-2 action
+//! applied to each action.
+
+use super::action::{ActionSvm, Data, SharedBasis, i16_block_bias};
+use super::cursor::Cursor;
+use super::reader::{check_f32_action, skip_padding};
+use super::{Encoding, ModelError, Quantization};
+use crate::{MAX_ACTIONS, fixed};
+
+/// Reads the version-3 headers and data after the quantization.
+pub(super) fn read<'a>(
+    c: &mut Cursor<'a>,
+    payload_len: usize,
+    dim: usize,
+    count: usize,
+    encoding: Encoding,
+    quantization: Option<&Quantization<'a>>,
+) -> Result<(SharedBasis<'a>, heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>), ModelError> {
+    let mut biases = [0.0f32; MAX_ACTIONS];
+    let mut biases_fixed = [0i64; MAX_ACTIONS];
+    let (gamma, n) = match quantization {
+        Some(q) => (q.gamma, c.len()?),
+        None => {
+            let gamma = c.f32()?;
+            let n = c.len()?;
+            for b in biases.iter_mut().take(count) {
+                *b = c.f32()?;
+            }
+            (gamma, n)
+        }
+    };
+    let at = payload_len - c.rest.len();
+    skip_padding(c, at)?;
+    let row_len = dim + count;
+    let (value_bytes, prefix) = match encoding {
+        Encoding::F32 => (4, 0),
+        Encoding::I16 => (2, 8 * count),
+    };
+    let len = n
+        .checked_mul(row_len)
+        .and_then(|v| v.checked_mul(value_bytes))
+        .and_then(|v| v.checked_add(prefix))
+        .ok_or(ModelError::Malformed)?;
+    let block = c.take(len)?;
+    let at = payload_len - c.rest.len();
+    skip_padding(c, at)?;
+    let (head, rows) = block.split_at(prefix.min(block.len()));
+    if let Some(q) = quantization {
+        for (k, ((bf, b), raw)) in biases_fixed
+            .iter_mut()
+            .zip(biases.iter_mut())
+            .zip(head.chunks_exact(8))
+            .enumerate()
+        {
+            let v = i16_block_bias(raw);
+            if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&v) {
+                return Err(ModelError::BiasRange { action: k });
+            }
+            *bf = v;
+            *b = fixed::fixed_to_f32(v, q.decision_frac());
+        }
+    }
+    let mut actions = heapless::Vec::new();
+    for (k, (&bias, &bias_fixed)) in biases.iter().zip(&biases_fixed).take(count).enumerate() {
+        let (action, n_actions) = (k as u8, count as u8);
+        let data = match encoding {
+            Encoding::F32 => Data::SharedF32 {
+                rows,
+                action,
+                n_actions,
+            },
+            Encoding::I16 => Data::SharedI16 {
+                rows,
+                action,
+                n_actions,
+                bias: bias_fixed,
+            },
+        };
+        let svm = ActionSvm {
+            gamma,
+            bias,
+            n_sv: n,
+            dim: dim as u8,
+            data,
+        };
+        if encoding == Encoding::F32 {
+            // Every value of the rows is checked once, with action 0.
+            let values: &[u8] = if k == 0 { rows } else { &[] };
+            check_f32_action(k, &svm, [values, &[]], rows, dim + k, row_len)?;
+        }
+        actions
+            .push(svm)
+            .map_err(|_| ModelError::BadActionCount { count })?;
+    }
+    let basis = SharedBasis {
+        gamma,
+        n_sv: n,
+        dim: dim as u8,
+        n_actions: count as u8,
+        biases,
+        biases_fixed,
+        rows,
+        encoding,
+    };
+    Ok((basis, actions))
+}
