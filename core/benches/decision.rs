@@ -9,6 +9,10 @@
 //! measurement is the best of `--reps` interleaved timings of `--ms`
 //! milliseconds each (the least disturbed on a shared machine).
 //!
+//! Then the shared-basis layout against the per-action file of the same
+//! model (4 actions sharing 250 support vectors), timed interleaved in the
+//! same run: (support vector × action) evaluations per second and the ratio.
+//!
 //! Also prints the model file's bytes per support vector (from the sizes of
 //! two files that differ only in their number of support vectors) and the
 //! largest difference between the f32 kernel and the f64 reference.
@@ -22,7 +26,7 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 use svrl_core::Model;
-use svrl_core::model::{ActionSpec, ModelSpec};
+use svrl_core::model::{ActionSpec, Layout, ModelSpec};
 
 const DIM: usize = 4;
 const GAMMA: f32 = 2.0;
@@ -144,6 +148,76 @@ fn loadavg() -> String {
         .to_owned()
 }
 
+/// The shared-basis file of a 4-action, 250-SV model against its
+/// per-action file, timed interleaved: (SV × action) evaluations per second
+/// of CPU time, and the ratio.
+fn shared_basis(rng: &mut Pcg32, queries: &[[f32; DIM]], reps: u64, ms: u64) {
+    let first = action(rng, 250);
+    let actions: Vec<ActionSpec> = (0..4)
+        .map(|_| ActionSpec {
+            bias: rng.random_range(-1.0f32..=1.0),
+            coefs: (0..250)
+                .map(|_| rng.random_range(-10.0f32..=10.0))
+                .collect(),
+            ..first.clone()
+        })
+        .collect();
+    let spec = ModelSpec::new(DIM, actions);
+    let files = [
+        ("per action", spec.to_bytes().expect("a valid model")),
+        (
+            "shared basis",
+            spec.with_layout(Layout::SharedBasis)
+                .to_bytes()
+                .expect("a valid model"),
+        ),
+    ];
+    let models: Vec<Model<'_>> = files
+        .iter()
+        .map(|(_, b)| Model::from_bytes(b).expect("loads"))
+        .collect();
+    for q in queries {
+        let a = models[0].decisions(q).expect("valid observation");
+        let b = models[1].decisions(q).expect("valid observation");
+        assert_eq!(a, b, "the layouts decide differently at {q:?}");
+    }
+    let mut times = vec![Vec::new(); models.len()];
+    for _ in 0..reps {
+        for (m, t) in models.iter().zip(&mut times) {
+            t.push(time_passes(ms, || {
+                let mut s = 0.0f32;
+                for q in queries {
+                    let d = m.decisions(black_box(q)).expect("valid observation");
+                    s += d.as_slice().iter().sum::<f32>();
+                }
+                f64::from(s)
+            }));
+        }
+    }
+    let best: Vec<f64> = times
+        .iter()
+        .map(|v| v.iter().map(|&(_, c)| c).fold(f64::INFINITY, f64::min))
+        .collect();
+    let evals = (queries.len() * 250 * 4) as f64;
+    println!(
+        "shared basis against per action: 4 actions sharing 250 support vectors, the same decisions bit for bit"
+    );
+    println!();
+    println!(
+        "| layout | file bytes | (SV x action) evals/s | ns per decision | throughput / per action |"
+    );
+    println!("|---|---|---|---|---|");
+    for ((name, bytes), t) in files.iter().zip(&best) {
+        println!(
+            "| {name} | {} | {:.1} M | {:.0} | {:.2}x |",
+            bytes.len(),
+            evals / t / 1e6,
+            t / queries.len() as f64 * 1e9,
+            best[0] / t
+        );
+    }
+}
+
 fn main() {
     let reps = arg("--reps", 7).max(1);
     let ms = arg("--ms", 300);
@@ -238,5 +312,7 @@ fn main() {
     }
     println!();
     println!("target: >= 200 M SV evaluations per second per core");
+    println!();
+    shared_basis(&mut rng, &queries, reps, ms);
     println!("load average at end: {}", loadavg());
 }

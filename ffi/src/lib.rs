@@ -121,6 +121,8 @@ pub const SVRL_ERR_MODEL_NON_ZERO_PADDING: SvrlStatus = 65;
 pub const SVRL_ERR_MODEL_BAD_QUANTIZATION: SvrlStatus = 66;
 /// An int16 model's bias is out of the range its kernel can add.
 pub const SVRL_ERR_MODEL_BIAS_RANGE: SvrlStatus = 67;
+/// A format-3 model's layout byte names no known layout.
+pub const SVRL_ERR_MODEL_UNKNOWN_LAYOUT: SvrlStatus = 68;
 
 /// Observation: its length is not the model's dimension.
 pub const SVRL_ERR_OBSERVATION_LENGTH: SvrlStatus = 40;
@@ -158,8 +160,8 @@ pub const SVRL_MAX_ACTIONS: u32 = 8;
 /// The largest observation dimension a model may have.
 pub const SVRL_MAX_DIM: u32 = 16;
 /// The newest model format version this library reads (it also reads
-/// every older one svrl-core reads).
-pub const SVRL_FORMAT_VERSION: u32 = 2;
+/// every older one svrl-core reads): 3, the shared-basis layout.
+pub const SVRL_FORMAT_VERSION: u32 = 3;
 /// Longest name in a model file, in bytes (`svrl_model_info.world` holds
 /// one more for the terminating NUL).
 pub const SVRL_NAME_MAX: u32 = 32;
@@ -169,6 +171,12 @@ pub const SVRL_WORLD_BYTES: usize = 33;
 pub const SVRL_ENCODING_F32: u32 = 0;
 /// `svrl_model_info.encoding` of an int16 (quantized) model.
 pub const SVRL_ENCODING_I16: u32 = 1;
+/// `svrl_model_info.layout` of a model whose actions have their own support
+/// sets (format version 1 or 2).
+pub const SVRL_LAYOUT_PER_ACTION: u32 = 0;
+/// `svrl_model_info.layout` of a shared-basis model (format version 3): one
+/// support set for all actions, each support vector evaluated once.
+pub const SVRL_LAYOUT_SHARED_BASIS: u32 = 1;
 
 /// Size of `svrl_model` in `size_t` words (pointer-sized on the targets
 /// svrl supports): 512 bytes on 32-bit targets, 1024 on 64-bit ones.
@@ -233,13 +241,20 @@ pub struct SvrlModelInfo {
     pub dim: u32,
     /// Number of actions: the values `svrl_decide` writes.
     pub n_actions: u32,
-    /// Support vectors over all actions (decision cost is proportional).
+    /// Support vectors over all actions (a shared-basis model's count once
+    /// per action, as in its per-action file).
     pub n_support_vectors: u32,
-    /// Format version of the model file (1 or 2).
+    /// Format version of the model file (1, 2 or 3).
     pub format_version: u32,
     /// How the decision functions are stored: `SVRL_ENCODING_F32` or
     /// `SVRL_ENCODING_I16`.
     pub encoding: u32,
+    /// How the support vectors are laid out: `SVRL_LAYOUT_PER_ACTION` or
+    /// `SVRL_LAYOUT_SHARED_BASIS`.
+    pub layout: u32,
+    /// Support vectors stored and evaluated (decision cost is
+    /// proportional): a shared-basis model's rows, else `n_support_vectors`.
+    pub n_distinct_support_vectors: u32,
     /// The world the model was trained on (`"navigation"` for version-1
     /// files), NUL-terminated.
     pub world: [c_char; SVRL_WORLD_BYTES],
@@ -398,6 +413,11 @@ pub unsafe extern "C" fn svrl_model_get_info(
             svrl_core::model::Encoding::F32 => SVRL_ENCODING_F32,
             svrl_core::model::Encoding::I16 => SVRL_ENCODING_I16,
         },
+        layout: match m.layout() {
+            svrl_core::model::Layout::PerAction => SVRL_LAYOUT_PER_ACTION,
+            svrl_core::model::Layout::SharedBasis => SVRL_LAYOUT_SHARED_BASIS,
+        },
+        n_distinct_support_vectors: u32::try_from(m.distinct_support_vectors()).unwrap_or(u32::MAX),
         world,
     };
     // Safety: `info` is non-null, aligned and writable (caller contract).
@@ -592,6 +612,7 @@ pub fn model_status(e: &ModelError) -> SvrlStatus {
         ModelError::NonZeroPadding => SVRL_ERR_MODEL_NON_ZERO_PADDING,
         ModelError::BadQuantization => SVRL_ERR_MODEL_BAD_QUANTIZATION,
         ModelError::BiasRange { .. } => SVRL_ERR_MODEL_BIAS_RANGE,
+        ModelError::UnknownLayout { .. } => SVRL_ERR_MODEL_UNKNOWN_LAYOUT,
         _ => SVRL_ERR_MODEL_INVALID,
     }
 }
@@ -614,7 +635,7 @@ fn policy_status(e: &PolicyError) -> SvrlStatus {
 }
 
 /// Every status code with its message, in code order.
-pub const STATUSES: [(SvrlStatus, &core::ffi::CStr); 38] = [
+pub const STATUSES: [(SvrlStatus, &core::ffi::CStr); 39] = [
     (SVRL_OK, c"ok"),
     (
         SVRL_ERR_NULL_POINTER,
@@ -754,6 +775,10 @@ pub const STATUSES: [(SvrlStatus, &core::ffi::CStr); 38] = [
     (
         SVRL_ERR_MODEL_BIAS_RANGE,
         c"int16 model bias is out of range",
+    ),
+    (
+        SVRL_ERR_MODEL_UNKNOWN_LAYOUT,
+        c"model layout is unknown (format 3 reads 1 = shared basis)",
     ),
 ];
 

@@ -226,7 +226,25 @@ fn corrupt_models() -> Vec<Corrupt> {
         edit(&mut b);
         b
     };
+    // A shared-basis file whose layout byte (after dim, actions, encoding)
+    // names no layout.
+    let shared = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../firmware/models/svm-q.bin"
+    ))
+    .unwrap();
+    let mut unknown_layout = shared[HEADER_LEN..].to_vec();
+    unknown_layout[3] = 7;
+    let mut unknown_layout_file = shared[..12].to_vec();
+    unknown_layout_file.extend(crc32(&unknown_layout).to_le_bytes());
+    unknown_layout_file.extend(&unknown_layout);
     let mut v: Vec<Corrupt> = vec![
+        (
+            "unknown_layout",
+            unknown_layout_file,
+            SVRL_ERR_MODEL_UNKNOWN_LAYOUT,
+            |e| matches!(e, ModelError::UnknownLayout { code: 7 }),
+        ),
         (
             "too_short",
             b"SVRL".to_vec(),
@@ -241,7 +259,7 @@ fn corrupt_models() -> Vec<Corrupt> {
         ),
         (
             "unsupported_version",
-            with(|b| b[4] = 3),
+            with(|b| b[4] = 9),
             SVRL_ERR_MODEL_UNSUPPORTED_VERSION,
             |e| matches!(e, ModelError::UnsupportedVersion { .. }),
         ),
@@ -734,17 +752,17 @@ fn c_program_decides_as_svrl_core_and_reports_every_error() {
     }
 }
 
-#[test]
-fn c_program_decides_as_svrl_core_on_an_int16_model() {
+/// The committed model at `firmware/models/NAME` decided by the C program
+/// as by svrl-core, with its encoding, layout and support-vector counts in
+/// the info line.
+fn c_program_decides_as_svrl_core_on(name: &str, encoding: u32, layout: u32) {
     let dir = tempfile::tempdir().unwrap();
     let exe = build_host_check(dir.path());
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../firmware/models/default-i16.bin"
-    );
-    let model_bytes = std::fs::read(path).unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../firmware/models")
+        .join(name);
+    let model_bytes = std::fs::read(&path).unwrap();
     let model = Model::from_bytes(&model_bytes).unwrap();
-    assert_eq!(model.encoding(), svrl_core::model::Encoding::I16);
     let rows = episode_observations(&model);
     let obs_path = dir.path().join("observations.f32");
     std::fs::write(
@@ -756,7 +774,7 @@ fn c_program_decides_as_svrl_core_on_an_int16_model() {
     )
     .unwrap();
     let out = Command::new(&exe)
-        .arg(path)
+        .arg(&path)
         .arg(&obs_path)
         .arg(PAPER_SEED.to_string())
         .output()
@@ -770,11 +788,31 @@ fn c_program_decides_as_svrl_core_on_an_int16_model() {
     let lines: Vec<&str> = stdout.lines().collect();
     assert_eq!(lines.last(), Some(&"done"));
     let info = fields(lines[0]);
-    assert_eq!(info["encoding"], SVRL_ENCODING_I16.to_string());
+    assert_eq!(info["encoding"], encoding.to_string());
+    assert_eq!(info["layout"], layout.to_string());
     assert_eq!(info["world"], "navigation");
-    assert_eq!(info["version"], "2");
+    assert_eq!(info["version"], model.version().to_string());
     assert_eq!(info["n_sv"], model.total_support_vectors().to_string());
+    assert_eq!(
+        info["n_distinct_sv"],
+        model.distinct_support_vectors().to_string()
+    );
     check_decisions(&lines, &model, &rows);
+}
+
+#[test]
+fn c_program_decides_as_svrl_core_on_an_int16_model() {
+    c_program_decides_as_svrl_core_on("default-i16.bin", SVRL_ENCODING_I16, SVRL_LAYOUT_PER_ACTION);
+}
+
+#[test]
+fn c_program_decides_as_svrl_core_on_shared_basis_models() {
+    for (name, encoding) in [
+        ("svm-q.bin", SVRL_ENCODING_F32),
+        ("svm-q-i16.bin", SVRL_ENCODING_I16),
+    ] {
+        c_program_decides_as_svrl_core_on(name, encoding, SVRL_LAYOUT_SHARED_BASIS);
+    }
 }
 
 #[test]

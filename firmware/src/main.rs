@@ -680,11 +680,12 @@ fn replay_all<W: World>(
     let seed = core::hint::black_box(config::SEED);
     let episodes = core::hint::black_box(config::EPISODES);
     say!(
-        "svrl-firmware model_bytes={} encoding={} world={} support_vectors={} actions={} seed={} episodes={} cap={}",
+        "svrl-firmware model_bytes={} encoding={} layout={} world={} support_vectors={} actions={} seed={} episodes={} cap={}",
         MODEL_LEN,
         model.encoding().name(),
+        model.layout().name(),
         model.world(),
-        model.total_support_vectors(),
+        model.distinct_support_vectors(),
         model.n_actions(),
         seed,
         episodes,
@@ -756,9 +757,10 @@ fn replay_all<W: World>(
 /// Number of observations of [`kernel_self_test`].
 const SELF_TEST_OBSERVATIONS: u32 = 256;
 
-/// On the Cortex-M4F, the lane-major f32 decision function runs a Thumb-2
-/// routine; this compares it, bit for bit, with the portable code of
-/// `svrl_core::kernel` for every action on [`SELF_TEST_OBSERVATIONS`]
+/// On the Cortex-M4F, the lane-major f32 decision function (and a
+/// shared-basis model's lane sums) run a Thumb-2 routine; this compares it,
+/// bit for bit, with the portable code of `svrl_core::kernel` for every
+/// action on [`SELF_TEST_OBSERVATIONS`]
 /// observations drawn from the task's ranges, and prints `selftest …`.
 /// `false` (after printing) on any difference. Other encodings, dimensions
 /// and targets run the portable code only and skip the test.
@@ -777,6 +779,20 @@ fn kernel_self_test(model: &Model<'_>, seed: u64) -> bool {
                 uniform_f32(&mut rng, 0.0, 4.0),
                 uniform_f32(&mut rng, -PI, PI),
             ];
+            // A shared-basis model: every action's lane sums from the
+            // Thumb-2 routine (4 actions) against the portable loop.
+            if let Some(b) = model.shared_basis()
+                && let Some(rows) = b.lane_major_rows()
+            {
+                let (n, a, g) = (b.n_sv(), model.n_actions(), b.gamma());
+                let chip = svrl_core::kernel::shared_lane_sums(rows, n, a, g, &x);
+                let portable = svrl_core::kernel::shared_lane_sums_portable(rows, n, a, g, &x);
+                for (c, p) in chip.iter().zip(&portable).take(a) {
+                    checked += 1;
+                    let same = c.iter().zip(p).all(|(c, p)| c.to_bits() == p.to_bits());
+                    mismatches += u32::from(!same);
+                }
+            }
             for a in model.actions() {
                 let Some(rows) = a.lane_major_rows() else {
                     continue;

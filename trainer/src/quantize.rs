@@ -23,7 +23,9 @@
 use rand::SeedableRng;
 use svrl_core::control::{NoClock, replay};
 use svrl_core::fixed;
-use svrl_core::model::{Encoding, ModelError, ModelSpec, QuantizedActionSpec, QuantizedSpec};
+use svrl_core::model::{
+    Encoding, Layout, ModelError, ModelSpec, QuantizedActionSpec, QuantizedSpec,
+};
 use svrl_core::world::{ConfigError, NavConfig, NavWorld};
 use svrl_core::{ControlError, Model, Policy, SvrlRng};
 
@@ -601,6 +603,36 @@ pub const M0_I16: PathCost = PathCost {
     code_bytes: 13_056,
 };
 
+/// Cortex-M4F, f32 shared-basis model of 4 actions (per distinct support
+/// vector).
+pub const M4F_F32_SHARED: PathCost = PathCost {
+    name: "Cortex-M4F f32, shared basis",
+    fixed: 1_200,
+    per_sv: 43.0,
+    code_bytes: 8_144,
+};
+/// Cortex-M0, f32 shared-basis model of 4 actions (soft float).
+pub const M0_F32_SHARED: PathCost = PathCost {
+    name: "Cortex-M0 f32 (soft float), shared basis",
+    fixed: 0,
+    per_sv: 1_600.0,
+    code_bytes: 10_088,
+};
+/// Cortex-M4F, i16 shared-basis model of 4 actions.
+pub const M4F_I16_SHARED: PathCost = PathCost {
+    name: "Cortex-M4F i16, shared basis",
+    fixed: 2_100,
+    per_sv: 30.0,
+    code_bytes: 10_824,
+};
+/// Cortex-M0, i16 shared-basis model of 4 actions.
+pub const M0_I16_SHARED: PathCost = PathCost {
+    name: "Cortex-M0 i16, shared basis",
+    fixed: 6_370,
+    per_sv: 100.0,
+    code_bytes: 13_056,
+};
+
 /// What a model costs on the chip.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Footprint {
@@ -613,18 +645,23 @@ pub struct Footprint {
     pub flash_budget: Option<u64>,
 }
 
-/// The footprint of a model of `total_svs` support vectors in `encoding`,
-/// `model_bytes` long, against an optional flash budget in bytes.
+/// The footprint of a model of `svs` stored support vectors (per action
+/// in all; a shared basis's distinct ones, for 4 actions) in `encoding` and
+/// `layout`, `model_bytes` long, against an optional flash budget in bytes.
 pub fn footprint(
     encoding: Encoding,
-    total_svs: usize,
+    layout: Layout,
+    svs: usize,
     model_bytes: usize,
     flash_budget: Option<u64>,
 ) -> Footprint {
-    let costs: &[PathCost] = match encoding {
-        Encoding::F32 => &[M4F_F32, M0_F32],
-        Encoding::I16 => &[M4F_I16, M0_I16],
+    let costs: &[PathCost] = match (encoding, layout) {
+        (Encoding::F32, Layout::PerAction) => &[M4F_F32, M0_F32],
+        (Encoding::I16, Layout::PerAction) => &[M4F_I16, M0_I16],
+        (Encoding::F32, Layout::SharedBasis) => &[M4F_F32_SHARED, M0_F32_SHARED],
+        (Encoding::I16, Layout::SharedBasis) => &[M4F_I16_SHARED, M0_I16_SHARED],
     };
+    let total_svs = svs;
     Footprint {
         model_bytes,
         paths: costs
@@ -870,7 +907,7 @@ mod tests {
             (Encoding::I16, 444, 34_687, 1),
             (Encoding::I16, 2325, 154_687, 1),
         ] {
-            let f = footprint(enc, n, 1000, Some(64 << 10));
+            let f = footprint(enc, Layout::PerAction, n, 1000, Some(64 << 10));
             let (_, instr, flash) = f.paths[path];
             assert!(instr >= worst, "{enc} {n}: {instr} < {worst}");
             assert!(
@@ -879,9 +916,21 @@ mod tests {
             );
             assert!(flash > 1000);
         }
-        let f = footprint(Encoding::I16, 2325, 23_436, Some(64 << 10));
+        let f = footprint(
+            Encoding::I16,
+            Layout::PerAction,
+            2325,
+            23_436,
+            Some(64 << 10),
+        );
         assert!(f.render().contains("fits 65536"));
-        let f = footprint(Encoding::F32, 4476, 89_600, Some(64 << 10));
+        let f = footprint(
+            Encoding::F32,
+            Layout::PerAction,
+            4476,
+            89_600,
+            Some(64 << 10),
+        );
         assert!(f.render().contains("does not fit"));
     }
 

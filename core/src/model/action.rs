@@ -24,13 +24,12 @@ pub(super) enum Data<'a> {
         action: u8,
         n_actions: u8,
     },
-    /// Version 3 i16: column `action` of the shared rows (index order,
-    /// after the biases), and this action's bias.
+    /// Version 3 i16: column `action` of the shared block (every action's
+    /// bias, then the rows in index order).
     SharedI16 {
-        rows: &'a [u8],
+        block: &'a [u8],
         action: u8,
         n_actions: u8,
-        bias: i64,
     },
 }
 
@@ -92,7 +91,7 @@ impl<'a> ActionSvm<'a> {
     pub fn bias_fixed(&self) -> i64 {
         match self.data {
             Data::I16Rows(bytes) => i16_block_bias(bytes),
-            Data::SharedI16 { bias, .. } => bias,
+            Data::SharedI16 { block, action, .. } => shared_i16_bias(block, action),
             _ => 0,
         }
     }
@@ -116,7 +115,10 @@ impl<'a> ActionSvm<'a> {
         match self.data {
             Data::F32Split { sv, .. } => sv,
             Data::F32Rows(bytes) | Data::I16Rows(bytes) => bytes,
-            Data::SharedF32 { rows, .. } | Data::SharedI16 { rows, .. } => rows,
+            Data::SharedF32 { rows, .. } => rows,
+            Data::SharedI16 {
+                block, n_actions, ..
+            } => shared_i16_rows(block, n_actions),
         }
     }
 
@@ -162,11 +164,11 @@ impl<'a> ActionSvm<'a> {
                 f32_at(rows, p + dim + usize::from(action))
             }
             Data::SharedI16 {
-                rows,
+                block,
                 action,
                 n_actions,
-                ..
             } => {
+                let rows = shared_i16_rows(block, n_actions);
                 let p = i * (dim + usize::from(n_actions));
                 for (j, o) in out.iter_mut().enumerate().take(dim) {
                     *o = f32::from(i16_le_at(rows, p + j));
@@ -258,29 +260,48 @@ impl<'a> ActionSvm<'a> {
                 }
             }
             Data::SharedI16 {
-                rows,
+                block,
                 action,
                 n_actions,
-                bias,
             } => {
-                let zeros = [0i64; MAX_ACTIONS];
-                let zeros = zeros.get(..usize::from(n_actions)).unwrap_or(&[]);
-                let sums = shared_fixed(rows, u, q, zeros);
-                sums.get(usize::from(action)).copied().unwrap_or(0) + bias
+                let sums = shared_fixed(block, n_actions, u, q);
+                sums.get(usize::from(action)).copied().unwrap_or(0)
             }
             _ => 0,
         }
     }
 }
 
-/// The fixed-point sums of shared-basis rows (units `2^−(F+16)`, biases
-/// added) at `u`: the aligned or the byte-wise kernel.
+/// An i16 shared block's bias of `action` (checked at load).
+pub(super) fn shared_i16_bias(block: &[u8], action: u8) -> i64 {
+    let at = I16_BIAS_BYTES * usize::from(action);
+    block
+        .get(at..at + I16_BIAS_BYTES)
+        .and_then(|b| <[u8; I16_BIAS_BYTES]>::try_from(b).ok())
+        .map_or(0, i64::from_le_bytes)
+}
+
+/// An i16 shared block's rows (after the biases).
+pub(super) fn shared_i16_rows(block: &[u8], n_actions: u8) -> &[u8] {
+    block
+        .get(I16_BIAS_BYTES * usize::from(n_actions)..)
+        .unwrap_or(&[])
+}
+
+/// The fixed-point decision values (units `2^−(F+16)`, biases added) of
+/// an i16 shared block at `u`: the aligned or the byte-wise kernel.
 pub(super) fn shared_fixed(
-    rows: &[u8],
+    block: &[u8],
+    n_actions: u8,
     u: &[i32],
     q: &Quantization<'_>,
-    biases: &[i64],
 ) -> [i64; MAX_ACTIONS] {
+    let mut b = [0i64; MAX_ACTIONS];
+    for (k, slot) in (0..n_actions).zip(b.iter_mut()) {
+        *slot = shared_i16_bias(block, k);
+    }
+    let biases = b.get(..usize::from(n_actions)).unwrap_or(&[]);
+    let rows = shared_i16_rows(block, n_actions);
     match aligned_i16(rows) {
         Some(r) => fixed::decisions_i16_shared(r, u, q.dim_shifts(), q.base, biases),
         None => fixed::decisions_i16_shared_bytes(rows, u, q.dim_shifts(), q.base, biases),
@@ -296,12 +317,9 @@ pub struct SharedBasis<'a> {
     pub(super) n_sv: usize,
     pub(super) dim: u8,
     pub(super) n_actions: u8,
-    /// The biases as f32 (for i16 the nearest f32 of the fixed-point bias).
-    pub(super) biases: [f32; MAX_ACTIONS],
-    /// An i16 model's biases in units of `2^−(F+16)` (0 for f32).
-    pub(super) biases_fixed: [i64; MAX_ACTIONS],
-    /// The rows: f32 lane-major, or i16 in index order (after the biases).
-    pub(super) rows: &'a [u8],
+    /// f32: the lane-major rows; i16: every action's bias, then the rows
+    /// in index order.
+    pub(super) data: &'a [u8],
     pub(super) encoding: Encoding,
 }
 
@@ -319,28 +337,25 @@ impl<'a> SharedBasis<'a> {
     pub fn row_len(&self) -> usize {
         usize::from(self.dim) + usize::from(self.n_actions)
     }
-    /// The biases in action order (f32; for i16 the nearest f32).
-    pub fn biases(&self) -> &[f32] {
-        self.biases
-            .get(..usize::from(self.n_actions))
-            .unwrap_or(&[])
+    /// Number of actions (coefficients per row).
+    pub fn n_actions(&self) -> usize {
+        usize::from(self.n_actions)
     }
-    /// An i16 model's biases in units of `2^−(F+16)` (zeros for f32).
-    pub fn biases_fixed(&self) -> &[i64] {
-        self.biases_fixed
-            .get(..usize::from(self.n_actions))
-            .unwrap_or(&[])
-    }
-    /// The rows' bytes as stored (f32: lane-major; i16: index order).
+    /// The rows' bytes as stored (f32: lane-major; i16: index order, after
+    /// the biases). Each action's bias is its [`ActionSvm::bias`] (and
+    /// [`ActionSvm::bias_fixed`]).
     pub fn data_bytes(&self) -> &'a [u8] {
-        self.rows
+        match self.encoding {
+            Encoding::F32 => self.data,
+            Encoding::I16 => shared_i16_rows(self.data, self.n_actions),
+        }
     }
     /// An f32 model's lane-major rows as f32 (see
     /// [`kernel::shared_decisions`]), when they sit at a 4-byte boundary of
     /// a little-endian target.
     pub fn lane_major_rows(&self) -> Option<&'a [f32]> {
         match self.encoding {
-            Encoding::F32 => aligned_f32(self.rows),
+            Encoding::F32 => aligned_f32(self.data),
             Encoding::I16 => None,
         }
     }
@@ -349,7 +364,7 @@ impl<'a> SharedBasis<'a> {
     pub fn i16_rows(&self) -> Option<&'a [i16]> {
         match self.encoding {
             Encoding::F32 => None,
-            Encoding::I16 => aligned_i16(self.rows),
+            Encoding::I16 => aligned_i16(self.data_bytes()),
         }
     }
 }

@@ -380,10 +380,14 @@ impl<'a> Model<'a> {
         let mut out = DecisionValues::EMPTY;
         out.len = self.actions.len() as u8;
         if let Some(b) = &self.basis {
-            let biases = b.biases();
-            out.values = match aligned_f32(b.rows) {
+            let mut biases = [0.0f32; MAX_ACTIONS];
+            for (slot, a) in biases.iter_mut().zip(self.actions.iter()) {
+                *slot = a.bias;
+            }
+            let biases = biases.get(..self.actions.len()).unwrap_or(&[]);
+            out.values = match aligned_f32(b.data) {
                 Some(r) => kernel::shared_decisions(r, b.n_sv, b.gamma, biases, x),
-                None => kernel::shared_decisions_bytes(b.rows, b.n_sv, b.gamma, biases, x),
+                None => kernel::shared_decisions_bytes(b.data, b.n_sv, b.gamma, biases, x),
             };
             return Ok(out);
         }
@@ -432,7 +436,7 @@ impl<'a> Model<'a> {
     #[inline(always)]
     fn fixed_sums(&self, u: &QuantizedObservation, q: &Quantization<'_>) -> [i64; MAX_ACTIONS] {
         if let Some(b) = &self.basis {
-            return shared_fixed(b.rows, u.as_slice(), q, b.biases_fixed());
+            return shared_fixed(b.data, b.n_actions, u.as_slice(), q);
         }
         let mut out = [0i64; MAX_ACTIONS];
         for (v, a) in out.iter_mut().zip(self.actions.iter()) {

@@ -19,7 +19,6 @@ pub(super) fn read<'a>(
     quantization: Option<&Quantization<'a>>,
 ) -> Result<(SharedBasis<'a>, heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>), ModelError> {
     let mut biases = [0.0f32; MAX_ACTIONS];
-    let mut biases_fixed = [0i64; MAX_ACTIONS];
     let (gamma, n) = match quantization {
         Some(q) => (q.gamma, c.len()?),
         None => {
@@ -48,22 +47,16 @@ pub(super) fn read<'a>(
     skip_padding(c, at)?;
     let (head, rows) = block.split_at(prefix.min(block.len()));
     if let Some(q) = quantization {
-        for (k, ((bf, b), raw)) in biases_fixed
-            .iter_mut()
-            .zip(biases.iter_mut())
-            .zip(head.chunks_exact(8))
-            .enumerate()
-        {
+        for (k, (b, raw)) in biases.iter_mut().zip(head.chunks_exact(8)).enumerate() {
             let v = i16_block_bias(raw);
             if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&v) {
                 return Err(ModelError::BiasRange { action: k });
             }
-            *bf = v;
             *b = fixed::fixed_to_f32(v, q.decision_frac());
         }
     }
     let mut actions = heapless::Vec::new();
-    for (k, (&bias, &bias_fixed)) in biases.iter().zip(&biases_fixed).take(count).enumerate() {
+    for (k, &bias) in biases.iter().take(count).enumerate() {
         let (action, n_actions) = (k as u8, count as u8);
         let data = match encoding {
             Encoding::F32 => Data::SharedF32 {
@@ -72,10 +65,9 @@ pub(super) fn read<'a>(
                 n_actions,
             },
             Encoding::I16 => Data::SharedI16 {
-                rows,
+                block,
                 action,
                 n_actions,
-                bias: bias_fixed,
             },
         };
         let svm = ActionSvm {
@@ -99,9 +91,10 @@ pub(super) fn read<'a>(
         n_sv: n,
         dim: dim as u8,
         n_actions: count as u8,
-        biases,
-        biases_fixed,
-        rows,
+        data: match encoding {
+            Encoding::F32 => rows,
+            Encoding::I16 => block,
+        },
         encoding,
     };
     Ok((basis, actions))

@@ -106,9 +106,9 @@ int main(int argc, char **argv) {
     s = svrl_model_get_info(&model, &info);
     if (s != SVRL_OK) return 1;
     printf("info dim=%" PRIu32 " n_actions=%" PRIu32 " n_sv=%" PRIu32 " version=%" PRIu32
-           " encoding=%" PRIu32 " world=%s\n",
+           " encoding=%" PRIu32 " layout=%" PRIu32 " n_distinct_sv=%" PRIu32 " world=%s\n",
            info.dim, info.n_actions, info.n_support_vectors, info.format_version, info.encoding,
-           info.world);
+           info.layout, info.n_distinct_support_vectors, info.world);
 
     /* Decisions on every observation row: greedy, the paper's rule and
      * epsilon-greedy, each random rule from its own generator seeded once

@@ -21,7 +21,7 @@
 use std::time::Instant;
 
 use rayon::prelude::*;
-use svrl_core::model::ProvenanceSpec;
+use svrl_core::model::{Layout, ProvenanceSpec};
 
 use super::QParams;
 use super::log::LogRow;
@@ -276,8 +276,10 @@ impl QLearner {
             trials: Some(trial),
             transitions: Some(u32::try_from(self.data.len()).unwrap_or(u32::MAX)),
         };
-        self.model =
-            Some(deployable_spec(&self.fits, provenance, &TaskInfo::navigation()).to_bytes()?);
+        // The regressions share their support set: written once, with a
+        // coefficient per action (the same decisions as per action).
+        let spec = deployable_spec(&self.fits, provenance, &TaskInfo::navigation());
+        self.model = Some(spec.with_layout(Layout::SharedBasis).to_bytes()?);
         Ok(QRetrain {
             sweeps: it.sweeps,
             points: self.states.len(),

@@ -40,8 +40,14 @@ struct InspectReport {
     bias_per_action: Vec<f32>,
     /// Kernel gamma per action.
     gamma_per_action: Vec<f32>,
-    /// Bytes per support vector in the file format.
+    /// Bytes per stored support vector in the file format (with its
+    /// coefficients: one per action with a shared basis).
     bytes_per_support_vector: usize,
+    /// `"per-action"` or `"shared-basis"`.
+    layout: &'static str,
+    /// Support vectors stored and evaluated (a shared basis counts each
+    /// once for all actions).
+    distinct_support_vectors: usize,
     /// `"f32"` or `"i16"`.
     encoding: &'static str,
     /// The world the model was trained on.
@@ -106,6 +112,8 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         bias_per_action: model.actions().iter().map(|a| a.bias()).collect(),
         gamma_per_action: model.actions().iter().map(|a| a.gamma()).collect(),
         bytes_per_support_vector: model.bytes_per_support_vector(),
+        layout: model.layout().name(),
+        distinct_support_vectors: model.distinct_support_vectors(),
         encoding: model.encoding().name(),
         world: model.world().to_string(),
         observation_names: names(model.observation_names()),
@@ -123,7 +131,8 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         }),
         footprint: quantize::footprint(
             model.encoding(),
-            model.total_support_vectors(),
+            model.layout(),
+            model.distinct_support_vectors(),
             bytes.len(),
             args.flash,
         ),
@@ -147,11 +156,12 @@ impl InspectReport {
             }
         };
         let mut s = format!(
-            "svrl model, format version {}, {} encoding, {} bytes, CRC-32 {}\n\
+            "svrl model, format version {}, {} encoding, {} layout, {} bytes, CRC-32 {}\n\
              world {}, observation dimension {} ({}), {} actions, {} bytes per support vector\n\
              parameters: {}\n",
             self.format_version,
             self.encoding,
+            self.layout,
             self.bytes,
             self.crc32,
             self.world,
@@ -172,8 +182,9 @@ impl InspectReport {
             s += &format!("  action {k} ({name}): {n} support vectors, bias {b}, gamma {g}\n");
         }
         s += &format!(
-            "  total: {} support vectors\n",
-            self.support_vectors_per_action.iter().sum::<usize>()
+            "  total: {} support vectors, {} distinct (stored and evaluated)\n",
+            self.support_vectors_per_action.iter().sum::<usize>(),
+            self.distinct_support_vectors
         );
         if let Some(q) = &self.quantization {
             s += &format!(
