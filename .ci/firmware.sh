@@ -8,12 +8,18 @@
 #   3. Cortex-M0 (thumbv6m-none-eabi, QEMU microbit = nRF51822), int16 model,
 #      whose decision path must call no soft-float routine;
 #   4. Cortex-M4F, f32 model of the Mountain Car world (the firmware replays
-#      in the world the model records).
+#      in the world the model records);
+#   5. shared-basis models (format 3, what `svm-q` writes): f32 on the
+#      Cortex-M4F, int16 on the Cortex-M4F and the Cortex-M0, each with all
+#      three rules; the M4F f32 run self-tests the shared Thumb-2 routine.
 #
 # It also measures the deployable image (`policy-only`, f32 format 2 only):
 # code <= SVRL_CODE_LIMIT (8192) bytes, static RAM + stack <= SVRL_RAM_LIMIT
 # (3072), with its largest symbols; and the f32 worst decision on the
-# Cortex-M4F <= SVRL_SV_LIMIT (40) instructions per support vector.
+# Cortex-M4F <= SVRL_SV_LIMIT (40) instructions per support vector; for the
+# shared-basis models the worst decision per distinct support vector at most
+# SVRL_SHARED_SV_LIMIT (55, Cortex-M4F f32) and SVRL_SHARED_M0_LIMIT (130,
+# Cortex-M0 int16).
 #
 # Each run's `policy=… action_hash=…` lines must equal the host's
 # (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
@@ -24,6 +30,8 @@
 # Env:   SVRL_MODEL (default firmware/models/default.bin, f32),
 #        SVRL_MODEL_I16 (default firmware/models/default-i16.bin),
 #        SVRL_MODEL_MC (default firmware/models/mountain-car.bin),
+#        SVRL_MODEL_SHARED, SVRL_MODEL_SHARED_I16 (default
+#        firmware/models/svm-q.bin, svm-q-i16.bin: shared basis),
 #        SVRL_SEED (1), SVRL_EPISODES (20; SVRL_EPISODES_MC, 5, for the
 #        Mountain Car model, whose trials are capped at 10000 steps): the
 #        same values go to the firmware builds and to the host reference.
@@ -37,12 +45,16 @@ WORK=$(mktemp -d -t svrl-firmware-ci.XXXXXX)
 MODEL_F32=${SVRL_MODEL:-$FW/models/default.bin}
 MODEL_I16=${SVRL_MODEL_I16:-$FW/models/default-i16.bin}
 MODEL_MC=${SVRL_MODEL_MC:-$FW/models/mountain-car.bin}
+MODEL_SHARED=${SVRL_MODEL_SHARED:-$FW/models/svm-q.bin}
+MODEL_SHARED_I16=${SVRL_MODEL_SHARED_I16:-$FW/models/svm-q-i16.bin}
 EPISODES_MC=${SVRL_EPISODES_MC:-5}
 export SVRL_SEED=${SVRL_SEED:-1}
 export SVRL_EPISODES=${SVRL_EPISODES:-20}
 case "$MODEL_F32" in /*) ;; *) MODEL_F32="$PWD/$MODEL_F32" ;; esac
 case "$MODEL_I16" in /*) ;; *) MODEL_I16="$PWD/$MODEL_I16" ;; esac
 case "$MODEL_MC" in /*) ;; *) MODEL_MC="$PWD/$MODEL_MC" ;; esac
+case "$MODEL_SHARED" in /*) ;; *) MODEL_SHARED="$PWD/$MODEL_SHARED" ;; esac
+case "$MODEL_SHARED_I16" in /*) ;; *) MODEL_SHARED_I16="$PWD/$MODEL_SHARED_I16" ;; esac
 
 passed=0
 failed=0
@@ -93,8 +105,11 @@ build m4f-f32 thumbv7em-none-eabihf "$MODEL_F32" || { finish; exit 1; }
 build m4f-i16 thumbv7em-none-eabihf "$MODEL_I16" || true
 build m0-i16 thumbv6m-none-eabi "$MODEL_I16" || true
 SVRL_EPISODES=$EPISODES_MC build m4f-mc thumbv7em-none-eabihf "$MODEL_MC" || true
+build m4f-shared thumbv7em-none-eabihf "$MODEL_SHARED" || true
+build m4f-shared-i16 thumbv7em-none-eabihf "$MODEL_SHARED_I16" || true
+build m0-shared-i16 thumbv6m-none-eabi "$MODEL_SHARED_I16" || true
 if command -v llvm-size >/dev/null; then
-    for name in m4f-f32 m4f-i16 m0-i16; do
+    for name in m4f-f32 m4f-i16 m0-i16 m4f-shared m4f-shared-i16 m0-shared-i16; do
         [ -f "$WORK/$name.elf" ] || continue
         echo "$name:"
         llvm-size -A "$WORK/$name.elf" | grep -E '^\.(vector_table|text|rodata|svrl_model|data|bss|uninit) '
@@ -117,7 +132,7 @@ done
 # the fixed-point kernel's functions (their disassembly, from the symbols).
 if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
     llvm-objdump -d --no-show-raw-insn "$WORK/m0-i16.elf" >"$WORK/m0-i16.dis"
-    awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16).*>:$/ {p=1; print; next}
+    awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16|shared_sum_4x4|decisions_i16_shared).*>:$/ {p=1; print; next}
          /^[0-9a-f]+ <.*>:$/ {p=0} p' "$WORK/m0-i16.dis" >"$WORK/m0-i16-kernel.dis"
     fns=$(grep -c '>:$' "$WORK/m0-i16-kernel.dis" || true)
     if [ "$fns" -gt 0 ] && ! grep -qE 'bl.*__aeabi_[fd]' "$WORK/m0-i16-kernel.dis"; then
@@ -243,10 +258,12 @@ host_reference() { # model [episodes] -> policy lines
             --policy "$policy" | grep "^policy=$policy "
     done
 }
-for m in f32 i16 mc; do
+for m in f32 i16 mc shared shared-i16; do
     model=$MODEL_F32 episodes=$SVRL_EPISODES
     [ "$m" = i16 ] && model=$MODEL_I16
     [ "$m" = mc ] && model=$MODEL_MC episodes=$EPISODES_MC
+    [ "$m" = shared ] && model=$MODEL_SHARED
+    [ "$m" = shared-i16 ] && model=$MODEL_SHARED_I16
     if host_reference "$model" "$episodes" >"$WORK/host-$m.out" 2>"$WORK/host-$m.err"; then
         echo "host reference ($m):"
         cat "$WORK/host-$m.out"
@@ -336,5 +353,34 @@ fi
 run_and_compare m4f-i16 mps2-an386 "$WORK/host-i16.out"
 run_and_compare m0-i16 microbit "$WORK/host-i16.out"
 run_and_compare m4f-mc mps2-an386 "$WORK/host-mc.out"
+
+# The shared-basis models: parity on both chips, the Thumb-2 shared routine
+# against the portable loop on the chip, and the cost per distinct support
+# vector (the firmware's `support_vectors=` counts distinct ones).
+run_and_compare m4f-shared mps2-an386 "$WORK/host-shared.out"
+run_and_compare m4f-shared-i16 mps2-an386 "$WORK/host-shared-i16.out"
+run_and_compare m0-shared-i16 microbit "$WORK/host-shared-i16.out"
+if grep -q 'layout=shared-basis' "$WORK/m4f-shared.out" 2>/dev/null &&
+    grep -q '^selftest kernel decisions=[1-9][0-9]* mismatches=0$' "$WORK/m4f-shared.out"; then
+    pass "Cortex-M4F shared-basis routine equals the portable loop on the chip"
+else
+    fail "Cortex-M4F shared-basis self-test: $(grep -E '^(svrl-firmware|selftest)' "$WORK/m4f-shared.out" 2>/dev/null | tr '\n' ' ' || echo 'no line')"
+fi
+per_distinct_sv() { # out-file -> "svs worst"
+    awk '/^svrl-firmware /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="support_vectors")n=kv[2]}}
+        /^cost /{for(i=2;i<=NF;i++){split($i,kv,"="); if(kv[1]=="instr_max" && kv[2]>m)m=kv[2]}}
+        END{print n+0, m+0}' "$1"
+}
+for check in "m4f-shared ${SVRL_SHARED_SV_LIMIT:-55} Cortex-M4F f32" \
+    "m0-shared-i16 ${SVRL_SHARED_M0_LIMIT:-130} Cortex-M0 int16"; do
+    read -r name limit chip <<<"$check"
+    [ -f "$WORK/$name.out" ] || continue
+    read -r svs worst < <(per_distinct_sv "$WORK/$name.out")
+    if [ "$svs" -gt 0 ] && [ "$worst" -le $((limit * svs)) ]; then
+        pass "$chip shared basis worst decision: $worst instructions for $svs distinct SVs = $(awk -v w="$worst" -v n="$svs" 'BEGIN{printf "%.1f", w/n}') per SV <= $limit"
+    else
+        fail "$chip shared basis worst decision: $worst instructions for $svs distinct SVs exceeds $limit per SV"
+    fi
+done
 
 finish

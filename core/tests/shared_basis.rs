@@ -381,11 +381,12 @@ fn golden_bytes_of_a_tiny_quantized_shared_model() {
         p.push(e);
     }
     p.push(3);
+    // The biases as zigzag varints: -5 → 9, 2^40 → 2^41.
+    p.push(9);
+    common::push_varint(&mut p, 1 << 41);
     while !(HEADER_LEN + p.len()).is_multiple_of(4) {
         p.push(0);
     }
-    p.extend_from_slice(&(-5i64).to_le_bytes());
-    p.extend_from_slice(&(1i64 << 40).to_le_bytes());
     for row in [[1i16, 2, 7, -1], [3, 4, 8, -2], [5, 6, 9, -3]] {
         for v in row {
             p.extend_from_slice(&v.to_le_bytes());
@@ -471,18 +472,11 @@ fn damaged_shared_files_are_refused_with_the_responsible_error() {
         Model::from_bytes(&f),
         Err(ModelError::UnknownLayout { code: 2 })
     );
-    // A quantized bias out of range.
+    // A quantized bias out of range (the writer reads its file back).
     let mut q = tiny();
     q.quantized = shared_quantized(1, 2, 2, 3).quantized;
-    let qf = q.to_bytes().unwrap();
-    let at = qf.len() - HEADER_LEN - 24 - 16;
-    let f = mutate_payload(&qf, |p| {
-        p[at..at + 8].copy_from_slice(&i64::MAX.to_le_bytes())
-    });
-    assert_eq!(
-        Model::from_bytes(&f),
-        Err(ModelError::BiasRange { action: 0 })
-    );
+    q.quantized.as_mut().unwrap().actions[1].bias = (1 << 62) + 1;
+    assert_eq!(q.to_bytes(), Err(ModelError::BiasRange { action: 1 }));
 }
 
 #[test]

@@ -79,8 +79,8 @@
 #define SVRL_MAX_DIM 16
 
 // The newest model format version this library reads (it also reads
-// every older one svrl-core reads).
-#define SVRL_FORMAT_VERSION 2
+// every older one svrl-core reads): 3, the shared-basis layout.
+#define SVRL_FORMAT_VERSION 3
 
 // Longest name in a model file, in bytes (`svrl_model_info.world` holds
 // one more for the terminating NUL).
@@ -94,6 +94,14 @@
 
 // `svrl_model_info.encoding` of an int16 (quantized) model.
 #define SVRL_ENCODING_I16 1
+
+// `svrl_model_info.layout` of a model whose actions have their own support
+// sets (format version 1 or 2).
+#define SVRL_LAYOUT_PER_ACTION 0
+
+// `svrl_model_info.layout` of a shared-basis model (format version 3): one
+// support set for all actions, each support vector evaluated once.
+#define SVRL_LAYOUT_SHARED_BASIS 1
 
 // Size of `svrl_model` in `size_t` words (pointer-sized on the targets
 // svrl supports): 512 bytes on 32-bit targets, 1024 on 64-bit ones.
@@ -126,13 +134,20 @@ typedef struct svrl_model_info {
   uint32_t dim;
   // Number of actions: the values `svrl_decide` writes.
   uint32_t n_actions;
-  // Support vectors over all actions (decision cost is proportional).
+  // Support vectors over all actions (a shared-basis model's count once
+  // per action, as in its per-action file).
   uint32_t n_support_vectors;
-  // Format version of the model file (1 or 2).
+  // Format version of the model file (1, 2 or 3).
   uint32_t format_version;
   // How the decision functions are stored: `SVRL_ENCODING_F32` or
   // `SVRL_ENCODING_I16`.
   uint32_t encoding;
+  // How the support vectors are laid out: `SVRL_LAYOUT_PER_ACTION` or
+  // `SVRL_LAYOUT_SHARED_BASIS`.
+  uint32_t layout;
+  // Support vectors stored and evaluated (decision cost is
+  // proportional): a shared-basis model's rows, else `n_support_vectors`.
+  uint32_t n_distinct_support_vectors;
   // The world the model was trained on (`"navigation"` for version-1
   // files), NUL-terminated.
   char world[SVRL_WORLD_BYTES];
@@ -269,6 +284,9 @@ typedef struct svrl_policy {
 
 // An int16 model's bias is out of the range its kernel can add.
 #define SVRL_ERR_MODEL_BIAS_RANGE 67
+
+// A format-3 model's layout byte names no known layout.
+#define SVRL_ERR_MODEL_UNKNOWN_LAYOUT 68
 
 // Observation: its length is not the model's dimension.
 #define SVRL_ERR_OBSERVATION_LENGTH 40

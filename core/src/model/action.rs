@@ -4,6 +4,7 @@
 //! support set ([`SharedBasis`]), of which each action's view reads one
 //! coefficient column.
 
+use super::cursor::Cursor;
 use super::{Encoding, Quantization};
 use crate::{MAX_ACTIONS, MAX_DIM, fixed, kernel};
 
@@ -24,8 +25,9 @@ pub(super) enum Data<'a> {
         action: u8,
         n_actions: u8,
     },
-    /// Version 3 i16: column `action` of the shared block (every action's
-    /// bias, then the rows in index order).
+    /// Version 3 i16: column `action` of the shared block (from every
+    /// action's bias, zigzag varints, through the padding to the rows in
+    /// index order, which end it).
     SharedI16 {
         block: &'a [u8],
         action: u8,
@@ -92,6 +94,7 @@ impl<'a> ActionSvm<'a> {
         match self.data {
             Data::I16Rows(bytes) => i16_block_bias(bytes),
             Data::SharedI16 { block, action, .. } => shared_i16_bias(block, action),
+
             _ => 0,
         }
     }
@@ -118,7 +121,7 @@ impl<'a> ActionSvm<'a> {
             Data::SharedF32 { rows, .. } => rows,
             Data::SharedI16 {
                 block, n_actions, ..
-            } => shared_i16_rows(block, n_actions),
+            } => shared_i16_rows(block, self.n_sv, self.dim, n_actions),
         }
     }
 
@@ -168,7 +171,7 @@ impl<'a> ActionSvm<'a> {
                 action,
                 n_actions,
             } => {
-                let rows = shared_i16_rows(block, n_actions);
+                let rows = shared_i16_rows(block, self.n_sv, self.dim, n_actions);
                 let p = i * (dim + usize::from(n_actions));
                 for (j, o) in out.iter_mut().enumerate().take(dim) {
                     *o = f32::from(i16_le_at(rows, p + j));
@@ -264,7 +267,7 @@ impl<'a> ActionSvm<'a> {
                 action,
                 n_actions,
             } => {
-                let sums = shared_fixed(block, n_actions, u, q);
+                let sums = shared_fixed(block, self.n_sv, n_actions, u, q);
                 sums.get(usize::from(action)).copied().unwrap_or(0)
             }
             _ => 0,
@@ -272,36 +275,41 @@ impl<'a> ActionSvm<'a> {
     }
 }
 
-/// An i16 shared block's bias of `action` (checked at load).
+/// An i16 shared block's bias of `action`: its zigzag varint (checked at
+/// load).
 pub(super) fn shared_i16_bias(block: &[u8], action: u8) -> i64 {
-    let at = I16_BIAS_BYTES * usize::from(action);
-    block
-        .get(at..at + I16_BIAS_BYTES)
-        .and_then(|b| <[u8; I16_BIAS_BYTES]>::try_from(b).ok())
-        .map_or(0, i64::from_le_bytes)
+    let mut c = Cursor { rest: block };
+    let mut v = 0;
+    for _ in 0..=action {
+        v = c.zigzag().unwrap_or(0);
+    }
+    v
 }
 
-/// An i16 shared block's rows (after the biases).
-pub(super) fn shared_i16_rows(block: &[u8], n_actions: u8) -> &[u8] {
-    block
-        .get(I16_BIAS_BYTES * usize::from(n_actions)..)
-        .unwrap_or(&[])
+/// An i16 shared block's rows: its last `n·(dim + n_actions)` i16.
+pub(super) fn shared_i16_rows(block: &[u8], n: usize, dim: u8, n_actions: u8) -> &[u8] {
+    let len = n
+        .saturating_mul(usize::from(dim) + usize::from(n_actions))
+        .saturating_mul(2);
+    block.get(block.len().saturating_sub(len)..).unwrap_or(&[])
 }
 
 /// The fixed-point decision values (units `2^−(F+16)`, biases added) of
 /// an i16 shared block at `u`: the aligned or the byte-wise kernel.
 pub(super) fn shared_fixed(
     block: &[u8],
+    n: usize,
     n_actions: u8,
     u: &[i32],
     q: &Quantization<'_>,
 ) -> [i64; MAX_ACTIONS] {
     let mut b = [0i64; MAX_ACTIONS];
-    for (k, slot) in (0..n_actions).zip(b.iter_mut()) {
-        *slot = shared_i16_bias(block, k);
+    let mut c = Cursor { rest: block };
+    for slot in b.iter_mut().take(usize::from(n_actions)) {
+        *slot = c.zigzag().unwrap_or(0);
     }
     let biases = b.get(..usize::from(n_actions)).unwrap_or(&[]);
-    let rows = shared_i16_rows(block, n_actions);
+    let rows = shared_i16_rows(block, n, u.len() as u8, n_actions);
     match aligned_i16(rows) {
         Some(r) => fixed::decisions_i16_shared(r, u, q.dim_shifts(), q.base, biases),
         None => fixed::decisions_i16_shared_bytes(rows, u, q.dim_shifts(), q.base, biases),
@@ -317,8 +325,8 @@ pub struct SharedBasis<'a> {
     pub(super) n_sv: usize,
     pub(super) dim: u8,
     pub(super) n_actions: u8,
-    /// f32: the lane-major rows; i16: every action's bias, then the rows
-    /// in index order.
+    /// f32: the lane-major rows; i16: every action's bias (zigzag
+    /// varints), the padding and the rows in index order.
     pub(super) data: &'a [u8],
     pub(super) encoding: Encoding,
 }
@@ -347,7 +355,7 @@ impl<'a> SharedBasis<'a> {
     pub fn data_bytes(&self) -> &'a [u8] {
         match self.encoding {
             Encoding::F32 => self.data,
-            Encoding::I16 => shared_i16_rows(self.data, self.n_actions),
+            Encoding::I16 => shared_i16_rows(self.data, self.n_sv, self.dim, self.n_actions),
         }
     }
     /// An f32 model's lane-major rows as f32 (see

@@ -65,6 +65,12 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A signed integer in postcard's zigzag varint encoding (`i64`).
+    pub(super) fn zigzag(&mut self) -> Result<i64, Malformed> {
+        let v = self.varint(64)?;
+        Ok(((v >> 1) as i64) ^ -((v & 1) as i64))
+    }
+
     pub(super) fn u32(&mut self) -> Result<u32, Malformed> {
         u32::try_from(self.varint(32)?).map_err(|_| Malformed)
     }

@@ -60,16 +60,17 @@
 //! quantization:
 //!
 //! * f32 — `gamma: f32`, `n_sv: varint`, then per action `bias: f32`;
-//!   i16 — `n_sv: varint`;
+//!   i16 — `n_sv: varint`, then per action `bias: i64` (zigzag varint,
+//!   units `2^−(F+16)`);
 //! * zero bytes up to the next multiple of 4 from the start of the file;
 //! * the data, padded with zeros to a multiple of 4 bytes: f32 — `n_sv`
 //!   rows of `dim + n_actions` f32 `(sv_0, …, sv_{dim−1}, coef_0, …,
 //!   coef_{n_actions−1})` in the lane-major order of
 //!   [`crate::kernel::lane_len`] (32 bytes per support vector in 4-D with 4
-//!   actions, against 4 × 20 in version 2); i16 — per action the bias as i64
-//!   LE, then `n_sv` rows of `dim + n_actions` i16 `(v_0, …, v_{dim−1},
-//!   c_0, …, c_{n_actions−1})` in index order (16 bytes per support vector
-//!   in 4-D with 4 actions, against 4 × 10).
+//!   actions, against 4 × 20 in version 2); i16 — `n_sv` rows of `dim +
+//!   n_actions` i16 `(v_0, …, v_{dim−1}, c_0, …, c_{n_actions−1})` in index
+//!   order (16 bytes per support vector in 4-D with 4 actions, against 4 ×
+//!   10).
 //!
 //! Each action's decision value is bit for bit the value of the version-2
 //! file of the same model ([`crate::kernel::shared_decisions`],

@@ -436,7 +436,7 @@ impl<'a> Model<'a> {
     #[inline(always)]
     fn fixed_sums(&self, u: &QuantizedObservation, q: &Quantization<'_>) -> [i64; MAX_ACTIONS] {
         if let Some(b) = &self.basis {
-            return shared_fixed(b.data, b.n_actions, u.as_slice(), q);
+            return shared_fixed(b.data, b.n_sv, b.n_actions, u.as_slice(), q);
         }
         let mut out = [0i64; MAX_ACTIONS];
         for (v, a) in out.iter_mut().zip(self.actions.iter()) {

@@ -3,7 +3,7 @@
 //! action (its coefficient column), with the checks of a version-2 action
 //! applied to each action.
 
-use super::action::{ActionSvm, Data, SharedBasis, i16_block_bias};
+use super::action::{ActionSvm, Data, SharedBasis};
 use super::cursor::Cursor;
 use super::reader::{check_f32_action, skip_padding};
 use super::{Encoding, ModelError, Quantization};
@@ -19,8 +19,13 @@ pub(super) fn read<'a>(
     quantization: Option<&Quantization<'a>>,
 ) -> Result<(SharedBasis<'a>, heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>), ModelError> {
     let mut biases = [0.0f32; MAX_ACTIONS];
+    // An i16 model's biases are zigzag varints after `n_sv`; its block (what
+    // each action's view borrows) runs from them through the rows.
     let (gamma, n) = match quantization {
-        Some(q) => (q.gamma, c.len()?),
+        Some(q) => {
+            let n = c.len()?;
+            (q.gamma, n)
+        }
         None => {
             let gamma = c.f32()?;
             let n = c.len()?;
@@ -30,31 +35,33 @@ pub(super) fn read<'a>(
             (gamma, n)
         }
     };
-    let at = payload_len - c.rest.len();
-    skip_padding(c, at)?;
-    let row_len = dim + count;
-    let (value_bytes, prefix) = match encoding {
-        Encoding::F32 => (4, 0),
-        Encoding::I16 => (2, 8 * count),
-    };
-    let len = n
-        .checked_mul(row_len)
-        .and_then(|v| v.checked_mul(value_bytes))
-        .and_then(|v| v.checked_add(prefix))
-        .ok_or(ModelError::Malformed)?;
-    let block = c.take(len)?;
-    let at = payload_len - c.rest.len();
-    skip_padding(c, at)?;
-    let (head, rows) = block.split_at(prefix.min(block.len()));
+    let bias_start = c.rest;
     if let Some(q) = quantization {
-        for (k, (b, raw)) in biases.iter_mut().zip(head.chunks_exact(8)).enumerate() {
-            let v = i16_block_bias(raw);
+        for (k, b) in biases.iter_mut().take(count).enumerate() {
+            let v = c.zigzag()?;
             if !(-fixed::MAX_BIAS..=fixed::MAX_BIAS).contains(&v) {
                 return Err(ModelError::BiasRange { action: k });
             }
             *b = fixed::fixed_to_f32(v, q.decision_frac());
         }
     }
+    let at = payload_len - c.rest.len();
+    skip_padding(c, at)?;
+    let row_len = dim + count;
+    let value_bytes = match encoding {
+        Encoding::F32 => 4,
+        Encoding::I16 => 2,
+    };
+    let len = n
+        .checked_mul(row_len)
+        .and_then(|v| v.checked_mul(value_bytes))
+        .ok_or(ModelError::Malformed)?;
+    let rows = c.take(len)?;
+    // The i16 block: from the biases to the end of the rows.
+    let used = bias_start.len() - c.rest.len();
+    let block = bias_start.get(..used).unwrap_or(&[]);
+    let at = payload_len - c.rest.len();
+    skip_padding(c, at)?;
     let mut actions = heapless::Vec::new();
     for (k, &bias) in biases.iter().take(count).enumerate() {
         let (action, n_actions) = (k as u8, count as u8);

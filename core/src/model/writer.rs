@@ -346,8 +346,8 @@ impl ModelSpec {
                     dim,
                     2,
                 )?;
-                let head = wire::encode(&(sv_count(n)?,))?;
-                let biases = q.actions.iter().map(|x| x.bias.to_le_bytes()).collect();
+                let biases: Vec<i64> = q.actions.iter().map(|x| x.bias).collect();
+                let head = wire::encode(&(sv_count(n)?, wire::Fixed(&biases)))?;
                 let mut rows = Vec::with_capacity(n * (dim + a));
                 for i in 0..n {
                     rows.extend(sv.iter().skip(i * dim).take(dim).map(|v| v.to_le_bytes()));
@@ -357,7 +357,7 @@ impl ModelSpec {
                             .map(|x| x.coefs.get(i).copied().unwrap_or(0).to_le_bytes()),
                     );
                 }
-                Ok((head, wire::Block::I16Shared { biases, rows }))
+                Ok((head, wire::Block::I16Shared(rows)))
             }
         }
     }
@@ -520,10 +520,7 @@ pub(super) mod wire {
     pub enum Block {
         F32(Vec<f32>),
         I16(I16Block),
-        I16Shared {
-            biases: Vec<[u8; 8]>,
-            rows: Vec<[u8; 2]>,
-        },
+        I16Shared(Vec<[u8; 2]>),
     }
 
     impl Serialize for Block {
@@ -536,12 +533,7 @@ pub(super) mod wire {
                     t.serialize_element(&Fixed(&b.rows))?;
                     t.end()
                 }
-                Self::I16Shared { biases, rows } => {
-                    let mut t = s.serialize_tuple(2)?;
-                    t.serialize_element(&Fixed(biases))?;
-                    t.serialize_element(&Fixed(rows))?;
-                    t.end()
-                }
+                Self::I16Shared(rows) => Fixed(rows).serialize(s),
             }
         }
     }

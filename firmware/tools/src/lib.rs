@@ -7,7 +7,7 @@
 //! (`svrl_core::ReportLine`).
 
 use rand::SeedableRng;
-use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec};
+use svrl_core::model::{ActionSpec, Layout, ModelSpec, ProvenanceSpec};
 use svrl_core::rng::{below, uniform_f32};
 use svrl_core::world::World;
 use svrl_core::{Model, NavConfig, NavWorld, SvrlRng};
@@ -45,7 +45,7 @@ pub fn synthetic_model(total_svs: usize, seed: u64) -> Result<Vec<u8>, String> {
     let config = NavConfig::default();
     let mut world = NavWorld::new(config).map_err(|e| e.to_string())?;
     let mut rng = SvrlRng::seed_from_u64(seed);
-    let mut obs = world.reset(&mut rng);
+    let mut obs = world.reset(&mut rng).map_err(|e| e.to_string())?;
     let sigma = 0.5f32;
     let gamma = 1.0 / (2.0 * sigma * sigma);
     let mut actions: Vec<ActionSpec> = (0..N_ACTIONS)
@@ -70,7 +70,7 @@ pub fn synthetic_model(total_svs: usize, seed: u64) -> Result<Vec<u8>, String> {
                 let out = world.step(a, &mut rng).map_err(|e| e.to_string())?;
                 obs = out.observation;
                 if out.goal || below(&mut rng, 100) == 0 {
-                    obs = world.reset(&mut rng);
+                    obs = world.reset(&mut rng).map_err(|e| e.to_string())?;
                 }
             }
         }
@@ -130,10 +130,15 @@ where
     }
 }
 
-/// The model file `bytes` rewritten in the newest format version: the same
-/// world, names, provenance and values (so the same decisions, bit for bit),
-/// in the current layout.
-pub fn rewrite(bytes: &[u8]) -> Result<Vec<u8>, String> {
+/// The model file `bytes` rewritten by the current writer: the same world,
+/// names, provenance and values (so the same decisions, bit for bit), in
+/// its own layout or in `layout` (a shared basis needs every action to have
+/// the same support vectors and gamma).
+pub fn rewrite(bytes: &[u8], layout: Option<Layout>) -> Result<Vec<u8>, String> {
     let model = Model::from_bytes(bytes).map_err(|e| e.to_string())?;
-    model.to_spec().to_bytes().map_err(|e| e.to_string())
+    let spec = model.to_spec();
+    let layout = layout.unwrap_or(spec.layout);
+    spec.with_layout(layout)
+        .to_bytes()
+        .map_err(|e| e.to_string())
 }
