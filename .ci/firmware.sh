@@ -19,7 +19,8 @@
 # Cortex-M4F <= SVRL_SV_LIMIT (40) instructions per support vector; for the
 # shared-basis models the worst decision per distinct support vector at most
 # SVRL_SHARED_SV_LIMIT (55, Cortex-M4F f32) and SVRL_SHARED_M0_LIMIT (130,
-# Cortex-M0 int16).
+# Cortex-M0 int16), and the shared-basis deployable image (f32 formats 2 and
+# 3) at most SVRL_SHARED_CODE_LIMIT (11264) bytes of code.
 #
 # Each run's `policy=… action_hash=…` lines must equal the host's
 # (`firmware-sim replay`, the same svrl-core code), and the Cortex-M4F f32
@@ -201,6 +202,19 @@ if footprint deploy-all thumbv7em-none-eabihf mps2-an386 "$MODEL_F32"; then
     fi
 else
     fail "policy-only image with every format did not build or run"
+fi
+# The deployable image of a shared-basis (`svm-q`) model: f32 format 2 and
+# 3 (`--features shared-basis`), measured with its largest symbols; its
+# actions must be those of the all-formats image.
+if footprint deploy-shared thumbv7em-none-eabihf mps2-an386 "$MODEL_SHARED" --no-default-features --features shared-basis; then
+    code=$(cat "$WORK/deploy-shared.code")
+    if [ "$code" -le "${SVRL_SHARED_CODE_LIMIT:-11264}" ]; then
+        pass "deployable image (policy-only, f32, shared basis): $code B of code <= ${SVRL_SHARED_CODE_LIMIT:-11264}"
+    else
+        fail "deployable image (policy-only, f32, shared basis): $code B of code > ${SVRL_SHARED_CODE_LIMIT:-11264}"
+    fi
+else
+    fail "deployable image (policy-only, f32, shared basis) did not build or run"
 fi
 footprint deploy-m4f-i16 thumbv7em-none-eabihf mps2-an386 "$MODEL_I16" --no-default-features --features int16 ||
     fail "policy-only int16 image (Cortex-M4F) did not build or run"

@@ -136,7 +136,7 @@ fn every_lane_sum_path_gives_the_portable_bits() {
         let spec = shared_spec(40 + n_actions as u64, 4, n_actions, 101, 4.0);
         let file = spec.with_layout(Layout::SharedBasis).to_bytes().unwrap();
         let model = Model::from_bytes(&file).unwrap();
-        let basis = *model.shared_basis().unwrap();
+        let basis = model.shared_basis().unwrap();
         let rows = basis.lane_major_rows().unwrap();
         let mut r = rng(n_actions as u64);
         for _ in 0..50 {

@@ -73,7 +73,9 @@ fn from_sums(sums: &LaneSums, biases: &[f32]) -> [f32; MAX_ACTIONS] {
 /// The lane sums of `n_actions` actions (clamped to [`MAX_ACTIONS`]) of
 /// aligned shared-basis rows at `x`: in dimension 4 the target's fast path
 /// (vectorised on the hosts, the Thumb-2 routine on a Cortex-M4F for 4
-/// actions), else the portable loop. Every path gives the same bits.
+/// actions), else the portable loop. Every path gives the same bits (the
+/// model's decisions take [`shared_lane_sums_bytes`] for other dimensions:
+/// one general loop keeps the chip's image small).
 #[inline(always)]
 pub fn shared_lane_sums(
     rows: &[f32],
@@ -264,75 +266,70 @@ fn lane_sums_4(rows: &[f32], n: usize, a: usize, gamma: f32, x: &[f32; 4]) -> La
 #[inline(always)]
 fn lane_sums_4(rows: &[f32], n: usize, a: usize, gamma: f32, x: &[f32; 4]) -> LaneSums {
     match a {
-        1 => lane_sums_4_host::<1>(rows, n, gamma, x),
-        2 => lane_sums_4_host::<2>(rows, n, gamma, x),
-        3 => lane_sums_4_host::<3>(rows, n, gamma, x),
-        4 => lane_sums_4_host::<4>(rows, n, gamma, x),
-        5 => lane_sums_4_host::<5>(rows, n, gamma, x),
-        6 => lane_sums_4_host::<6>(rows, n, gamma, x),
-        7 => lane_sums_4_host::<7>(rows, n, gamma, x),
-        _ => lane_sums_4_host::<8>(rows, n, gamma, x),
+        1 => lane_sums_4_host::<1, 5>(rows, n, gamma, x),
+        2 => lane_sums_4_host::<2, 6>(rows, n, gamma, x),
+        3 => lane_sums_4_host::<3, 7>(rows, n, gamma, x),
+        4 => lane_sums_4_host::<4, 8>(rows, n, gamma, x),
+        5 => lane_sums_4_host::<5, 9>(rows, n, gamma, x),
+        6 => lane_sums_4_host::<6, 10>(rows, n, gamma, x),
+        7 => lane_sums_4_host::<7, 11>(rows, n, gamma, x),
+        _ => lane_sums_4_host::<8, 12>(rows, n, gamma, x),
     }
 }
 
-/// [`lane_sums_4`] on the hosts for `A` actions (rows of `4 + A` f32).
+/// [`lane_sums_4`] on the hosts for `A` actions, rows of `R = 4 + A` f32.
 #[cfg(not(target_arch = "arm"))]
 #[inline(always)]
-fn lane_sums_4_host<const A: usize>(rows: &[f32], n: usize, gamma: f32, x: &[f32; 4]) -> LaneSums {
-    let row_len = 4 + A;
-    let n = n.min(rows.len() / row_len);
-    let (q, r) = (n / LANES, n % LANES);
-    let mut starts = [0usize; LANES];
-    let mut at = 0;
-    for (j, s) in starts.iter_mut().enumerate() {
-        *s = at;
-        at += q + usize::from(j < r);
+fn lane_sums_4_host<const A: usize, const R: usize>(
+    rows: &[f32],
+    n: usize,
+    gamma: f32,
+    x: &[f32; 4],
+) -> LaneSums {
+    let (all, _) = rows.as_chunks::<R>();
+    let all = all.get(..n).unwrap_or(all);
+    let (q, r) = (all.len() / LANES, all.len() % LANES);
+    // Each lane's rows (lane j has q rows, one more for j < r).
+    let mut lane: [&[[f32; R]]; LANES] = [&[]; LANES];
+    let mut rest = all;
+    for (j, l) in lane.iter_mut().enumerate() {
+        let (mine, after) = rest.split_at((q + usize::from(j < r)).min(rest.len()));
+        *l = mine;
+        rest = after;
     }
-    let sv = |i: usize| -> [f32; 4] {
-        rows.get(i * row_len..i * row_len + 4)
-            .and_then(|s| <[f32; 4]>::try_from(s).ok())
-            .unwrap_or([0.0; 4])
-    };
-    let coefs = |i: usize| -> [f32; A] {
-        rows.get(i * row_len + 4..i * row_len + row_len)
-            .and_then(|s| <[f32; A]>::try_from(s).ok())
-            .unwrap_or([0.0; A])
-    };
-    let mut lanes = [[0.0f32; LANES]; A];
+    let sv = |row: &[f32; R]| -> [f32; 4] { row.first_chunk::<4>().copied().unwrap_or([0.0; 4]) };
+    let mut sums = [[0.0f32; LANES]; MAX_ACTIONS];
     for b in 0..q {
+        // Row b of every lane.
+        let block: [[f32; R]; LANES] = core::array::from_fn(|j| {
+            lane.get(j)
+                .and_then(|l| l.get(b))
+                .copied()
+                .unwrap_or([0.0; R])
+        });
         let mut e = [0.0f32; LANES];
-        for (ej, &s) in e.iter_mut().zip(&starts) {
-            *ej = dist2_4(&sv(s + b), x);
+        for (ej, row) in e.iter_mut().zip(&block) {
+            *ej = dist2_4(&sv(row), x);
         }
         for ej in e.iter_mut() {
             *ej = super::exp_neg(-(gamma * *ej));
         }
-        let mut c = [[0.0f32; LANES]; A];
-        for (j, &s) in starts.iter().enumerate() {
-            for (k, &ck) in coefs(s + b).iter().enumerate() {
-                if let Some(slot) = c.get_mut(k).and_then(|c| c.get_mut(j)) {
-                    *slot = ck;
-                }
-            }
-        }
-        for (lane, ck) in lanes.iter_mut().zip(&c) {
-            for ((l, &cj), &ej) in lane.iter_mut().zip(ck).zip(&e) {
-                *l += cj * ej;
+        for (k, lanes) in sums.iter_mut().enumerate().take(A) {
+            for ((l, row), &ej) in lanes.iter_mut().zip(&block).zip(&e) {
+                *l += row.get(4 + k).copied().unwrap_or(0.0) * ej;
             }
         }
     }
-    for (j, &s) in starts.iter().enumerate().take(r) {
-        let i = s + q;
-        let d2 = dist2_4(&sv(i), x);
-        for (lane, &ck) in lanes.iter_mut().zip(&coefs(i)) {
-            if let Some(l) = lane.get_mut(j) {
-                super::add_term(l, ck, gamma, d2);
+    for (j, l) in lane.iter().enumerate().take(r) {
+        let Some(row) = l.get(q) else {
+            continue;
+        };
+        let d2 = dist2_4(&sv(row), x);
+        for (k, lanes) in sums.iter_mut().enumerate().take(A) {
+            if let Some(slot) = lanes.get_mut(j) {
+                super::add_term(slot, row.get(4 + k).copied().unwrap_or(0.0), gamma, d2);
             }
         }
-    }
-    let mut sums = [[0.0f32; LANES]; MAX_ACTIONS];
-    for (s, l) in sums.iter_mut().zip(lanes) {
-        *s = l;
     }
     sums
 }

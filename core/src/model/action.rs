@@ -235,17 +235,18 @@ impl<'a> ActionSvm<'a> {
                 rows,
                 action,
                 n_actions,
-            } => {
-                let n = usize::from(n_actions);
-                let sums = match aligned_f32(rows) {
-                    Some(r) => kernel::shared_lane_sums(r, self.n_sv, n, self.gamma, x),
-                    None => kernel::shared_lane_sums_bytes(rows, self.n_sv, n, self.gamma, x),
-                };
-                match sums.get(usize::from(action)) {
-                    Some(lanes) => kernel::decision_from_lanes(lanes, self.bias),
-                    None => self.bias,
-                }
+            } if cfg!(feature = "shared-basis") => {
+                // Every action's value with this action's bias: its own is
+                // the same bits (a lane sum does not depend on the biases).
+                let biases = [self.bias; MAX_ACTIONS];
+                let biases = biases.get(..usize::from(n_actions)).unwrap_or(&[]);
+                let values = shared_f32(rows, self.n_sv, self.gamma, biases, x);
+                values
+                    .get(usize::from(action))
+                    .copied()
+                    .unwrap_or(self.bias)
             }
+            Data::SharedF32 { .. } => self.bias,
             Data::I16Rows(_) | Data::SharedI16 { .. } => self.bias,
         }
     }
@@ -266,12 +267,30 @@ impl<'a> ActionSvm<'a> {
                 block,
                 action,
                 n_actions,
-            } => {
+            } if cfg!(feature = "shared-basis") => {
                 let sums = shared_fixed(block, self.n_sv, n_actions, u, q);
                 sums.get(usize::from(action)).copied().unwrap_or(0)
             }
             _ => 0,
         }
+    }
+}
+
+/// A shared-basis f32 model's decision values (see
+/// [`kernel::shared_decisions`]): the aligned 4-D fast path, or the
+/// byte-wise loop, which gives the same bits. Not inlined: the model's
+/// decisions and each action's view share one copy on the chip.
+#[inline(never)]
+pub(super) fn shared_f32(
+    rows: &[u8],
+    n: usize,
+    gamma: f32,
+    biases: &[f32],
+    x: &[f32],
+) -> [f32; MAX_ACTIONS] {
+    match (aligned_f32(rows), x.len()) {
+        (Some(r), 4) => kernel::shared_decisions(r, n, gamma, biases, x),
+        _ => kernel::shared_decisions_bytes(rows, n, gamma, biases, x),
     }
 }
 
@@ -296,6 +315,7 @@ pub(super) fn shared_i16_rows(block: &[u8], n: usize, dim: u8, n_actions: u8) ->
 
 /// The fixed-point decision values (units `2^−(F+16)`, biases added) of
 /// an i16 shared block at `u`: the aligned or the byte-wise kernel.
+#[inline(never)]
 pub(super) fn shared_fixed(
     block: &[u8],
     n: usize,

@@ -116,9 +116,14 @@ pub use writer::{ActionSpec, ModelSpec, ProvenanceSpec, QuantizedActionSpec, Qua
 
 /// The first four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"SVRL";
-/// The newest format version this crate reads (and writes, for a
-/// shared-basis model): [`SHARED_BASIS_VERSION`].
-pub const FORMAT_VERSION: u16 = 3;
+/// The newest format version this build reads (and writes, for a
+/// shared-basis model): [`SHARED_BASIS_VERSION`] with the feature
+/// `shared-basis` (default), else [`PER_ACTION_VERSION`].
+pub const FORMAT_VERSION: u16 = if cfg!(feature = "shared-basis") {
+    SHARED_BASIS_VERSION
+} else {
+    PER_ACTION_VERSION
+};
 /// The version of a per-action file ([`Layout::PerAction`]), which the
 /// writer still writes for models whose actions have their own support sets.
 pub const PER_ACTION_VERSION: u16 = 2;

@@ -3,7 +3,7 @@
 //! decisions of a loaded model cannot fail except on an invalid observation.
 
 use super::action::{
-    ActionSvm, Data, I16_BIAS_BYTES, SharedBasis, aligned_f32, i16_block_bias, shared_fixed,
+    ActionSvm, Data, I16_BIAS_BYTES, SharedBasis, i16_block_bias, shared_f32, shared_fixed,
 };
 use super::cursor::{Cursor, Names, read_names};
 use super::provenance::{ParamSource, Provenance};
@@ -24,8 +24,6 @@ pub struct Model<'a> {
     pub(super) provenance: Provenance<'a>,
     pub(super) quantization: Option<Quantization<'a>>,
     pub(super) actions: heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
-    /// The common support set of a shared-basis file (version 3).
-    pub(super) basis: Option<SharedBasis<'a>>,
 }
 
 impl<'a> Model<'a> {
@@ -183,7 +181,6 @@ impl<'a> Model<'a> {
             },
             quantization: None,
             actions,
-            basis: None,
         })
     }
 
@@ -200,7 +197,7 @@ impl<'a> Model<'a> {
             1 if cfg!(feature = "int16") => Encoding::I16,
             code => return Err(ModelError::UnknownEncoding { code }),
         };
-        if version == SHARED_BASIS_VERSION {
+        if cfg!(feature = "shared-basis") && version == SHARED_BASIS_VERSION {
             match c.u8()? {
                 SHARED_BASIS_CODE => {}
                 code => return Err(ModelError::UnknownLayout { code }),
@@ -242,15 +239,14 @@ impl<'a> Model<'a> {
             Encoding::F32 => None,
             Encoding::I16 => Some(read_quantization(c, dim)?),
         };
-        let (actions, basis) = if version == SHARED_BASIS_VERSION {
-            let (basis, actions) =
-                super::shared::read(c, payload_len, dim, count, encoding, quantization.as_ref())?;
-            (actions, Some(basis))
+        // Filled in place (no copy of the views on the chip).
+        let mut actions = heapless::Vec::new();
+        let q = quantization.as_ref();
+        if cfg!(feature = "shared-basis") && version == SHARED_BASIS_VERSION {
+            super::shared::read(c, payload_len, dim, count, encoding, q, &mut actions)?;
         } else {
-            let actions =
-                read_per_action(c, payload_len, dim, count, encoding, quantization.as_ref())?;
-            (actions, None)
-        };
+            read_per_action(c, payload_len, dim, count, encoding, q, &mut actions)?;
+        }
         Ok(Self {
             version,
             dim,
@@ -267,7 +263,6 @@ impl<'a> Model<'a> {
             },
             quantization,
             actions,
-            basis,
         })
     }
 
@@ -278,15 +273,33 @@ impl<'a> Model<'a> {
 
     /// How the support vectors are laid out (shared basis for version 3).
     pub fn layout(&self) -> Layout {
-        match self.basis {
+        match self.shared_basis() {
             Some(_) => Layout::SharedBasis,
             None => Layout::PerAction,
         }
     }
 
-    /// A shared-basis model's common support set (`None` per action).
-    pub fn shared_basis(&self) -> Option<&SharedBasis<'a>> {
-        self.basis.as_ref()
+    /// A shared-basis model's common support set (`None` per action): a
+    /// view of the data every action's view borrows.
+    pub fn shared_basis(&self) -> Option<SharedBasis<'a>> {
+        let a = self.actions.first()?;
+        let (data, n_actions) = match a.data {
+            Data::SharedF32 {
+                rows, n_actions, ..
+            } => (rows, n_actions),
+            Data::SharedI16 {
+                block, n_actions, ..
+            } => (block, n_actions),
+            _ => return None,
+        };
+        Some(SharedBasis {
+            gamma: a.gamma,
+            n_sv: a.n_sv,
+            dim: a.dim,
+            n_actions,
+            data,
+            encoding: self.encoding,
+        })
     }
 
     /// How the decision functions are stored.
@@ -348,7 +361,7 @@ impl<'a> Model<'a> {
     /// Support vectors stored and evaluated: the rows of a shared-basis
     /// model, [`Model::total_support_vectors`] per action.
     pub fn distinct_support_vectors(&self) -> usize {
-        match &self.basis {
+        match self.shared_basis() {
             Some(b) => b.n_sv,
             None => self.total_support_vectors(),
         }
@@ -359,9 +372,9 @@ impl<'a> Model<'a> {
     /// i16; with a shared basis `4·(dim + n_actions)` and `2·(dim +
     /// n_actions)`.
     pub fn bytes_per_support_vector(&self) -> usize {
-        let values = match self.basis {
-            Some(_) => self.dim + self.actions.len(),
-            None => self.dim + 1,
+        let values = match self.layout() {
+            Layout::SharedBasis => self.dim + self.actions.len(),
+            Layout::PerAction => self.dim + 1,
         };
         match self.encoding {
             Encoding::F32 => 4 * values,
@@ -379,16 +392,13 @@ impl<'a> Model<'a> {
         }
         let mut out = DecisionValues::EMPTY;
         out.len = self.actions.len() as u8;
-        if let Some(b) = &self.basis {
+        if let (true, Some(b)) = (cfg!(feature = "shared-basis"), self.shared_basis()) {
             let mut biases = [0.0f32; MAX_ACTIONS];
             for (slot, a) in biases.iter_mut().zip(self.actions.iter()) {
                 *slot = a.bias;
             }
             let biases = biases.get(..self.actions.len()).unwrap_or(&[]);
-            out.values = match aligned_f32(b.data) {
-                Some(r) => kernel::shared_decisions(r, b.n_sv, b.gamma, biases, x),
-                None => kernel::shared_decisions_bytes(b.data, b.n_sv, b.gamma, biases, x),
-            };
+            out.values = shared_f32(b.data, b.n_sv, b.gamma, biases, x);
             return Ok(out);
         }
         for (slot, a) in out.values.iter_mut().zip(self.actions.iter()) {
@@ -435,7 +445,7 @@ impl<'a> Model<'a> {
     /// actions): the shared-basis kernel in one pass, or action by action.
     #[inline(always)]
     fn fixed_sums(&self, u: &QuantizedObservation, q: &Quantization<'_>) -> [i64; MAX_ACTIONS] {
-        if let Some(b) = &self.basis {
+        if let (true, Some(b)) = (cfg!(feature = "shared-basis"), self.shared_basis()) {
             return shared_fixed(b.data, b.n_sv, b.n_actions, u.as_slice(), q);
         }
         let mut out = [0i64; MAX_ACTIONS];
@@ -534,7 +544,9 @@ pub(super) fn check_f32_action(
     Ok(())
 }
 
-/// The per-action headers and data blocks of a version-2 file.
+/// The per-action headers and data blocks of a version-2 file (inlined:
+/// one function with its caller on the chip, as before the split).
+#[inline(always)]
 fn read_per_action<'a>(
     c: &mut Cursor<'a>,
     payload_len: usize,
@@ -542,7 +554,8 @@ fn read_per_action<'a>(
     count: usize,
     encoding: Encoding,
     quantization: Option<&Quantization<'a>>,
-) -> Result<heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>, ModelError> {
+    actions: &mut heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
+) -> Result<(), ModelError> {
     // Per-action headers.
     let mut heads: heapless::Vec<(f32, f32, usize), MAX_ACTIONS> = heapless::Vec::new();
     for _ in 0..count {
@@ -564,7 +577,6 @@ fn read_per_action<'a>(
         Encoding::F32 => 4,
         Encoding::I16 => 2,
     };
-    let mut actions = heapless::Vec::new();
     for (k, &(gamma, bias, n)) in heads.iter().enumerate() {
         let prefix = match encoding {
             Encoding::F32 => 0,
@@ -604,5 +616,5 @@ fn read_per_action<'a>(
             .push(svm)
             .map_err(|_| ModelError::BadActionCount { count })?;
     }
-    Ok(actions)
+    Ok(())
 }

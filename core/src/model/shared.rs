@@ -1,9 +1,9 @@
 //! The shared-basis body of a version-3 file: one support set and γ for all
-//! actions, read into a [`SharedBasis`] and one [`ActionSvm`] view per
-//! action (its coefficient column), with the checks of a version-2 action
-//! applied to each action.
+//! actions, read into one [`ActionSvm`] view per action (its coefficient
+//! column; [`super::Model::shared_basis`] is the common view), with the
+//! checks of a version-2 action applied to each action.
 
-use super::action::{ActionSvm, Data, SharedBasis};
+use super::action::{ActionSvm, Data};
 use super::cursor::Cursor;
 use super::reader::{check_f32_action, skip_padding};
 use super::{Encoding, ModelError, Quantization};
@@ -17,7 +17,8 @@ pub(super) fn read<'a>(
     count: usize,
     encoding: Encoding,
     quantization: Option<&Quantization<'a>>,
-) -> Result<(SharedBasis<'a>, heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>), ModelError> {
+    actions: &mut heapless::Vec<ActionSvm<'a>, MAX_ACTIONS>,
+) -> Result<(), ModelError> {
     let mut biases = [0.0f32; MAX_ACTIONS];
     // An i16 model's biases are zigzag varints after `n_sv`; its block (what
     // each action's view borrows) runs from them through the rows.
@@ -62,7 +63,6 @@ pub(super) fn read<'a>(
     let block = bias_start.get(..used).unwrap_or(&[]);
     let at = payload_len - c.rest.len();
     skip_padding(c, at)?;
-    let mut actions = heapless::Vec::new();
     for (k, &bias) in biases.iter().take(count).enumerate() {
         let (action, n_actions) = (k as u8, count as u8);
         let data = match encoding {
@@ -93,16 +93,5 @@ pub(super) fn read<'a>(
             .push(svm)
             .map_err(|_| ModelError::BadActionCount { count })?;
     }
-    let basis = SharedBasis {
-        gamma,
-        n_sv: n,
-        dim: dim as u8,
-        n_actions: count as u8,
-        data: match encoding {
-            Encoding::F32 => rows,
-            Encoding::I16 => block,
-        },
-        encoding,
-    };
-    Ok((basis, actions))
+    Ok(())
 }
