@@ -603,34 +603,41 @@ pub const M0_I16: PathCost = PathCost {
     code_bytes: 13_056,
 };
 
+// Shared-basis models (4 actions; costs per distinct support vector):
+// measured by `firmware/` under QEMU 7.2 (`-icount shift=0,sleep=off`)
+// 2026-12-22 on the seed-6 default model (249 distinct SVs, 20 episodes per
+// rule; the f32 Cortex-M0 run 1 episode per rule) and on a model of no
+// support vectors (the fixed cost), `fixed + per_sv·n` through both; code:
+// the `policy-only` image with `--no-default-features --features
+// shared-basis` (plus `int16` for i16).
 /// Cortex-M4F, f32 shared-basis model of 4 actions (per distinct support
 /// vector).
 pub const M4F_F32_SHARED: PathCost = PathCost {
     name: "Cortex-M4F f32, shared basis",
-    fixed: 1_200,
-    per_sv: 43.0,
-    code_bytes: 8_144,
+    fixed: 1_400,
+    per_sv: 42.1,
+    code_bytes: 10_652,
 };
 /// Cortex-M0, f32 shared-basis model of 4 actions (soft float).
 pub const M0_F32_SHARED: PathCost = PathCost {
     name: "Cortex-M0 f32 (soft float), shared basis",
-    fixed: 0,
-    per_sv: 1_600.0,
-    code_bytes: 10_088,
+    fixed: 4_750,
+    per_sv: 4_833.0,
+    code_bytes: 12_592,
 };
 /// Cortex-M4F, i16 shared-basis model of 4 actions.
 pub const M4F_I16_SHARED: PathCost = PathCost {
     name: "Cortex-M4F i16, shared basis",
-    fixed: 2_100,
-    per_sv: 30.0,
-    code_bytes: 10_824,
+    fixed: 2_280,
+    per_sv: 60.6,
+    code_bytes: 15_580,
 };
 /// Cortex-M0, i16 shared-basis model of 4 actions.
 pub const M0_I16_SHARED: PathCost = PathCost {
     name: "Cortex-M0 i16, shared basis",
-    fixed: 6_370,
-    per_sv: 100.0,
-    code_bytes: 13_056,
+    fixed: 5_875,
+    per_sv: 78.1,
+    code_bytes: 17_584,
 };
 
 /// What a model costs on the chip.
@@ -932,6 +939,32 @@ mod tests {
             Some(64 << 10),
         );
         assert!(f.render().contains("does not fit"));
+    }
+
+    #[test]
+    fn shared_basis_footprints_bound_the_measured_worst_decisions() {
+        // (encoding, distinct SVs, worst instructions measured, path index)
+        for (enc, n, worst, path) in [
+            (Encoding::F32, 0, 1_400, 0),
+            (Encoding::F32, 249, 11_880, 0),
+            (Encoding::F32, 249, 1_207_937, 1),
+            (Encoding::I16, 0, 2_280, 0),
+            (Encoding::I16, 249, 17_360, 0),
+            (Encoding::I16, 0, 5_875, 1),
+            (Encoding::I16, 249, 25_312, 1),
+        ] {
+            let f = footprint(enc, Layout::SharedBasis, n, 8_416, None);
+            let (_, instr, _) = f.paths[path];
+            assert!(instr >= worst, "{enc} {n}: {instr} < {worst}");
+            assert!(
+                instr <= worst + worst / 50,
+                "{enc} {n}: {instr} far above {worst}"
+            );
+        }
+        // The shared file of the same model costs less than its per-action one.
+        let shared = footprint(Encoding::F32, Layout::SharedBasis, 249, 8_416, None);
+        let per = footprint(Encoding::F32, Layout::PerAction, 996, 20_384, None);
+        assert!(shared.paths[0].1 * 3 < per.paths[0].1);
     }
 
     #[test]
