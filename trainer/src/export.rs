@@ -480,6 +480,32 @@ mod tests {
     }
 
     #[test]
+    fn a_shared_basis_is_kept_by_c_array_and_copied_per_action_by_cmsis_dsp() {
+        let mut shared = spec();
+        shared.actions[1] = ActionSpec {
+            bias: 1.0,
+            coefs: vec![0.5, 2.0],
+            ..shared.actions[0].clone()
+        };
+        let shared = shared.with_layout(Layout::SharedBasis);
+        let bytes = shared.to_bytes().unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        let (_, h) = c_array(&bytes, model.version(), "m", "m.bin");
+        assert!(h.contains("format version 3, shared basis"), "{h}");
+        let (c, h) = cmsis_dsp(&model, "p", "m.bin");
+        assert!(h.contains("The model has a shared basis: its 2 support vectors"));
+        // Each instance holds its own copy of the two rows.
+        for k in 0..2 {
+            assert!(h.contains(&format!("#define P_N_SV_{k} 2u")), "{h}");
+            assert!(c.contains(&format!("p_sv_{k}[P_N_SV_{k} * P_DIM]")), "{c}");
+        }
+        let per_bytes = spec().to_bytes().unwrap();
+        let per = Model::from_bytes(&per_bytes).unwrap();
+        let (_, h) = cmsis_dsp(&per, "p", "m.bin");
+        assert!(!h.contains("shared basis"));
+    }
+
+    #[test]
     fn c_array_holds_the_file_bytes() {
         let bytes = spec().to_bytes().unwrap();
         let (c, h) = c_array(&bytes, 2, "my_model", "m.bin");

@@ -333,3 +333,34 @@ fn lane_sums_4_host<const A: usize, const R: usize>(
     }
     sums
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::uniform_f32;
+    use rand::SeedableRng;
+
+    /// The Arm targets' 4-D loop (the Cortex-M0's, and the Cortex-M4F's for
+    /// action counts other than 4) against the general one, on the host.
+    #[test]
+    fn the_arm_loop_gives_the_general_loops_bits() {
+        let mut r = crate::SvrlRng::seed_from_u64(5);
+        for a in 1..=MAX_ACTIONS {
+            for n in [0usize, 1, 7, 8, 9, 61] {
+                let rows: Vec<f32> = (0..n * (4 + a))
+                    .map(|_| uniform_f32(&mut r, -3.0, 3.0))
+                    .collect();
+                for _ in 0..20 {
+                    let x = [0; 4].map(|_| uniform_f32(&mut r, -3.0, 3.0));
+                    let gamma = uniform_f32(&mut r, 0.5, 8.0);
+                    let arm = lane_sums_4_portable(&rows, n, a, gamma, &x);
+                    let general = shared_lane_sums_portable(&rows, n, a, gamma, &x);
+                    let bits = |s: &LaneSums| -> Vec<u32> {
+                        s.iter().flatten().map(|v| v.to_bits()).collect()
+                    };
+                    assert_eq!(bits(&arm), bits(&general), "{a} actions, {n} rows");
+                }
+            }
+        }
+    }
+}

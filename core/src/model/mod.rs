@@ -4,7 +4,8 @@
 //! [`error`](ModelError) (why a file is refused), the cursor and name checks,
 //! [`provenance`](Provenance), [`quantization`](Quantization), the per-action
 //! views ([`ActionSvm`]), the loader ([`Model::from_bytes`]) and the writer
-//! ([`ModelSpec::to_bytes`], which reads its output back before returning).
+//! (`ModelSpec::to_bytes`, feature `alloc`, which reads its output back
+//! before returning).
 //!
 //! # Header (every version)
 //!
