@@ -131,18 +131,19 @@ done
 
 # The Cortex-M0's int16 decision path is integer only: no soft-float call in
 # the fixed-point kernel's functions (their disassembly, from the symbols).
-if [ -f "$WORK/m0-i16.elf" ] && command -v llvm-objdump >/dev/null; then
-    llvm-objdump -d --no-show-raw-insn "$WORK/m0-i16.elf" >"$WORK/m0-i16.dis"
-    awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16|shared_sum_4x4|decisions_i16_shared).*>:$/ {p=1; print; next}
-         /^[0-9a-f]+ <.*>:$/ {p=0} p' "$WORK/m0-i16.dis" >"$WORK/m0-i16-kernel.dis"
-    fns=$(grep -c '>:$' "$WORK/m0-i16-kernel.dis" || true)
-    if [ "$fns" -gt 0 ] && ! grep -qE 'bl.*__aeabi_[fd]' "$WORK/m0-i16-kernel.dis"; then
-        pass "Cortex-M0 int16 decision path: $fns functions, no __aeabi_f*/__aeabi_d* call"
+for name in m0-i16 m0-shared-i16; do
+    [ -f "$WORK/$name.elf" ] && command -v llvm-objdump >/dev/null || continue
+    llvm-objdump -d --no-show-raw-insn "$WORK/$name.elf" >"$WORK/$name.dis"
+    awk '/^[0-9a-f]+ <.*(fixed_decisions|fixed5sum_4|decision_i16|fixed_to_f32|exp_q16|shared_sum_4x4|decisions_i16_shared|shared_fixed).*>:$/ {p=1; print; next}
+         /^[0-9a-f]+ <.*>:$/ {p=0} p' "$WORK/$name.dis" >"$WORK/$name-kernel.dis"
+    fns=$(grep -c '>:$' "$WORK/$name-kernel.dis" || true)
+    if [ "$fns" -gt 0 ] && ! grep -qE 'bl.*__aeabi_[fd]' "$WORK/$name-kernel.dis"; then
+        pass "Cortex-M0 int16 decision path ($name): $fns functions, no __aeabi_f*/__aeabi_d* call"
     else
-        grep -E 'bl.*__aeabi_[fd]' "$WORK/m0-i16-kernel.dis" | head -n 5 || true
-        fail "Cortex-M0 int16 decision path: soft-float calls or no kernel functions found ($fns)"
+        grep -E 'bl.*__aeabi_[fd]' "$WORK/$name-kernel.dis" | head -n 5 || true
+        fail "Cortex-M0 int16 decision path ($name): soft-float calls or no kernel functions found ($fns)"
     fi
-fi
+done
 
 # --- 2b. The deployable image: size, RAM, per-symbol accounting ----------------
 # `policy-only` (loader, decisions, policy, reporting; no simulated world),
