@@ -162,7 +162,7 @@ pub fn skip(why: &str) {
     eprintln!("notice: skipping a case: {why}");
 }
 
-/// The documented keys of the JSON outputs (README, "Commands").
+/// The documented keys of the JSON outputs (docs/commands.md).
 pub mod keys {
     /// `trainer learn --json`.
     pub const LEARN_SUMMARY: &[&str] = &[

@@ -153,7 +153,7 @@ fn no_success_or_failed_write_leaves_the_existing_model_intact() {
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
-/// Learning interrupted by each signal the README lists ends by that signal
+/// Learning interrupted by each signal docs/bad-input.md lists ends by that signal
 /// and leaves the existing model. (Signals during the write itself, while
 /// the temporary file exists: svrl-io's `tests/signals.rs`, and firmware-sim's
 /// trace in `outputs_and_limits`.)

@@ -4,7 +4,7 @@
 //! functions and the same fidelity), each written as an int16 model that
 //! `firmware-sim replay` runs, with its fidelity reported.
 //!
-//! The fidelity figures of the committed models (README, `trainer
+//! The fidelity figures of the committed models (docs/commands.md, `trainer
 //! quantize`) are checked by the trainer's `quantized_fidelity` tests.
 
 use svrl_core::Model;

@@ -14,7 +14,8 @@
 //! * [`experiment`]: the paper's experiments (SPEC §4): runs of the method
 //!   and of the [`experiment::baselines`], statistics, output files,
 //!   figures.
-//! * [`task`]: the world the trainer learns (svrl-core's navigation task)
+//! * [`task`]: the task the trainer learns (its shape and names, from any
+//!   world)
 //!   and the transition every learner learns from.
 //! * [`trial_record`]: the per-trial record every learner reports.
 //! * [`io`]: file output (atomic for regular files, through for devices).

@@ -1,9 +1,9 @@
-//! The fidelity figures of the README's `trainer quantize` section, on the
+//! The fidelity figures of `trainer quantize` in docs/commands.md, on the
 //! committed models: each is quantized as `trainer quantize` does it
 //! (defaults: the least-squares refit on the observations of 300 greedy
 //! episodes seeded `2_000_000 +` the model's seed) and compared with
 //! `quantize::fidelity` on the 1000 fresh starts seeded `1_000_000 +` its
-//! seed. The README's rows for these models are checked to the digits it
+//! seed. The rows of docs/commands.md for these models are checked to the digits it
 //! prints, and the ranges it states for each kind of model as thresholds.
 
 use svrl_core::{Model, NavConfig};
@@ -37,7 +37,7 @@ fn quantize_as_the_command_does(f32_bytes: &[u8]) -> Fidelity {
     quantize::fidelity(f32_bytes, &q, nav, 1000, 1_000_000 + seed).expect("fidelity")
 }
 
-/// Percentages as the README prints them: greedy agreement over all
+/// Percentages as docs/commands.md prints them: greedy agreement over all
 /// decisions and over the distinct observations (3 decimals), each
 /// deployment's success (1 decimal) and mean steps (1 decimal).
 fn row(f: &Fidelity) -> (String, String, String, String) {
@@ -56,7 +56,7 @@ fn row(f: &Fidelity) -> (String, String, String, String) {
 #[test]
 fn the_committed_svm_q_model_keeps_its_actions_when_quantized() {
     let f = quantize_as_the_command_does(&committed("docs/results/svm-q-seed1.bin"));
-    // README, the svm-q table's row for run seed 1.
+    // docs/commands.md, the svm-q table's row for run seed 1.
     assert_eq!(
         row(&f),
         (
@@ -67,7 +67,7 @@ fn the_committed_svm_q_model_keeps_its_actions_when_quantized() {
         ),
         "{f:?}"
     );
-    // The range the README states for the ten svm-q models: 99.986 % at
+    // The range docs/commands.md states for the ten svm-q models: 99.986 % at
     // least over all decisions, 99.979 % over the distinct observations,
     // and the same deployed success.
     let distinct = f.distinct_greedy_agreeing as f64 / f.distinct_observations as f64;
@@ -79,7 +79,7 @@ fn the_committed_svm_q_model_keeps_its_actions_when_quantized() {
 #[test]
 fn the_firmware_default_model_keeps_its_actions_when_quantized() {
     let f = quantize_as_the_command_does(&committed("firmware/models/default.bin"));
-    // README, the paper-method table's row "firmware default".
+    // docs/commands.md, the paper-method table's row "firmware default".
     assert_eq!(
         row(&f),
         (

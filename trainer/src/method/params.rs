@@ -256,8 +256,8 @@ fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamErr
 
 impl LearnParams {
     /// The defaults for `world`: the SPEC's for navigation; for Mountain
-    /// Car the method's parameters in that task's units (see the README's
-    /// Mountain Car section for why these values).
+    /// Car the paper method's parameters in that task's units and the
+    /// `svm-q` mode's widths for it (docs/parameters.md says why).
     pub fn for_world(world: WorldKind) -> Self {
         match world {
             WorldKind::Navigation => Self::default(),

@@ -1,7 +1,7 @@
 //! The `svm-q` learning mode: an extension of the paper's method (SPEC §2)
 //! that learns a cost-to-go from every collected transition by value
 //! iteration on the data, and deploys per-action RBF regressions of it
-//! that svrl-core runs with the greedy rule. `docs/extension.md` says what
+//! that svrl-core runs with the largest-value (greedy or ε-greedy) rule. `docs/extension.md` says what
 //! it changes against the paper and why.
 //!
 //! It learns any world: its metric comes from the world's declared
