@@ -196,7 +196,7 @@ fn wrong_version_is_unsupported() {
 fn reserved_flags_length_and_crc_are_checked() {
     let file = seeds().remove(0);
     let p = payload(&file);
-    for flags in [2u16, 0x8000, u16::MAX & !FLAG_INPUT_SCALE] {
+    for flags in [2u16, 0x8000, !FLAG_INPUT_SCALE] {
         let f = wrap_with(MAGIC, PER_ACTION_VERSION, flags, p);
         assert_eq!(
             Model::from_bytes(&f),
