@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use svrl_core::{Model, NavConfig};
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::quantize::{self, Fidelity};
@@ -114,6 +114,13 @@ pub fn run(args: &QuantizeArgs) -> anyhow::Result<()> {
     let bytes = crate::outputs::read_model("MODEL", path)?;
     let model =
         Model::from_bytes(&bytes).with_context(|| format!("invalid model {}", path.display()))?;
+    if model.world() != svrl_core::model::NAVIGATION {
+        bail!(
+            "{}: a model of the world `{}`: quantization is implemented for navigation models (their fidelity is measured in that world)",
+            path.display(),
+            model.world()
+        );
+    }
     let seed = model.provenance().seed().unwrap_or(0);
     let samples = quantize::episode_observations(
         &model,
