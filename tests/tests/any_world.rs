@@ -101,7 +101,7 @@ fn svm_q_learns_mountain_car_and_fit_replays_it() {
             "--world",
             "mountain-car",
             "--trials",
-            "8",
+            "25",
             "--out",
             m,
             "--transitions",
@@ -141,14 +141,12 @@ fn svm_q_learns_mountain_car_and_fit_replays_it() {
     // −1 per step: the return is minus the length.
     assert_eq!(ret, -len);
     assert!(len < 200.0, "mean length {len}");
+    assert!(e["success_rate"].as_f64().unwrap() >= 0.9, "{e}");
     // Quantization is for navigation models: refused in one line, before
     // any work.
     let q = dir.path().join("mc-i16.bin");
     let out = run("trainer", &["quantize", m, "--out", q.to_str().unwrap()]);
-    svrl_tests::assert_clean_failure(
-        &out,
-        "quantization is implemented for navigation models",
-    );
+    svrl_tests::assert_clean_failure(&out, "quantization is implemented for navigation models");
     assert!(!q.exists());
     // Navigation's plain log (split at its goal rows) fits by svm-q too.
     let model = dir.path().join("nav.bin");

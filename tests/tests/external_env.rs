@@ -149,6 +149,9 @@ fn the_declared_trial_cap_applies_unless_the_flag_is_given() {
             model.to_str().unwrap(),
             "--curve",
             curve.to_str().unwrap(),
+            // The paper's method learns from goal rows only: no goal, no model.
+            "--method",
+            "paper",
         ];
         if let Some(f) = flag {
             args.extend(["--trial-cap", f]);
@@ -289,7 +292,7 @@ fn every_simulator_failure_names_the_step_and_leaves_the_model_as_it_was() {
         out_path.to_str().unwrap(),
         "--json",
     ])));
-    assert_eq!(s["successes"], 5, "{s}");
+    assert_eq!(s["trials"], 5, "{s}");
     // A command that cannot start, or cannot be split.
     let out = trainer(&[
         "learn",

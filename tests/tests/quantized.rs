@@ -77,7 +77,9 @@ fn learn_fit_and_quantize_write_int16_models_with_their_fidelity() {
     let qm = Model::from_bytes(&qb).unwrap();
     let fm = Model::from_bytes(&f32_bytes).unwrap();
     assert_eq!(qm.encoding(), Encoding::I16);
-    assert_eq!(qm.bytes_per_support_vector(), 10);
+    // A shared basis: 4 components and 4 coefficients, int16, per distinct
+    // support vector.
+    assert_eq!(qm.bytes_per_support_vector(), 16);
     assert_eq!(
         (qm.dim(), qm.n_actions(), qm.total_support_vectors()),
         (fm.dim(), fm.n_actions(), fm.total_support_vectors())
