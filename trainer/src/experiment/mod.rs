@@ -22,6 +22,7 @@
 //! | `deployed.rs` | the deployed figures (SPEC §6) per run and over runs |
 //! | `output.rs` | `curve.csv`, `runs.csv`, `summary.json`, figures, models; `--replot` |
 //! | `evaluate.rs` | the greedy evaluation of a final policy |
+//! | `optimal.rs` | the navigation optimum (exact A*) and the deployed optimality gap |
 //! | `baselines/` | the comparison learners |
 //! | `plot.rs` | the figures: learning curves (Fig. 5), policy maps (Fig. 7) |
 
@@ -31,6 +32,7 @@ pub mod deployed;
 pub mod error;
 pub mod evaluate;
 pub mod method;
+pub mod optimal;
 pub mod output;
 pub mod plot;
 pub mod runner;
