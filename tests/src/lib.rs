@@ -222,6 +222,11 @@ pub mod keys {
         "mean_steps",
         "mean_steps_worst",
         "per_run",
+        "optimal_mean_steps",
+        "gap_mean",
+        "gap_worst",
+        "gap_success_mean",
+        "gap_runs",
     ];
 
     /// Keys of each entry of `deployed.per_run`.
@@ -234,6 +239,7 @@ pub mod keys {
         "mean_steps_success",
         "worst_steps",
         "has_model",
+        "optimality",
     ];
 }
 

@@ -105,6 +105,15 @@ fn every_method_writes_curve_summary_and_figures() {
             assert_eq!(run["eval_seed"], 1_000_001 + r as u64);
             let rate = run["success_rate"].as_f64().unwrap();
             assert!(rate >= d["success_rate_worst"].as_f64().unwrap());
+            // The optimum on the same starts: no episode beats it.
+            let opt = &run["optimality"];
+            if run["has_model"] == true {
+                let optimal = opt["optimal_mean_steps"].as_f64().unwrap();
+                assert!((15.0..=23.0).contains(&optimal), "{optimal}");
+                assert!(opt["gap"].as_f64().unwrap() >= 1.0, "{opt}");
+            } else {
+                assert!(opt.is_null());
+            }
         }
         if method.trains_svms() {
             assert!(obj["support_vectors_mean"].as_f64().unwrap() >= 0.0);

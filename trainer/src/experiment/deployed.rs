@@ -10,11 +10,15 @@
 //! Per run ([`DeployedRun`]): success rate, mean steps (a failure counts at
 //! the cap), mean steps of the successful episodes, worst steps; over runs
 //! ([`DeployedSummary`]): the mean and the worst run's success rate and
-//! mean steps.
+//! mean steps. On the navigation task each run also has its optimality gap
+//! ([`Optimality`]): the exact optimum of [`super::optimal`] on the very
+//! start states of that run's evaluation, and the run's mean steps ÷ it;
+//! over runs, its mean and worst.
 
 use svrl_core::Policy;
 
 use super::evaluate::EvalReport;
+use super::optimal::Optimality;
 
 /// The deploy rule's name in the outputs: `greedy`, `epsilon-greedy 0.1`.
 pub fn rule_label(policy: Policy) -> String {
@@ -45,17 +49,21 @@ pub struct DeployedRun {
     pub worst_steps: u32,
     /// The run had a final policy.
     pub has_model: bool,
+    /// The optimum on the same start states and the gap to it
+    /// (navigation runs with a final policy; `null` otherwise).
+    pub optimality: Option<Optimality>,
 }
 
 impl DeployedRun {
-    /// The figures of `report`, or of no model (every episode a failure at
-    /// `cap`).
+    /// The figures of `report` with its `optimality`, or of no model
+    /// (every episode a failure at `cap`).
     pub fn new(
         seed: u64,
         eval_seed: u64,
         episodes: u32,
         cap: u32,
         report: Option<&EvalReport>,
+        optimality: Option<Optimality>,
     ) -> Self {
         match report {
             Some(r) => Self {
@@ -67,6 +75,7 @@ impl DeployedRun {
                 mean_steps_success: r.mean_steps_success,
                 worst_steps: r.max_steps,
                 has_model: true,
+                optimality,
             },
             None => Self {
                 seed,
@@ -77,6 +86,7 @@ impl DeployedRun {
                 mean_steps_success: None,
                 worst_steps: cap,
                 has_model: false,
+                optimality: None,
             },
         }
     }
@@ -99,6 +109,17 @@ pub struct DeployedSummary {
     pub mean_steps_worst: f64,
     /// Per run, in run order.
     pub per_run: Vec<DeployedRun>,
+    /// Optimal steps on the runs' start states, mean over the runs with an
+    /// optimality figure (`null` if none has one).
+    pub optimal_mean_steps: Option<f64>,
+    /// Optimality gap (mean steps ÷ optimal steps), mean over those runs.
+    pub gap_mean: Option<f64>,
+    /// The worst of those runs' gaps.
+    pub gap_worst: Option<f64>,
+    /// The gap of the successful episodes, mean over the runs that have one.
+    pub gap_success_mean: Option<f64>,
+    /// Runs with an optimality figure.
+    pub gap_runs: u32,
 }
 
 impl DeployedSummary {
@@ -108,7 +129,20 @@ impl DeployedSummary {
         let worst = |f: fn(&DeployedRun) -> f64, pick: fn(f64, f64) -> f64| {
             per_run.iter().map(f).reduce(pick).unwrap_or(0.0)
         };
+        let opt: Vec<&Optimality> = per_run
+            .iter()
+            .filter_map(|r| r.optimality.as_ref())
+            .collect();
+        let mean_of = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let gaps: Vec<f64> = opt.iter().map(|o| o.gap).collect();
+        let optimal: Vec<f64> = opt.iter().map(|o| o.optimal_mean_steps).collect();
+        let success: Vec<f64> = opt.iter().filter_map(|o| o.gap_success).collect();
         Self {
+            optimal_mean_steps: mean_of(&optimal),
+            gap_mean: mean_of(&gaps),
+            gap_worst: gaps.iter().copied().reduce(f64::max),
+            gap_success_mean: mean_of(&success),
+            gap_runs: opt.len() as u32,
             rule: rule_label(policy),
             episodes,
             success_rate_mean: per_run.iter().map(|r| r.success_rate).sum::<f64>() / n,
@@ -135,6 +169,12 @@ mod tests {
             mean_steps_success: Some(m),
             worst_steps: 3,
             has_model: true,
+            optimality: Some(Optimality {
+                optimal_mean_steps: 20.0,
+                gap: m / 20.0,
+                gap_success: Some(m / 20.0),
+                beyond_twice_plus_10: 0,
+            }),
         };
         let s = DeployedSummary::new(
             Policy::Greedy,
@@ -145,12 +185,16 @@ mod tests {
         assert_eq!(s.success_rate_worst, 0.9);
         assert_eq!(s.mean_steps_worst, 40.0);
         assert!((s.mean_steps - 30.0).abs() < 1e-12);
-        let none = DeployedRun::new(4, 1_000_004, 1000, 3000, None);
+        assert_eq!(s.gap_worst, Some(2.0));
+        assert!((s.gap_mean.unwrap() - 1.5).abs() < 1e-12);
+        assert_eq!((s.optimal_mean_steps, s.gap_runs), (Some(20.0), 3));
+        let none = DeployedRun::new(4, 1_000_004, 1000, 3000, None, None);
         assert_eq!(
             (none.success_rate, none.mean_steps, none.worst_steps),
             (0.0, 3000.0, 3000)
         );
         assert!(!none.has_model);
+        assert_eq!(none.optimality, None);
         assert_eq!(
             rule_label(Policy::EpsilonGreedy { epsilon: 0.1 }),
             "epsilon-greedy 0.1"

@@ -14,14 +14,22 @@
 //! start state drawn from it (the world also draws from it when the robot
 //! leaves the arena), each capped at the world's `trial_cap` steps; a capped
 //! episode is a failure and counts with the cap's steps in the mean.
+//!
+//! [`policy_eval_recorded`] and [`eval_policy_recorded`] run the same
+//! protocols and also return, on the navigation task, every episode's start
+//! pose and steps ([`Episode`]), as drawn in that very evaluation (a rule's
+//! own random draws interleave with the start draws, so the starts of one
+//! method's evaluation are not those of another's): what the optimality gap
+//! of [`super::optimal`] is taken on.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use svrl_core::control::{ActionHash, NoClock, ReplayReport, replay};
-use svrl_core::world::{ConfigError, World, WorldError};
-use svrl_core::{ControlError, Model, ModelError, Policy, SvrlRng};
+use svrl_core::world::{Bounds, ConfigError, Pose, StepOutcome, World, WorldError};
+use svrl_core::{ControlError, Model, ModelError, Observation, Policy, SvrlRng};
 
+use super::optimal::Episode;
 use crate::task::Obs;
-use crate::world::WorldSpec;
+use crate::world::{AnyWorld, WorldSpec};
 
 /// Outcome of a greedy evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -110,26 +118,133 @@ pub fn policy_eval(
     seed: u64,
     policy: Policy,
 ) -> Result<EvalReport, EvalError> {
+    policy_eval_recorded(model_bytes, spec, episodes, seed, policy).map(|(r, _)| r)
+}
+
+/// [`policy_eval`], and on the navigation task every episode's start pose
+/// and steps, in episode order (`None` for another world).
+pub fn policy_eval_recorded(
+    model_bytes: &[u8],
+    spec: &WorldSpec,
+    episodes: u32,
+    seed: u64,
+    policy: Policy,
+) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
     let model = Model::from_bytes(model_bytes)?;
-    let mut world = spec.build()?;
+    replay_recorded(Some(&model), spec, episodes, seed, policy)
+}
+
+/// svrl-core's [`replay`] of `model` (uniformly random actions without
+/// one), noting every episode's start and end.
+fn replay_recorded(
+    model: Option<&Model<'_>>,
+    spec: &WorldSpec,
+    episodes: u32,
+    seed: u64,
+    policy: Policy,
+) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
+    let mut world = StartRecorder {
+        world: spec.build()?,
+        starts: Vec::new(),
+    };
     let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut success_steps = 0u64;
+    let mut ends = vec![(0u32, false); episodes as usize];
     let report = replay(
         &mut world,
-        Some(&model),
+        model,
         policy,
         &mut rng,
         &mut NoClock,
         episodes,
         cap,
-        |_, rec, _| {
+        |episode, rec, _| {
             if rec.outcome.goal {
                 success_steps += u64::from(rec.step);
             }
+            if let Some(end) = ends.get_mut(episode as usize) {
+                *end = (rec.step, rec.outcome.goal);
+            }
         },
     )?;
-    Ok(EvalReport::new(&report, success_steps))
+    let recorded = (world.starts.len() == ends.len()).then(|| {
+        world
+            .starts
+            .iter()
+            .zip(&ends)
+            .map(|(&start, &(steps, success))| Episode {
+                start,
+                steps,
+                success,
+            })
+            .collect()
+    });
+    Ok((EvalReport::new(&report, success_steps), recorded))
+}
+
+/// A world that notes the pose of every start state drawn by
+/// [`World::reset`] (navigation only; a re-drawn start after leaving the
+/// arena is part of the same episode and is not noted).
+struct StartRecorder {
+    world: AnyWorld,
+    starts: Vec<Pose>,
+}
+
+impl World for StartRecorder {
+    type Obs = Observation;
+
+    fn name(&self) -> &str {
+        self.world.name()
+    }
+
+    fn obs_dim(&self) -> usize {
+        self.world.obs_dim()
+    }
+
+    fn n_actions(&self) -> usize {
+        self.world.n_actions()
+    }
+
+    fn observation_name(&self, i: usize) -> Option<&str> {
+        self.world.observation_name(i)
+    }
+
+    fn action_name(&self, k: usize) -> Option<&str> {
+        self.world.action_name(k)
+    }
+
+    fn observation_bounds(&self, i: usize) -> Option<Bounds> {
+        self.world.observation_bounds(i)
+    }
+
+    fn trial_cap(&self) -> u32 {
+        self.world.trial_cap()
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Observation, WorldError> {
+        let obs = self.world.reset(rng)?;
+        if let AnyWorld::Navigation(w) = &self.world {
+            self.starts.push(w.pose());
+        }
+        Ok(obs)
+    }
+
+    fn observe(&self) -> Observation {
+        self.world.observe()
+    }
+
+    fn step<R: Rng + ?Sized>(
+        &mut self,
+        action: usize,
+        rng: &mut R,
+    ) -> Result<StepOutcome<Observation>, WorldError> {
+        self.world.step(action, rng)
+    }
+
+    fn is_goal(&self, obs: &Observation) -> bool {
+        self.world.is_goal(obs)
+    }
 }
 
 /// Runs `act` (observation and the evaluation's generator → action) under
@@ -140,9 +255,21 @@ pub fn eval_policy(
     spec: &WorldSpec,
     episodes: u32,
     seed: u64,
-    mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
+    act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
 ) -> Result<EvalReport, EvalError> {
+    eval_policy_recorded(spec, episodes, seed, act).map(|(r, _)| r)
+}
+
+/// [`eval_policy`], and on the navigation task every episode's start pose
+/// and steps, in episode order (`None` for another world).
+pub fn eval_policy_recorded(
+    spec: &WorldSpec,
+    episodes: u32,
+    seed: u64,
+    mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
+) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
     let mut world = spec.build()?;
+    let mut recorded = matches!(world, AnyWorld::Navigation(_)).then(Vec::new);
     let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut hash = ActionHash::new();
@@ -150,6 +277,10 @@ pub fn eval_policy(
     let mut success_steps = 0u64;
     for _ in 0..episodes {
         let mut s = world.reset(&mut rng)?;
+        let start = match &world {
+            AnyWorld::Navigation(w) => Some(w.pose()),
+            AnyWorld::MountainCar(_) => None,
+        };
         let mut steps = 0u32;
         let mut success = false;
         while steps < cap {
@@ -167,9 +298,16 @@ pub fn eval_policy(
         if success {
             success_steps += u64::from(steps);
         }
+        if let (Some(rec), Some(start)) = (recorded.as_mut(), start) {
+            rec.push(Episode {
+                start,
+                steps,
+                success,
+            });
+        }
     }
     report.action_hash = hash.value();
-    Ok(EvalReport::new(&report, success_steps))
+    Ok((EvalReport::new(&report, success_steps), recorded))
 }
 
 #[cfg(test)]
@@ -227,5 +365,28 @@ mod tests {
         assert_eq!(mine.action_hash, r.action_hash);
         assert_eq!(mine.successes, r.successes);
         assert_eq!(mine.max_steps, r.max_steps);
+    }
+
+    #[test]
+    fn both_protocols_record_the_same_starts_and_ends() {
+        let nav = NavConfig {
+            trial_cap: 200,
+            ..NavConfig::default()
+        };
+        let spec = WorldSpec::Navigation(nav);
+        let (r, theirs) = replay_recorded(None, &spec, 10, 9, Policy::Greedy).unwrap();
+        let (_, mine) = eval_policy_recorded(&spec, 10, 9, |_, rng| {
+            svrl_core::rng::below(rng, 4) as usize
+        })
+        .unwrap();
+        let (theirs, mine) = (theirs.unwrap(), mine.unwrap());
+        assert_eq!(theirs, mine);
+        assert_eq!(theirs.len(), 10);
+        let total: u64 = theirs.iter().map(|e| u64::from(e.steps)).sum();
+        assert_eq!(total as f64 / 10.0, r.mean_steps);
+        // The first start is the generator's first draw.
+        let mut w = NavWorld::new(nav).unwrap();
+        w.reset(&mut SvrlRng::seed_from_u64(9)).unwrap();
+        assert_eq!(theirs[0].start, w.pose());
     }
 }

@@ -19,6 +19,7 @@ use super::baselines::{
     TileSarsaParams,
 };
 use super::evaluate::{self, EvalError, EvalReport};
+use super::optimal::{self, Episode, Optimality};
 use crate::method::{self, LearnError, ValidParams};
 use crate::svm_q;
 use crate::trial_record::TrialRecord;
@@ -136,6 +137,18 @@ pub struct RunOutcome {
     pub deployed: Option<EvalReport>,
     /// The final model file (SVM runs that produced one).
     pub model: Option<Vec<u8>>,
+    /// The deployed evaluation's optimality gap (navigation runs with a
+    /// final policy; [`optimal`]).
+    pub deployed_optimality: Option<Optimality>,
+}
+
+/// The optimality gap of a deployed evaluation's `episodes` on the world
+/// `spec` (navigation only).
+fn gap(spec: &WorldSpec, episodes: Option<&[Episode]>) -> Option<Optimality> {
+    match (spec, episodes) {
+        (WorldSpec::Navigation(c), Some(e)) => optimal::optimality(c, e),
+        _ => None,
+    }
 }
 
 /// Why one run of a method failed.
@@ -307,12 +320,19 @@ fn evaluate_model(
             .transpose()
     };
     let greedy = run(eval.episodes, eval.seed, Policy::Greedy)?;
-    let deployed = run(deploy.episodes, deploy.seed, deploy.policy)?;
+    let deployed = model
+        .as_deref()
+        .map(|bytes| {
+            evaluate::policy_eval_recorded(bytes, spec, deploy.episodes, deploy.seed, deploy.policy)
+        })
+        .transpose()?;
+    let deployed_optimality = deployed.as_ref().and_then(|(_, e)| gap(spec, e.as_deref()));
     Ok(RunOutcome {
         records,
         greedy,
-        deployed,
+        deployed: deployed.map(|(r, _)| r),
         model,
+        deployed_optimality,
     })
 }
 
@@ -332,14 +352,16 @@ fn run_agent(
     let greedy = evaluate::eval_policy(spec, eval.episodes, eval.seed, |s, rng| {
         agent.greedy(s, rng)
     })?;
-    let deployed = evaluate::eval_policy(spec, deploy.episodes, deploy.seed, |s, rng| {
-        deploy.act(rng, n_actions, |rng| agent.greedy(s, rng))
-    })?;
+    let (deployed, episodes) =
+        evaluate::eval_policy_recorded(spec, deploy.episodes, deploy.seed, |s, rng| {
+            deploy.act(rng, n_actions, |rng| agent.greedy(s, rng))
+        })?;
     Ok(RunOutcome {
         records,
         greedy: Some(greedy),
         deployed: Some(deployed),
         model: None,
+        deployed_optimality: gap(spec, episodes.as_deref()),
     })
 }
 

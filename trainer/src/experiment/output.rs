@@ -64,7 +64,7 @@ fn write_curve_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteErr
 }
 
 /// The header of `deployed.csv`.
-pub const DEPLOYED_CSV_HEADER: &str = "method,run,seed,eval_seed,rule,episodes,success_rate,mean_steps,mean_steps_success,worst_steps";
+pub const DEPLOYED_CSV_HEADER: &str = "method,run,seed,eval_seed,rule,episodes,success_rate,mean_steps,mean_steps_success,worst_steps,optimal_mean_steps,optimality_gap,optimality_gap_success,beyond_twice_optimal_plus_10";
 
 fn write_deployed_csv(path: &Path, methods: &[MethodResult]) -> Result<(), WriteError> {
     write_atomic_with(path, |w| {
@@ -72,9 +72,10 @@ fn write_deployed_csv(path: &Path, methods: &[MethodResult]) -> Result<(), Write
         for m in methods {
             let d = &m.summary.deployed;
             for (run, r) in d.per_run.iter().enumerate() {
+                let opt = r.optimality.as_ref();
                 writeln!(
                     w,
-                    "{},{run},{},{},{},{},{:.4},{:.2},{},{}",
+                    "{},{run},{},{},{},{},{:.4},{:.2},{},{},{},{},{},{}",
                     m.summary.method,
                     r.seed,
                     r.eval_seed,
@@ -84,7 +85,12 @@ fn write_deployed_csv(path: &Path, methods: &[MethodResult]) -> Result<(), Write
                     r.mean_steps,
                     r.mean_steps_success
                         .map_or(String::new(), |v| format!("{v:.2}")),
-                    r.worst_steps
+                    r.worst_steps,
+                    opt.map_or(String::new(), |o| format!("{:.2}", o.optimal_mean_steps)),
+                    opt.map_or(String::new(), |o| format!("{:.4}", o.gap)),
+                    opt.and_then(|o| o.gap_success)
+                        .map_or(String::new(), |v| format!("{v:.4}")),
+                    opt.map_or(String::new(), |o| o.beyond_twice_plus_10.to_string()),
                 )?;
             }
         }

@@ -11,6 +11,7 @@ use super::config::ExperimentConfig;
 use super::error::ExperimentError;
 use super::evaluate::EvalReport;
 use super::method::{DeployEval, GreedyEval, Method, MethodSpec, RunError};
+use super::optimal::Optimality;
 use crate::trial_record::TrialRecord;
 
 /// Offset of the greedy and the deployed evaluations' seed from the run's
@@ -36,6 +37,9 @@ pub struct RunResult {
     pub deployed: Option<EvalReport>,
     /// The final model file (SVM runs that produced one).
     pub model: Option<Vec<u8>>,
+    /// The deployed evaluation's optimality gap (navigation runs with a
+    /// final policy).
+    pub deployed_optimality: Option<Optimality>,
     /// Wall time of the run (learning and evaluation), seconds.
     pub wall_s: f64,
 }
@@ -131,6 +135,7 @@ fn run_one(
         greedy: outcome.greedy,
         deployed: outcome.deployed,
         model: outcome.model,
+        deployed_optimality: outcome.deployed_optimality,
         wall_s: t0.elapsed().as_secs_f64(),
     })
 }

@@ -189,6 +189,7 @@ pub fn summarize(
                     config.deploy_episodes(),
                     params.trial_cap,
                     r.deployed.as_ref(),
+                    r.deployed_optimality,
                 )
             })
             .collect(),

@@ -171,7 +171,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10}",
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10} {:>17}",
         "method",
         "plateau",
         "converged",
@@ -180,7 +180,8 @@ fn summary_table(methods: &[MethodResult]) -> String {
         "greedy steps",
         "deployed succ.",
         "deployed steps",
-        "wall s"
+        "wall s",
+        "÷ optimal (succ.)"
     );
     for m in methods {
         let m = &m.summary;
@@ -195,7 +196,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let d = &m.deployed;
         let _ = writeln!(
             s,
-            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1}",
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1} {:>17}",
             m.method.name(),
             m.plateau_steps,
             conv,
@@ -208,7 +209,12 @@ fn summary_table(methods: &[MethodResult]) -> String {
                 100.0 * d.success_rate_worst
             ),
             d.mean_steps,
-            m.wall_time_s
+            m.wall_time_s,
+            match (d.gap_mean, d.gap_success_mean) {
+                (Some(g), Some(gs)) => format!("{g:.2} ({gs:.2})"),
+                (Some(g), None) => format!("{g:.2}"),
+                _ => "-".into(),
+            }
         );
     }
     if let Some(first) = methods.first() {
@@ -216,7 +222,8 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let _ = writeln!(
             s,
             "\ndeployed ({}, {} fresh starts per run; succ. = mean / worst run), per run: \
-             seed success % / mean steps / mean steps of successes / worst steps",
+             seed success % / mean steps / mean steps of successes / worst steps \
+             / mean steps ÷ the optimum on the same starts (exact shortest paths)",
             d.rule, d.episodes
         );
     }
@@ -228,13 +235,14 @@ fn summary_table(methods: &[MethodResult]) -> String {
             .iter()
             .map(|r| {
                 format!(
-                    "s{} {:.1}/{:.1}/{}/{}",
+                    "s{} {:.1}/{:.1}/{}/{}/{}",
                     r.seed,
                     100.0 * r.success_rate,
                     r.mean_steps,
                     r.mean_steps_success
                         .map_or("-".into(), |v| format!("{v:.1}")),
-                    r.worst_steps
+                    r.worst_steps,
+                    r.optimality.map_or("-".into(), |o| format!("{:.2}", o.gap))
                 )
             })
             .collect();
