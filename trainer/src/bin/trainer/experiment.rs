@@ -165,13 +165,15 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A plain-text table of the headline numbers, then the deployed figures
+/// A plain-text table of the headline numbers (last, the mean optimum on
+/// the deployed start states and the deployed mean steps ÷ it, mean over
+/// runs, in brackets of the successful episodes), then the deployed figures
 /// of every run.
 fn summary_table(methods: &[MethodResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10} {:>17}",
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10} {:>8} {:>17}",
         "method",
         "plateau",
         "converged",
@@ -181,6 +183,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         "deployed succ.",
         "deployed steps",
         "wall s",
+        "optimum",
         "÷ optimal (succ.)"
     );
     for m in methods {
@@ -196,7 +199,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let d = &m.deployed;
         let _ = writeln!(
             s,
-            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1} {:>17}",
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1} {:>8} {:>17}",
             m.method.name(),
             m.plateau_steps,
             conv,
@@ -210,6 +213,8 @@ fn summary_table(methods: &[MethodResult]) -> String {
             ),
             d.mean_steps,
             m.wall_time_s,
+            d.optimal_mean_steps
+                .map_or("-".into(), |o| format!("{o:.2}")),
             match (d.gap_mean, d.gap_success_mean) {
                 (Some(g), Some(gs)) => format!("{g:.2} ({gs:.2})"),
                 (Some(g), None) => format!("{g:.2}"),
