@@ -6,7 +6,9 @@
 //! its last trial each run's final policy is
 //! evaluated greedily ([`evaluate`]) on `greedy_episodes` fresh start states
 //! with seed `seed + r + 1_000_000`, and as deployed (SPEC §6,
-//! [`deployed`]) on `deploy_episodes` (1000) from the same seed. The per-trial records give the curves
+//! [`deployed`]) on `deploy_episodes` (1000) from the same seed; on the
+//! navigation task the deployed episodes' start states are also solved
+//! exactly ([`optimal`]) for the run's optimality gap. The per-trial records give the curves
 //! and headline figures ([`stats`], [`summary`]), written to files
 //! ([`output`]) and drawn ([`plot`]).
 //!
