@@ -413,6 +413,27 @@ mod tests {
         assert!(opts[999] <= 23.0, "max {}", opts[999]);
     }
 
+    /// The figure over 100 000 starts (about 20 s; `--ignored`).
+    #[test]
+    #[ignore]
+    fn the_mean_over_100_000_starts() {
+        let c = NavConfig::default();
+        let mut w = NavWorld::new(c).unwrap();
+        let mut rng = SvrlRng::seed_from_u64(7);
+        let n = 100_000;
+        let mut total = 0u64;
+        let mut max = 0;
+        for _ in 0..n {
+            w.reset(&mut rng).unwrap();
+            let o = optimal_steps(&c, w.pose()).unwrap();
+            total += u64::from(o);
+            max = max.max(o);
+        }
+        let mean = total as f64 / f64::from(n);
+        eprintln!("optimum over {n} starts: mean {mean:.3}, max {max}");
+        assert!((mean - 19.75).abs() < 0.02, "{mean}");
+    }
+
     #[test]
     fn the_gap_is_the_ratio_of_the_means() {
         let c = NavConfig::default();
