@@ -6,7 +6,9 @@
 //! its last trial each run's final policy is
 //! evaluated greedily ([`evaluate`]) on `greedy_episodes` fresh start states
 //! with seed `seed + r + 1_000_000`, and as deployed (SPEC §6,
-//! [`deployed`]) on `deploy_episodes` (1000) from the same seed. The per-trial records give the curves
+//! [`deployed`]) on `deploy_episodes` (1000) from the same seed; on the
+//! navigation task the deployed episodes' start states are also solved
+//! exactly ([`optimal`]) for the run's optimality gap. The per-trial records give the curves
 //! and headline figures ([`stats`], [`summary`]), written to files
 //! ([`output`]) and drawn ([`plot`]).
 //!
@@ -22,6 +24,7 @@
 //! | `deployed.rs` | the deployed figures (SPEC §6) per run and over runs |
 //! | `output.rs` | `curve.csv`, `runs.csv`, `summary.json`, figures, models; `--replot` |
 //! | `evaluate.rs` | the greedy evaluation of a final policy |
+//! | `optimal.rs` | the navigation optimum (exact A*) and the deployed optimality gap |
 //! | `baselines/` | the comparison learners |
 //! | `plot.rs` | the figures: learning curves (Fig. 5), policy maps (Fig. 7) |
 
@@ -31,6 +34,7 @@ pub mod deployed;
 pub mod error;
 pub mod evaluate;
 pub mod method;
+pub mod optimal;
 pub mod output;
 pub mod plot;
 pub mod runner;

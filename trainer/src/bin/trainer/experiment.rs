@@ -165,13 +165,15 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A plain-text table of the headline numbers, then the deployed figures
+/// A plain-text table of the headline numbers (last, the mean optimum on
+/// the deployed start states and the deployed mean steps ÷ it, mean over
+/// runs, in brackets of the successful episodes), then the deployed figures
 /// of every run.
 fn summary_table(methods: &[MethodResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10}",
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10} {:>8} {:>17}",
         "method",
         "plateau",
         "converged",
@@ -180,7 +182,9 @@ fn summary_table(methods: &[MethodResult]) -> String {
         "greedy steps",
         "deployed succ.",
         "deployed steps",
-        "wall s"
+        "wall s",
+        "optimum",
+        "÷ optimal (succ.)"
     );
     for m in methods {
         let m = &m.summary;
@@ -195,7 +199,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let d = &m.deployed;
         let _ = writeln!(
             s,
-            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1}",
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1} {:>8} {:>17}",
             m.method.name(),
             m.plateau_steps,
             conv,
@@ -208,7 +212,14 @@ fn summary_table(methods: &[MethodResult]) -> String {
                 100.0 * d.success_rate_worst
             ),
             d.mean_steps,
-            m.wall_time_s
+            m.wall_time_s,
+            d.optimal_mean_steps
+                .map_or("-".into(), |o| format!("{o:.2}")),
+            match (d.gap_mean, d.gap_success_mean) {
+                (Some(g), Some(gs)) => format!("{g:.2} ({gs:.2})"),
+                (Some(g), None) => format!("{g:.2}"),
+                _ => "-".into(),
+            }
         );
     }
     if let Some(first) = methods.first() {
@@ -216,7 +227,8 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let _ = writeln!(
             s,
             "\ndeployed ({}, {} fresh starts per run; succ. = mean / worst run), per run: \
-             seed success % / mean steps / mean steps of successes / worst steps",
+             seed success % / mean steps / mean steps of successes / worst steps \
+             / mean steps ÷ the optimum on the same starts (exact shortest paths)",
             d.rule, d.episodes
         );
     }
@@ -228,13 +240,14 @@ fn summary_table(methods: &[MethodResult]) -> String {
             .iter()
             .map(|r| {
                 format!(
-                    "s{} {:.1}/{:.1}/{}/{}",
+                    "s{} {:.1}/{:.1}/{}/{}/{}",
                     r.seed,
                     100.0 * r.success_rate,
                     r.mean_steps,
                     r.mean_steps_success
                         .map_or("-".into(), |v| format!("{v:.1}")),
-                    r.worst_steps
+                    r.worst_steps,
+                    r.optimality.map_or("-".into(), |o| format!("{:.2}", o.gap))
                 )
             })
             .collect();
