@@ -83,7 +83,11 @@ impl<'a> Model<'a> {
             });
         }
         let flags = u16::from_le_bytes([f0, f1]);
-        let known = if version >= 2 { FLAG_INPUT_SCALE } else { 0 };
+        let known = if cfg!(feature = "input-scale") && version >= 2 {
+            FLAG_INPUT_SCALE
+        } else {
+            0
+        };
         if flags & !known != 0 {
             return Err(ModelError::UnknownFlags { flags });
         }
@@ -107,7 +111,7 @@ impl<'a> Model<'a> {
                 &mut c,
                 payload.len(),
                 version,
-                flags & FLAG_INPUT_SCALE != 0,
+                cfg!(feature = "input-scale") && flags & FLAG_INPUT_SCALE != 0,
             )?
         };
         if !c.rest.is_empty() {
@@ -319,7 +323,7 @@ impl<'a> Model<'a> {
                 found: x.len(),
                 expected: self.dim,
             })?;
-        if self.input_scale.is_some() {
+        if cfg!(feature = "input-scale") && self.input_scale.is_some() {
             for (j, v) in u.as_mut_slice().iter_mut().enumerate() {
                 *v *= self.input_scale(j);
             }
