@@ -314,22 +314,25 @@ impl<'a> Model<'a> {
         self.input_scale.is_some()
     }
 
-    /// Validates `x` and puts it into the model's units: `w_j·x_j` with
-    /// an input scale, `x` itself without.
-    fn input(&self, x: &[f32]) -> Result<crate::world::Observation, ObservationError> {
-        kernel::validate_observation(x, self.dim)?;
+    /// `x` (validated) in the model's units, `w_j·x_j`, for a model with an
+    /// input scale (validated again: the product may leave the range).
+    fn scaled(&self, x: &[f32]) -> Result<crate::world::Observation, ObservationError> {
         let mut u =
             crate::world::Observation::from_slice(x).ok_or(ObservationError::WrongLength {
                 found: x.len(),
                 expected: self.dim,
             })?;
-        if cfg!(feature = "input-scale") && self.input_scale.is_some() {
-            for (j, v) in u.as_mut_slice().iter_mut().enumerate() {
-                *v *= self.input_scale(j);
-            }
-            kernel::validate_observation(u.as_slice(), self.dim)?;
+        for (j, v) in u.as_mut_slice().iter_mut().enumerate() {
+            *v *= self.input_scale(j);
         }
+        kernel::validate_observation(u.as_slice(), self.dim)?;
         Ok(u)
+    }
+
+    /// Whether observations go through [`Model::input_scale`] (never in a
+    /// build without the feature `input-scale`, which refuses such files).
+    fn is_scaled(&self) -> bool {
+        cfg!(feature = "input-scale") && self.input_scale.is_some()
     }
 
     /// The file's format version (1, 2 or 3).
@@ -452,8 +455,14 @@ impl<'a> Model<'a> {
     /// quantized model `x` is first put into kernel units
     /// ([`Model::quantize_observation`]).
     pub fn decisions(&self, x: &[f32]) -> Result<DecisionValues, ObservationError> {
-        let u = self.input(x)?;
-        let x = u.as_slice();
+        kernel::validate_observation(x, self.dim)?;
+        let u;
+        let x = if self.is_scaled() {
+            u = self.scaled(x)?;
+            u.as_slice()
+        } else {
+            x
+        };
         if let (true, Some(q)) = (cfg!(feature = "int16"), &self.quantization) {
             return Ok(self.fixed_decisions(&quantize(q, x), q));
         }
@@ -480,11 +489,15 @@ impl<'a> Model<'a> {
         &self,
         x: &[f32],
     ) -> Result<Option<QuantizedObservation>, ObservationError> {
-        let u = self.input(x)?;
-        Ok(self
-            .quantization
-            .as_ref()
-            .map(|q| quantize(q, u.as_slice())))
+        kernel::validate_observation(x, self.dim)?;
+        let u;
+        let x = if self.is_scaled() {
+            u = self.scaled(x)?;
+            u.as_slice()
+        } else {
+            x
+        };
+        Ok(self.quantization.as_ref().map(|q| quantize(q, x)))
     }
 
     /// A quantized model's decisions at an observation already in kernel
