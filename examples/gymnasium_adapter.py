@@ -25,6 +25,13 @@ ranges from the table `FINITE_RANGES` where the space's are infinite
 `TRAINER_DEFAULTS` or `--defaults JSON`. Each trial's reset passes the
 trainer's seed to `env.reset(seed=…)`, so a run is reproducible.
 
+What an environment declares and how its steps read lives in
+`python/svrl/gym.py` (the tables `KNOWN_NAMES`, `GOAL_TASKS`,
+`FINITE_RANGES`, `TRAINER_DEFAULTS`; the declaration; the step
+semantics), which this adapter loads from the checkout (else from the
+installed `svrl` package): the Python package's `svrl.learn` reads an
+environment through the same module, so both give the same world.
+
 `--protocol 1` speaks the first version instead: no rewards, the
 environment's `terminated` is the goal (`--terminated goal`) or a failure
 after which the adapter puts the agent back at a fresh start (`reset`), as
@@ -32,89 +39,46 @@ is a truncation.
 """
 
 import argparse
+import importlib.util
 import json
-import math
+import os
 import sys
 
-# Observation and action names of some environments (others: x0…, a0…).
-KNOWN_NAMES = {
-    "MountainCar-v0": (["position", "velocity"], ["left", "none", "right"]),
-    "CartPole-v1": (
-        ["cart_position", "cart_velocity", "pole_angle", "pole_velocity"],
-        ["left", "right"],
-    ),
-    "Acrobot-v1": (
-        ["cos1", "sin1", "cos2", "sin2", "omega1", "omega2"],
-        ["torque-", "none", "torque+"],
-    ),
-}
 
-# Environments whose `terminated` is reaching the goal (the default of
-# `--terminated`; elsewhere it is a failure, like CartPole's pole falling).
-GOAL_TASKS = {"MountainCar-v0", "MountainCarContinuous-v0", "Acrobot-v1"}
+def load_shared():
+    """The module that says what a Gymnasium environment declares and how
+    its steps read, shared with the Python package (`svrl.gym`): the
+    checkout's `python/svrl/gym.py` beside this file, else the installed
+    package's. It needs only the standard library."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "..", "python", "svrl", "gym.py")
+    if os.path.exists(path):
+        spec = importlib.util.spec_from_file_location("svrl_gym_shared", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    try:
+        from svrl import gym as module
+    except ImportError:
+        sys.exit(
+            "cannot find python/svrl/gym.py beside this adapter, nor the svrl package: "
+            "run the adapter from a checkout of svrl, or pip install ./python"
+        )
+    return module
 
-# Finite ranges for components whose space bound is infinite: the ranges
-# the states of a typical episode stay in, so that a metric can be derived.
-FINITE_RANGES = {
-    "CartPole-v1": {1: (-3.0, 3.0), 3: (-3.5, 3.5)},
-    "CartPole-v0": {1: (-3.0, 3.0), 3: (-3.5, 3.5)},
-}
 
-# Parameter defaults declared to the trainer per environment (a table of
-# the `--config` file's structure, e.g. {"svm_q": {"sigma_gen": 0.4}}).
-# What each environment brings to the trainer (a table of the `--config`
-# file's structure): the learning budget in environment steps at which
-# svrl is scored (`max_steps`, Stable-Baselines3's `total_timesteps`), and
-# for MountainCar-v0, whose value function changes on a finer scale than
-# the trainer's defaults for a simulator assume, the widths of the built-in
-# Mountain Car world (svrl-trainer's `QParams::mountain_car`).
-TRAINER_DEFAULTS = {
-    "MountainCar-v0": {
-        "max_steps": 30_000,
-        "svm_q": {
-            "d_th": 0.01,
-            "sigma_value": 0.02,
-            "sigma_gen": 0.03,
-            "net_radius": 0.03,
-            "epsilon": 0.05,
-        },
-    },
-    "Acrobot-v1": {"max_steps": 25_000},
-    # Episodes of 500 steps: a discount whose horizon 1/(1 − γ) = 200
-    # steps sees a fall coming from farther away.
-    "CartPole-v1": {"max_steps": 12_500, "svm_q": {"discount": 0.995}},
-}
+shared = load_shared()
+# The tables, for readers of this file: see python/svrl/gym.py.
+KNOWN_NAMES = shared.KNOWN_NAMES
+GOAL_TASKS = shared.GOAL_TASKS
+FINITE_RANGES = shared.FINITE_RANGES
+TRAINER_DEFAULTS = shared.TRAINER_DEFAULTS
 
 
 def send(obj):
     """Writes one message as a JSON line and flushes it."""
     sys.stdout.write(json.dumps(obj) + "\n")
     sys.stdout.flush()
-
-
-def model_name(text):
-    """`text` as a name the trainer accepts: at most 32 bytes of letters,
-    digits, `_`, `-` and `.`."""
-    clean = "".join(c if c.isascii() and (c.isalnum() or c in "_-.") else "_" for c in text)
-    return clean[:32] or "gymnasium"
-
-
-def observation(obs):
-    return [float(v) for v in obs]
-
-
-def declared_bounds(env_id, space):
-    """The space's bounds where finite, else the table's, else none."""
-    table = FINITE_RANGES.get(env_id, {})
-    bounds = []
-    for i, (lo, hi) in enumerate(zip(space.low, space.high)):
-        if math.isfinite(lo) and math.isfinite(hi):
-            bounds.append([float(lo), float(hi)])
-        elif i in table:
-            bounds.append(list(table[i]))
-        else:
-            bounds.append(None)
-    return bounds
 
 
 def main():
@@ -143,46 +107,27 @@ def main():
 
     try:
         import gymnasium as gym
-        from gymnasium import spaces
     except ImportError:
         sys.exit("gymnasium is not installed: python3 -m pip install gymnasium")
     if args.max_episode_steps is not None:
         env = gym.make(args.env, max_episode_steps=args.max_episode_steps)
     else:
         env = gym.make(args.env)
-    if not isinstance(env.action_space, spaces.Discrete):
-        sys.exit(f"{args.env}: the action space {env.action_space} is not discrete")
-    space = env.observation_space
-    if not isinstance(space, spaces.Box) or len(space.shape) != 1:
-        sys.exit(f"{args.env}: the observation space {space} is not a flat box")
-    dim, n_actions = space.shape[0], int(env.action_space.n)
-    cap = args.max_episode_steps or (env.spec and env.spec.max_episode_steps) or None
-    terminated_is = args.terminated or ("goal" if args.env in GOAL_TASKS else "failure")
     v2 = args.protocol == 2
-    if v2 and terminated_is == "reset":
-        sys.exit("--terminated reset is --protocol 1's; protocol 2 says `failure`")
-    obs_names, act_names = KNOWN_NAMES.get(args.env, (None, None))
-    decl = {
-        "protocol": args.protocol,
-        "world": model_name(args.name or f"gym-{args.env}"),
-        "obs_dim": dim,
-        "n_actions": n_actions,
-        "bounds": declared_bounds(args.env, space) if v2 else [
-            [float(lo), float(hi)] if math.isfinite(lo) and math.isfinite(hi) else None
-            for lo, hi in zip(space.low, space.high)
-        ],
-    }
-    if cap:
-        decl["max_episode_steps" if v2 else "trial_cap"] = int(cap)
-    threshold = env.spec.reward_threshold if env.spec else None
-    if v2 and threshold is not None:
-        decl["reward_threshold"] = float(threshold)
-    defaults = args.defaults if args.defaults is not None else TRAINER_DEFAULTS.get(args.env)
-    if v2 and defaults:
-        decl["defaults"] = defaults
-    if obs_names and len(obs_names) == dim and len(act_names) == n_actions:
-        decl["observation_names"] = obs_names
-        decl["action_names"] = act_names
+    try:
+        terminated_is = shared.terminated_meaning(args.env, args.terminated, args.protocol)
+        decl = shared.declaration(
+            env,
+            args.name,
+            label=args.env,
+            max_episode_steps=args.max_episode_steps,
+            protocol=args.protocol,
+            defaults=args.defaults,
+        )
+    except ValueError as e:
+        sys.exit(str(e))
+    n_actions = decl["n_actions"]
+    sim = shared.Simulator(env, terminated_is)
     send(decl)
 
     ended = True  # no episode running until the first reset
@@ -195,9 +140,9 @@ def main():
             continue
         seq = {"seq": msg.get("seq")} if v2 else {}
         if op == "reset":
-            obs, _ = env.reset(seed=msg["seed"])
+            obs = sim.reset(msg["seed"])
             ended = False
-            send({**seq, "observation": observation(obs)})
+            send({**seq, "observation": shared.observation(obs)})
         elif op == "step":
             action = msg["action"]
             if not 0 <= action < n_actions:
@@ -206,24 +151,22 @@ def main():
             if v2 and ended:
                 send({**seq, "error": "a step after the episode ended; send reset"})
                 continue
-            obs, reward, terminated, truncated, _ = env.step(action)
-            terminated, truncated = bool(terminated), bool(truncated)
-            goal = terminated and terminated_is == "goal"
+            obs, reward, terminated, truncated, goal = sim.step(action)
             if v2:
                 ended = terminated or truncated
                 send({
                     **seq,
-                    "observation": observation(obs),
-                    "reward": float(reward),
+                    "observation": shared.observation(obs),
+                    "reward": reward,
                     "terminated": terminated,
-                    "truncated": truncated and not terminated,
+                    "truncated": truncated,
                     "goal": goal,
                 })
             else:
                 reset = (terminated or truncated) and not goal
                 if reset:
                     obs, _ = env.reset()
-                send({"observation": observation(obs), "goal": goal, "reset": reset})
+                send({"observation": shared.observation(obs), "goal": goal, "reset": reset})
         elif op == "close":
             env.close()
             return

@@ -52,6 +52,11 @@ pub enum QuantizeError {
     /// A deployment evaluation failed.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// The model is not of the navigation world, where fidelity is measured.
+    #[error(
+        "a model of the world `{0}`: quantization is implemented for navigation models (their fidelity is measured in that world)"
+    )]
+    NotNavigation(String),
 }
 
 impl From<ControlError> for QuantizeError {
@@ -80,6 +85,50 @@ pub enum Refit {
     /// coefficients are rounded.
     #[default]
     LeastSquares,
+}
+
+/// Fresh starts of the deployment comparison of `trainer quantize` (SPEC §6).
+pub const FIDELITY_EPISODES: u32 = 1000;
+/// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
+pub const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
+/// Greedy episodes whose observations refit the model in `trainer quantize`.
+pub const SAMPLE_EPISODES: u32 = 300;
+/// Offset of their seed from the model's seed (apart from the comparison's).
+pub const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
+
+/// What `trainer quantize` does to a model file: the int16 model of the
+/// f32 navigation model `f32_bytes`, refitted (`refit`) on the
+/// observations of [`SAMPLE_EPISODES`] greedy episodes of the f32 model
+/// (seeded [`SAMPLE_SEED_OFFSET`] + its learning seed, 0 if unknown), as
+/// bytes, and its [`fidelity`] on [`FIDELITY_EPISODES`] other fresh starts
+/// (seeded [`FIDELITY_SEED_OFFSET`] + that seed).
+///
+/// # Errors
+///
+/// A model that does not load, is not of the navigation world, is
+/// already quantized or cannot be quantized.
+pub fn quantize_file(f32_bytes: &[u8], refit: Refit) -> Result<(Vec<u8>, Fidelity), QuantizeError> {
+    let model = Model::from_bytes(f32_bytes)?;
+    if model.world() != svrl_core::model::NAVIGATION {
+        return Err(QuantizeError::NotNavigation(model.world().to_string()));
+    }
+    let seed = model.provenance().seed().unwrap_or(0);
+    let nav = NavConfig::default();
+    let samples = episode_observations(
+        &model,
+        nav,
+        SAMPLE_EPISODES,
+        SAMPLE_SEED_OFFSET.wrapping_add(seed),
+    )?;
+    let q = quantize(&model, &samples, refit)?.to_bytes()?;
+    let f = fidelity(
+        f32_bytes,
+        &q,
+        nav,
+        FIDELITY_EPISODES,
+        FIDELITY_SEED_OFFSET.wrapping_add(seed),
+    )?;
+    Ok((q, f))
 }
 
 /// Distinct sample observations at most used by the least-squares refit.

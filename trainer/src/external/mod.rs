@@ -19,11 +19,13 @@
 //!
 //! The parts: [`command`] splits the command line into words, [`process`]
 //! starts and ends the child, [`channel`] moves lines to and from it with
-//! the timeout, [`protocol`] reads and checks the messages, and [`world`]
-//! is the [`World`](svrl_core::world::World) that drives it.
+//! the timeout, [`protocol`] reads and checks the messages, [`world`]
+//! is the [`World`](svrl_core::world::World) that drives it, and
+//! [`params`] resolves a run's parameters over what the simulator declares.
 
 pub mod channel;
 pub mod command;
+pub mod params;
 pub mod process;
 pub mod protocol;
 pub mod world;

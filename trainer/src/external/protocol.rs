@@ -228,8 +228,9 @@ const DECLARATION_V2: &[&str] = &["max_episode_steps", "reward_threshold", "defa
 const STEP_V2: &[&str] = &["seq", "reward", "terminated", "truncated"];
 
 impl Declaration {
-    /// Checks a declaration line.
-    pub(crate) fn parse(line: &str) -> Result<Self, Failure> {
+    /// Checks a declaration line (the simulator's first; also what the
+    /// Python package's in-process environments declare).
+    pub fn parse(line: &str) -> Result<Self, Failure> {
         let mut f = Fields::parse(line)?;
         f.error()?;
         let bad = Failure::Declaration;
@@ -447,25 +448,16 @@ impl Reply {
                 want: dim,
             });
         }
-        let mut v = [0f32; MAX_DIM];
+        let mut v = [0f64; MAX_DIM];
         for (i, (slot, x)) in v.iter_mut().zip(&values).enumerate() {
             let Some(x) = x.as_f64() else {
                 return Err(f.bad(format_args!(
                     "observation component {i} is {x}, not a number"
                 )));
             };
-            *slot = x as f32;
-            if !slot.is_finite() {
-                return Err(Failure::NotFinite { index: i });
-            }
-            if slot.abs() > OBSERVATION_LIMIT {
-                return Err(Failure::Malformed(format!(
-                    "observation component {i} is {x}, beyond ±{OBSERVATION_LIMIT:e}, the largest a model takes"
-                )));
-            }
+            *slot = x;
         }
-        let observation = Observation::from_slice(&v[..dim])
-            .ok_or_else(|| Failure::Malformed("observation too long".into()))?;
+        let observation = checked_observation(&v[..dim])?;
         let mut r = Self {
             observation,
             reward: STEP_REWARD,
@@ -490,10 +482,7 @@ impl Reply {
         }
         r.goal = goal.unwrap_or(false);
         if let Some(x) = f.number("reward")? {
-            r.reward = x as f32;
-            if !r.reward.is_finite() {
-                return Err(Failure::BadReward(x));
-            }
+            r.reward = checked_reward(x)?;
         }
         let terminated = f.bool("terminated")?;
         r.truncated = f.bool("truncated")?.unwrap_or(false);
@@ -515,6 +504,44 @@ impl Reply {
         // Gymnasium's rule when both are set: the terminal state wins.
         r.truncated &= !r.terminated;
         Ok(r)
+    }
+}
+
+/// An observation's components as the simulator gave them, rounded to f32
+/// and checked as every reply's are: each finite in f32 and within
+/// ±[`OBSERVATION_LIMIT`] (at most [`MAX_DIM`] components; the caller
+/// checks the dimension).
+pub fn checked_observation(values: &[f64]) -> Result<Observation, Failure> {
+    let mut v = [0f32; MAX_DIM];
+    if values.len() > MAX_DIM {
+        return Err(Failure::WrongDimension {
+            got: values.len(),
+            want: MAX_DIM,
+        });
+    }
+    for (i, (slot, &x)) in v.iter_mut().zip(values).enumerate() {
+        *slot = x as f32;
+        if !slot.is_finite() {
+            return Err(Failure::NotFinite { index: i });
+        }
+        if slot.abs() > OBSERVATION_LIMIT {
+            return Err(Failure::Malformed(format!(
+                "observation component {i} is {x}, beyond ±{OBSERVATION_LIMIT:e}, the largest a model takes"
+            )));
+        }
+    }
+    Observation::from_slice(&v[..values.len()])
+        .ok_or_else(|| Failure::Malformed("observation too long".into()))
+}
+
+/// A step's reward as the simulator gave it, rounded to f32 and checked
+/// to be finite there.
+pub fn checked_reward(x: f64) -> Result<f32, Failure> {
+    let r = x as f32;
+    if r.is_finite() {
+        Ok(r)
+    } else {
+        Err(Failure::BadReward(x))
     }
 }
 

@@ -173,13 +173,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
             // The simulator's parameters (and trial cap) under the config
             // file and the flags.
-            let decl = w.declaration();
-            let mut sim = decl.defaults.clone().unwrap_or_default();
-            if let Some(cap) = decl.trial_cap
-                && !sim.contains_key("trial_cap")
-            {
-                sim.insert("trial_cap".into(), i64::from(cap).into());
-            }
+            let sim = external::params::declared_table(w.declaration());
             params = resolve_with(
                 args.config.as_deref(),
                 LearnParams::for_simulator(),

@@ -43,14 +43,9 @@ impl From<RefitArg> for quantize::Refit {
     }
 }
 
-/// Fresh starts of the deployment comparison (SPEC §6).
-const FIDELITY_EPISODES: u32 = 1000;
-/// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
-const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
-/// Greedy episodes whose observations refit the model in `trainer quantize`.
-const SAMPLE_EPISODES: u32 = 300;
-/// Offset of their seed from the model's seed (apart from the comparison's).
-const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
+use svrl_trainer::quantize::{
+    FIDELITY_EPISODES, FIDELITY_SEED_OFFSET, SAMPLE_EPISODES, SAMPLE_SEED_OFFSET,
+};
 
 /// The model to write: `f32_bytes` as learned, or quantized (with its
 /// fidelity against the f32 model on fresh starts seeded `1_000_000 +
