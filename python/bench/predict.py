@@ -42,11 +42,9 @@ def best(f, rounds):
 def measure(path, n, rounds):
     model = svrl.Model.load(path)
     rng = np.random.default_rng(1)
-    lo, hi = (-2.0, 2.0)
-    x = rng.uniform(lo, hi, size=(n, model.dim)).astype(np.float32)
+    x = rng.uniform(-2.0, 2.0, size=(n, model.dim)).astype(np.float32)
     rows = list(x)
     model.predict(x)  # warm up
-    rust = min(_svrl.decision_time(model, x, 1) for _ in range(rounds))
 
     def singles():
         p = model.predict
@@ -62,10 +60,17 @@ def measure(path, n, rounds):
         for r in rows:
             pass
 
-    empty = best(loop, rounds) / n
-    single = best(singles, rounds) / n - empty
-    act = best(acts, rounds) / n - empty
-    batch = best(lambda: model.predict(x), rounds)
+    # Interleaved: one timing of each per round, the best of the rounds.
+    t = {"rust": [], "single": [], "act": [], "empty": [], "batch": []}
+    for _ in range(rounds):
+        t["rust"].append(_svrl.decision_time(model, x, 1))
+        t["single"].append(best(singles, 1) / n)
+        t["act"].append(best(acts, 1) / n)
+        t["empty"].append(best(loop, 1) / n)
+        t["batch"].append(best(lambda: model.predict(x), 1))
+    rust, empty, batch = min(t["rust"]), min(t["empty"]), min(t["batch"])
+    single = min(t["single"]) - empty
+    act = min(t["act"]) - empty
     return {
         "model": str(path.relative_to(ROOT) if path.is_relative_to(ROOT) else path),
         "world": model.world,

@@ -134,36 +134,7 @@ impl PyModel {
         rows: &Rows,
         deterministic: bool,
     ) -> PyResult<(Vec<f32>, Vec<i64>)> {
-        let dim = self.model.dim();
-        let k = self.model.n_actions();
-        let run = |explore: Option<&mut Explore>| -> Result<(Vec<f32>, Vec<i64>), (usize, svrl_core::ObservationError)> {
-            let mut values = Vec::with_capacity(rows.n * k);
-            let mut actions = Vec::with_capacity(rows.n);
-            let mut explore = explore;
-            for i in 0..rows.n {
-                let x = rows.row(i, dim);
-                let d = match explore.as_deref_mut() {
-                    None => {
-                        let v = self.model.decisions(x).map_err(|e| (i, e))?;
-                        policy::Decision {
-                            action: policy::argmax(v.as_slice()),
-                            values: v,
-                            random: false,
-                        }
-                    }
-                    Some(ex) => {
-                        let rule = Policy::EpsilonGreedy {
-                            epsilon: ex.epsilon,
-                        };
-                        policy::select(rule, Some(&self.model), k, x, &mut ex.rng)
-                            .map_err(|e| (i, e))?
-                    }
-                };
-                values.extend_from_slice(d.values.as_slice());
-                actions.push(d.action as i64);
-            }
-            Ok((values, actions))
-        };
+        let run = |explore: Option<&mut Explore>| decide_rows(&self.model, rows, explore);
         let result = {
             let mut guard;
             let explore = if deterministic {
@@ -197,6 +168,43 @@ impl PyModel {
             error(Kind::Observation, format!("{at}{e}{which}"))
         })
     }
+}
+
+/// The decisions of `model` for `rows`: the decision values (`n ·
+/// n_actions`) and the actions, greedy without `explore`, else ε-greedy
+/// from its generator; or the first row refused and why.
+fn decide_rows(
+    model: &Model<'_>,
+    rows: &Rows,
+    explore: Option<&mut Explore>,
+) -> Result<(Vec<f32>, Vec<i64>), (usize, svrl_core::ObservationError)> {
+    let dim = model.dim();
+    let k = model.n_actions();
+    let mut values = Vec::with_capacity(rows.n * k);
+    let mut actions = Vec::with_capacity(rows.n);
+    let mut explore = explore;
+    for i in 0..rows.n {
+        let x = rows.row(i, dim);
+        let d = match explore.as_deref_mut() {
+            None => {
+                let v = model.decisions(x).map_err(|e| (i, e))?;
+                policy::Decision {
+                    action: policy::argmax(v.as_slice()),
+                    values: v,
+                    random: false,
+                }
+            }
+            Some(ex) => {
+                let rule = Policy::EpsilonGreedy {
+                    epsilon: ex.epsilon,
+                };
+                policy::select(rule, Some(model), k, x, &mut ex.rng).map_err(|e| (i, e))?
+            }
+        };
+        values.extend_from_slice(d.values.as_slice());
+        actions.push(d.action as i64);
+    }
+    Ok((values, actions))
 }
 
 /// The observation names a model records, else its built-in world's,
@@ -554,8 +562,9 @@ impl PyModel {
 }
 
 /// Seconds per decision of svrl-core alone (`Model::decisions` and the
-/// greedy choice, no Python), over `repeats` passes of the observations
-/// `observations` (shape `(n, dim)`): the reference of the overhead
+/// greedy choice in the Rust loop of a batch `predict`, no Python), over
+/// `repeats` passes of the observations `observations` (shape `(n,
+/// dim)`, read once before timing): the reference of the overhead
 /// benchmark (`python/bench/predict.py`).
 #[pyfunction]
 #[pyo3(signature = (model, observations, repeats = 1))]
@@ -571,16 +580,9 @@ pub fn decision_time(
     let n = rows.n.max(1) * repeats.max(1) as usize;
     let elapsed = py.detach(|| {
         let t0 = std::time::Instant::now();
-        let mut sink = 0usize;
         for _ in 0..repeats.max(1) {
-            for i in 0..rows.n {
-                let x = std::hint::black_box(rows.row(i, dim));
-                if let Ok(v) = m.model.decisions(x) {
-                    sink = sink.wrapping_add(policy::argmax(v.as_slice()));
-                }
-            }
+            let _ = std::hint::black_box(decide_rows(&m.model, std::hint::black_box(&rows), None));
         }
-        std::hint::black_box(sink);
         t0.elapsed().as_secs_f64()
     });
     Ok(elapsed / n as f64)
