@@ -3,19 +3,19 @@
 //! loaded, checked and run by svrl-core, learned by svrl-trainer's loops
 //! and written by svrl-io, exactly as the command line does.
 //!
-//! * [`model`]: `Model` — a model file loaded zero-copy and checked, its
+//! * `model`: `Model` — a model file loaded zero-copy and checked, its
 //!   decisions (single observations and batches, NumPy in and out), its
 //!   properties, `save`.
-//! * [`obs`]: NumPy arrays, lists and scalars read as f32 observations.
-//! * [`world`]: a Gymnasium environment (through `svrl.gym.Simulator`) as
+//! * `obs`: NumPy arrays, lists and scalars read as f32 observations.
+//! * `world`: a Gymnasium environment (through `svrl.gym.Simulator`) as
 //!   an svrl-core `World`, read exactly as `trainer learn --env-cmd` reads
 //!   the adapter's replies.
-//! * [`run`]: `learn` and `evaluate` in that world, through the same
+//! * `run`: `learn` and `evaluate` in that world, through the same
 //!   parameter resolution, learning loops and scoring as `trainer learn`
 //!   and `trainer evaluate`.
-//! * [`deploy`]: `export_c` and `quantize`, the library calls of `trainer
+//! * `deploy`: `export_c` and `quantize`, the library calls of `trainer
 //!   export` and `trainer quantize`.
-//! * [`errors`]: Rust errors as the package's exception classes
+//! * `errors`: Rust errors as the package's exception classes
 //!   (`svrl/_errors.py`), with the command line's messages.
 //!
 //! Everything is behind the feature `python` (maturin enables it), so the
@@ -23,18 +23,25 @@
 //! crates it calls return errors); the GIL is released only around Rust
 //! work that calls no Python (a world attaches again for each step).
 #![warn(missing_docs)]
-#![cfg(feature = "python")]
 
+#[cfg(feature = "python")]
 pub mod deploy;
+#[cfg(feature = "python")]
 pub mod errors;
+#[cfg(feature = "python")]
 pub mod model;
+#[cfg(feature = "python")]
 pub mod obs;
+#[cfg(feature = "python")]
 pub mod run;
+#[cfg(feature = "python")]
 pub mod world;
 
+#[cfg(feature = "python")]
 use pyo3::prelude::*;
 
 /// The module `svrl._svrl`.
+#[cfg(feature = "python")]
 #[pymodule]
 fn _svrl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyModel>()?;
