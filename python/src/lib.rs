@@ -23,6 +23,14 @@
 //! crates it calls return errors); the GIL is released only around Rust
 //! work that calls no Python (a world attaches again for each step).
 #![warn(missing_docs)]
+// No panic may reach Python (PyO3 would raise it as a PanicException):
+// the same wall as svrl-core's.
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 #[cfg(feature = "python")]
 pub mod deploy;

@@ -44,7 +44,9 @@ impl Aligned {
         let mut words = vec![0u32; bytes.len().div_ceil(4)].into_boxed_slice();
         for (w, chunk) in words.iter_mut().zip(bytes.chunks(4)) {
             let mut b = [0u8; 4];
-            b[..chunk.len()].copy_from_slice(chunk);
+            for (d, s) in b.iter_mut().zip(chunk) {
+                *d = *s;
+            }
             *w = u32::from_ne_bytes(b);
         }
         Self {

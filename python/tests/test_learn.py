@@ -218,3 +218,13 @@ def test_ctrl_c_stops_learning_between_steps():
     finally:
         timer.cancel()
     assert time.monotonic() - t0 < 30
+
+
+def test_no_goal_no_model_as_on_the_command_line(bins):
+    """The paper's method learns from goal trials only: in CartPole (no
+    goal) there is no model, on the command line as here."""
+    p = run([bins["trainer"], "learn", "--env-cmd", f"python3 {ADAPTER} CartPole-v1",
+             "--method", "paper", "--trials", "2", "--out", "/dev/null"], ok=False)
+    assert "no trial reached the goal in 2 trials" in cli_error(p)
+    with pytest.raises(svrl.LearnError, match="no trial reached the goal in 2 trials"):
+        svrl.learn(make(), method="paper", trials=2)
