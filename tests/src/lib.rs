@@ -227,6 +227,8 @@ pub mod keys {
         "gap_worst",
         "gap_success_mean",
         "gap_runs",
+        "mean_return",
+        "mean_return_worst",
     ];
 
     /// Keys of each entry of `deployed.per_run`.
@@ -239,6 +241,7 @@ pub mod keys {
         "mean_steps_success",
         "worst_steps",
         "has_model",
+        "mean_return",
         "optimality",
     ];
 }

@@ -1,6 +1,9 @@
 //! svrl-trainer: everything that runs on the host to turn trials into a
 //! deployable model, and the experiments that compare it with baselines.
 //!
+//! * [`learn`]: the learning modes behind one interface ([`learn::Mode`],
+//!   [`learn::learn_in`]): what the binary, the experiment and the Python
+//!   package call to learn in any world.
 //! * [`method`]: the paper's method (SPEC §2): parameters, collected data,
 //!   kernel caches, value estimation, generalization, the learner and the
 //!   learning loop (`trainer learn`, `trainer fit`).
@@ -39,6 +42,7 @@ pub mod experiment;
 pub mod export;
 pub mod external;
 pub mod io;
+pub mod learn;
 pub mod method;
 pub mod names;
 pub mod quantize;

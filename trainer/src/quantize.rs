@@ -502,10 +502,12 @@ pub fn fidelity(
                 .then(|| success_steps as f64 / f64::from(report.successes)),
             max_steps: report.max_steps,
             action_hash: report.action_hash,
+            // The navigation task's reward is −1 per step.
+            mean_return: -(report.total_steps as f64) / f64::from(report.episodes.max(1)),
         },
         quantized_deployed: greedy_eval(
             quantized_bytes,
-            &crate::world::WorldSpec::Navigation(nav),
+            &crate::world::WorldSpec::Navigation(nav).into(),
             episodes,
             seed,
         )?,

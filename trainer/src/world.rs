@@ -165,3 +165,172 @@ impl World for AnyWorld {
         }
     }
 }
+
+/// A simulator as a world source: the command that starts it and how long
+/// each of its replies may take (`--env-cmd`, `--env-timeout`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulator {
+    /// The command line (split into words like a shell, without
+    /// expansions).
+    pub command: String,
+    /// How long the declaration and each reply may take.
+    pub timeout: std::time::Duration,
+}
+
+/// Where the worlds of an experiment or an evaluation come from: a
+/// built-in world, or a simulator started anew for every world opened (a
+/// run's learning, each of its evaluations), so that runs in parallel do
+/// not share a process.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorldSource {
+    /// A built-in world.
+    Builtin(WorldSpec),
+    /// A simulator process.
+    Simulator(Simulator),
+}
+
+/// Why a world could not be opened, or failed while running.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OpenError {
+    /// A built-in world's parameters are invalid.
+    #[error("invalid world parameters: {0}")]
+    Config(#[from] ConfigError),
+    /// The simulator failed (to start, to declare itself, or later).
+    #[error(transparent)]
+    Simulator(#[from] crate::external::ExternalError),
+}
+
+impl WorldSource {
+    /// A world from this source, at its first start state (a simulator:
+    /// started, its declaration read).
+    ///
+    /// # Errors
+    ///
+    /// [`OpenError`]: invalid parameters, or a simulator that does not
+    /// start or declare itself.
+    pub fn open(&self) -> Result<SourceWorld, OpenError> {
+        Ok(match self {
+            Self::Builtin(spec) => SourceWorld::Builtin(spec.build()?),
+            Self::Simulator(s) => SourceWorld::Simulator(Box::new(
+                crate::external::ExternalWorld::spawn(&s.command, s.timeout, None)?,
+            )),
+        })
+    }
+
+    /// The built-in world, if this is one.
+    pub fn builtin(&self) -> Option<&WorldSpec> {
+        match self {
+            Self::Builtin(spec) => Some(spec),
+            Self::Simulator(_) => None,
+        }
+    }
+}
+
+impl From<WorldSpec> for WorldSource {
+    fn from(spec: WorldSpec) -> Self {
+        Self::Builtin(spec)
+    }
+}
+
+/// A world of a [`WorldSource`]: a built-in one or a simulator process.
+#[derive(Debug)]
+pub enum SourceWorld {
+    /// A built-in world.
+    Builtin(AnyWorld),
+    /// A simulator process (killed when dropped).
+    Simulator(Box<crate::external::ExternalWorld>),
+}
+
+impl SourceWorld {
+    /// The built-in world inside, if it is one.
+    pub fn builtin(&self) -> Option<&AnyWorld> {
+        match self {
+            Self::Builtin(w) => Some(w),
+            Self::Simulator(_) => None,
+        }
+    }
+
+    /// A simulator's failure behind the last [`WorldError::External`]
+    /// (taken once; `None` for a built-in world).
+    pub fn take_error(&mut self) -> Option<crate::external::ExternalError> {
+        match self {
+            Self::Builtin(_) => None,
+            Self::Simulator(w) => w.take_error(),
+        }
+    }
+
+    /// Ends the world: a simulator is sent `close` and must exit cleanly.
+    ///
+    /// # Errors
+    ///
+    /// A simulator that wrote a stray line or failed to close.
+    pub fn close(self) -> Result<(), OpenError> {
+        match self {
+            Self::Builtin(_) => Ok(()),
+            Self::Simulator(w) => Ok(w.close()?),
+        }
+    }
+}
+
+/// Calls `$body` with `$w` bound to the world inside a [`SourceWorld`].
+macro_rules! each_source {
+    ($self:expr, $w:ident => $body:expr) => {
+        match $self {
+            SourceWorld::Builtin($w) => $body,
+            SourceWorld::Simulator($w) => $body,
+        }
+    };
+}
+
+impl World for SourceWorld {
+    type Obs = Observation;
+
+    fn name(&self) -> &str {
+        each_source!(self, w => w.name())
+    }
+
+    fn obs_dim(&self) -> usize {
+        each_source!(self, w => w.obs_dim())
+    }
+
+    fn n_actions(&self) -> usize {
+        each_source!(self, w => w.n_actions())
+    }
+
+    fn observation_name(&self, i: usize) -> Option<&str> {
+        each_source!(self, w => w.observation_name(i))
+    }
+
+    fn action_name(&self, k: usize) -> Option<&str> {
+        each_source!(self, w => w.action_name(k))
+    }
+
+    fn observation_bounds(&self, i: usize) -> Option<Bounds> {
+        each_source!(self, w => w.observation_bounds(i))
+    }
+
+    fn trial_cap(&self) -> u32 {
+        each_source!(self, w => w.trial_cap())
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Observation, WorldError> {
+        each_source!(self, w => w.reset(rng))
+    }
+
+    fn observe(&self) -> Observation {
+        each_source!(self, w => w.observe())
+    }
+
+    fn step<R: Rng + ?Sized>(
+        &mut self,
+        action: usize,
+        rng: &mut R,
+    ) -> Result<StepOutcome<Observation>, WorldError> {
+        each_source!(self, w => w.step(action, rng))
+    }
+
+    fn is_goal(&self, obs: &Observation) -> bool {
+        each_source!(self, w => w.is_goal(obs))
+    }
+}

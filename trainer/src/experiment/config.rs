@@ -4,6 +4,7 @@
 use super::error::ExperimentError;
 use super::method::Method;
 use crate::method::ValidParams;
+use crate::world::WorldSource;
 use svrl_core::Policy;
 
 /// Runs per method of SPEC §4's protocol (10).
@@ -49,6 +50,8 @@ pub fn env_threads() -> Result<Option<usize>, ExperimentError> {
 #[derive(Debug, Clone)]
 pub struct ExperimentConfig {
     params: ValidParams,
+    source: WorldSource,
+    world_name: String,
     runs: u32,
     methods: Vec<Method>,
     greedy_episodes: u32,
@@ -96,6 +99,8 @@ impl ExperimentConfig {
             return Err(ExperimentError::NoMethods);
         }
         Ok(Self {
+            source: params.world_spec().into(),
+            world_name: params.world.name().to_string(),
             params,
             runs,
             methods: unique,
@@ -114,6 +119,38 @@ impl ExperimentConfig {
         }
         self.deploy_episodes = episodes;
         Ok(self)
+    }
+
+    /// The same experiment in the worlds of `source` (by default the
+    /// built-in world of the parameters); e.g. a simulator, started anew
+    /// for every run's learning and for each of its evaluations. The
+    /// parameters should be the ones resolved for that world (its trial
+    /// cap, its defaults); `world_name` is the world's name as the
+    /// simulator declares it.
+    pub fn with_source(mut self, source: WorldSource, world_name: &str) -> Self {
+        self.source = source;
+        self.world_name = world_name.to_string();
+        self
+    }
+
+    /// The name of the runs' world (a built-in world's, or the one a
+    /// simulator declares).
+    pub fn world_name(&self) -> &str {
+        &self.world_name
+    }
+
+    /// Whether the runs are in the built-in navigation task (SPEC §1),
+    /// whose figures carry the paper's reference.
+    pub fn is_navigation(&self) -> bool {
+        matches!(
+            self.source.builtin(),
+            Some(crate::world::WorldSpec::Navigation(_))
+        )
+    }
+
+    /// Where the runs' worlds come from.
+    pub fn source(&self) -> &WorldSource {
+        &self.source
     }
 
     /// Fresh start states of each final policy's deployed evaluation.

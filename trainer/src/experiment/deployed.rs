@@ -49,6 +49,8 @@ pub struct DeployedRun {
     pub worst_steps: u32,
     /// The run had a final policy.
     pub has_model: bool,
+    /// Mean return per episode (`null` without a final policy).
+    pub mean_return: Option<f64>,
     /// The optimum on the same start states and the gap to it
     /// (navigation runs with a final policy; `null` otherwise).
     pub optimality: Option<Optimality>,
@@ -75,6 +77,7 @@ impl DeployedRun {
                 mean_steps_success: r.mean_steps_success,
                 worst_steps: r.max_steps,
                 has_model: true,
+                mean_return: Some(r.mean_return),
                 optimality,
             },
             None => Self {
@@ -86,6 +89,7 @@ impl DeployedRun {
                 mean_steps_success: None,
                 worst_steps: cap,
                 has_model: false,
+                mean_return: None,
                 optimality: None,
             },
         }
@@ -107,6 +111,11 @@ pub struct DeployedSummary {
     pub mean_steps: f64,
     /// The worst run's mean steps.
     pub mean_steps_worst: f64,
+    /// Mean return, mean over the runs with a final policy (`null` if
+    /// none has one).
+    pub mean_return: Option<f64>,
+    /// The worst of those runs' mean returns.
+    pub mean_return_worst: Option<f64>,
     /// Per run, in run order.
     pub per_run: Vec<DeployedRun>,
     /// Optimal steps on the runs' start states, mean over the runs with an
@@ -137,7 +146,10 @@ impl DeployedSummary {
         let gaps: Vec<f64> = opt.iter().map(|o| o.gap).collect();
         let optimal: Vec<f64> = opt.iter().map(|o| o.optimal_mean_steps).collect();
         let success: Vec<f64> = opt.iter().filter_map(|o| o.gap_success).collect();
+        let returns: Vec<f64> = per_run.iter().filter_map(|r| r.mean_return).collect();
         Self {
+            mean_return: mean_of(&returns),
+            mean_return_worst: returns.iter().copied().reduce(f64::min),
             optimal_mean_steps: mean_of(&optimal),
             gap_mean: mean_of(&gaps),
             gap_worst: gaps.iter().copied().reduce(f64::max),
@@ -169,6 +181,7 @@ mod tests {
             mean_steps_success: Some(m),
             worst_steps: 3,
             has_model: true,
+            mean_return: Some(-m),
             optimality: Some(Optimality {
                 optimal_mean_steps: 20.0,
                 gap: m / 20.0,
@@ -188,6 +201,8 @@ mod tests {
         assert_eq!(s.gap_worst, Some(2.0));
         assert!((s.gap_mean.unwrap() - 1.5).abs() < 1e-12);
         assert_eq!((s.optimal_mean_steps, s.gap_runs), (Some(20.0), 3));
+        assert_eq!(s.mean_return_worst, Some(-40.0));
+        assert!((s.mean_return.unwrap() + 30.0).abs() < 1e-12);
         let none = DeployedRun::new(4, 1_000_004, 1000, 3000, None, None);
         assert_eq!(
             (none.success_rate, none.mean_steps, none.worst_steps),

@@ -39,9 +39,11 @@ pub enum ExperimentError {
     /// The deploy rule's ε is invalid.
     #[error("--deploy-epsilon: {0}")]
     DeployRule(svrl_core::PolicyError),
-    /// The SVM method failed.
-    #[error("svm run {run} (seed {seed}): {source}")]
+    /// An SVM method failed.
+    #[error("{method} run {run} (seed {seed}): {source}")]
     Learn {
+        /// The method.
+        method: Method,
         /// Run index.
         run: u32,
         /// The run's seed.
@@ -73,6 +75,17 @@ pub enum ExperimentError {
         /// The error.
         #[source]
         source: EvalError,
+    },
+    /// A run's world could not be opened, or its simulator failed.
+    #[error("{method} run {run}: {source}")]
+    World {
+        /// The method.
+        method: Method,
+        /// Run index.
+        run: u32,
+        /// The error.
+        #[source]
+        source: crate::world::OpenError,
     },
     /// An output directory could not be created.
     #[error("cannot create directory {path}: {source}")]

@@ -29,7 +29,7 @@ use svrl_core::{ControlError, Model, ModelError, Observation, Policy, SvrlRng};
 
 use super::optimal::Episode;
 use crate::task::Obs;
-use crate::world::{AnyWorld, WorldSpec};
+use crate::world::{AnyWorld, OpenError, SourceWorld, WorldSource};
 
 /// Outcome of a greedy evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -49,11 +49,14 @@ pub struct EvalReport {
     /// FNV-1a hash of every action taken ([`ActionHash`]), the number
     /// `firmware-sim` and the firmware print for the same model and seed.
     pub action_hash: u64,
+    /// Mean return per episode (the sum of its rewards; in a goal-reaching
+    /// task minus its steps).
+    pub mean_return: f64,
 }
 
 impl EvalReport {
     /// A report from the replay totals and the steps of the successful episodes.
-    fn new(r: &ReplayReport, success_steps: u64) -> Self {
+    fn new(r: &ReplayReport, success_steps: u64, mean_return: f64) -> Self {
         let ratio = |a: f64, b: u32| if b == 0 { 0.0 } else { a / f64::from(b) };
         Self {
             episodes: r.episodes,
@@ -64,6 +67,7 @@ impl EvalReport {
                 .then(|| success_steps as f64 / f64::from(r.successes)),
             max_steps: r.max_steps,
             action_hash: r.action_hash,
+            mean_return,
         }
     }
 }
@@ -84,6 +88,25 @@ pub enum EvalError {
     /// The world rejected an action.
     #[error("world step failed: {0}")]
     Step(#[from] WorldError),
+    /// The world could not be opened, or its simulator failed.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+}
+
+impl EvalError {
+    /// The error with a simulator's failure in full in place of the
+    /// control loop's or the world's bare [`WorldError::External`].
+    fn with_simulator_failure(self, world: &mut SourceWorld) -> Self {
+        let external = matches!(
+            self,
+            Self::Step(WorldError::External)
+                | Self::Control(ControlError::World(WorldError::External))
+        );
+        match (external, world.take_error()) {
+            (true, Some(e)) => Self::Open(OpenError::Simulator(e)),
+            _ => self,
+        }
+    }
 }
 
 /// Runs the model in `model_bytes` greedily for `episodes` episodes on
@@ -101,11 +124,11 @@ pub enum EvalError {
 /// ```
 pub fn greedy_eval(
     model_bytes: &[u8],
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
 ) -> Result<EvalReport, EvalError> {
-    policy_eval(model_bytes, spec, episodes, seed, Policy::Greedy)
+    policy_eval(model_bytes, source, episodes, seed, Policy::Greedy)
 }
 
 /// [`greedy_eval`] with any svrl-core policy: its random draws come from
@@ -113,39 +136,40 @@ pub fn greedy_eval(
 /// chip.
 pub fn policy_eval(
     model_bytes: &[u8],
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
     policy: Policy,
 ) -> Result<EvalReport, EvalError> {
-    policy_eval_recorded(model_bytes, spec, episodes, seed, policy).map(|(r, _)| r)
+    policy_eval_recorded(model_bytes, source, episodes, seed, policy).map(|(r, _)| r)
 }
 
 /// [`policy_eval`], and on the navigation task every episode's start pose
 /// and steps, in episode order (`None` for another world).
 pub fn policy_eval_recorded(
     model_bytes: &[u8],
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
     policy: Policy,
 ) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
     let model = Model::from_bytes(model_bytes)?;
-    replay_recorded(Some(&model), spec, episodes, seed, policy)
+    replay_recorded(Some(&model), source, episodes, seed, policy)
 }
 
 /// svrl-core's [`replay`] of `model` (uniformly random actions without
 /// one), noting every episode's start and end.
 fn replay_recorded(
     model: Option<&Model<'_>>,
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
     policy: Policy,
 ) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
     let mut world = StartRecorder {
-        world: spec.build()?,
+        world: source.open()?,
         starts: Vec::new(),
+        total_reward: 0.0,
     };
     let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
@@ -167,7 +191,10 @@ fn replay_recorded(
                 *end = (rec.step, rec.outcome.goal);
             }
         },
-    )?;
+    )
+    .map_err(|e| EvalError::from(e).with_simulator_failure(&mut world.world))?;
+    let mean_return = world.total_reward / f64::from(episodes.max(1));
+    world.world.close()?;
     let recorded = (world.starts.len() == ends.len()).then(|| {
         world
             .starts
@@ -180,15 +207,20 @@ fn replay_recorded(
             })
             .collect()
     });
-    Ok((EvalReport::new(&report, success_steps), recorded))
+    Ok((
+        EvalReport::new(&report, success_steps, mean_return),
+        recorded,
+    ))
 }
 
 /// A world that notes the pose of every start state drawn by
 /// [`World::reset`] (navigation only; a re-drawn start after leaving the
 /// arena is part of the same episode and is not noted).
 struct StartRecorder {
-    world: AnyWorld,
+    world: SourceWorld,
     starts: Vec<Pose>,
+    /// The sum of every step's reward, in f64.
+    total_reward: f64,
 }
 
 impl World for StartRecorder {
@@ -224,7 +256,7 @@ impl World for StartRecorder {
 
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Observation, WorldError> {
         let obs = self.world.reset(rng)?;
-        if let AnyWorld::Navigation(w) = &self.world {
+        if let Some(AnyWorld::Navigation(w)) = self.world.builtin() {
             self.starts.push(w.pose());
         }
         Ok(obs)
@@ -239,7 +271,9 @@ impl World for StartRecorder {
         action: usize,
         rng: &mut R,
     ) -> Result<StepOutcome<Observation>, WorldError> {
-        self.world.step(action, rng)
+        let out = self.world.step(action, rng)?;
+        self.total_reward += f64::from(out.reward);
+        Ok(out)
     }
 
     fn is_goal(&self, obs: &Observation) -> bool {
@@ -252,35 +286,58 @@ impl World for StartRecorder {
 /// draw from the generator, so that start states match the model's
 /// evaluation with the same seed.
 pub fn eval_policy(
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
     act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
 ) -> Result<EvalReport, EvalError> {
-    eval_policy_recorded(spec, episodes, seed, act).map(|(r, _)| r)
+    eval_policy_recorded(source, episodes, seed, act).map(|(r, _)| r)
 }
 
 /// [`eval_policy`], and on the navigation task every episode's start pose
 /// and steps, in episode order (`None` for another world).
 pub fn eval_policy_recorded(
-    spec: &WorldSpec,
+    source: &WorldSource,
     episodes: u32,
     seed: u64,
     mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
 ) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
-    let mut world = spec.build()?;
-    let mut recorded = matches!(world, AnyWorld::Navigation(_)).then(Vec::new);
+    let mut world = source.open()?;
+    let run = episodes_of(&mut world, episodes, seed, &mut act);
+    let (report, success_steps, total_reward, recorded) =
+        run.map_err(|e| EvalError::from(e).with_simulator_failure(&mut world))?;
+    world.close()?;
+    let mean_return = total_reward / f64::from(episodes.max(1));
+    Ok((
+        EvalReport::new(&report, success_steps, mean_return),
+        recorded,
+    ))
+}
+
+/// The episodes of [`eval_policy_recorded`]: the replay totals, the steps
+/// of the successes, the sum of the rewards and the navigation episodes.
+type Episodes = (ReplayReport, u64, f64, Option<Vec<Episode>>);
+
+fn episodes_of(
+    world: &mut SourceWorld,
+    episodes: u32,
+    seed: u64,
+    act: &mut impl FnMut(&Obs, &mut SvrlRng) -> usize,
+) -> Result<Episodes, WorldError> {
+    let navigation = |w: &SourceWorld| match w.builtin() {
+        Some(AnyWorld::Navigation(w)) => Some(w.pose()),
+        _ => None,
+    };
+    let mut recorded = navigation(world).map(|_| Vec::new());
     let cap = world.trial_cap();
     let mut rng = SvrlRng::seed_from_u64(seed);
     let mut hash = ActionHash::new();
     let mut report = ReplayReport::start(&hash);
     let mut success_steps = 0u64;
+    let mut total_reward = 0.0f64;
     for _ in 0..episodes {
         let mut s = world.reset(&mut rng)?;
-        let start = match &world {
-            AnyWorld::Navigation(w) => Some(w.pose()),
-            AnyWorld::MountainCar(_) => None,
-        };
+        let start = navigation(world);
         let mut steps = 0u32;
         let mut success = false;
         while steps < cap {
@@ -288,9 +345,13 @@ pub fn eval_policy_recorded(
             hash.push(a);
             let out = world.step(a, &mut rng)?;
             steps += 1;
+            total_reward += f64::from(out.reward);
             s = out.observation;
             if out.goal {
                 success = true;
+                break;
+            }
+            if out.terminated || out.truncated {
                 break;
             }
         }
@@ -307,17 +368,18 @@ pub fn eval_policy_recorded(
         }
     }
     report.action_hash = hash.value();
-    Ok((EvalReport::new(&report, success_steps), recorded))
+    Ok((report, success_steps, total_reward, recorded))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::world::WorldSpec;
     use svrl_core::{NavConfig, NavWorld};
 
     #[test]
     fn bad_bytes_are_a_model_error() {
-        let nav = WorldSpec::Navigation(NavConfig::default());
+        let nav = WorldSpec::Navigation(NavConfig::default()).into();
         let e = greedy_eval(b"SVRL", &nav, 1, 0).unwrap_err();
         assert!(matches!(e, EvalError::Model(_)), "{e}");
     }
@@ -329,7 +391,7 @@ mod tests {
             ..NavConfig::default()
         };
         // Always turning left never reaches the goal.
-        let r = eval_policy(&WorldSpec::Navigation(nav), 5, 1, |_, _| 2).unwrap();
+        let r = eval_policy(&WorldSpec::Navigation(nav).into(), 5, 1, |_, _| 2).unwrap();
         assert_eq!((r.episodes, r.successes, r.max_steps), (5, 0, 20));
         assert_eq!(r.mean_steps, 20.0);
         assert_eq!(r.success_rate, 0.0);
@@ -358,7 +420,7 @@ mod tests {
             |_, _, _| (),
         )
         .unwrap();
-        let mine = eval_policy(&WorldSpec::Navigation(nav), 10, 9, |_, rng| {
+        let mine = eval_policy(&WorldSpec::Navigation(nav).into(), 10, 9, |_, rng| {
             svrl_core::rng::below(rng, 4) as usize
         })
         .unwrap();
@@ -373,7 +435,7 @@ mod tests {
             trial_cap: 200,
             ..NavConfig::default()
         };
-        let spec = WorldSpec::Navigation(nav);
+        let spec = WorldSpec::Navigation(nav).into();
         let (r, theirs) = replay_recorded(None, &spec, 10, 9, Policy::Greedy).unwrap();
         let (_, mine) = eval_policy_recorded(&spec, 10, 9, |_, rng| {
             svrl_core::rng::below(rng, 4) as usize

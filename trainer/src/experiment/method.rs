@@ -11,19 +11,21 @@
 //! [`QLearner`]: crate::svm_q::QLearner
 
 use svrl_core::rng::{below, unit_f32};
+use svrl_core::world::World;
 use svrl_core::{Policy, SvrlRng};
 
 use super::baselines::tiles::task_dims;
 use super::baselines::{
-    self, Agent, BaselineError, QGrid, QGridParams, RandomAgent, RandomParams, TileSarsa,
+    self, Agent, BaselineError, QGrid, QGridParams, RandomAgent, RandomParams, Reward, TileSarsa,
     TileSarsaParams,
 };
 use super::evaluate::{self, EvalError, EvalReport};
 use super::optimal::{self, Episode, Optimality};
-use crate::method::{self, LearnError, ValidParams};
-use crate::svm_q;
+use crate::learn;
+use crate::method::{LearnError, LearnMethod, ValidParams};
+use crate::task::TaskInfo;
 use crate::trial_record::TrialRecord;
-use crate::world::WorldSpec;
+use crate::world::{OpenError, WorldSource, WorldSpec};
 
 /// A learning method the experiment can run: the paper's
 /// ([`crate::method`]) or a baseline ([`baselines::qlearn_grid`],
@@ -143,10 +145,10 @@ pub struct RunOutcome {
 }
 
 /// The optimality gap of a deployed evaluation's `episodes` on the world
-/// `spec` (navigation only).
-fn gap(spec: &WorldSpec, episodes: Option<&[Episode]>) -> Option<Optimality> {
-    match (spec, episodes) {
-        (WorldSpec::Navigation(c), Some(e)) => optimal::optimality(c, e),
+/// of `source` (the built-in navigation task only).
+fn gap(source: &WorldSource, episodes: Option<&[Episode]>) -> Option<Optimality> {
+    match (source.builtin(), episodes) {
+        (Some(WorldSpec::Navigation(c)), Some(e)) => optimal::optimality(c, e),
         _ => None,
     }
 }
@@ -164,6 +166,9 @@ pub enum RunError {
     /// The greedy evaluation of the final policy failed.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// The world could not be opened, or its simulator failed.
+    #[error(transparent)]
+    Open(#[from] OpenError),
 }
 
 /// How a run's final policy is evaluated: `episodes` fresh start states
@@ -213,17 +218,23 @@ impl DeployEval {
 }
 
 impl MethodSpec {
-    /// `method` with its parameters resolved from `params`.
-    pub fn new(method: Method, params: &ValidParams) -> MethodSpec {
+    /// `method` with its parameters resolved from `params`, for the
+    /// worlds of `source`: the learning baselines learn from the paper's
+    /// goal-only reward in a built-in world and from the world's own in a
+    /// simulator ([`Reward::for_world`]).
+    pub fn new(method: Method, params: &ValidParams, source: &WorldSource) -> MethodSpec {
+        let reward = Reward::for_world(source.builtin().is_none());
         match method {
             Method::Svm => MethodSpec::Svm(params.clone()),
             Method::SvmQ => MethodSpec::SvmQ(params.clone()),
             Method::QlearnGrid => MethodSpec::QlearnGrid(QGridParams {
                 epsilon: params.epsilon,
+                reward,
                 ..QGridParams::default()
             }),
             Method::TileSarsa => MethodSpec::TileSarsa(TileSarsaParams {
                 epsilon: params.epsilon,
+                reward,
                 ..TileSarsaParams::default()
             }),
             Method::Random => MethodSpec::Random(RandomParams::default()),
@@ -259,48 +270,90 @@ impl MethodSpec {
         }
     }
 
-    /// One run from scratch: `trials` trials on the world `spec`,
+    /// One run from scratch: `trials` trials (at most `max_steps`
+    /// environment steps in all, if above 0) in a world of `source`,
     /// everything drawn from `seed`, `on_trial` after each; then the greedy
     /// evaluation `eval` and the deployed evaluation `deploy` of the final
-    /// policy. `spec` and `trials` are the experiment's; the SVM methods
-    /// read the same from their parameters, which are the experiment's.
+    /// policy, each in a world of its own from `source`. `source` and
+    /// `trials` are the experiment's; the SVM methods read the same from
+    /// their parameters, which are the experiment's.
     pub fn run(
         &self,
-        spec: &WorldSpec,
-        trials: u32,
+        source: &WorldSource,
+        (trials, max_steps): (u32, u64),
         seed: u64,
         eval: GreedyEval,
         deploy: DeployEval,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<RunOutcome, RunError> {
-        let task = spec.task().map_err(LearnError::from)?;
+        let mut world = source.open()?;
+        let task = TaskInfo::of(&world);
         let n = task.n_actions();
         let dims = |d_max| task_dims(&task, d_max).ok_or(BaselineError::NoBounds);
         let evals = (eval, deploy);
         match self {
-            MethodSpec::Svm(p) => {
-                let out = method::run(&p.with_seed(seed), on_trial)?;
-                let model = out.model_bytes().map(<[u8]>::to_vec);
-                evaluate_model(out.records, model, spec, evals)
-            }
-            MethodSpec::SvmQ(p) => {
-                let out = svm_q::run(&p.with_seed(seed), on_trial)?;
-                let model = out.model_bytes().map(<[u8]>::to_vec);
-                evaluate_model(out.records, model, spec, evals)
+            MethodSpec::Svm(p) | MethodSpec::SvmQ(p) => {
+                let method = match self {
+                    MethodSpec::Svm(_) => LearnMethod::Paper,
+                    _ => LearnMethod::SvmQ,
+                };
+                let out = learn::learn_in(method, &mut world, &p.with_seed(seed), on_trial)
+                    .map_err(|e| simulator_failure(e, &mut world))?;
+                world.close()?;
+                evaluate_model(out.records, out.model, source, evals)
             }
             MethodSpec::QlearnGrid(p) => {
                 let agent = QGrid::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(agent, spec, n, trials, seed, evals, on_trial)
+                run_agent(
+                    agent,
+                    world,
+                    source,
+                    (trials, max_steps),
+                    seed,
+                    evals,
+                    on_trial,
+                )
             }
             MethodSpec::TileSarsa(p) => {
                 let agent = TileSarsa::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(agent, spec, n, trials, seed, evals, on_trial)
+                run_agent(
+                    agent,
+                    world,
+                    source,
+                    (trials, max_steps),
+                    seed,
+                    evals,
+                    on_trial,
+                )
             }
             MethodSpec::Random(p) => {
                 let agent = RandomAgent::for_task(*p, n);
-                run_agent(agent, spec, n, trials, seed, evals, on_trial)
+                run_agent(
+                    agent,
+                    world,
+                    source,
+                    (trials, max_steps),
+                    seed,
+                    evals,
+                    on_trial,
+                )
             }
         }
+    }
+}
+
+/// A learning run's error, with a simulator's failure in full in place of
+/// the control loop's bare one.
+fn simulator_failure(e: LearnError, world: &mut crate::world::SourceWorld) -> RunError {
+    let external = matches!(
+        e,
+        LearnError::Control(svrl_core::ControlError::World(
+            svrl_core::world::WorldError::External
+        ))
+    );
+    match (external, world.take_error()) {
+        (true, Some(f)) => RunError::Open(OpenError::Simulator(f)),
+        _ => RunError::Learn(e),
     }
 }
 
@@ -310,23 +363,31 @@ impl MethodSpec {
 fn evaluate_model(
     records: Vec<TrialRecord>,
     model: Option<Vec<u8>>,
-    spec: &WorldSpec,
+    source: &WorldSource,
     (eval, deploy): (GreedyEval, DeployEval),
 ) -> Result<RunOutcome, RunError> {
     let run = |episodes: u32, seed: u64, policy: Policy| {
         model
             .as_deref()
-            .map(|bytes| evaluate::policy_eval(bytes, spec, episodes, seed, policy))
+            .map(|bytes| evaluate::policy_eval(bytes, source, episodes, seed, policy))
             .transpose()
     };
     let greedy = run(eval.episodes, eval.seed, Policy::Greedy)?;
     let deployed = model
         .as_deref()
         .map(|bytes| {
-            evaluate::policy_eval_recorded(bytes, spec, deploy.episodes, deploy.seed, deploy.policy)
+            evaluate::policy_eval_recorded(
+                bytes,
+                source,
+                deploy.episodes,
+                deploy.seed,
+                deploy.policy,
+            )
         })
         .transpose()?;
-    let deployed_optimality = deployed.as_ref().and_then(|(_, e)| gap(spec, e.as_deref()));
+    let deployed_optimality = deployed
+        .as_ref()
+        .and_then(|(_, e)| gap(source, e.as_deref()));
     Ok(RunOutcome {
         records,
         greedy,
@@ -336,24 +397,31 @@ fn evaluate_model(
     })
 }
 
-/// A baseline: [`baselines::run_agent`], then its greedy policy evaluated
-/// under the same protocols.
+/// A baseline: [`baselines::run_agent`] in `world` (from `source`), then
+/// its greedy policy evaluated under the same protocols.
 fn run_agent(
     mut agent: impl Agent,
-    spec: &WorldSpec,
-    n_actions: usize,
-    trials: u32,
+    mut world: crate::world::SourceWorld,
+    source: &WorldSource,
+    (trials, max_steps): (u32, u64),
     seed: u64,
     (eval, deploy): (GreedyEval, DeployEval),
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
-    let mut world = spec.build().map_err(BaselineError::from)?;
-    let records = baselines::run_agent(&mut agent, &mut world, trials, seed, on_trial)?;
-    let greedy = evaluate::eval_policy(spec, eval.episodes, eval.seed, |s, rng| {
+    let n_actions = world.n_actions();
+    let records = baselines::run_agent(&mut agent, &mut world, trials, max_steps, seed, on_trial)
+        .map_err(|e| match (&e, world.take_error()) {
+        (BaselineError::Step(svrl_core::world::WorldError::External), Some(f)) => {
+            RunError::Open(OpenError::Simulator(f))
+        }
+        _ => RunError::Baseline(e),
+    })?;
+    world.close()?;
+    let greedy = evaluate::eval_policy(source, eval.episodes, eval.seed, |s, rng| {
         agent.greedy(s, rng)
     })?;
     let (deployed, episodes) =
-        evaluate::eval_policy_recorded(spec, deploy.episodes, deploy.seed, |s, rng| {
+        evaluate::eval_policy_recorded(source, deploy.episodes, deploy.seed, |s, rng| {
             deploy.act(rng, n_actions, |rng| agent.greedy(s, rng))
         })?;
     Ok(RunOutcome {
@@ -361,7 +429,7 @@ fn run_agent(
         greedy: Some(greedy),
         deployed: Some(deployed),
         model: None,
-        deployed_optimality: gap(spec, episodes.as_deref()),
+        deployed_optimality: gap(source, episodes.as_deref()),
     })
 }
 
@@ -383,10 +451,11 @@ mod tests {
     #[test]
     fn a_spec_names_its_method_and_the_random_policy_has_no_parameters() {
         let params = crate::method::LearnParams::default().validate().unwrap();
+        let source = params.world_spec().into();
         for m in Method::ALL {
-            assert_eq!(MethodSpec::new(m, &params).method(), m);
+            assert_eq!(MethodSpec::new(m, &params, &source).method(), m);
         }
-        let random = MethodSpec::new(Method::Random, &params);
+        let random = MethodSpec::new(Method::Random, &params, &source);
         assert_eq!(random.params_json().unwrap(), serde_json::json!({}));
     }
 }

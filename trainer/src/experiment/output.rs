@@ -272,7 +272,7 @@ pub fn write_all(
         .collect();
     let p = &config.params();
     let sub = subtitle(config.runs(), p.trials, p.seed, p.trial_cap);
-    let paper = p.world == crate::task::WorldKind::Navigation;
+    let paper = config.is_navigation();
     files.extend(write_figures(out, &curves, &sub, paper)?);
     let models: Vec<(String, &[u8])> = methods
         .iter()

@@ -81,7 +81,7 @@ pub fn run_methods(
     let mut methods = Vec::with_capacity(config.methods().len());
     for &method in config.methods() {
         progress.method(method);
-        let spec = MethodSpec::new(method, config.params());
+        let spec = MethodSpec::new(method, config.params(), config.source());
         let t0 = Instant::now();
         let runs: Vec<RunResult> = pool.install(|| {
             (0..config.runs())
@@ -119,8 +119,8 @@ fn run_one(
     };
     let outcome = spec
         .run(
-            &config.params().world_spec(),
-            config.params().trials,
+            config.source(),
+            (config.params().trials, config.params().max_steps),
             seed,
             eval,
             deploy,
@@ -143,7 +143,12 @@ fn run_one(
 /// The experiment's error for a failed run, naming the method, run and seed.
 fn run_error(method: Method, run: u32, seed: u64, source: RunError) -> ExperimentError {
     match source {
-        RunError::Learn(source) => ExperimentError::Learn { run, seed, source },
+        RunError::Learn(source) => ExperimentError::Learn {
+            method,
+            run,
+            seed,
+            source,
+        },
         RunError::Baseline(source) => ExperimentError::Baseline {
             method,
             run,
@@ -151,6 +156,11 @@ fn run_error(method: Method, run: u32, seed: u64, source: RunError) -> Experimen
             source,
         },
         RunError::Eval(source) => ExperimentError::Eval {
+            method,
+            run,
+            source,
+        },
+        RunError::Open(source) => ExperimentError::World {
             method,
             run,
             source,

@@ -53,7 +53,14 @@ pub fn percentile(sorted: &[f64], p: f64) -> f64 {
 /// Per-trial statistics over runs; `steps[r][t]` are the steps of run r in
 /// trial t+1, `success[r][t]` likewise. All runs must have the same length.
 pub fn curve_stats(steps: &[Vec<u32>], success: &[Vec<bool>]) -> Vec<CurvePoint> {
-    let trials = steps.first().map_or(0, Vec::len);
+    // Runs cut by an environment-step budget may hold different numbers
+    // of trials: the curve covers the trials every run has.
+    let trials = steps
+        .iter()
+        .map(Vec::len)
+        .chain(success.iter().map(Vec::len))
+        .min()
+        .unwrap_or(0);
     let runs = steps.len() as f64;
     (0..trials)
         .map(|t| {

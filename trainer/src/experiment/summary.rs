@@ -58,8 +58,9 @@ pub struct GreedyRun {
 pub struct MethodSummary {
     /// Method name.
     pub method: Method,
-    /// The world of the runs.
-    pub world: crate::task::WorldKind,
+    /// The world of the runs (a built-in world's name, or the one a
+    /// simulator declares).
+    pub world: String,
     /// Runs.
     pub runs: u32,
     /// Trials per run.
@@ -145,12 +146,15 @@ pub fn summarize(
     let mean: Vec<f64> = curve.iter().map(|c| c.mean).collect();
     let plateau_steps = plateau(&mean);
     let convergence = convergence_trial(&mean, MA_WINDOW, CONVERGENCE_FACTOR, plateau_steps);
-    let tail = (params.trials as usize).min(PLATEAU_TRIALS);
-    let tail_ok: usize = success
+    // The last trials of each run (a run cut by an environment-step
+    // budget may have fewer than the others).
+    let tails: Vec<&[bool]> = success
         .iter()
-        .map(|r| r[r.len() - tail..].iter().filter(|&&s| s).count())
-        .sum();
-    let final_success_rate = tail_ok as f64 / (tail * runs.len()) as f64;
+        .map(|r| &r[r.len() - r.len().min(PLATEAU_TRIALS)..])
+        .collect();
+    let tail_ok: usize = tails.iter().map(|t| t.iter().filter(|&&s| s).count()).sum();
+    let tail_n: usize = tails.iter().map(|t| t.len()).sum();
+    let final_success_rate = tail_ok as f64 / tail_n.max(1) as f64;
     let last = |r: &RunResult| r.records.last().copied();
     let (support_vectors_mean, support_vectors_std) = if method.trains_svms() {
         let svs: Vec<f64> = runs
@@ -197,7 +201,7 @@ pub fn summarize(
     let summary = MethodSummary {
         method,
         runs: config.runs(),
-        world: params.world,
+        world: config.world_name().to_string(),
         trials: params.trials,
         seed: params.seed,
         trial_cap: params.trial_cap,
@@ -217,8 +221,7 @@ pub fn summarize(
         run_wall_time_mean_s: runs.iter().map(|r| r.wall_s).sum::<f64>() / n,
         threads,
         method_params: spec.params_json()?,
-        paper_reference: (params.world == crate::task::WorldKind::Navigation)
-            .then(PaperReference::default),
+        paper_reference: config.is_navigation().then(PaperReference::default),
     };
     Ok(MethodResult {
         summary,

@@ -61,6 +61,14 @@ pub enum LearnError {
     /// The collected data would outgrow the memory budget (`--memory`).
     #[error(transparent)]
     Budget(#[from] crate::budget::BudgetError),
+    /// The learning mode cannot serve the world's task.
+    #[error("mode `{method}` cannot learn this task: {why}")]
+    Unsupported {
+        /// The mode.
+        method: &'static str,
+        /// Why not, in one line.
+        why: String,
+    },
 }
 
 /// What one retraining produced.

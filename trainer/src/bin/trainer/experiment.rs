@@ -11,10 +11,14 @@ use svrl_trainer::experiment::{
     MethodResult, Progress,
 };
 
-use anyhow::Context;
-use svrl_trainer::task::WorldKind;
+use std::time::Duration;
 
-use crate::flags::{choice, defaults, help, resolve};
+use anyhow::Context;
+use svrl_trainer::external::ExternalWorld;
+use svrl_trainer::task::WorldKind;
+use svrl_trainer::world::{Simulator, WorldSource};
+
+use crate::flags::{choice, defaults, help, resolve, simulator_params};
 use crate::outputs::Paths;
 use crate::svm_q_flags::SvmQFlags;
 use crate::terminal;
@@ -31,8 +35,20 @@ pub struct ExperimentArgs {
     pub seed: Option<u64>,
     /// The world [default: navigation, or the config's `world`]; its
     /// parameter defaults apply under the config.
-    #[arg(long, value_parser = choice::<WorldKind>())]
+    #[arg(long, value_parser = choice::<WorldKind>(), conflicts_with = "env_cmd")]
     pub world: Option<WorldKind>,
+    /// Run in a simulator started as this command (as for `trainer learn
+    /// --env-cmd`): one process for each run's learning and one for each
+    /// of its evaluations, its declared trial cap and parameter defaults
+    /// under the config and flags. The learning baselines learn from the
+    /// simulator's rewards.
+    #[arg(long, value_name = "\"CMD ARGS\"")]
+    pub env_cmd: Option<String>,
+    /// Seconds the simulator may take for its declaration and for each
+    /// reply.
+    #[arg(long, value_name = "SECS", default_value_t = svrl_trainer::external::DEFAULT_TIMEOUT.as_secs_f64(),
+          value_parser = crate::learn::parse_timeout, requires = "env_cmd")]
+    pub env_timeout: f64,
     /// Method to run; repeat for several (they share one figure).
     #[arg(long = "method", value_parser = choice::<Method>(), default_values_t = [Method::Svm])]
     pub methods: Vec<Method>,
@@ -108,7 +124,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let params = resolve(args.config.as_deref(), args.world, |p| {
+    let apply = |p: &mut svrl_trainer::method::LearnParams| {
         if let Some(t) = args.trials {
             p.trials = t;
         }
@@ -116,8 +132,28 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
             p.seed = s;
         }
         args.svm_q.apply(p);
-    })?;
-    let config = ExperimentConfig::new(
+    };
+    let mut simulator = None;
+    let params = match &args.env_cmd {
+        None => resolve(args.config.as_deref(), args.world, apply)?,
+        Some(cmd) => {
+            // The declaration, read once here, gives the parameters; every
+            // run starts its own process.
+            let timeout = Duration::from_secs_f64(args.env_timeout);
+            let w = ExternalWorld::spawn(cmd, timeout, None)?;
+            let params = simulator_params(args.config.as_deref(), w.declaration(), &[], apply)
+                .with_context(|| format!("simulator `{cmd}`"))?;
+            let name = w.declaration().world.clone();
+            w.close()?;
+            let source = WorldSource::Simulator(Simulator {
+                command: cmd.clone(),
+                timeout,
+            });
+            simulator = Some((source, name));
+            params
+        }
+    };
+    let mut config = ExperimentConfig::new(
         params,
         args.runs,
         &args.methods,
@@ -126,6 +162,9 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     )?
     .with_deploy_episodes(args.deploy_episodes)?
     .with_deploy_epsilon(args.deploy_epsilon)?;
+    if let Some((source, name)) = simulator {
+        config = config.with_source(source, &name);
+    }
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out-dir: cannot create {}", dir.display()))?;
     let mut files: Vec<PathBuf> = svrl_trainer::experiment::output::FILES.map(file).into();
@@ -165,15 +204,15 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A plain-text table of the headline numbers (last, the mean optimum on
-/// the deployed start states and the deployed mean steps ÷ it, mean over
+/// A plain-text table of the headline numbers (the deployed return: mean
+/// / worst run; last, the mean optimum on the deployed start states and the deployed mean steps ÷ it, mean over
 /// runs, in brackets of the successful episodes), then the deployed figures
 /// of every run.
 fn summary_table(methods: &[MethodResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>10} {:>8} {:>17}",
+        "{:<12} {:>8} {:>11} {:>14} {:>14} {:>12} {:>17} {:>14} {:>19} {:>10} {:>8} {:>17}",
         "method",
         "plateau",
         "converged",
@@ -182,6 +221,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         "greedy steps",
         "deployed succ.",
         "deployed steps",
+        "deployed return",
         "wall s",
         "optimum",
         "÷ optimal (succ.)"
@@ -199,7 +239,7 @@ fn summary_table(methods: &[MethodResult]) -> String {
         let d = &m.deployed;
         let _ = writeln!(
             s,
-            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>10.1} {:>8} {:>17}",
+            "{:<12} {:>8.1} {:>11} {:>14} {:>13.1}% {:>12.1} {:>17} {:>14.1} {:>19} {:>10.1} {:>8} {:>17}",
             m.method.name(),
             m.plateau_steps,
             conv,
@@ -212,6 +252,10 @@ fn summary_table(methods: &[MethodResult]) -> String {
                 100.0 * d.success_rate_worst
             ),
             d.mean_steps,
+            match (d.mean_return, d.mean_return_worst) {
+                (Some(r), Some(w)) => format!("{r:.1} / {w:.1}"),
+                _ => "-".into(),
+            },
             m.wall_time_s,
             d.optimal_mean_steps
                 .map_or("-".into(), |o| format!("{o:.2}")),

@@ -85,6 +85,46 @@ pub fn resolve_with(
     Ok(p.validate()?)
 }
 
+/// The parameters of a run in the simulator that declared `decl`: its
+/// defaults (and trial cap) under the TOML file `config` under `apply`
+/// (the flags), by [`resolve_with`]. `flags` are the built-in-world flags
+/// the command line gave (`(key, given)`): a simulator is the world, so
+/// such a flag, or such a key in the config, is refused in one line.
+pub fn simulator_params(
+    config: Option<&Path>,
+    decl: &svrl_trainer::external::Declaration,
+    flags: &[(&str, bool)],
+    apply: impl FnOnce(&mut LearnParams),
+) -> anyhow::Result<ValidParams> {
+    for &(key, given) in [("world", false)].iter().chain(flags) {
+        let flag = svrl_trainer::method::params::flag_of(key);
+        if given {
+            anyhow::bail!("--env-cmd: {flag} does not apply to a simulator's world; remove it");
+        }
+        if config_sets(config, key) {
+            anyhow::bail!(
+                "--env-cmd: the config's `{key}` does not apply to a simulator's world (the simulator is the world); remove it"
+            );
+        }
+    }
+    let mut sim = decl.defaults.clone().unwrap_or_default();
+    if let Some(cap) = decl.trial_cap
+        && !sim.contains_key("trial_cap")
+    {
+        sim.insert("trial_cap".into(), i64::from(cap).into());
+    }
+    resolve_with(config, LearnParams::for_simulator(), &sim, apply)
+}
+
+/// Whether the TOML file `config` sets `key` (an unreadable file was
+/// already reported by [`resolve`]).
+pub fn config_sets(config: Option<&Path>, key: &str) -> bool {
+    config
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key(key))
+}
+
 /// ` (key `K`)` for the first key of `over` (in a table: the first of its
 /// keys) that alone over `base` does not deserialize, or nothing.
 fn culprit(base: &toml::Table, over: &toml::Table) -> String {

@@ -9,14 +9,14 @@ use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::external::{self, ExternalWorld};
 use svrl_trainer::io::{write_atomic, write_atomic_with};
-use svrl_trainer::method::{self, LearnMethod, LearnParams, Transition, transition_csv};
+use svrl_trainer::learn;
+use svrl_trainer::method::{LearnMethod, LearnParams};
 use svrl_trainer::quantize::Fidelity;
-use svrl_trainer::svm_q;
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use svrl_trainer::task::WorldKind;
 
-use crate::flags::{MethodFlags, RunFlags, choice, resolve, resolve_with};
+use crate::flags::{MethodFlags, RunFlags, choice, resolve, simulator_params};
 use crate::outputs::Paths;
 use crate::quantize::{QuantizeFormat, finish_model};
 use crate::svm_q_flags::{MethodChoice, SvmQFlags};
@@ -84,15 +84,6 @@ pub struct LearnArgs {
     pub svm_q: SvmQFlags,
 }
 
-/// What a learning run of either mode hands to the output.
-struct Learned {
-    records: Vec<TrialRecord>,
-    model: Option<Vec<u8>>,
-    transitions: Vec<Transition>,
-    support_vectors: Vec<usize>,
-    action_names: Vec<String>,
-}
-
 /// The summary of `trainer learn` (printed, or as JSON with `--json`).
 #[derive(Debug, Clone, Serialize)]
 struct LearnSummary {
@@ -154,36 +145,16 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
                         .with_context(|| format!("--env-log {}", p.display()))
                 })
                 .transpose()?;
-            // What only a built-in world has does not apply to a simulator.
-            for (key, given) in [
-                ("world", false),
-                ("step", args.run.step.is_some()),
-                ("start_heading", args.run.start_heading.is_some()),
-            ] {
-                let flag = svrl_trainer::method::params::flag_of(key);
-                if given {
-                    bail!("--env-cmd: {flag} does not apply to a simulator's world; remove it");
-                }
-                if config_sets(args.config.as_deref(), key) {
-                    bail!(
-                        "--env-cmd: the config's `{key}` does not apply to a simulator's world (the simulator is the world); remove it"
-                    );
-                }
-            }
             let w = ExternalWorld::spawn(cmd, Duration::from_secs_f64(args.env_timeout), log)?;
             // The simulator's parameters (and trial cap) under the config
             // file and the flags.
-            let decl = w.declaration();
-            let mut sim = decl.defaults.clone().unwrap_or_default();
-            if let Some(cap) = decl.trial_cap
-                && !sim.contains_key("trial_cap")
-            {
-                sim.insert("trial_cap".into(), i64::from(cap).into());
-            }
-            params = resolve_with(
+            params = simulator_params(
                 args.config.as_deref(),
-                LearnParams::for_simulator(),
-                &sim,
+                w.declaration(),
+                &[
+                    ("step", args.run.step.is_some()),
+                    ("start_heading", args.run.start_heading.is_some()),
+                ],
                 apply,
             )
             .with_context(|| format!("simulator `{cmd}`"))?;
@@ -221,53 +192,18 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     // The side outputs are written whatever happens to the model, and a
     // failed one does not keep the model from being written.
     let mut side_errors = Vec::new();
-    let out = match mode {
-        LearnMethod::Paper => {
-            let out = match sim.as_mut() {
-                // A simulator's failure is kept in full by the world.
-                Some(w) => method::learning_loop::run_in(w, &params, tick)
-                    .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?,
-                None => method::run(&params, tick)?,
-            };
-            if let Some(path) = &args.transitions {
-                let ts = out.learner.data().transitions();
-                let names = &out.learner.task().observation_names;
-                if let Err(e) = write_atomic_with(path, |w| transition_csv::write_csv(w, names, ts))
-                {
-                    side_errors.push(format!("--transitions: {e}"));
-                }
-            }
-            Learned {
-                model: out.model_bytes().map(<[u8]>::to_vec),
-                transitions: out.learner.data().transitions().to_vec(),
-                support_vectors: out.learner.support_vectors(),
-                action_names: out.learner.task().action_names.clone(),
-                records: out.records,
-            }
-        }
-        LearnMethod::SvmQ => {
-            let out = match sim.as_mut() {
-                Some(w) => svm_q::learning_loop::run_in(w, &params, tick)
-                    .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?,
-                None => svm_q::run(&params, tick)?,
-            };
-            if let Some(path) = &args.transitions {
-                let rows = out.learner.log_rows();
-                let names = &out.learner.task().observation_names;
-                if let Err(e) = write_atomic_with(path, |w| svm_q::log::write_csv(w, names, &rows))
-                {
-                    side_errors.push(format!("--transitions: {e}"));
-                }
-            }
-            Learned {
-                model: out.model_bytes().map(<[u8]>::to_vec),
-                transitions: out.learner.data().transitions().to_vec(),
-                support_vectors: out.learner.support_vectors(),
-                action_names: out.learner.task().action_names.clone(),
-                records: out.records,
-            }
-        }
+    let out = match sim.as_mut() {
+        // A simulator's failure is kept in full by the world.
+        Some(w) => learn::learn_in(mode, w, &params, tick)
+            .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?,
+        None => learn::learn(mode, &params, tick)?,
     };
+    if let Some(path) = &args.transitions {
+        let names = &out.task.observation_names;
+        if let Err(e) = write_atomic_with(path, |w| out.log.write_csv(w, names)) {
+            side_errors.push(format!("--transitions: {e}"));
+        }
+    }
     pb.finish_and_clear();
     if let Some(w) = sim {
         w.close()?;
@@ -315,7 +251,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         wall,
     );
     summary.fidelity = fidelity;
-    summary.action_names = out.action_names;
+    summary.action_names = out.task.action_names;
     summary.iteration_cap_hits = terminal::iteration_cap_hits();
     if args.json {
         terminal::print_json(&summary)
@@ -326,20 +262,11 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
 }
 
 /// `--env-timeout`: positive seconds.
-fn parse_timeout(s: &str) -> Result<f64, String> {
+pub fn parse_timeout(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(t) if t > 0.0 && t <= 86_400.0 => Ok(t),
         _ => Err(format!("`{s}` is not a number of seconds in (0, 86400]")),
     }
-}
-
-/// Whether the TOML file `config` sets `key` (an unreadable file was
-/// already reported by [`resolve`]).
-fn config_sets(config: Option<&Path>, key: &str) -> bool {
-    config
-        .and_then(|p| std::fs::read_to_string(p).ok())
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .is_some_and(|t| t.contains_key(key))
 }
 
 fn summarize(

@@ -54,11 +54,15 @@ pub enum Reward {
     /// −1 on every step, including the one that reaches the goal; with
     /// `q_init = 0` this is optimistic and explores systematically.
     StepPenalty,
+    /// The world's own reward (a simulator's, e.g. CartPole's +1 per step
+    /// until the pole falls).
+    Environment,
 }
 
 impl Reward {
-    /// The reward of a step that did (`goal`) or did not reach the goal.
-    pub fn of(self, goal: bool) -> f64 {
+    /// The reward of a step that did (`goal`) or did not reach the goal
+    /// and that the world rewarded with `world`.
+    pub fn of(self, goal: bool, world: f32) -> f64 {
         match self {
             Self::GoalOnly => {
                 if goal {
@@ -68,6 +72,39 @@ impl Reward {
                 }
             }
             Self::StepPenalty => -1.0,
+            Self::Environment => f64::from(world),
+        }
+    }
+
+    /// The signal the learners use in a world of this kind: the paper's
+    /// goal-only reward in a built-in world, the world's own reward in a
+    /// simulator (whose task may have no goal).
+    pub fn for_world(simulator: bool) -> Self {
+        if simulator {
+            Self::Environment
+        } else {
+            Self::GoalOnly
+        }
+    }
+}
+
+/// What a step gave besides its transition: the world's reward and
+/// whether the state reached is terminal (the goal, or a failure: no
+/// value beyond it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The world's reward of the step.
+    pub reward: f32,
+    /// The state reached is terminal.
+    pub terminated: bool,
+}
+
+impl Step {
+    /// A goal-reaching task's step: reward −1, terminal at the goal.
+    pub fn goal_task(goal: bool) -> Self {
+        Self {
+            reward: svrl_core::world::STEP_REWARD,
+            terminated: goal,
         }
     }
 }
@@ -81,10 +118,11 @@ pub trait Agent {
     /// (with exploration).
     fn start(&mut self, s: &Obs, rng: &mut SvrlRng) -> usize;
 
-    /// Learns from one transition and returns the action to take in `t.s2`
-    /// (with exploration), or `None` when `t.goal` (the goal is terminal:
-    /// no bootstrap, the episode ends).
-    fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize>;
+    /// Learns from one transition and what the step gave, and returns the
+    /// action to take in `t.s2` (with exploration), or `None` when
+    /// `step.terminated` (the goal or a failure: no bootstrap, the episode
+    /// ends).
+    fn learn(&mut self, t: &Transition, step: Step, rng: &mut SvrlRng) -> Option<usize>;
 
     /// The deployed (greedy) action at `s`: the largest action value, ties
     /// to the lowest index, drawing nothing from `rng` — except for a policy
@@ -116,18 +154,27 @@ pub enum BaselineError {
 
 /// Runs `trials` trials of `agent` on `world` (cap: the world's trial
 /// cap), drawing everything from `SvrlRng::seed_from_u64(seed)`, calling
-/// `on_trial` after each; returns one record per trial.
+/// `on_trial` after each; returns one record per trial. With `max_steps`
+/// above 0, learning stops once that many environment steps are taken
+/// (the trial running then is its last, cut there), the budget
+/// `trainer learn --max-steps` gives the SVM modes.
 pub fn run_agent<W: World>(
     agent: &mut dyn Agent,
     world: &mut W,
     trials: u32,
+    max_steps: u64,
     seed: u64,
     mut on_trial: impl FnMut(&TrialRecord),
 ) -> Result<Vec<TrialRecord>, BaselineError> {
     let mut rng = SvrlRng::seed_from_u64(seed);
     let cap = world.trial_cap();
     let mut records = Vec::with_capacity(trials as usize);
+    let mut env_steps = 0u64;
+    let spent = |n: u64| max_steps > 0 && n >= max_steps;
     for trial in 1..=trials {
+        if spent(env_steps) {
+            break;
+        }
         let mut s = obs(world.reset(&mut rng)?.as_ref());
         let mut a = agent.start(&s, &mut rng);
         let mut steps = 0u32;
@@ -136,6 +183,7 @@ pub fn run_agent<W: World>(
         loop {
             let out = world.step(a, &mut rng)?;
             steps += 1;
+            env_steps += 1;
             total_reward += out.reward;
             let s2 = obs(out.observation.as_ref());
             let t = Transition {
@@ -144,12 +192,19 @@ pub fn run_agent<W: World>(
                 s2,
                 goal: out.goal,
             };
-            let next = agent.learn(&t, &mut rng);
+            let next = agent.learn(
+                &t,
+                Step {
+                    reward: out.reward,
+                    terminated: out.terminated,
+                },
+                &mut rng,
+            );
             if out.goal {
                 success = true;
                 break;
             }
-            if out.terminated || out.truncated || steps >= cap {
+            if out.terminated || out.truncated || steps >= cap || spent(env_steps) {
                 break;
             }
             s = s2;
@@ -260,7 +315,7 @@ pub(crate) mod testing {
                     },
                     goal,
                 };
-                match agent.learn(&t, &mut rng) {
+                match agent.learn(&t, Step::goal_task(goal), &mut rng) {
                     Some(next_a) => {
                         i = j;
                         a = next_a;
@@ -303,9 +358,11 @@ mod tests {
 
     #[test]
     fn rewards() {
-        assert_eq!(Reward::GoalOnly.of(true), 1.0);
-        assert_eq!(Reward::GoalOnly.of(false), 0.0);
-        assert_eq!(Reward::StepPenalty.of(true), -1.0);
+        assert_eq!(Reward::GoalOnly.of(true, -1.0), 1.0);
+        assert_eq!(Reward::GoalOnly.of(false, -1.0), 0.0);
+        assert_eq!(Reward::StepPenalty.of(true, 5.0), -1.0);
+        assert_eq!(Reward::Environment.of(false, 1.0), 1.0);
+        assert_eq!(Reward::for_world(true), Reward::Environment);
     }
 
     #[test]
@@ -318,7 +375,7 @@ mod tests {
         let mut agent = RandomAgent::new(RandomParams::default());
         let mut seen = 0;
         let mut world = svrl_core::NavWorld::new(nav).unwrap();
-        let recs = run_agent(&mut agent, &mut world, 7, 3, |_| seen += 1).unwrap();
+        let recs = run_agent(&mut agent, &mut world, 7, 0, 3, |_| seen += 1).unwrap();
         assert_eq!(seen, 7);
         assert_eq!(recs.len(), 7);
         for (i, r) in recs.iter().enumerate() {
@@ -326,7 +383,7 @@ mod tests {
             assert!(r.steps <= 50 && (r.success || r.steps == 50));
         }
         let mut world = svrl_core::NavWorld::new(nav).unwrap();
-        let again = run_agent(&mut agent, &mut world, 7, 3, |_| ()).unwrap();
+        let again = run_agent(&mut agent, &mut world, 7, 0, 3, |_| ()).unwrap();
         assert_eq!(recs, again);
     }
 }

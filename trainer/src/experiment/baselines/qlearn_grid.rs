@@ -15,7 +15,7 @@
 use svrl_core::{MAX_ACTIONS, SvrlRng};
 
 use super::tiles::{Dim, Grid, nav_dims};
-use super::{Agent, Reward, argmax_first, epsilon_greedy};
+use super::{Agent, Reward, Step, argmax_first, epsilon_greedy};
 use crate::task::{Obs, Transition};
 
 /// Parameters of [`QGrid`]. [`Default`] gives the values used in the
@@ -110,12 +110,12 @@ impl Agent for QGrid {
         epsilon_greedy(self.values(s), self.params.epsilon, rng)
     }
 
-    fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
+    fn learn(&mut self, t: &Transition, step: Step, rng: &mut SvrlRng) -> Option<usize> {
         let p = &self.params;
         let i = self.grid.index(&t.s);
         let j = self.grid.index(&t.s2);
-        let r = p.reward.of(t.goal);
-        let target = if t.goal {
+        let r = p.reward.of(t.goal, step.reward);
+        let target = if step.terminated {
             r
         } else {
             let next = self
@@ -132,7 +132,7 @@ impl Agent for QGrid {
             self.n_visited += 1;
         }
         let epsilon = p.epsilon;
-        (!t.goal).then(|| epsilon_greedy(self.row(j), epsilon, rng))
+        (!step.terminated).then(|| epsilon_greedy(self.row(j), epsilon, rng))
     }
 
     fn greedy(&mut self, s: &Obs, _rng: &mut SvrlRng) -> usize {
@@ -168,7 +168,7 @@ mod tests {
             goal: true,
         };
         let mut rng = <SvrlRng as rand::SeedableRng>::seed_from_u64(1);
-        assert_eq!(agent.learn(&e, &mut rng), None);
+        assert_eq!(agent.learn(&e, Step::goal_task(true), &mut rng), None);
         assert_eq!(agent.size(), 1);
         let v = agent.values(&e.s);
         assert!((v[2] - 0.1).abs() < 1e-12 && v[0] == 0.0, "{v:?}");

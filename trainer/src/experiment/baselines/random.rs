@@ -6,7 +6,7 @@
 use svrl_core::SvrlRng;
 use svrl_core::rng::below;
 
-use super::Agent;
+use super::{Agent, Step};
 use crate::task::{Obs, Transition};
 
 /// Parameters of [`RandomAgent`]: none.
@@ -42,8 +42,8 @@ impl Agent for RandomAgent {
         self.action(rng)
     }
 
-    fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
-        (!t.goal).then(|| self.action(rng))
+    fn learn(&mut self, _t: &Transition, step: Step, rng: &mut SvrlRng) -> Option<usize> {
+        (!step.terminated).then(|| self.action(rng))
     }
 
     /// The random policy has no greedy form: it stays random.

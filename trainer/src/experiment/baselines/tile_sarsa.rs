@@ -19,7 +19,7 @@
 use svrl_core::{MAX_ACTIONS, SvrlRng};
 
 use super::tiles::{Dim, TileCoder, nav_dims};
-use super::{Agent, Reward, argmax_first, epsilon_greedy};
+use super::{Agent, Reward, Step, argmax_first, epsilon_greedy};
 use crate::task::{Obs, Transition};
 
 /// Parameters of [`TileSarsa`]. [`Default`] gives the values used in the
@@ -183,11 +183,11 @@ impl Agent for TileSarsa {
         epsilon_greedy(&q[..self.n_actions], self.params.epsilon, rng)
     }
 
-    fn learn(&mut self, t: &Transition, rng: &mut SvrlRng) -> Option<usize> {
+    fn learn(&mut self, t: &Transition, step: Step, rng: &mut SvrlRng) -> Option<usize> {
         let mut feats = core::mem::take(&mut self.feats);
         self.coder.active(&t.s, &mut feats);
         let base = t.action * self.n_features;
-        let mut delta = self.params.reward.of(t.goal);
+        let mut delta = self.params.reward.of(t.goal, step.reward);
         for &i in &feats {
             let j = base + i;
             delta -= self.w[j];
@@ -197,7 +197,7 @@ impl Agent for TileSarsa {
             self.z[j] = 1.0;
         }
         self.feats = feats;
-        if t.goal {
+        if step.terminated {
             self.apply(delta, false);
             self.clear_traces();
             return None;
@@ -245,7 +245,7 @@ mod tests {
             s2: [0.05, 0.0, 0.8, 0.0].into(),
             goal: true,
         };
-        assert_eq!(agent.learn(&e, &mut rng), None);
+        assert_eq!(agent.learn(&e, Step::goal_task(true), &mut rng), None);
         let q = agent.values(&s);
         // 8 active weights, each moved by α·δ = 0.0125: q = 0.1.
         assert!((q[1] - 0.1).abs() < 1e-12, "{q:?}");

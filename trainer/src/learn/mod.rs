@@ -1,0 +1,240 @@
+//! The learning modes behind one interface: what `trainer learn`, the
+//! experiment and the Python package call to learn in any world.
+//!
+//! A mode is a [`Mode`]: its name, whether it can serve a task
+//! ([`Mode::supports`], one line saying why not, before any work) and its
+//! learning run in any [`World`] ([`Mode::learn`]), which yields the same
+//! [`Learned`] whatever the mode: the per-trial records, the deployable
+//! model, the collected transitions and their log. [`LearnMethod`] names
+//! the modes; [`learn_in`] is the one place a mode is chosen, so a new mode
+//! is a folder implementing [`Mode`] and one arm there.
+//!
+//! | mode | folder | what |
+//! |---|---|---|
+//! | [`Paper`] | `method/` | the paper's method exactly (SPEC §2) |
+//! | [`SvmQ`] | `svm_q/` | value iteration on the data, one shared-basis LS-SVM regression (the default) |
+
+use std::io::Write;
+
+use svrl_core::world::World;
+
+use crate::method::{self, LearnError, LearnMethod, Transition, ValidParams, transition_csv};
+use crate::svm_q::{self, log::LogRow};
+use crate::task::TaskInfo;
+use crate::trial_record::TrialRecord;
+
+/// The collected transitions of a run, in the form its mode logs them
+/// (`trainer learn --transitions`, what `trainer fit` replays).
+#[derive(Debug, Clone)]
+pub enum TransitionLog {
+    /// The paper's method: the SPEC §5 CSV.
+    Paper(Vec<Transition>),
+    /// `svm-q`: with trial and part numbers (and rewards where the task
+    /// has its own).
+    SvmQ(Vec<LogRow>),
+}
+
+impl TransitionLog {
+    /// Writes the log as CSV with the task's observation names.
+    pub fn write_csv(&self, w: &mut dyn Write, names: &[String]) -> std::io::Result<()> {
+        match self {
+            Self::Paper(ts) => transition_csv::write_csv(w, names, ts),
+            Self::SvmQ(rows) => svm_q::log::write_csv(w, names, rows),
+        }
+    }
+}
+
+/// What a learning run of any mode yields.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    /// The mode that learned.
+    pub method: LearnMethod,
+    /// The task learned (dimension, actions, names, bounds).
+    pub task: TaskInfo,
+    /// One record per trial.
+    pub records: Vec<TrialRecord>,
+    /// The final model file (`None` if the run never had anything to learn
+    /// from, e.g. the paper's method without a trial that reached the goal).
+    pub model: Option<Vec<u8>>,
+    /// The collected transitions, in collection order.
+    pub transitions: Vec<Transition>,
+    /// Support vectors per action of the final model.
+    pub support_vectors: Vec<usize>,
+    /// The collected transitions as the mode logs them.
+    pub log: TransitionLog,
+}
+
+/// A learning mode.
+pub trait Mode {
+    /// Which mode this is.
+    const METHOD: LearnMethod;
+
+    /// Whether the mode can learn `task`; `Err` says why not, in one line.
+    fn supports(task: &TaskInfo) -> Result<(), String>;
+
+    /// A learning run of `params.trials` trials in `world` with
+    /// `params.seed`, calling `on_trial` after each.
+    fn learn<W: World>(
+        world: &mut W,
+        params: &ValidParams,
+        on_trial: impl FnMut(&TrialRecord),
+    ) -> Result<Learned, LearnError>;
+}
+
+/// The paper's method (SPEC §2, [`crate::method`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Paper;
+
+impl Mode for Paper {
+    const METHOD: LearnMethod = LearnMethod::Paper;
+
+    /// Any task: the method needs nothing of a world but its observations
+    /// (it learns from goal transitions; a task without a goal leaves it
+    /// without a model, which the run reports).
+    fn supports(_task: &TaskInfo) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn learn<W: World>(
+        world: &mut W,
+        params: &ValidParams,
+        on_trial: impl FnMut(&TrialRecord),
+    ) -> Result<Learned, LearnError> {
+        let out = method::learning_loop::run_in(world, params, on_trial)?;
+        let transitions = out.learner.data().transitions().to_vec();
+        Ok(Learned {
+            method: Self::METHOD,
+            task: out.learner.task().clone(),
+            model: out.model_bytes().map(<[u8]>::to_vec),
+            support_vectors: out.learner.support_vectors(),
+            log: TransitionLog::Paper(transitions.clone()),
+            transitions,
+            records: out.records,
+        })
+    }
+}
+
+/// The `svm-q` mode ([`crate::svm_q`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SvmQ;
+
+impl Mode for SvmQ {
+    const METHOD: LearnMethod = LearnMethod::SvmQ;
+
+    /// Any task: its metric comes from the world's declared bounds (a
+    /// component without them is measured in raw units).
+    fn supports(_task: &TaskInfo) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn learn<W: World>(
+        world: &mut W,
+        params: &ValidParams,
+        on_trial: impl FnMut(&TrialRecord),
+    ) -> Result<Learned, LearnError> {
+        let out = svm_q::learning_loop::run_in(world, params, on_trial)?;
+        Ok(Learned {
+            method: Self::METHOD,
+            task: out.learner.task().clone(),
+            model: out.model_bytes().map(<[u8]>::to_vec),
+            transitions: out.learner.data().transitions().to_vec(),
+            support_vectors: out.learner.support_vectors(),
+            log: TransitionLog::SvmQ(out.learner.log_rows()),
+            records: out.records,
+        })
+    }
+}
+
+/// Whether `method` can learn `task` (one line saying why not).
+pub fn supports(method: LearnMethod, task: &TaskInfo) -> Result<(), String> {
+    match method {
+        LearnMethod::Paper => Paper::supports(task),
+        LearnMethod::SvmQ => SvmQ::supports(task),
+    }
+}
+
+/// A learning run of mode `method` in `world` (a built-in world or a
+/// simulator): the one place a mode is chosen.
+///
+/// # Errors
+///
+/// [`LearnError::Unsupported`] if the mode cannot serve the world's task
+/// (before any trial), else the mode's own.
+pub fn learn_in<W: World>(
+    method: LearnMethod,
+    world: &mut W,
+    params: &ValidParams,
+    on_trial: impl FnMut(&TrialRecord),
+) -> Result<Learned, LearnError> {
+    supports(method, &TaskInfo::of(&*world)).map_err(|why| LearnError::Unsupported {
+        method: method.name(),
+        why,
+    })?;
+    match method {
+        LearnMethod::Paper => Paper::learn(world, params, on_trial),
+        LearnMethod::SvmQ => SvmQ::learn(world, params, on_trial),
+    }
+}
+
+/// [`learn_in`] in the built-in world of `params` ([`ValidParams::world_spec`]).
+///
+/// # Errors
+///
+/// As [`learn_in`], and an invalid world configuration.
+pub fn learn(
+    method: LearnMethod,
+    params: &ValidParams,
+    on_trial: impl FnMut(&TrialRecord),
+) -> Result<Learned, LearnError> {
+    let mut world = params.world_spec().build()?;
+    learn_in(method, &mut world, params, on_trial)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::method::LearnParams;
+
+    /// A record without its timing.
+    fn untimed(records: &[TrialRecord]) -> Vec<TrialRecord> {
+        records
+            .iter()
+            .map(|r| TrialRecord {
+                retrain_ms: 0.0,
+                ..*r
+            })
+            .collect()
+    }
+
+    /// The dispatch gives each mode's own run: the same model bytes and
+    /// records as calling the mode's loop directly.
+    #[test]
+    fn each_mode_learns_through_the_one_dispatch() {
+        let p = LearnParams {
+            trials: 6,
+            seed: 3,
+            ..LearnParams::default()
+        }
+        .validate()
+        .unwrap();
+        let q = learn(LearnMethod::SvmQ, &p, |_| ()).unwrap();
+        let direct = svm_q::run(&p, |_| ()).unwrap();
+        assert_eq!(q.model.as_deref(), direct.model_bytes());
+        assert_eq!(untimed(&q.records), untimed(&direct.records));
+        assert!(matches!(q.log, TransitionLog::SvmQ(_)));
+        let paper = learn(LearnMethod::Paper, &p, |_| ()).unwrap();
+        let direct = method::run(&p, |_| ()).unwrap();
+        assert_eq!(paper.model.as_deref(), direct.model_bytes());
+        assert_eq!(untimed(&paper.records), untimed(&direct.records));
+        assert_eq!(paper.method, LearnMethod::Paper);
+        let mut csv = Vec::new();
+        paper
+            .log
+            .write_csv(&mut csv, &paper.task.observation_names)
+            .unwrap();
+        assert_eq!(
+            String::from_utf8(csv).unwrap().lines().count(),
+            paper.transitions.len() + 1
+        );
+    }
+}
