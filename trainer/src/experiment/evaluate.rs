@@ -109,15 +109,15 @@ impl EvalError {
     }
 }
 
-/// Runs the model in `model_bytes` greedily for `episodes` episodes on
-/// the world `spec` (cap: its trial cap), drawing start states from
+/// Runs the model in `model_bytes` greedily for `episodes` episodes in a
+/// world of `source` (cap: its trial cap), drawing start states from
 /// `SvrlRng::seed_from_u64(seed)`.
 ///
 /// ```no_run
 /// # use svrl_trainer::experiment::evaluate::{greedy_eval, EvalError};
 /// # use svrl_trainer::world::WorldSpec;
 /// let bytes = std::fs::read("model.bin").unwrap();
-/// let nav = WorldSpec::Navigation(svrl_core::NavConfig::default());
+/// let nav = WorldSpec::Navigation(svrl_core::NavConfig::default()).into();
 /// let report = greedy_eval(&bytes, &nav, 100, 7)?;
 /// println!("{:.0} % in {:.1} steps", 100.0 * report.success_rate, report.mean_steps);
 /// # Ok::<(), EvalError>(())
