@@ -24,7 +24,7 @@
 //! additions, so the model is a function of that sequence.
 //!
 //! Agreement with scikit-learn's `Ridge` on the same features is tested
-//! against a committed fixture (`trainer/tests/lssvm_agreement.rs`).
+//! against a committed fixture (`trainer/tests/svm_q.rs`, `trainer/fixtures/lssvm/`).
 
 use nalgebra::{DMatrix, DVector};
 
