@@ -29,7 +29,7 @@ use svrl_core::model::{
 use svrl_core::world::{ConfigError, NavConfig, NavWorld};
 use svrl_core::{ControlError, Model, Policy, SvrlRng};
 
-use crate::experiment::evaluate::{EvalError, EvalReport, greedy_eval};
+use crate::evaluate::protocol::{EvalError, EvalReport, greedy_eval};
 
 /// Why a model could not be quantized or compared.
 #[derive(Debug, thiserror::Error)]

@@ -42,7 +42,7 @@ fn quantize_as_the_command_does(f32_bytes: &[u8]) -> Fidelity {
 /// deployment's success (1 decimal) and mean steps (1 decimal).
 fn row(f: &Fidelity) -> (String, String, String, String) {
     let distinct = f.distinct_greedy_agreeing as f64 / f.distinct_observations as f64;
-    let deployed = |r: &svrl_trainer::experiment::evaluate::EvalReport| {
+    let deployed = |r: &svrl_trainer::evaluate::protocol::EvalReport| {
         format!("{:.1} % / {:.1}", 100.0 * r.success_rate, r.mean_steps)
     };
     (

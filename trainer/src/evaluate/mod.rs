@@ -11,6 +11,12 @@
 //! `reset`), each ended by a terminal state, the world's own truncation
 //! (a simulator's time limit), or the cap. The deploy rule draws its
 //! random numbers from the same generator, in the control loop's order.
+//!
+//! [`protocol`] is the SPEC §4 protocol the experiment and `quantize`'s
+//! fidelity check evaluate by (success rate and mean steps, any policy,
+//! the navigation episodes' start poses for the optimality gap).
+
+pub mod protocol;
 
 use rand::SeedableRng;
 use svrl_core::control::{ActionHash, ControlLoop, NoClock};

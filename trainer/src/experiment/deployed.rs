@@ -17,8 +17,8 @@
 
 use svrl_core::Policy;
 
-use super::evaluate::EvalReport;
 use super::optimal::Optimality;
+use crate::evaluate::protocol::EvalReport;
 
 /// The deploy rule's name in the outputs: `greedy`, `epsilon-greedy 0.1`.
 pub fn rule_label(policy: Policy) -> String {

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use super::baselines::BaselineError;
-use super::evaluate::EvalError;
 use super::method::Method;
 use super::plot::PlotError;
+use crate::evaluate::protocol::EvalError;
 use crate::io::WriteError;
 use crate::method::LearnError;
 

@@ -19,8 +19,8 @@ use super::baselines::{
     self, Agent, BaselineError, QGrid, QGridParams, RandomAgent, RandomParams, Reward, TileSarsa,
     TileSarsaParams,
 };
-use super::evaluate::{self, EvalError, EvalReport};
 use super::optimal::{self, Episode, Optimality};
+use crate::evaluate::protocol::{self as evaluate, EvalError, EvalReport};
 use crate::learn;
 use crate::method::{LearnError, LearnMethod, ValidParams};
 use crate::task::TaskInfo;

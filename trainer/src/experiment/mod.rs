@@ -4,7 +4,7 @@
 //! For every method, R runs of T trials learn from scratch; run `r` uses
 //! seed `seed + r` for the same world and trial cap ([`runner`]). After
 //! its last trial each run's final policy is
-//! evaluated greedily ([`evaluate`]) on `greedy_episodes` fresh start states
+//! evaluated greedily ([`crate::evaluate::protocol`]) on `greedy_episodes` fresh start states
 //! with seed `seed + r + 1_000_000`, and as deployed (SPEC §6,
 //! [`deployed`]) on `deploy_episodes` (1000) from the same seed; on the
 //! navigation task the deployed episodes' start states are also solved
@@ -23,7 +23,6 @@
 //! | `summary.rs` | the headline numbers per method (`summary.json`) |
 //! | `deployed.rs` | the deployed figures (SPEC §6) per run and over runs |
 //! | `output.rs` | `curve.csv`, `runs.csv`, `summary.json`, figures, models; `--replot` |
-//! | `evaluate.rs` | the greedy evaluation of a final policy |
 //! | `optimal.rs` | the navigation optimum (exact A*) and the deployed optimality gap |
 //! | `baselines/` | the comparison learners |
 //! | `plot.rs` | the figures: learning curves (Fig. 5), policy maps (Fig. 7) |
@@ -32,7 +31,6 @@ pub mod baselines;
 pub mod config;
 pub mod deployed;
 pub mod error;
-pub mod evaluate;
 pub mod method;
 pub mod optimal;
 pub mod output;

@@ -222,16 +222,7 @@ pub fn optimal_steps(c: &NavConfig, start: Pose) -> Option<u32> {
     plan(c, start).map(|p| p.len() as u32)
 }
 
-/// One episode of a deployed evaluation: its start pose and how it went.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Episode {
-    /// The pose the episode started at.
-    pub start: Pose,
-    /// Steps taken (the cap for a failure).
-    pub steps: u32,
-    /// The goal was reached.
-    pub success: bool,
-}
+pub use crate::evaluate::protocol::RecordedEpisode as Episode;
 
 /// The optimality gap of a deployed evaluation: the optimum on the same
 /// start states and the ratio of the policy's steps to it.

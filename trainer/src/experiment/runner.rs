@@ -9,9 +9,9 @@ use rayon::prelude::*;
 
 use super::config::ExperimentConfig;
 use super::error::ExperimentError;
-use super::evaluate::EvalReport;
 use super::method::{DeployEval, GreedyEval, Method, MethodSpec, RunError};
 use super::optimal::Optimality;
+use crate::evaluate::protocol::EvalReport;
 use crate::trial_record::TrialRecord;
 
 /// Offset of the greedy and the deployed evaluations' seed from the run's

@@ -1,6 +1,6 @@
-//! Greedy evaluation of a final policy (SPEC §4): run it with deterministic
-//! action selection on fresh start states and report success rate and mean
-//! steps.
+//! The SPEC §4 evaluation protocol of a final policy (the experiment's,
+//! `quantize`'s fidelity check): run it on fresh start states and report
+//! success rate, mean steps and mean return.
 //!
 //! [`greedy_eval`] evaluates a model file exactly as a deployed controller
 //! runs it: the bytes are loaded with [`Model::from_bytes`] and driven by
@@ -17,19 +17,30 @@
 //!
 //! [`policy_eval_recorded`] and [`eval_policy_recorded`] run the same
 //! protocols and also return, on the navigation task, every episode's start
-//! pose and steps ([`Episode`]), as drawn in that very evaluation (a rule's
+//! pose and steps ([`RecordedEpisode`]), as drawn in that very evaluation (a rule's
 //! own random draws interleave with the start draws, so the starts of one
 //! method's evaluation are not those of another's): what the optimality gap
-//! of [`super::optimal`] is taken on.
+//! of the experiment's exact planner is taken on.
 
 use rand::{Rng, SeedableRng};
 use svrl_core::control::{ActionHash, NoClock, ReplayReport, replay};
 use svrl_core::world::{Bounds, ConfigError, Pose, StepOutcome, World, WorldError};
 use svrl_core::{ControlError, Model, ModelError, Observation, Policy, SvrlRng};
 
-use super::optimal::Episode;
 use crate::task::Obs;
 use crate::world::{AnyWorld, OpenError, SourceWorld, WorldSource};
+
+/// One episode of an evaluation in the navigation task: its start pose
+/// and how it went (what the optimality gap is taken on).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordedEpisode {
+    /// The pose the episode started at.
+    pub start: Pose,
+    /// Steps taken (the cap for a failure).
+    pub steps: u32,
+    /// The goal was reached.
+    pub success: bool,
+}
 
 /// Outcome of a greedy evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -114,7 +125,7 @@ impl EvalError {
 /// `SvrlRng::seed_from_u64(seed)`.
 ///
 /// ```no_run
-/// # use svrl_trainer::experiment::evaluate::{greedy_eval, EvalError};
+/// # use svrl_trainer::evaluate::protocol::{greedy_eval, EvalError};
 /// # use svrl_trainer::world::WorldSpec;
 /// let bytes = std::fs::read("model.bin").unwrap();
 /// let nav = WorldSpec::Navigation(svrl_core::NavConfig::default()).into();
@@ -152,7 +163,7 @@ pub fn policy_eval_recorded(
     episodes: u32,
     seed: u64,
     policy: Policy,
-) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
+) -> Result<(EvalReport, Option<Vec<RecordedEpisode>>), EvalError> {
     let model = Model::from_bytes(model_bytes)?;
     replay_recorded(Some(&model), source, episodes, seed, policy)
 }
@@ -165,7 +176,7 @@ fn replay_recorded(
     episodes: u32,
     seed: u64,
     policy: Policy,
-) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
+) -> Result<(EvalReport, Option<Vec<RecordedEpisode>>), EvalError> {
     let mut world = StartRecorder {
         world: source.open()?,
         starts: Vec::new(),
@@ -200,7 +211,7 @@ fn replay_recorded(
             .starts
             .iter()
             .zip(&ends)
-            .map(|(&start, &(steps, success))| Episode {
+            .map(|(&start, &(steps, success))| RecordedEpisode {
                 start,
                 steps,
                 success,
@@ -301,7 +312,7 @@ pub fn eval_policy_recorded(
     episodes: u32,
     seed: u64,
     mut act: impl FnMut(&Obs, &mut SvrlRng) -> usize,
-) -> Result<(EvalReport, Option<Vec<Episode>>), EvalError> {
+) -> Result<(EvalReport, Option<Vec<RecordedEpisode>>), EvalError> {
     let mut world = source.open()?;
     let run = episodes_of(&mut world, episodes, seed, &mut act);
     let (report, success_steps, total_reward, recorded) =
@@ -316,7 +327,7 @@ pub fn eval_policy_recorded(
 
 /// The episodes of [`eval_policy_recorded`]: the replay totals, the steps
 /// of the successes, the sum of the rewards and the navigation episodes.
-type Episodes = (ReplayReport, u64, f64, Option<Vec<Episode>>);
+type Episodes = (ReplayReport, u64, f64, Option<Vec<RecordedEpisode>>);
 
 fn episodes_of(
     world: &mut SourceWorld,
@@ -360,7 +371,7 @@ fn episodes_of(
             success_steps += u64::from(steps);
         }
         if let (Some(rec), Some(start)) = (recorded.as_mut(), start) {
-            rec.push(Episode {
+            rec.push(RecordedEpisode {
                 start,
                 steps,
                 success,
