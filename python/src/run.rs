@@ -3,8 +3,9 @@
 //! --env-cmd` over the adapter: the parameters resolve through the same
 //! function (the trainer's defaults for a simulator ← the declaration's
 //! defaults and trial cap ← an optional config file ← the keyword
-//! arguments), the same learning loop runs, and `evaluate` is the
-//! trainer's `score`. The Python wrappers in `svrl/__init__.py` check the
+//! arguments), the same learning loop runs (`svrl_trainer::learn::learn_in`,
+//! the dispatch `trainer learn` uses), and `evaluate` is the trainer's
+//! `score`. The Python wrappers in `svrl/__init__.py` check the
 //! environment and build the simulator and the declaration.
 
 use std::path::{Path, PathBuf};
@@ -16,8 +17,8 @@ use svrl_core::{Model, Policy};
 use svrl_trainer::evaluate::{Score, Stats, score};
 use svrl_trainer::external::Declaration;
 use svrl_trainer::external::params::{declared_table, resolve_over};
-use svrl_trainer::method::{self, LearnMethod, LearnParams};
-use svrl_trainer::svm_q;
+use svrl_trainer::learn::learn_in;
+use svrl_trainer::method::{LearnMethod, LearnParams};
 use svrl_trainer::trial_record::TrialRecord;
 
 use crate::errors::{Kind, error, line};
@@ -204,17 +205,13 @@ pub fn learn<'py>(
             });
         }
     };
-    let out = py.detach(|| match mode {
-        LearnMethod::SvmQ => svm_q::learning_loop::run_in(&mut world, &params, tick)
-            .map(|o| (o.model_bytes().map(<[u8]>::to_vec), o.records)),
-        LearnMethod::Paper => method::learning_loop::run_in(&mut world, &params, tick)
-            .map(|o| (o.model_bytes().map(<[u8]>::to_vec), o.records)),
-    });
+    let out = py.detach(|| learn_in(mode, &mut world, &params, tick));
     if let Some(e) = take_pending(&pending) {
         return Err(e);
     }
-    let (bytes, records) = out.map_err(|e| error(Kind::Learn, e.to_string()))?;
-    let Some(bytes) = bytes else {
+    let learned = out.map_err(|e| error(Kind::Learn, e.to_string()))?;
+    let records = learned.records;
+    let Some(bytes) = learned.model else {
         return Err(error(
             Kind::Learn,
             format!(

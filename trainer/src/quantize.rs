@@ -29,7 +29,7 @@ use svrl_core::model::{
 use svrl_core::world::{ConfigError, NavConfig, NavWorld};
 use svrl_core::{ControlError, Model, Policy, SvrlRng};
 
-use crate::experiment::evaluate::{EvalError, EvalReport, greedy_eval};
+use crate::evaluate::protocol::{EvalError, EvalReport, greedy_eval};
 
 /// Why a model could not be quantized or compared.
 #[derive(Debug, thiserror::Error)]
@@ -551,10 +551,12 @@ pub fn fidelity(
                 .then(|| success_steps as f64 / f64::from(report.successes)),
             max_steps: report.max_steps,
             action_hash: report.action_hash,
+            // The navigation task's reward is −1 per step.
+            mean_return: -(report.total_steps as f64) / f64::from(report.episodes.max(1)),
         },
         quantized_deployed: greedy_eval(
             quantized_bytes,
-            &crate::world::WorldSpec::Navigation(nav),
+            &crate::world::WorldSpec::Navigation(nav).into(),
             episodes,
             seed,
         )?,
