@@ -5,9 +5,10 @@
 //! ([`Mode::supports`], one line saying why not, before any work) and its
 //! learning run in any [`World`] ([`Mode::learn`]), which yields the same
 //! [`Learned`] whatever the mode: the per-trial records, the deployable
-//! model, the collected transitions and their log. [`LearnMethod`] names
-//! the modes; [`learn_in`] is the one place a mode is chosen, so a new mode
-//! is a folder implementing [`Mode`] and one arm there.
+//! model, the collected transitions and their log; and the replay of such
+//! a log ([`Mode::fit`], `trainer fit`), which gives the same model. [`LearnMethod`] names
+//! the modes; [`learn_in`] and [`fit`] are the places a mode is chosen,
+//! so a new mode is a folder implementing [`Mode`] and one arm in each.
 //!
 //! | mode | folder | what |
 //! |---|---|---|
@@ -64,6 +65,19 @@ pub struct Learned {
     pub log: TransitionLog,
 }
 
+/// What replaying a transition log (`trainer fit`) yields.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The model file (`None` if the log held nothing to learn from).
+    pub model: Option<Vec<u8>>,
+    /// The transitions the collection rule kept.
+    pub transitions: Vec<Transition>,
+    /// Support vectors per action.
+    pub support_vectors: Vec<usize>,
+    /// Retrainings replayed.
+    pub retrainings: usize,
+}
+
 /// A learning mode.
 pub trait Mode {
     /// Which mode this is.
@@ -79,6 +93,15 @@ pub trait Mode {
         params: &ValidParams,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<Learned, LearnError>;
+
+    /// Replays the learning loop on `log` (the mode's own kind of log) for
+    /// `task`: the same model bytes as the run that wrote the log.
+    ///
+    /// # Errors
+    ///
+    /// The mode's, and [`LearnError::WrongLog`] for another mode's log.
+    fn fit(params: &ValidParams, task: TaskInfo, log: &TransitionLog)
+    -> Result<Fitted, LearnError>;
 }
 
 /// The paper's method (SPEC §2, [`crate::method`]).
@@ -112,6 +135,25 @@ impl Mode for Paper {
             records: out.records,
         })
     }
+
+    fn fit(
+        params: &ValidParams,
+        task: TaskInfo,
+        log: &TransitionLog,
+    ) -> Result<Fitted, LearnError> {
+        let TransitionLog::Paper(rows) = log else {
+            return Err(LearnError::WrongLog {
+                method: Self::METHOD.name(),
+            });
+        };
+        let (learner, retrainings) = method::fit(params, task, rows)?;
+        Ok(Fitted {
+            model: learner.model_bytes().map(<[u8]>::to_vec),
+            transitions: learner.data().transitions().to_vec(),
+            support_vectors: learner.support_vectors(),
+            retrainings,
+        })
+    }
 }
 
 /// The `svm-q` mode ([`crate::svm_q`]).
@@ -141,6 +183,25 @@ impl Mode for SvmQ {
             support_vectors: out.learner.support_vectors(),
             log: TransitionLog::SvmQ(out.learner.log_rows()),
             records: out.records,
+        })
+    }
+
+    fn fit(
+        params: &ValidParams,
+        task: TaskInfo,
+        log: &TransitionLog,
+    ) -> Result<Fitted, LearnError> {
+        let TransitionLog::SvmQ(rows) = log else {
+            return Err(LearnError::WrongLog {
+                method: Self::METHOD.name(),
+            });
+        };
+        let (learner, retrainings) = svm_q::fit(params, task, rows)?;
+        Ok(Fitted {
+            model: learner.model_bytes().map(<[u8]>::to_vec),
+            transitions: learner.data().transitions().to_vec(),
+            support_vectors: learner.support_vectors(),
+            retrainings,
         })
     }
 }
@@ -173,6 +234,28 @@ pub fn learn_in<W: World>(
     match method {
         LearnMethod::Paper => Paper::learn(world, params, on_trial),
         LearnMethod::SvmQ => SvmQ::learn(world, params, on_trial),
+    }
+}
+
+/// `trainer fit`: mode `method` replays `log` for `task`.
+///
+/// # Errors
+///
+/// [`LearnError::Unsupported`] if the mode cannot serve the task,
+/// [`LearnError::WrongLog`] for another mode's log, else the mode's own.
+pub fn fit(
+    method: LearnMethod,
+    params: &ValidParams,
+    task: TaskInfo,
+    log: &TransitionLog,
+) -> Result<Fitted, LearnError> {
+    supports(method, &task).map_err(|why| LearnError::Unsupported {
+        method: method.name(),
+        why,
+    })?;
+    match method {
+        LearnMethod::Paper => Paper::fit(params, task, log),
+        LearnMethod::SvmQ => SvmQ::fit(params, task, log),
     }
 }
 
@@ -236,5 +319,23 @@ mod tests {
             String::from_utf8(csv).unwrap().lines().count(),
             paper.transitions.len() + 1
         );
+        // Each mode's log replays to its model (the same decisions; a
+        // fitted model records its seed and trials as unknown); another
+        // mode's is refused.
+        for run in [&q, &paper] {
+            let f = fit(run.method, &p, run.task.clone(), &run.log).unwrap();
+            assert_eq!(f.support_vectors, run.support_vectors);
+            let (a, b) = (f.model.unwrap(), run.model.clone().unwrap());
+            let (a, b) = (
+                svrl_core::Model::from_bytes(&a).unwrap(),
+                svrl_core::Model::from_bytes(&b).unwrap(),
+            );
+            for t in &run.transitions {
+                let (x, y) = (a.decisions(&t.s).unwrap(), b.decisions(&t.s).unwrap());
+                assert_eq!(x.as_slice(), y.as_slice(), "{}", run.method);
+            }
+        }
+        let e = fit(LearnMethod::SvmQ, &p, paper.task.clone(), &paper.log).unwrap_err();
+        assert!(matches!(e, LearnError::WrongLog { .. }), "{e}");
     }
 }

@@ -61,6 +61,12 @@ pub enum LearnError {
     /// The collected data would outgrow the memory budget (`--memory`).
     #[error(transparent)]
     Budget(#[from] crate::budget::BudgetError),
+    /// A transition log of another mode was given to a mode's replay.
+    #[error("mode `{method}` replays its own kind of transition log, not this one")]
+    WrongLog {
+        /// The mode.
+        method: &'static str,
+    },
     /// The learning mode cannot serve the world's task.
     #[error("mode `{method}` cannot learn this task: {why}")]
     Unsupported {

@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use serde::Serialize;
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::method::{self, LearnMethod, kernel_cache, transition_csv};
+use svrl_trainer::learn;
+use svrl_trainer::method::{LearnMethod, kernel_cache, transition_csv};
 use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::svm_q;
-use svrl_trainer::task::{TaskInfo, Transition, WorldKind};
+use svrl_trainer::task::{TaskInfo, WorldKind};
 use svrl_trainer::world::WorldSpec;
 
 use crate::flags::{MethodFlags, defaults, help, resolve};
@@ -278,8 +279,9 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         |t| t.world.clone(),
     );
     let mode = LearnMethod::resolve(params.method, &world)?;
-    let (rows, model, transitions, retrainings, support_vectors) = match (mode, builtin) {
-        (LearnMethod::Paper, builtin) => {
+    // The mode's own kind of log, and the task it is of.
+    let (rows, task, log) = match mode {
+        LearnMethod::Paper => {
             let max_actions = builtin
                 .as_ref()
                 .map(TaskInfo::n_actions)
@@ -295,18 +297,9 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
                 );
             }
             kernel_cache::check_log(&rows, task.n_actions())?;
-            let (learner, retrainings) = method::fit(&params, task, &rows)?;
-            let model = learner.model_bytes().map(<[u8]>::to_vec);
-            let ts: Vec<Transition> = learner.data().transitions().to_vec();
-            (
-                rows.len(),
-                model,
-                ts,
-                retrainings,
-                learner.support_vectors(),
-            )
+            (rows.len(), task, learn::TransitionLog::Paper(rows))
         }
-        (LearnMethod::SvmQ, builtin) => {
+        LearnMethod::SvmQ => {
             let n_actions = builtin
                 .as_ref()
                 .map(TaskInfo::n_actions)
@@ -323,18 +316,15 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
                     bounds: Vec::new(),
                 }
             });
-            let (learner, retrainings) = svm_q::fit(&params, task, &rows)?;
-            let model = learner.model_bytes().map(<[u8]>::to_vec);
-            let ts = learner.data().transitions().to_vec();
-            (
-                rows.len(),
-                model,
-                ts,
-                retrainings,
-                learner.support_vectors(),
-            )
+            (rows.len(), task, learn::TransitionLog::SvmQ(rows))
         }
     };
+    let learn::Fitted {
+        model,
+        transitions,
+        support_vectors,
+        retrainings,
+    } = learn::fit(mode, &params, task, &log)?;
     let Some(bytes) = model else {
         let what = match mode {
             LearnMethod::Paper => "transition",
