@@ -291,7 +291,7 @@ impl MethodSpec {
         let n = task.n_actions();
         let dims = |d_max| task_dims(&task, d_max).ok_or(BaselineError::NoBounds);
         let evals = (eval, deploy);
-        match self {
+        let agent: Box<dyn Agent> = match self {
             MethodSpec::Svm(p) | MethodSpec::SvmQ(p) => {
                 let method = match self {
                     MethodSpec::Svm(_) => LearnMethod::Paper,
@@ -300,45 +300,23 @@ impl MethodSpec {
                 let out = learn::learn_in(method, &mut world, &p.with_seed(seed), on_trial)
                     .map_err(|e| simulator_failure(e, &mut world))?;
                 world.close()?;
-                evaluate_model(out.records, out.model, source, evals)
+                return evaluate_model(out.records, out.model, source, evals);
             }
-            MethodSpec::QlearnGrid(p) => {
-                let agent = QGrid::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(
-                    agent,
-                    world,
-                    source,
-                    (trials, max_steps),
-                    seed,
-                    evals,
-                    on_trial,
-                )
-            }
+            MethodSpec::QlearnGrid(p) => Box::new(QGrid::for_task(p.clone(), &dims(p.d_max)?, n)),
             MethodSpec::TileSarsa(p) => {
-                let agent = TileSarsa::for_task(p.clone(), &dims(p.d_max)?, n);
-                run_agent(
-                    agent,
-                    world,
-                    source,
-                    (trials, max_steps),
-                    seed,
-                    evals,
-                    on_trial,
-                )
+                Box::new(TileSarsa::for_task(p.clone(), &dims(p.d_max)?, n))
             }
-            MethodSpec::Random(p) => {
-                let agent = RandomAgent::for_task(*p, n);
-                run_agent(
-                    agent,
-                    world,
-                    source,
-                    (trials, max_steps),
-                    seed,
-                    evals,
-                    on_trial,
-                )
-            }
-        }
+            MethodSpec::Random(p) => Box::new(RandomAgent::for_task(*p, n)),
+        };
+        run_agent(
+            agent,
+            world,
+            source,
+            (trials, max_steps),
+            seed,
+            evals,
+            on_trial,
+        )
     }
 }
 
@@ -400,7 +378,7 @@ fn evaluate_model(
 /// A baseline: [`baselines::run_agent`] in `world` (from `source`), then
 /// its greedy policy evaluated under the same protocols.
 fn run_agent(
-    mut agent: impl Agent,
+    mut agent: Box<dyn Agent>,
     mut world: crate::world::SourceWorld,
     source: &WorldSource,
     (trials, max_steps): (u32, u64),
@@ -409,13 +387,13 @@ fn run_agent(
     on_trial: impl FnMut(&TrialRecord),
 ) -> Result<RunOutcome, RunError> {
     let n_actions = world.n_actions();
-    let records = baselines::run_agent(&mut agent, &mut world, trials, max_steps, seed, on_trial)
+    let records = baselines::run_agent(&mut *agent, &mut world, trials, max_steps, seed, on_trial)
         .map_err(|e| match (&e, world.take_error()) {
-        (BaselineError::Step(svrl_core::world::WorldError::External), Some(f)) => {
-            RunError::Open(OpenError::Simulator(f))
-        }
-        _ => RunError::Baseline(e),
-    })?;
+            (BaselineError::Step(svrl_core::world::WorldError::External), Some(f)) => {
+                RunError::Open(OpenError::Simulator(f))
+            }
+            _ => RunError::Baseline(e),
+        })?;
     world.close()?;
     let greedy = evaluate::eval_policy(source, eval.episodes, eval.seed, |s, rng| {
         agent.greedy(s, rng)
