@@ -5,7 +5,7 @@
 //! sets ε, 0 for greedy) on
 //! [`DEFAULT_DEPLOY_EPISODES`](super::DEFAULT_DEPLOY_EPISODES) fresh start
 //! states, evaluation seed `1_000_000 + run seed`, the trial cap of SPEC
-//! §1, through the replay protocol of [`super::evaluate`].
+//! §1, through the replay protocol of [`crate::evaluate::protocol`].
 //!
 //! Per run ([`DeployedRun`]): success rate, mean steps (a failure counts at
 //! the cap), mean steps of the successful episodes, worst steps; over runs
