@@ -143,31 +143,29 @@ impl World for EnvWorld {
     }
 
     fn obs_dim(&self) -> usize {
-        self.decl.observation_names.len()
+        self.decl.obs_dim()
     }
 
     fn n_actions(&self) -> usize {
-        self.decl.action_names.len()
+        self.decl.n_actions()
     }
 
     fn observation_name(&self, i: usize) -> Option<&str> {
-        self.decl.observation_names.get(i).map(String::as_str)
+        self.decl.observation_name(i)
     }
 
     fn action_name(&self, k: usize) -> Option<&str> {
-        self.decl.action_names.get(k).map(String::as_str)
+        self.decl.action_name(k)
     }
 
     fn observation_bounds(&self, i: usize) -> Option<Bounds> {
-        self.decl.bounds.get(i).copied().flatten()
+        self.decl.observation_bounds(i)
     }
 
     /// The declared cap (the registered time limit), else the navigation
     /// task's default, as for a simulator.
     fn trial_cap(&self) -> u32 {
-        self.decl
-            .trial_cap
-            .unwrap_or(svrl_core::NavConfig::default().trial_cap)
+        self.decl.cap()
     }
 
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Observation, WorldError> {

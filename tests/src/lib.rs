@@ -162,6 +162,28 @@ pub fn skip(why: &str) {
     eprintln!("notice: skipping a case: {why}");
 }
 
+/// Whether `python3` can import gymnasium. Without it a Gymnasium test is
+/// skipped with a notice, or fails where `SVRL_REQUIRE_GYMNASIUM` is set,
+/// as `.ci/run` sets it.
+///
+/// # Panics
+///
+/// When gymnasium is missing and `SVRL_REQUIRE_GYMNASIUM` is set.
+pub fn gymnasium() -> bool {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", "import gymnasium"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
+            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
+        );
+        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
+    }
+    ok
+}
+
 /// The documented keys of the JSON outputs (docs/commands.md).
 pub mod keys {
     /// `trainer learn --json`.

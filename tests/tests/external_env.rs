@@ -366,29 +366,9 @@ fn a_hanging_simulator_is_killed() {
     }
 }
 
-/// Whether `python3` can import gymnasium; if not and
-/// `SVRL_REQUIRE_GYMNASIUM` is unset, the test is skipped with a notice.
-fn gymnasium_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import gymnasium"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
-            "SVRL_REQUIRE_GYMNASIUM is set but `python3 -c 'import gymnasium'` fails"
-        );
-        eprintln!(
-            "notice: skipping the Gymnasium test: `python3 -c 'import gymnasium'` fails \
-             (python3 -m pip install gymnasium)"
-        );
-    }
-    ok
-}
-
 #[test]
 fn gymnasium_mountain_car_through_the_adapter_reaches_the_goal_like_the_built_in_one() {
-    if !gymnasium_available() {
+    if !svrl_tests::gymnasium() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

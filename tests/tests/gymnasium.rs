@@ -10,28 +10,9 @@
 //! which scores −200 and about −500 and never reaches the goal); the
 //! figures against their thresholds are in docs/results/gymnasium/.
 
-use std::process::Command;
-
-use svrl_tests::{run, stdout_ok, workspace_root};
+use svrl_tests::{gymnasium, run, stdout_ok, workspace_root};
 
 use crate::json;
-
-/// Whether `python3` can import gymnasium (required when
-/// `SVRL_REQUIRE_GYMNASIUM` is set).
-fn gymnasium() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import gymnasium"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
-            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
-        );
-        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
-    }
-    ok
-}
 
 /// Learns `task` with seed 1 and the defaults; scores it over 100 episodes
 /// with `policy`: the learning summary, the environment steps of learning,

@@ -700,31 +700,13 @@ fn a_simulator_that_exits_while_its_child_holds_the_output_is_named_and_both_end
     }
 }
 
-/// Whether `python3` can import gymnasium (required when
-/// `SVRL_REQUIRE_GYMNASIUM` is set; otherwise a test without it is skipped
-/// with a notice).
-fn gymnasium() -> bool {
-    let ok = std::process::Command::new("python3")
-        .args(["-c", "import gymnasium"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("SVRL_REQUIRE_GYMNASIUM").is_none(),
-            "SVRL_REQUIRE_GYMNASIUM is set but gymnasium cannot be imported"
-        );
-        eprintln!("notice: skipping a Gymnasium test: python3 -m pip install gymnasium");
-    }
-    ok
-}
-
 fn adapter() -> PathBuf {
     workspace_root().join("examples/gymnasium_adapter.py")
 }
 
 #[test]
 fn the_gymnasium_adapter_speaks_protocol_2_with_the_registered_time_limit() {
-    if !gymnasium() {
+    if !svrl_tests::gymnasium() {
         return;
     }
     // Its own lines: the declaration and two replies, by hand.

@@ -542,18 +542,12 @@ pub fn fidelity(
         distinct_greedy_agreeing: seen.values().filter(|&&same| same).count() as u64,
         positive_set_agreeing: positive,
         positive_set_agreement: ratio(positive),
-        f32_deployed: EvalReport {
-            episodes: report.episodes,
-            successes: report.successes,
-            success_rate: f64::from(report.successes) / f64::from(report.episodes.max(1)),
-            mean_steps: report.total_steps as f64 / f64::from(report.episodes.max(1)),
-            mean_steps_success: (report.successes > 0)
-                .then(|| success_steps as f64 / f64::from(report.successes)),
-            max_steps: report.max_steps,
-            action_hash: report.action_hash,
-            // The navigation task's reward is −1 per step.
-            mean_return: -(report.total_steps as f64) / f64::from(report.episodes.max(1)),
-        },
+        // The navigation task's reward is −1 per step.
+        f32_deployed: EvalReport::new(
+            &report,
+            success_steps,
+            -(report.total_steps as f64) / f64::from(report.episodes.max(1)),
+        ),
         quantized_deployed: greedy_eval(
             quantized_bytes,
             &crate::world::WorldSpec::Navigation(nav).into(),

@@ -66,8 +66,9 @@ pub struct EvalReport {
 }
 
 impl EvalReport {
-    /// A report from the replay totals and the steps of the successful episodes.
-    fn new(r: &ReplayReport, success_steps: u64, mean_return: f64) -> Self {
+    /// A report from the replay totals, the steps of the successful
+    /// episodes and the mean return.
+    pub(crate) fn new(r: &ReplayReport, success_steps: u64, mean_return: f64) -> Self {
         let ratio = |a: f64, b: u32| if b == 0 { 0.0 } else { a / f64::from(b) };
         Self {
             episodes: r.episodes,
@@ -106,17 +107,12 @@ pub enum EvalError {
 
 impl EvalError {
     /// The error with a simulator's failure in full in place of the
-    /// control loop's or the world's bare [`WorldError::External`].
+    /// control loop's or the world's bare [`WorldError::External`] (a
+    /// simulator keeps a failure only when it ends the run with one).
     fn with_simulator_failure(self, world: &mut SourceWorld) -> Self {
-        let external = matches!(
-            self,
-            Self::Step(WorldError::External)
-                | Self::Control(ControlError::World(WorldError::External))
-        );
-        match (external, world.take_error()) {
-            (true, Some(e)) => Self::Open(OpenError::Simulator(e)),
-            _ => self,
-        }
+        world
+            .take_error()
+            .map_or(self, |e| Self::Open(OpenError::Simulator(e)))
     }
 }
 

@@ -320,19 +320,13 @@ impl MethodSpec {
     }
 }
 
-/// A learning run's error, with a simulator's failure in full in place of
-/// the control loop's bare one.
-fn simulator_failure(e: LearnError, world: &mut crate::world::SourceWorld) -> RunError {
-    let external = matches!(
-        e,
-        LearnError::Control(svrl_core::ControlError::World(
-            svrl_core::world::WorldError::External
-        ))
-    );
-    match (external, world.take_error()) {
-        (true, Some(f)) => RunError::Open(OpenError::Simulator(f)),
-        _ => RunError::Learn(e),
-    }
+/// A run's error, with a simulator's failure in full in place of the bare
+/// [`svrl_core::world::WorldError::External`] it ended the run with (a
+/// simulator keeps a failure only then).
+fn simulator_failure(e: impl Into<RunError>, world: &mut crate::world::SourceWorld) -> RunError {
+    world
+        .take_error()
+        .map_or_else(|| e.into(), |f| RunError::Open(OpenError::Simulator(f)))
 }
 
 /// An SVM method's final model file (if its run made one) evaluated
@@ -388,12 +382,7 @@ fn run_agent(
 ) -> Result<RunOutcome, RunError> {
     let n_actions = world.n_actions();
     let records = baselines::run_agent(&mut *agent, &mut world, trials, max_steps, seed, on_trial)
-        .map_err(|e| match (&e, world.take_error()) {
-            (BaselineError::Step(svrl_core::world::WorldError::External), Some(f)) => {
-                RunError::Open(OpenError::Simulator(f))
-            }
-            _ => RunError::Baseline(e),
-        })?;
+        .map_err(|e| simulator_failure(e, &mut world))?;
     world.close()?;
     let greedy = evaluate::eval_policy(source, eval.episodes, eval.seed, |s, rng| {
         agent.greedy(s, rng)

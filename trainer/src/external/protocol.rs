@@ -228,6 +228,38 @@ const DECLARATION_V2: &[&str] = &["max_episode_steps", "reward_threshold", "defa
 const STEP_V2: &[&str] = &["seq", "reward", "terminated", "truncated"];
 
 impl Declaration {
+    /// Observation dimension.
+    pub fn obs_dim(&self) -> usize {
+        self.observation_names.len()
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.action_names.len()
+    }
+
+    /// Name of observation component `i`.
+    pub fn observation_name(&self, i: usize) -> Option<&str> {
+        self.observation_names.get(i).map(String::as_str)
+    }
+
+    /// Name of action `k`.
+    pub fn action_name(&self, k: usize) -> Option<&str> {
+        self.action_names.get(k).map(String::as_str)
+    }
+
+    /// Declared range of component `i`.
+    pub fn observation_bounds(&self, i: usize) -> Option<Bounds> {
+        self.bounds.get(i).copied().flatten()
+    }
+
+    /// The trial cap of the declared world: the declared one, else the
+    /// navigation task's default.
+    pub fn cap(&self) -> u32 {
+        self.trial_cap
+            .unwrap_or(svrl_core::NavConfig::default().trial_cap)
+    }
+
     /// Checks a declaration line (the simulator's first; also what the
     /// Python package's in-process environments declare).
     pub fn parse(line: &str) -> Result<Self, Failure> {
