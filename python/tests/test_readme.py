@@ -16,7 +16,7 @@ def test_the_readme_example_runs(tmp_path, monkeypatch, capsys):
     assert len(blocks) == 1 and len(blocks[0].strip().splitlines()) <= 10
     monkeypatch.chdir(tmp_path)
     exec(compile(blocks[0], "README.md", "exec"), {})
-    assert "return 500.00 ± 0.00" in capsys.readouterr().out
-    assert (tmp_path / "cartpole.bin").stat().st_size > 0
+    assert "return -100.56 ± 7.40" in capsys.readouterr().out
+    assert (tmp_path / "mountain-car.bin").stat().st_size > 0
     assert "svrl_model_data" in (tmp_path / "svrl_model_data.c").read_text()
     assert (tmp_path / "svrl_model_data.h").exists()

@@ -14,6 +14,10 @@
 //!    ([`super::params::Targets`]) at the training points: the deployed
 //!    model, run by the greedy rule.
 //!
+//! The optimism ([`QParams::optimism`]) is for exploring: after the last
+//! step, [`QLearner::finish`] estimates the values once more without it
+//! and refits the regressions, and that is the model written.
+//!
 //! Every step is a fixed sequence of operations given the sequence of
 //! steps, so the model is a function of the transition log with its trial
 //! and part numbers ([`super::log`]), whatever the thread count.
@@ -78,6 +82,8 @@ pub struct QLearner {
     /// retraining).
     fits: Vec<SvmModel>,
     model: Option<Vec<u8>>,
+    /// The trial of the last retraining (the model's provenance).
+    last_trial: u32,
 }
 
 impl QLearner {
@@ -99,6 +105,7 @@ impl QLearner {
                 blocked_sigma: q.blocked_sigma,
                 blocked_angle_scale: q.blocked_angle_scale,
                 optimism: q.optimism,
+                shift_neighbors: q.shift_neighbors,
             },
         );
         Ok(Self {
@@ -116,6 +123,7 @@ impl QLearner {
             net: Vec::new(),
             fits: Vec::new(),
             model: None,
+            last_trial: 0,
         })
     }
 
@@ -281,10 +289,23 @@ impl QLearner {
             .collect()
     }
 
+    /// The model to deploy, after the last step: values and regressions
+    /// once more, without the optimism (which is for exploring; the
+    /// deployed values are the data's alone). `None` if there is no model
+    /// or nothing to change.
+    pub fn finish(&mut self, seed: u64) -> Result<Option<QRetrain>, LearnError> {
+        if self.model.is_none() || self.q().optimism == 0.0 {
+            return Ok(None);
+        }
+        self.sm.set_optimism(0.0);
+        self.retrain(seed, self.last_trial).map(Some)
+    }
+
     /// Value estimation and the regressions from all data so far; writes
     /// the model (recording `seed` and `trial`).
     pub fn retrain(&mut self, seed: u64, trial: u32) -> Result<QRetrain, LearnError> {
         let t0 = Instant::now();
+        self.last_trial = trial;
         let q = self.q().clone();
         let n_actions = self.data.n_actions();
         let v_init = self.scale().pessimistic(q.discount);
@@ -402,6 +423,13 @@ impl QLearner {
                 bias: f.bias,
             })
             .collect())
+    }
+
+    /// The sample model's discounted cost-to-go `Q_k` of every action at
+    /// an observation `x` (lower is better).
+    pub fn sample_q(&self, x: &[f32]) -> Vec<f64> {
+        self.sm
+            .q_at(&self.geometry.point(x), &self.data, &self.costs())
     }
 
     /// The sample model's targets `Q_k` at every training point, with

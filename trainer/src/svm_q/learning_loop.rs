@@ -158,6 +158,7 @@ pub fn run_in<W: World>(
             break;
         }
     }
+    learner.finish(params.seed)?;
     Ok(QRunOutput { records, learner })
 }
 
@@ -165,7 +166,8 @@ pub fn run_in<W: World>(
 /// rows carry their trial and part numbers (in order, see
 /// [`super::log`]), one [`QLearner::learn_from_trial`] per part. On the log
 /// of a `learn` run with the same parameters and seed this gives that
-/// run's model bytes. Returns the learner and the number of retrainings.
+/// run's model bytes. Returns the learner and the number of retrainings
+/// (with [`QLearner::finish`]'s).
 pub fn fit(
     params: &ValidParams,
     task: TaskInfo,
@@ -186,6 +188,9 @@ pub fn fit(
         {
             retrainings += 1;
         }
+    }
+    if learner.finish(params.seed)?.is_some() {
+        retrainings += 1;
     }
     Ok((learner, retrainings))
 }

@@ -96,6 +96,13 @@ pub struct QParams {
     /// it until it is tried, so that exploration goes where the data are
     /// not (0: off, and learning waits for the first terminal state).
     pub optimism: f64,
+    /// Shifted successors: a neighbour sample `(s_j, k, s'_j)` of a state
+    /// `x` predicts the successor `x + (s'_j − s_j)` (the state moves as the
+    /// sample moved), whose value is interpolated from this many nodes
+    /// nearest to it; 0: the sample's own successor `s'_j` (plain
+    /// kernel-based RL, whose values blur by the distance between `x` and
+    /// its samples at every step).
+    pub shift_neighbors: usize,
     /// Value iteration stops when no value changes by more than this.
     pub value_tol: f64,
     /// Value iteration sweeps per retraining at most.
@@ -147,6 +154,7 @@ impl Default for QParams {
             epsilon: 0.25,
             retrain_steps: 50,
             optimism: 0.0,
+            shift_neighbors: 0,
         }
     }
 }
@@ -176,6 +184,7 @@ impl QParams {
             net_radius: 0.1,
             epsilon: 0.1,
             optimism: 0.1,
+            shift_neighbors: 4,
             ..Self::default()
         }
     }
@@ -207,10 +216,27 @@ fn bad(name: &'static str, value: impl ToString, rule: &'static str) -> ParamErr
 
 impl QParams {
     /// Bytes the mode holds per collected transition, an estimate: two
-    /// nodes, each with a neighbour list of `neighbors` (index, weight)
-    /// pairs per action, and the transition itself.
+    /// nodes, each with a neighbour list of `neighbors` (distance, index,
+    /// weight) entries per action and, per neighbour, its backup's entries
+    /// (one, or `shift_neighbors` interpolation nodes) twice (kept and in
+    /// the flat table); with shifted successors a node graph of
+    /// `2 · max(shift_neighbors, neighbors)` entries; and the transition
+    /// itself.
     pub fn bytes_per_transition(&self, n_actions: usize) -> u64 {
-        2 * n_actions as u64 * (self.neighbors as u64).saturating_mul(16) + 256
+        let k = self.neighbors as u64;
+        let shift = self.shift_neighbors as u64;
+        let per_slot = k
+            .saturating_mul(24)
+            .saturating_add(k.saturating_mul(shift.max(1)).saturating_mul(2 * 16));
+        let graph = if shift > 0 {
+            2 * shift.max(k).saturating_mul(24)
+        } else {
+            0
+        };
+        2 * (n_actions as u64)
+            .saturating_mul(per_slot)
+            .saturating_add(graph)
+            + 256
     }
 
     /// Bytes of the regressions, bounded by `max_support_vectors` (the
@@ -373,6 +399,7 @@ impl QParams {
             ("retrain_steps", self.retrain_steps as f32),
             ("normalize", flag(self.normalize)),
             ("optimism", self.optimism as f32),
+            ("shift_neighbors", self.shift_neighbors as f32),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

@@ -14,6 +14,15 @@
 //! V(x)   = min_k Q_k(x),      V(goal) = 0
 //! ```
 //!
+//! * With shifted successors (`shift_neighbors` > 0), `V(s'_j)` is replaced
+//!   by `V̂(x + (s'_j − s_j))`: the sample predicts that `x` moves as `s_j`
+//!   moved, and the value there is interpolated from the `shift_neighbors`
+//!   nodes nearest to it (kernel weights of width σ_v, summing to one),
+//!   looked for among `s'_j` and its nearest nodes (a node graph kept
+//!   beside the neighbour lists). Plain successors are off by the distance
+//!   between `x` and `s_j` at every step; shifted ones are exact for a
+//!   task whose moves change smoothly with the state. The weights stay
+//!   positive and sum to one, so the operator below stays a contraction.
 //! * `η` (`noop_penalty`) is added to a sample whose observation did not
 //!   change: a blocked move. A blocked move is never part of a shortest
 //!   path, so `η` does not change which paths are shortest; it makes one
@@ -37,7 +46,10 @@
 //! ones, each new node all of them. Lists are ordered by (distance, sample
 //! index), so they do not depend on the order candidates were offered in;
 //! the per-node work is split over threads but each node's result is
-//! computed alone, so nothing depends on the thread count.
+//! computed alone, so nothing depends on the thread count. The data's part
+//! of each (node, action) backup is kept between value iterations and
+//! recomputed only where the neighbours or their interpolation nodes
+//! changed.
 
 use std::collections::HashMap;
 
@@ -194,6 +206,11 @@ pub struct ModelSettings {
     /// is the best possible cost-to-go, so that a state far from every
     /// sample of an action looks good for it until it is tried (0: off).
     pub optimism: f64,
+    /// Shifted successors: a neighbour sample `(s_j, k, s'_j)` predicts the
+    /// successor `x + (s'_j − s_j)` of `x`, whose value is interpolated from
+    /// this many nodes nearest to it (0: the sample's own successor `s'_j`,
+    /// plain kernel-based RL).
+    pub shift_neighbors: usize,
 }
 
 /// The terms of the backup.
@@ -263,6 +280,7 @@ pub struct SampleModel {
     near: Metric,
     near_gamma: f64,
     optimism: f64,
+    shift: usize,
     nodes: Vec<Point>,
     ids: HashMap<[u32; MAX_DIM], u32>,
     /// Per transition: node of `s`, node of `s'`.
@@ -275,13 +293,37 @@ pub struct SampleModel {
     is_goal: Vec<bool>,
     /// Per node and action: up to `k` neighbours, sorted.
     nbrs: Vec<Vec<Nbr>>,
+    /// With shifted successors, per node: its nearest other nodes, sorted
+    /// (`sample` holds the node id); where a shifted successor's
+    /// interpolation nodes are looked for.
+    graph: Vec<Vec<Nbr>>,
     /// Samples that left the observation unchanged (blocked moves).
     blocked: Vec<u32>,
     /// Per node: proximity to blocked moves, in [0, 1].
     prox: Vec<f64>,
     /// Per node: the cost-to-go estimate.
     v: Vec<f64>,
+    /// Per (node, action): its backup's parts that depend on the data
+    /// alone, kept between tables.
+    slots: Vec<SlotBackup>,
+    /// Per (node, action): its neighbours or their interpolation nodes
+    /// changed since `slots` was computed.
+    stale: Vec<bool>,
     table: Table,
+}
+
+/// The parts of one (node, action) backup that depend on the data alone.
+#[derive(Debug, Clone, Default)]
+struct SlotBackup {
+    /// Sum of the neighbours' kernel weights (0: no samples).
+    sw: f64,
+    /// Weighted mean cost of the samples.
+    cost: f64,
+    /// Weighted share of blocked samples.
+    blocked: f64,
+    /// `(weight, successor)` entries, weights summing to one (`u32::MAX`:
+    /// a terminal state, value 0).
+    entries: Vec<(f64, u32)>,
 }
 
 /// What one value iteration did.
@@ -304,6 +346,7 @@ impl SampleModel {
             near: g.metric(s.wrap, s.blocked_angle_scale),
             near_gamma: 1.0 / (2.0 * s.blocked_sigma * s.blocked_sigma),
             optimism: s.optimism,
+            shift: s.shift_neighbors,
             nodes: Vec::new(),
             ids: HashMap::new(),
             ends: Vec::new(),
@@ -311,11 +354,19 @@ impl SampleModel {
             terminal: Vec::new(),
             is_goal: Vec::new(),
             nbrs: Vec::new(),
+            graph: Vec::new(),
             blocked: Vec::new(),
             prox: Vec::new(),
             v: Vec::new(),
+            slots: Vec::new(),
+            stale: Vec::new(),
             table: Table::default(),
         }
+    }
+
+    /// Sets the optimism's weight (0: off) for the next iteration.
+    pub fn set_optimism(&mut self, optimism: f64) {
+        self.optimism = optimism;
     }
 
     /// Number of nodes.
@@ -357,6 +408,9 @@ impl SampleModel {
         self.is_goal.push(false);
         self.nbrs
             .extend((0..self.n_actions).map(|_| Vec::with_capacity(self.k)));
+        if self.shift > 0 {
+            self.graph.push(Vec::with_capacity(self.graph_size()));
+        }
         self.prox.push(0.0);
         self.v.push(f64::NAN);
         id
@@ -400,19 +454,55 @@ impl SampleModel {
             .collect();
         let (k, gamma, metric) = (self.k, self.gamma, self.metric);
         let (nodes, ends) = (&self.nodes, &self.ends);
+        self.stale.resize(self.nbrs.len(), true);
         self.nbrs
             .par_chunks_mut(n_actions)
+            .zip(self.stale.par_chunks_mut(n_actions))
             .enumerate()
-            .for_each(|(x, lists)| {
+            .for_each(|(x, (lists, stale))| {
                 let p = &nodes[x];
-                for (a, list) in lists.iter_mut().enumerate() {
+                for (a, (list, stale)) in lists.iter_mut().zip(stale).enumerate() {
                     let from = if x >= old_nodes { 0 } else { firsts[a] };
                     for &j in &samples[a][from..] {
                         let s = &nodes[ends[j].0 as usize];
-                        insert(list, k, metric.dist2(p, s), j as u32, gamma);
+                        *stale |= insert(list, k, metric.dist2(p, s), j as u32, gamma);
                     }
                 }
             });
+        if self.shift > 0 {
+            // The node graph: old nodes see the new nodes, new nodes all.
+            let kg = self.graph_size();
+            let moved: Vec<bool> = self
+                .graph
+                .par_iter_mut()
+                .enumerate()
+                .map(|(x, list)| {
+                    let from = if x >= old_nodes { 0 } else { old_nodes };
+                    let p = &nodes[x];
+                    let mut moved = x >= old_nodes;
+                    for (m, q) in nodes.iter().enumerate().skip(from) {
+                        if m != x {
+                            moved |= insert(list, kg, metric.dist2(p, q), m as u32, gamma);
+                        }
+                    }
+                    moved
+                })
+                .collect();
+            // A slot whose samples' successors have new graph neighbours
+            // interpolates from other nodes now.
+            let (nbrs, terminal) = (&self.nbrs, &self.terminal);
+            self.stale
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(slot, stale)| {
+                    if !*stale {
+                        *stale = nbrs[slot].iter().any(|e| {
+                            let j = e.sample as usize;
+                            !terminal[j] && moved[ends[j].1 as usize]
+                        });
+                    }
+                });
+        }
         // Proximity: old nodes see the new blocked samples, new nodes all.
         let old_blocked = self.blocked.partition_point(|&j| (j as usize) < old_t);
         let (near, ng, blocked) = (self.near, self.near_gamma, &self.blocked);
@@ -428,41 +518,159 @@ impl SampleModel {
         });
     }
 
-    /// Rebuilds the flat backup table for `c`.
+    /// Nodes in a node's graph list: the candidates of an interpolation.
+    fn graph_size(&self) -> usize {
+        2 * self.shift.max(self.k)
+    }
+
+    /// The successor sample `j` predicts for the point `p`: `p` moved as
+    /// `s_j` moved (periodic components on the circle).
+    fn shifted(&self, p: &Point, j: usize) -> Point {
+        let (from, to) = self.ends[j];
+        let (a, b) = (&self.nodes[from as usize], &self.nodes[to as usize]);
+        let mut y = *p;
+        for i in 0..self.metric.dim {
+            let mut d = b[i] - a[i];
+            if self.metric.period[i] > 0.0 {
+                d = wrap(d, self.metric.period[i]);
+            }
+            y[i] += d;
+        }
+        y
+    }
+
+    /// Appends to `out` the entries `(w·u_m, m)` of the value at `y`, a
+    /// shifted successor of node `to`: the `shift` nodes `m` nearest to
+    /// `y` among `to` and its graph neighbours (ties by node id), with
+    /// kernel weights `u_m` summing to one (`to` alone if every weight
+    /// vanishes). `scratch` is reused between calls.
+    fn interpolate(
+        &self,
+        y: &Point,
+        to: u32,
+        w: f64,
+        scratch: &mut Vec<(f64, u32)>,
+        out: &mut Vec<(f64, u32)>,
+    ) {
+        scratch.clear();
+        scratch.push((self.metric.dist2(y, &self.nodes[to as usize]), to));
+        for e in &self.graph[to as usize] {
+            scratch.push((
+                self.metric.dist2(y, &self.nodes[e.sample as usize]),
+                e.sample,
+            ));
+        }
+        let by = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        let n = self.shift.min(scratch.len());
+        if n < scratch.len() {
+            scratch.select_nth_unstable_by(n - 1, by);
+            scratch.truncate(n);
+        }
+        scratch.sort_unstable_by(by);
+        let start = out.len();
+        let mut sw = 0.0;
+        for &(d2, m) in scratch.iter() {
+            let u = libm::exp(-self.gamma * d2);
+            sw += u;
+            out.push((u, m));
+        }
+        if sw > 0.0 {
+            for e in &mut out[start..] {
+                e.0 *= w / sw;
+            }
+        } else {
+            out.truncate(start);
+            out.push((w, to));
+        }
+    }
+
+    /// The value at `y`, a shifted successor of node `to`, from the current
+    /// values ([`SampleModel::interpolate`]).
+    fn interpolated_value(&self, y: &Point, to: u32) -> f64 {
+        let (mut scratch, mut out) = (Vec::new(), Vec::new());
+        self.interpolate(y, to, 1.0, &mut scratch, &mut out);
+        out.iter().map(|&(u, m)| u * self.v[m as usize]).sum()
+    }
+
+    /// The data's part of the backup of one (node, action) slot.
+    fn slot_backup(&self, slot: usize) -> SlotBackup {
+        let x = slot / self.n_actions;
+        let list = &self.nbrs[slot];
+        let sw: f64 = list.iter().map(|e| e.w).sum();
+        if list.is_empty() || sw <= 0.0 {
+            return SlotBackup::default();
+        }
+        let mut b = SlotBackup {
+            sw,
+            entries: Vec::with_capacity(list.len() * self.shift.max(1)),
+            ..SlotBackup::default()
+        };
+        let mut scratch = Vec::new();
+        for e in list {
+            let j = e.sample as usize;
+            let (from, to) = self.ends[j];
+            let wn = e.w / sw;
+            b.cost += wn * self.cost[j];
+            if from == to {
+                b.blocked += wn;
+            }
+            if self.terminal[j] {
+                b.entries.push((wn, u32::MAX));
+            } else if self.shift > 0 {
+                let y = self.shifted(&self.nodes[x], j);
+                self.interpolate(&y, to, wn, &mut scratch, &mut b.entries);
+            } else {
+                b.entries.push((wn, to));
+            }
+        }
+        b
+    }
+
+    /// Rebuilds the flat backup table for `c`: the stale slots' data parts
+    /// are computed anew (each alone, in parallel, so the table does not
+    /// depend on the thread count), the costs applied to every slot.
     fn build_table(&mut self, c: &Costs) {
+        let n = self.nbrs.len();
+        self.slots.resize_with(n, SlotBackup::default);
+        self.stale.resize(n, true);
+        let fresh: Vec<(usize, SlotBackup)> = (0..n)
+            .into_par_iter()
+            .filter(|&slot| self.stale[slot])
+            .map(|slot| (slot, self.slot_backup(slot)))
+            .collect();
+        for (slot, b) in fresh {
+            self.slots[slot] = b;
+            self.stale[slot] = false;
+        }
         let t = &mut self.table;
         t.start.clear();
         t.w.clear();
         t.succ.clear();
         t.base.clear();
-        for (slot, list) in self.nbrs.iter().enumerate() {
-            let x = slot / self.n_actions;
+        for (slot, b) in self.slots.iter().enumerate() {
             t.start.push(t.w.len() as u32);
-            let sw: f64 = list.iter().map(|e| e.w).sum();
-            if list.is_empty() || sw <= 0.0 {
+            if b.sw <= 0.0 {
                 t.base.push(f64::NAN);
                 continue;
             }
-            let mut base = 0.0;
-            for e in list {
-                let j = e.sample as usize;
-                let (from, to) = self.ends[j];
-                let wn = e.w / sw;
-                base += wn * (self.cost[j] + if from == to { c.noop } else { 0.0 });
-                t.w.push(wn);
-                t.succ.push(if self.terminal[j] { u32::MAX } else { to });
-            }
+            let mut base = b.cost + c.noop * b.blocked;
+            // One virtual sample of weight `optimism` (in the units of the
+            // kernel weights) whose backup is the best cost-to-go: the
+            // data's weights are renormalised around it.
+            let keep = if self.optimism > 0.0 {
+                b.sw / (b.sw + self.optimism)
+            } else {
+                1.0
+            };
             if self.optimism > 0.0 {
-                // One virtual sample of weight `optimism` (in the units of
-                // the kernel weights) whose backup is the best cost-to-go:
-                // the data's weights are renormalised around it.
-                let keep = sw / (sw + self.optimism);
-                for w in &mut t.w[t.start[slot] as usize..] {
-                    *w *= keep;
-                }
                 base = keep * base + (1.0 - keep) * c.optimistic;
             }
-            t.base.push(c.proximity * self.prox[x] + base);
+            for &(w, y) in &b.entries {
+                t.w.push(keep * w);
+                t.succ.push(y);
+            }
+            t.base
+                .push(c.proximity * self.prox[slot / self.n_actions] + base);
         }
         t.start.push(t.w.len() as u32);
     }
@@ -493,6 +701,52 @@ impl SampleModel {
     pub fn q_all(&self, x: usize, c: &Costs) -> Vec<f64> {
         (0..self.n_actions)
             .map(|a| self.q(x, a, c.discount))
+            .collect()
+    }
+
+    /// `Q_k` at an arbitrary point `p` (not necessarily a node), every
+    /// action, from its `k` nearest samples of `data` (the data set the
+    /// model was updated with) and the current values.
+    pub fn q_at(&self, p: &Point, data: &Dataset, c: &Costs) -> Vec<f64> {
+        (0..self.n_actions)
+            .map(|a| {
+                let mut list: Vec<Nbr> = Vec::with_capacity(self.k);
+                for &j in data.of_action(a) {
+                    let s = &self.nodes[self.ends[j].0 as usize];
+                    let _ = insert(
+                        &mut list,
+                        self.k,
+                        self.metric.dist2(p, s),
+                        j as u32,
+                        self.gamma,
+                    );
+                }
+                let sw: f64 = list.iter().map(|e| e.w).sum();
+                if list.is_empty() || sw <= 0.0 {
+                    return f64::INFINITY;
+                }
+                let mut q = 0.0;
+                for e in &list {
+                    let j = e.sample as usize;
+                    let (from, to) = self.ends[j];
+                    let next = if self.terminal[j] {
+                        0.0
+                    } else if self.shift > 0 {
+                        self.interpolated_value(&self.shifted(p, j), to)
+                    } else {
+                        self.v[to as usize]
+                    };
+                    q += e.w / sw
+                        * (self.cost[j]
+                            + if from == to { c.noop } else { 0.0 }
+                            + c.discount * next);
+                }
+                if self.optimism > 0.0 {
+                    let keep = sw / (sw + self.optimism);
+                    q = keep * q + (1.0 - keep) * c.optimistic;
+                }
+                q
+            })
             .collect()
     }
 
@@ -539,13 +793,13 @@ impl SampleModel {
 }
 
 /// Inserts sample `j` at squared distance `d2` into the sorted `list` of
-/// at most `k` entries.
+/// at most `k` entries; whether it went in.
 #[inline]
-fn insert(list: &mut Vec<Nbr>, k: usize, d2: f64, j: u32, gamma: f64) {
+fn insert(list: &mut Vec<Nbr>, k: usize, d2: f64, j: u32, gamma: f64) -> bool {
     let before = |n: &Nbr| n.d2 < d2 || (n.d2 == d2 && n.sample < j);
     if list.len() == k {
         match list.last() {
-            Some(last) if before(last) => return,
+            Some(last) if before(last) => return false,
             _ => {}
         }
         list.pop();
@@ -559,6 +813,7 @@ fn insert(list: &mut Vec<Nbr>, k: usize, d2: f64, j: u32, gamma: f64) {
             w: libm::exp(-gamma * d2),
         },
     );
+    true
 }
 
 #[cfg(test)]
@@ -584,6 +839,7 @@ mod tests {
             blocked_sigma: 0.1,
             blocked_angle_scale: 0.0,
             optimism: 0.0,
+            shift_neighbors: 0,
         }
     }
 
@@ -611,6 +867,81 @@ mod tests {
             proximity: 0.0,
             optimistic: 0.0,
         }
+    }
+
+    /// A line of states 0, 1, …, 12 (first component), one step right per
+    /// move, the goal after 11. With three neighbours per action, plain
+    /// kernel-based RL averages the successors of `x − 1`, `x`, `x + 1`;
+    /// shifted successors move `x` itself one step, so `V(x) = 1 + γ V(x +
+    /// 1)` holds exactly wherever no neighbour sample ends at the goal.
+    #[test]
+    fn shifted_successors_keep_the_state_s_own_step() {
+        let at = |x: f32| [x, 0.0, 0.0, 0.0];
+        let mut data = Dataset::new(1);
+        for i in 0..12 {
+            let x = i as f32;
+            assert!(data.offer(t(at(x), 0, at(x + 1.0), i == 11), 0.0));
+        }
+        let line = Geometry {
+            scale: vec![1.0; 4],
+            period: vec![None; 4],
+        };
+        let solve = |shift| {
+            let s = ModelSettings {
+                neighbors: 3,
+                sigma: 1.0,
+                shift_neighbors: shift,
+                ..settings()
+            };
+            let mut m = SampleModel::new(1, &line, s);
+            m.update(&data, &outcomes(&data), &line, 100.0);
+            let it = m.iterate(&costs(), 1e-12, 10_000);
+            assert!(it.last_change < 1e-12);
+            m
+        };
+        let bellman_gap = |m: &SampleModel| {
+            (0..=9)
+                .map(|x| (m.value(x) - (1.0 + 0.9 * m.value(x + 1))).abs())
+                .fold(0.0, f64::max)
+        };
+        // Node ids are the positions (interned in order).
+        let shifted = solve(1);
+        assert!((0..13).all(|x| shifted.node(x)[0] == x as f64));
+        assert!(bellman_gap(&shifted) < 1e-9, "{}", bellman_gap(&shifted));
+        assert!(bellman_gap(&solve(0)) > 0.05, "{}", bellman_gap(&solve(0)));
+        // At a point between the nodes: its successor 4.5 lies halfway
+        // between nodes 4 and 5, interpolated from both alike.
+        let two = solve(2);
+        let q = two.q_at(&line.point(&at(3.5)), &data, &costs())[0];
+        let expected = 1.0 + 0.9 * 0.5 * (two.value(4) + two.value(5));
+        assert!((q - expected).abs() < 1e-9, "{q} {expected}");
+    }
+
+    /// A shifted successor moves a periodic component by the sample's
+    /// change taken on the circle, not by the jump across ±π.
+    #[test]
+    fn a_shift_across_the_seam_is_the_short_way_round() {
+        let pi = std::f32::consts::PI;
+        let mut data = Dataset::new(1);
+        assert!(data.offer(
+            t(
+                [1.0, pi - 0.1, 1.0, 0.0],
+                0,
+                [1.0, -pi + 0.1, 1.0, 0.0],
+                false
+            ),
+            0.0
+        ));
+        let s = ModelSettings {
+            shift_neighbors: 2,
+            ..settings()
+        };
+        let mut m = SampleModel::new(1, &nav(), s);
+        m.update(&data, &outcomes(&data), &nav(), 100.0);
+        let p = nav().point(&[1.0, pi - 0.05, 1.0, 0.0]);
+        let y = m.shifted(&p, 0);
+        assert!((y[1] - p[1] - 0.2).abs() < 1e-6, "{}", y[1] - p[1]);
+        assert_eq!((y[0], y[2], y[3]), (p[0], p[2], p[3]));
     }
 
     /// A chain a → b → c → goal with one neighbour per action: the values

@@ -83,6 +83,7 @@ svm_q_flags! {
     q_d_th: f64 => d_th, "Duplicate threshold of the collection rule";
     q_collect_failures: bool => collect_failures, "Collect the trials that missed the goal too";
     q_neighbors: usize => neighbors, "Samples per action a state's value averages over";
+    q_shift_neighbors: usize => shift_neighbors, "Nodes a shifted successor's value is interpolated from (0: the samples' own successors; navigation's default shown; every other world: 4)";
     q_sigma_value: f64 => sigma_value, "Kernel width of the value averages";
     q_angle_scale: f64 => angle_scale, "Weight of periodic components (angles) in the neighbour metric";
     q_wrap_angles: bool => wrap_angles, "Compare periodic components on the circle";
