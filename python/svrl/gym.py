@@ -50,7 +50,8 @@ FINITE_RANGES = {
 # svrl is scored (`max_steps`, Stable-Baselines3's `total_timesteps`), and
 # for MountainCar-v0, whose value function changes on a finer scale than
 # the trainer's defaults for a simulator assume, the widths of the built-in
-# Mountain Car world (svrl-trainer's `QParams::mountain_car`).
+# Mountain Car world (svrl-trainer's `QParams::mountain_car`); for
+# Acrobot-v1 a narrower width of the value averages.
 TRAINER_DEFAULTS = {
     "MountainCar-v0": {
         "max_steps": 30_000,
@@ -62,7 +63,9 @@ TRAINER_DEFAULTS = {
             "epsilon": 0.05,
         },
     },
-    "Acrobot-v1": {"max_steps": 25_000},
+    # A value function that changes on a finer scale than the defaults
+    # assume (the swing's timing): narrower value averages.
+    "Acrobot-v1": {"max_steps": 25_000, "svm_q": {"sigma_value": 0.03}},
     # Episodes of 500 steps: a discount whose horizon 1/(1 − γ) = 200
     # steps sees a fall coming from farther away.
     "CartPole-v1": {"max_steps": 12_500, "svm_q": {"discount": 0.995}},
