@@ -425,13 +425,6 @@ impl QLearner {
             .collect())
     }
 
-    /// The sample model's discounted cost-to-go `Q_k` of every action at
-    /// an observation `x` (lower is better).
-    pub fn sample_q(&self, x: &[f32]) -> Vec<f64> {
-        self.sm
-            .q_at(&self.geometry.point(x), &self.data, &self.costs())
-    }
-
     /// The sample model's targets `Q_k` at every training point, with
     /// whether it is a support vector (for inspection).
     pub fn state_values(&self) -> Vec<(Point, Vec<f64>, bool)> {

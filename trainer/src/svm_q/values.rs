@@ -584,18 +584,9 @@ impl SampleModel {
         }
     }
 
-    /// The value at `y`, a shifted successor of node `to`, from the current
-    /// values ([`SampleModel::interpolate`]).
-    fn interpolated_value(&self, y: &Point, to: u32) -> f64 {
-        let (mut scratch, mut out) = (Vec::new(), Vec::new());
-        self.interpolate(y, to, 1.0, &mut scratch, &mut out);
-        out.iter().map(|&(u, m)| u * self.v[m as usize]).sum()
-    }
-
-    /// The data's part of the backup of one (node, action) slot.
-    fn slot_backup(&self, slot: usize) -> SlotBackup {
-        let x = slot / self.n_actions;
-        let list = &self.nbrs[slot];
+    /// The data's part of the backup at the point `p` from its neighbour
+    /// samples `list` (of one action).
+    fn backup(&self, p: &Point, list: &[Nbr]) -> SlotBackup {
         let sw: f64 = list.iter().map(|e| e.w).sum();
         if list.is_empty() || sw <= 0.0 {
             return SlotBackup::default();
@@ -617,7 +608,7 @@ impl SampleModel {
             if self.terminal[j] {
                 b.entries.push((wn, u32::MAX));
             } else if self.shift > 0 {
-                let y = self.shifted(&self.nodes[x], j);
+                let y = self.shifted(p, j);
                 self.interpolate(&y, to, wn, &mut scratch, &mut b.entries);
             } else {
                 b.entries.push((wn, to));
@@ -626,23 +617,39 @@ impl SampleModel {
         b
     }
 
+    /// The factor on a backup's data weights and its constant part for
+    /// `c` (without the proximity cost): one virtual sample of weight
+    /// `optimism` (in the units of the kernel weights) whose backup is the
+    /// best cost-to-go, the data's weights renormalised around it.
+    fn weigh(&self, b: &SlotBackup, c: &Costs) -> (f64, f64) {
+        let base = b.cost + c.noop * b.blocked;
+        if self.optimism > 0.0 {
+            let keep = b.sw / (b.sw + self.optimism);
+            (keep, keep * base + (1.0 - keep) * c.optimistic)
+        } else {
+            (1.0, base)
+        }
+    }
+
     /// Rebuilds the flat backup table for `c`: the stale slots' data parts
     /// are computed anew (each alone, in parallel, so the table does not
     /// depend on the thread count), the costs applied to every slot.
     fn build_table(&mut self, c: &Costs) {
         let n = self.nbrs.len();
         self.slots.resize_with(n, SlotBackup::default);
-        self.stale.resize(n, true);
         let fresh: Vec<(usize, SlotBackup)> = (0..n)
             .into_par_iter()
             .filter(|&slot| self.stale[slot])
-            .map(|slot| (slot, self.slot_backup(slot)))
+            .map(|slot| {
+                let x = slot / self.n_actions;
+                (slot, self.backup(&self.nodes[x], &self.nbrs[slot]))
+            })
             .collect();
         for (slot, b) in fresh {
             self.slots[slot] = b;
             self.stale[slot] = false;
         }
-        let t = &mut self.table;
+        let mut t = std::mem::take(&mut self.table);
         t.start.clear();
         t.w.clear();
         t.succ.clear();
@@ -653,18 +660,7 @@ impl SampleModel {
                 t.base.push(f64::NAN);
                 continue;
             }
-            let mut base = b.cost + c.noop * b.blocked;
-            // One virtual sample of weight `optimism` (in the units of the
-            // kernel weights) whose backup is the best cost-to-go: the
-            // data's weights are renormalised around it.
-            let keep = if self.optimism > 0.0 {
-                b.sw / (b.sw + self.optimism)
-            } else {
-                1.0
-            };
-            if self.optimism > 0.0 {
-                base = keep * base + (1.0 - keep) * c.optimistic;
-            }
+            let (keep, base) = self.weigh(b, c);
             for &(w, y) in &b.entries {
                 t.w.push(keep * w);
                 t.succ.push(y);
@@ -673,6 +669,7 @@ impl SampleModel {
                 .push(c.proximity * self.prox[slot / self.n_actions] + base);
         }
         t.start.push(t.w.len() as u32);
+        self.table = t;
     }
 
     /// `Q_k(x)` from the table and the current values (`INFINITY` for an
@@ -706,7 +703,8 @@ impl SampleModel {
 
     /// `Q_k` at an arbitrary point `p` (not necessarily a node), every
     /// action, from its `k` nearest samples of `data` (the data set the
-    /// model was updated with) and the current values.
+    /// model was updated with) and the current values: the backup of the
+    /// table, without the proximity cost (a node's alone).
     pub fn q_at(&self, p: &Point, data: &Dataset, c: &Costs) -> Vec<f64> {
         (0..self.n_actions)
             .map(|a| {
@@ -721,31 +719,18 @@ impl SampleModel {
                         self.gamma,
                     );
                 }
-                let sw: f64 = list.iter().map(|e| e.w).sum();
-                if list.is_empty() || sw <= 0.0 {
+                let b = self.backup(p, &list);
+                if b.sw <= 0.0 {
                     return f64::INFINITY;
                 }
-                let mut q = 0.0;
-                for e in &list {
-                    let j = e.sample as usize;
-                    let (from, to) = self.ends[j];
-                    let next = if self.terminal[j] {
-                        0.0
-                    } else if self.shift > 0 {
-                        self.interpolated_value(&self.shifted(p, j), to)
-                    } else {
-                        self.v[to as usize]
-                    };
-                    q += e.w / sw
-                        * (self.cost[j]
-                            + if from == to { c.noop } else { 0.0 }
-                            + c.discount * next);
-                }
-                if self.optimism > 0.0 {
-                    let keep = sw / (sw + self.optimism);
-                    q = keep * q + (1.0 - keep) * c.optimistic;
-                }
-                q
+                let (keep, base) = self.weigh(&b, c);
+                let next: f64 = b
+                    .entries
+                    .iter()
+                    .filter(|&&(_, y)| y != u32::MAX)
+                    .map(|&(w, y)| w * self.v[y as usize])
+                    .sum();
+                base + c.discount * keep * next
             })
             .collect()
     }
