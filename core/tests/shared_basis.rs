@@ -130,29 +130,68 @@ fn shared_decisions_equal_the_per_action_file_bit_for_bit() {
     assert_eq!(checked, 10 * 64);
 }
 
+/// Every path (the host's vectorised loops, among them the x86-64 SSE2
+/// routine for 4 actions, and the byte-wise loop) against the portable
+/// loop: every action count, row counts around the eight lanes, and
+/// spreads wide enough that many kernel values underflow to 0.
 #[test]
 fn every_lane_sum_path_gives_the_portable_bits() {
+    let mut underflows = 0;
     for n_actions in 1..=MAX_ACTIONS {
-        let spec = shared_spec(40 + n_actions as u64, 4, n_actions, 101, 4.0);
-        let file = spec.with_layout(Layout::SharedBasis).to_bytes().unwrap();
-        let model = Model::from_bytes(&file).unwrap();
-        let basis = model.shared_basis().unwrap();
-        let rows = basis.lane_major_rows().unwrap();
-        let mut r = rng(n_actions as u64);
-        for _ in 0..50 {
-            let x = random_obs(&mut r, 4);
-            let n = basis.n_sv();
-            let g = basis.gamma();
-            let fast = kernel::shared_lane_sums(rows, n, n_actions, g, &x);
-            let portable = kernel::shared_lane_sums_portable(rows, n, n_actions, g, &x);
-            let bytes = kernel::shared_lane_sums_bytes(basis.data_bytes(), n, n_actions, g, &x);
-            let bits = |s: &kernel::LaneSums| -> Vec<u32> {
-                s.iter().flatten().map(|v| v.to_bits()).collect()
-            };
-            assert_eq!(bits(&fast), bits(&portable), "{n_actions} actions");
-            assert_eq!(bits(&bytes), bits(&portable), "{n_actions} actions");
+        for (case, &(n, spread)) in [
+            (101usize, 4.0f32),
+            (0, 1.0),
+            (1, 1.0),
+            (7, 2.0),
+            (8, 2.0),
+            (9, 3.0),
+            (17, 12.0),
+            (64, 30.0),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let seed = 40 + 10 * n_actions as u64 + case as u64;
+            let spec = shared_spec(seed, 4, n_actions, n, spread);
+            let file = spec.with_layout(Layout::SharedBasis).to_bytes().unwrap();
+            let model = Model::from_bytes(&file).unwrap();
+            let basis = model.shared_basis().unwrap();
+            let rows = basis.lane_major_rows().unwrap();
+            let mut r = rng(seed);
+            for _ in 0..50 {
+                let x = random_obs(&mut r, 4);
+                let n = basis.n_sv();
+                let g = basis.gamma();
+                let fast = kernel::shared_lane_sums(rows, n, n_actions, g, &x);
+                let portable = kernel::shared_lane_sums_portable(rows, n, n_actions, g, &x);
+                let bytes = kernel::shared_lane_sums_bytes(basis.data_bytes(), n, n_actions, g, &x);
+                let bits = |s: &kernel::LaneSums| -> Vec<u32> {
+                    s.iter().flatten().map(|v| v.to_bits()).collect()
+                };
+                assert_eq!(
+                    bits(&fast),
+                    bits(&portable),
+                    "{n_actions} actions, {n} rows"
+                );
+                assert_eq!(
+                    bits(&bytes),
+                    bits(&portable),
+                    "{n_actions} actions, {n} rows"
+                );
+                underflows += rows
+                    .chunks_exact(4 + n_actions)
+                    .filter(|row| {
+                        let d2: f32 = row.iter().zip(&x).map(|(s, xi)| (xi - s) * (xi - s)).sum();
+                        -(g * d2) < kernel::EXP_UNDERFLOW
+                    })
+                    .count();
+            }
         }
     }
+    assert!(
+        underflows > 1000,
+        "the cases reach the underflow: {underflows}"
+    );
 }
 
 #[test]

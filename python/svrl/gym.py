@@ -51,7 +51,8 @@ FINITE_RANGES = {
 # for MountainCar-v0, whose value function changes on a finer scale than
 # the trainer's defaults for a simulator assume, the widths of the built-in
 # Mountain Car world (svrl-trainer's `QParams::mountain_car`); for
-# Acrobot-v1 a narrower width of the value averages.
+# Acrobot-v1 a narrower width of the value averages and a smaller support
+# set.
 TRAINER_DEFAULTS = {
     "MountainCar-v0": {
         "max_steps": 30_000,
@@ -64,8 +65,13 @@ TRAINER_DEFAULTS = {
         },
     },
     # A value function that changes on a finer scale than the defaults
-    # assume (the swing's timing): narrower value averages.
-    "Acrobot-v1": {"max_steps": 25_000, "svm_q": {"sigma_value": 0.03}},
+    # assume (the swing's timing): narrower value averages. In 6-D the net
+    # reaches any budget; 500 support vectors deploy better than 1500, in
+    # a third of the flash, and learn faster (docs/parameters.md).
+    "Acrobot-v1": {
+        "max_steps": 25_000,
+        "svm_q": {"sigma_value": 0.03, "max_support_vectors": 500},
+    },
     # Episodes of 500 steps: a discount whose horizon 1/(1 − γ) = 200
     # steps sees a fall coming from farther away.
     "CartPole-v1": {"max_steps": 12_500, "svm_q": {"discount": 0.995}},

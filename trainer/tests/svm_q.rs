@@ -165,5 +165,22 @@ fn the_model_records_the_mode_and_its_parameters() {
     // within the budget.
     let svs = out.learner.support_vectors();
     assert!(svs.iter().all(|&n| n == svs[0] && n > 0), "{svs:?}");
-    assert!(svs.iter().sum::<usize>() <= QParams::default().max_support_vectors);
+    assert!(svs[0] <= QParams::default().max_support_vectors);
+}
+
+/// The budget counts rows of the shared basis, not rows × actions: a net
+/// that would outgrow it stops at exactly the budget, for every action.
+#[test]
+fn the_support_vector_budget_counts_distinct_rows() {
+    let mut p = LearnParams {
+        trials: 10,
+        seed: 3,
+        ..LearnParams::default()
+    };
+    p.svm_q.max_support_vectors = 12;
+    let out = run_on(2, &p.validate().expect("valid"));
+    let m = Model::from_bytes(out.model_bytes().expect("model")).expect("loads");
+    assert_eq!(m.n_actions(), 4);
+    assert_eq!(m.distinct_support_vectors(), 12);
+    assert_eq!(m.total_support_vectors(), 4 * 12);
 }

@@ -28,6 +28,8 @@ mod cortex_m4f;
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 use cortex_m4f::svrl_decision_dim4;
 mod shared;
+#[cfg(target_arch = "x86_64")]
+mod x86_64;
 
 pub use shared::{
     LaneSums, decision_from_lanes, shared_decisions, shared_decisions_bytes, shared_lane_sums,

@@ -16,7 +16,8 @@
 //!
 //! Paths: the portable lane-at-a-time loop (any dimension and action
 //! count; the Cortex-M0), the vectorised eight-lane loop of the hosts in
-//! dimension 4, the Thumb-2 routine of the Cortex-M4F in dimension 4 with
+//! dimension 4 (for 4 actions on x86-64 the SSE2 routine of
+//! [`super::x86_64`]), the Thumb-2 routine of the Cortex-M4F in dimension 4 with
 //! 4 actions (the navigation task), and the byte-wise loop for data at any
 //! alignment.
 
@@ -269,6 +270,16 @@ fn lane_sums_4(rows: &[f32], n: usize, a: usize, gamma: f32, x: &[f32; 4]) -> La
         1 => lane_sums_4_host::<1, 5>(rows, n, gamma, x),
         2 => lane_sums_4_host::<2, 6>(rows, n, gamma, x),
         3 => lane_sums_4_host::<3, 7>(rows, n, gamma, x),
+        #[cfg(target_arch = "x86_64")]
+        4 => {
+            let (all, _) = rows.as_chunks::<8>();
+            // Safety: the routine needs SSE2 only, which every x86-64 CPU
+            // has (it is part of the target's baseline).
+            unsafe {
+                super::x86_64::shared_lane_sums_dim4_a4(all.get(..n).unwrap_or(all), gamma, x)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
         4 => lane_sums_4_host::<4, 8>(rows, n, gamma, x),
         5 => lane_sums_4_host::<5, 9>(rows, n, gamma, x),
         6 => lane_sums_4_host::<6, 10>(rows, n, gamma, x),

@@ -307,7 +307,6 @@ impl QLearner {
         let t0 = Instant::now();
         self.last_trial = trial;
         let q = self.q().clone();
-        let n_actions = self.data.n_actions();
         let v_init = self.scale().pessimistic(q.discount);
         self.sm
             .update(&self.data, &self.outcomes, &self.geometry, v_init);
@@ -317,7 +316,7 @@ impl QLearner {
         // New states: training points, and support vectors where the net
         // does not cover them yet.
         let r2 = q.net_radius * q.net_radius;
-        let budget = q.per_action_budget(n_actions);
+        let budget = q.basis_budget();
         let old_net = self.net.len();
         let mut new_states = Vec::new();
         self.is_state.resize(self.sm.n_nodes(), false);

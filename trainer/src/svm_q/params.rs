@@ -116,8 +116,8 @@ pub struct QParams {
     /// A visited state farther than this (Euclidean) from every support
     /// vector becomes one.
     pub net_radius: f64,
-    /// Support vectors over all actions at most: the net stops growing at
-    /// this total divided by the number of actions.
+    /// Support vectors at most: rows of the shared basis, each with one
+    /// coefficient per action (the net stops growing at this size).
     pub max_support_vectors: usize,
     /// Ridge λ of the least-squares fit.
     pub ridge: f64,
@@ -299,11 +299,11 @@ impl QParams {
             return Err(bad("svm_q.max_sweeps", self.max_sweeps, "must be ≥ 1"));
         }
         self.check_representable()?;
-        if self.max_support_vectors < 4 {
+        if self.max_support_vectors == 0 {
             return Err(bad(
                 "svm_q.max_support_vectors",
                 self.max_support_vectors,
-                "must be ≥ 4 (one per action)",
+                "must be ≥ 1",
             ));
         }
         Ok(())
@@ -361,9 +361,10 @@ impl QParams {
         Ok(())
     }
 
-    /// Support vectors per action at most.
-    pub fn per_action_budget(&self, n_actions: usize) -> usize {
-        self.max_support_vectors / n_actions.max(1)
+    /// Rows of the shared basis at most, whatever the number of actions
+    /// (each row holds one coefficient per action).
+    pub fn basis_budget(&self) -> usize {
+        self.max_support_vectors
     }
 
     /// The parameters as the model file's provenance records them:
@@ -444,6 +445,6 @@ mod tests {
         rejects(|p| p.epsilon = f32::NAN, "svm_q.epsilon");
         rejects(|p| p.neighbors = 0, "svm_q.neighbors");
         rejects(|p| p.max_sweeps = 0, "svm_q.max_sweeps");
-        rejects(|p| p.max_support_vectors = 3, "svm_q.max_support_vectors");
+        rejects(|p| p.max_support_vectors = 0, "svm_q.max_support_vectors");
     }
 }

@@ -97,7 +97,7 @@ svm_q_flags! {
     q_advantage_cap: f64 => advantage_cap, "Largest advantage fitted, steps";
     q_sigma_gen: f64 => sigma_gen, "Kernel width of the deployed regressions";
     q_net_radius: f64 => net_radius, "Radius of the support net";
-    q_max_support_vectors: usize => max_support_vectors, "Support vectors over all actions at most";
+    q_max_support_vectors: usize => max_support_vectors, "Support vectors at most (rows of the shared basis, each with a coefficient per action)";
     q_ridge: f64 => ridge, "Ridge of the least-squares fit";
     q_epsilon: f32 => epsilon, "Random-action probability while learning";
     q_retrain_steps: u32 => retrain_steps, "Learn within a trial every this many steps (0: after trials)";
