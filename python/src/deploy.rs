@@ -1,14 +1,15 @@
 //! The deployment steps of the command line from Python: `export_c` is
-//! `trainer export` (svrl-trainer's `export::export`, `NAME.c` and
+//! `trainer export` (svrl-trainer's `deploy::export::export`, `NAME.c` and
 //! `NAME.h` written atomically by svrl-io), `quantize` is `trainer
-//! quantize` (svrl-trainer's `quantize::quantize_file`).
+//! quantize` (svrl-trainer's `deploy::quantize_file`).
 
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use svrl_trainer::export::{self, ExportFormat};
-use svrl_trainer::quantize::{Refit, quantize_file};
+use svrl_trainer::deploy::export::{self, ExportFormat};
+use svrl_trainer::deploy::quantize::Refit;
+use svrl_trainer::deploy::quantize_file;
 
 use crate::errors::{Kind, error, os_error};
 use crate::model::PyModel;

@@ -26,9 +26,10 @@
 //!   against before it is allocated.
 //! * [`evaluate`]: a model scored closed loop (mean ± std of return and
 //!   length over seeded episodes, `trainer evaluate`).
-//! * [`export`]: a model as C source (byte array, or CMSIS-DSP SVMs).
+//! * [`deploy`]: deployment, the model transforms for the chip: int16
+//!   models from f32 ones, their fidelity, footprints, and a model as C
+//!   source (byte array, or CMSIS-DSP SVMs).
 //! * [`external`]: a world simulated by another process (`learn --env-cmd`).
-//! * [`quantize`]: int16 models from f32 ones, their fidelity, footprints.
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
 //! modules: it parses and resolves flags into the validated configurations
@@ -37,15 +38,14 @@
 #![warn(missing_docs)]
 
 pub mod budget;
+pub mod deploy;
 pub mod evaluate;
 pub mod experiment;
-pub mod export;
 pub mod external;
 pub mod io;
 pub mod learn;
 pub mod method;
 pub mod names;
-pub mod quantize;
 mod simd;
 pub mod svm;
 pub mod svm_q;

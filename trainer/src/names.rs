@@ -11,7 +11,8 @@
 //! ([`RESERVED_COLUMNS`]) and does not begin with `s_` or `t_`, so that
 //! the columns of a log never collide.
 //!
-//! The C names of `trainer export --name` follow [`crate::export::check_name`].
+//! The C names of `trainer export --name` follow
+//! [`crate::deploy::export::check_name`].
 
 use svrl_core::model::NAME_MAX;
 

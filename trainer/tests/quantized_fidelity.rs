@@ -2,12 +2,14 @@
 //! committed models: each is quantized as `trainer quantize` does it
 //! (defaults: the least-squares refit on the observations of 300 greedy
 //! episodes seeded `2_000_000 +` the model's seed) and compared with
-//! `quantize::fidelity` on the 1000 fresh starts seeded `1_000_000 +` its
-//! seed. The rows of docs/commands.md for these models are checked to the digits it
-//! prints, and the ranges it states for each kind of model as thresholds.
+//! `deploy::fidelity::fidelity` on the 1000 fresh starts seeded
+//! `1_000_000 +` its seed. The rows of docs/commands.md for these models
+//! are checked to the digits it prints, and the ranges it states for each
+//! kind of model as thresholds.
 
 use svrl_core::{Model, NavConfig};
-use svrl_trainer::quantize::{self, Fidelity, Refit};
+use svrl_trainer::deploy::fidelity::{self, Fidelity};
+use svrl_trainer::deploy::quantize::{self, Refit};
 
 fn committed(rel: &str) -> Vec<u8> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -34,7 +36,7 @@ fn quantize_as_the_command_does(f32_bytes: &[u8]) -> Fidelity {
             .bytes_per_support_vector(),
         10
     );
-    quantize::fidelity(f32_bytes, &q, nav, 1000, 1_000_000 + seed).expect("fidelity")
+    fidelity::fidelity(f32_bytes, &q, nav, 1000, 1_000_000 + seed).expect("fidelity")
 }
 
 /// Percentages as docs/commands.md prints them: greedy agreement over all

@@ -25,7 +25,9 @@
 //! | `output.rs` | `curve.csv`, `runs.csv`, `summary.json`, figures, models; `--replot` |
 //! | `optimal.rs` | the navigation optimum (exact A*) and the deployed optimality gap |
 //! | `baselines/` | the comparison learners |
-//! | `plot.rs` | the figures: learning curves (Fig. 5), policy maps (Fig. 7) |
+//! | `plot.rs` | what the figures share; the learning curves (Fig. 5) |
+//! | `policy_map.rs` | `plot-policy` for navigation: the policy maps (Fig. 7) |
+//! | `state_map.rs` | `plot-policy` for the other worlds |
 
 pub mod baselines;
 pub mod config;
@@ -35,6 +37,7 @@ pub mod method;
 pub mod optimal;
 pub mod output;
 pub mod plot;
+pub mod policy_map;
 pub mod runner;
 pub mod state_map;
 pub mod stats;

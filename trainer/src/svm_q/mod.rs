@@ -16,7 +16,7 @@
 //! | file | what |
 //! |---|---|
 //! | `params.rs` | [`QParams`]: the mode's parameters (`[svm_q]` of a config file), defaults and validation |
-//! | `values.rs` | value iteration on the collected transitions as a sample model |
+//! | `values/` | value iteration on the collected transitions as a sample model |
 //! | `lssvm.rs` | the fixed-size least-squares SVM regression (nalgebra's Cholesky) |
 //! | `learner.rs` | [`QLearner`]: one run's state and its step (collection, retraining) |
 //! | `learning_loop.rs` | [`run`] (`trainer learn`) and [`fit`] (`trainer fit`) |

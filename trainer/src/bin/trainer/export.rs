@@ -1,11 +1,11 @@
 //! `trainer export`: a model file as C source (`NAME.c`, `NAME.h`), the
-//! file's bytes or CMSIS-DSP SVMs ([`svrl_trainer::export`]), written
+//! file's bytes or CMSIS-DSP SVMs ([`svrl_trainer::deploy::export`]), written
 //! atomically into a directory.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use svrl_trainer::export::{self, ExportFormat};
+use svrl_trainer::deploy::export::{self, ExportFormat};
 use svrl_trainer::io::write_atomic;
 
 use crate::outputs::Paths;

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use serde::Serialize;
+use svrl_trainer::deploy::fidelity::Fidelity;
 use svrl_trainer::io::write_atomic;
 use svrl_trainer::learn;
 use svrl_trainer::method::{LearnMethod, kernel_cache, transition_csv};
-use svrl_trainer::quantize::Fidelity;
 use svrl_trainer::svm_q;
 use svrl_trainer::task::{TaskInfo, WorldKind};
 use svrl_trainer::world::WorldSpec;

@@ -7,7 +7,7 @@ use crate::terminal;
 use anyhow::Context;
 use serde::Serialize;
 use svrl_core::model::{HEADER_LEN, Model, Names, crc32};
-use svrl_trainer::quantize::{self, Footprint};
+use svrl_trainer::deploy::footprint::{self, Footprint};
 
 /// `trainer inspect`.
 #[derive(Debug, Clone, clap::Args)]
@@ -129,7 +129,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
                 })
                 .collect(),
         }),
-        footprint: quantize::footprint(
+        footprint: footprint::footprint(
             model.encoding(),
             model.layout(),
             model.distinct_support_vectors(),

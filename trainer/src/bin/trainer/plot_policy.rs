@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use svrl_core::Model;
-use svrl_trainer::experiment::plot::{MapView, PolicyPlot, plot_policy_file, read_model_file};
+use svrl_trainer::experiment::plot::read_model_file;
+use svrl_trainer::experiment::policy_map::{MapView, PolicyPlot, plot_policy_file};
 use svrl_trainer::experiment::state_map::{Slice, plot_state_map, state_map};
 
 use crate::outputs::Paths;

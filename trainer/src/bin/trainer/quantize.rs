@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use svrl_core::{Model, NavConfig};
+use svrl_trainer::deploy::fidelity::{self, FIDELITY_EPISODES, FIDELITY_SEED_OFFSET, Fidelity};
+use svrl_trainer::deploy::quantize::{self, SAMPLE_EPISODES, SAMPLE_SEED_OFFSET};
 use svrl_trainer::io::write_atomic;
-use svrl_trainer::quantize::{self, Fidelity};
 use svrl_trainer::task::Obs;
 
 use crate::outputs::Paths;
@@ -43,10 +44,6 @@ impl From<RefitArg> for quantize::Refit {
     }
 }
 
-use svrl_trainer::quantize::{
-    FIDELITY_EPISODES, FIDELITY_SEED_OFFSET, SAMPLE_EPISODES, SAMPLE_SEED_OFFSET,
-};
-
 /// The model to write: `f32_bytes` as learned, or quantized (with its
 /// fidelity against the f32 model on fresh starts seeded `1_000_000 +
 /// seed`; `samples` for the refit).
@@ -69,7 +66,7 @@ pub fn finish_model(
         .filter(|_| model.world() == svrl_core::model::NAVIGATION)
         .context("quantization is implemented for the navigation task only")?;
     let q = quantize::quantize(&model, &samples, refit.into())?.to_bytes()?;
-    let f = quantize::fidelity(
+    let f = fidelity::fidelity(
         f32_bytes,
         &q,
         NavConfig::default(),

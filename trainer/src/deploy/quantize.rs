@@ -1,35 +1,26 @@
 //! Quantized models: an f32 model turned into the int16 encoding of
-//! svrl-core's float-free kernel ([`svrl_core::fixed`]), how faithfully it
-//! reproduces the f32 model, and what a model costs on the chips the
-//! firmware measures.
+//! svrl-core's float-free kernel ([`svrl_core::fixed`]).
 //!
-//! * [`quantize`] — support vectors into kernel units (`v = round((x −
-//!   o_j)·s_j)`, per-dimension offsets `o_j` at the middle of the support
-//!   vectors' range and per-dimension scales `s_j = √γ·2^(E_j/2)` with the
-//!   largest `E_j` that keeps every support vector and the kernel's reach
-//!   inside `i16`), coefficients to `c·2^F` with the largest `F` that fits
-//!   `i16`, biases to `b·2^(F+16)`. The coefficients and biases are first
-//!   refitted by least squares ([`refit_least_squares`], `nalgebra`) to the
-//!   f32 decision values on sample observations, then rounded, then each
-//!   action's bias is refitted once more (the mean residual) when that
-//!   reduces the squared error ([`Refit`] chooses less).
-//! * [`fidelity`] — the fraction of decisions whose action equals the f32
-//!   model's, on the observations of the f32 model's deployment episodes,
-//!   and both models' deployment results on the same fresh starts.
-//! * [`footprint`] — model bytes, instructions per decision on the
-//!   Cortex-M4F and the Cortex-M0 (from the firmware's measured costs), and
-//!   whether code and model fit a flash budget.
+//! [`quantize`] puts the support vectors into kernel units (`v = round((x −
+//! o_j)·s_j)`, per-dimension offsets `o_j` at the middle of the support
+//! vectors' range and per-dimension scales `s_j = √γ·2^(E_j/2)` with the
+//! largest `E_j` that keeps every support vector and the kernel's reach
+//! inside `i16`), the coefficients to `c·2^F` with the largest `F` that fits
+//! `i16`, the biases to `b·2^(F+16)`. The coefficients and biases are first
+//! refitted by least squares ([`refit_least_squares`], `nalgebra`) to the
+//! f32 decision values on sample observations ([`episode_observations`],
+//! or the training data's states), then rounded, then each action's bias
+//! is refitted once more (the mean residual) when that reduces the squared
+//! error ([`Refit`] chooses less).
 
 use rand::SeedableRng;
 use svrl_core::control::{NoClock, replay};
 use svrl_core::fixed;
-use svrl_core::model::{
-    Encoding, Layout, ModelError, ModelSpec, QuantizedActionSpec, QuantizedSpec,
-};
+use svrl_core::model::{Encoding, ModelError, ModelSpec, QuantizedActionSpec, QuantizedSpec};
 use svrl_core::world::{ConfigError, NavConfig, NavWorld};
 use svrl_core::{ControlError, Model, Policy, SvrlRng};
 
-use crate::evaluate::protocol::{EvalError, EvalReport, greedy_eval};
+use crate::evaluate::protocol::EvalError;
 
 /// Why a model could not be quantized or compared.
 #[derive(Debug, thiserror::Error)]
@@ -87,49 +78,10 @@ pub enum Refit {
     LeastSquares,
 }
 
-/// Fresh starts of the deployment comparison of `trainer quantize` (SPEC §6).
-pub const FIDELITY_EPISODES: u32 = 1000;
-/// Offset of the fidelity comparison's seed from the model's seed (SPEC §6).
-pub const FIDELITY_SEED_OFFSET: u64 = 1_000_000;
 /// Greedy episodes whose observations refit the model in `trainer quantize`.
 pub const SAMPLE_EPISODES: u32 = 300;
 /// Offset of their seed from the model's seed (apart from the comparison's).
 pub const SAMPLE_SEED_OFFSET: u64 = 2_000_000;
-
-/// What `trainer quantize` does to a model file: the int16 model of the
-/// f32 navigation model `f32_bytes`, refitted (`refit`) on the
-/// observations of [`SAMPLE_EPISODES`] greedy episodes of the f32 model
-/// (seeded [`SAMPLE_SEED_OFFSET`] + its learning seed, 0 if unknown), as
-/// bytes, and its [`fidelity`] on [`FIDELITY_EPISODES`] other fresh starts
-/// (seeded [`FIDELITY_SEED_OFFSET`] + that seed).
-///
-/// # Errors
-///
-/// A model that does not load, is not of the navigation world, is
-/// already quantized or cannot be quantized.
-pub fn quantize_file(f32_bytes: &[u8], refit: Refit) -> Result<(Vec<u8>, Fidelity), QuantizeError> {
-    let model = Model::from_bytes(f32_bytes)?;
-    if model.world() != svrl_core::model::NAVIGATION {
-        return Err(QuantizeError::NotNavigation(model.world().to_string()));
-    }
-    let seed = model.provenance().seed().unwrap_or(0);
-    let nav = NavConfig::default();
-    let samples = episode_observations(
-        &model,
-        nav,
-        SAMPLE_EPISODES,
-        SAMPLE_SEED_OFFSET.wrapping_add(seed),
-    )?;
-    let q = quantize(&model, &samples, refit)?.to_bytes()?;
-    let f = fidelity(
-        f32_bytes,
-        &q,
-        nav,
-        FIDELITY_EPISODES,
-        FIDELITY_SEED_OFFSET.wrapping_add(seed),
-    )?;
-    Ok((q, f))
-}
 
 /// Distinct sample observations at most used by the least-squares refit.
 pub const REFIT_MAX_SAMPLES: usize = 12_000;
@@ -467,288 +419,6 @@ pub fn episode_observations(
     Ok(out)
 }
 
-/// How faithfully a quantized model reproduces its f32 model.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Fidelity {
-    /// Observations compared (every step of the f32 model's episodes).
-    pub observations: u64,
-    /// Of those, where the quantized model's greedy action is the f32 model's.
-    pub greedy_agreeing: u64,
-    /// `greedy_agreeing / observations`.
-    pub greedy_agreement: f64,
-    /// Distinct observations among them (a greedy episode that loops
-    /// repeats a few observations up to the trial cap).
-    pub distinct_observations: u64,
-    /// Distinct observations where the greedy actions agree.
-    pub distinct_greedy_agreeing: u64,
-    /// Where the set of actions with a positive value (what the paper's rule
-    /// draws from) is the same.
-    pub positive_set_agreeing: u64,
-    /// `positive_set_agreeing / observations`.
-    pub positive_set_agreement: f64,
-    /// The f32 model deployed (greedy) on the fresh starts.
-    pub f32_deployed: EvalReport,
-    /// The quantized model deployed (greedy) on the same fresh starts.
-    pub quantized_deployed: EvalReport,
-}
-
-/// Compares `quantized` with `f32_model` on `episodes` fresh starts drawn
-/// from `SvrlRng::seed_from_u64(seed)` (SPEC §6: 1000 starts, seed
-/// `1_000_000 + run seed`), both deployed with the greedy rule (no random
-/// draws, so the two models' actions compare one for one).
-pub fn fidelity(
-    f32_bytes: &[u8],
-    quantized_bytes: &[u8],
-    nav: NavConfig,
-    episodes: u32,
-    seed: u64,
-) -> Result<Fidelity, QuantizeError> {
-    let f = Model::from_bytes(f32_bytes)?;
-    let q = Model::from_bytes(quantized_bytes)?;
-    let mut world = NavWorld::new(nav)?;
-    let mut rng = SvrlRng::seed_from_u64(seed);
-    let (mut n, mut greedy, mut positive) = (0u64, 0u64, 0u64);
-    let mut seen = std::collections::HashMap::<[u32; 4], bool>::new();
-    let mut success_steps = 0u64;
-    let report = replay(
-        &mut world,
-        Some(&f),
-        Policy::Greedy,
-        &mut rng,
-        &mut NoClock,
-        episodes,
-        nav.trial_cap,
-        |_, rec, _| {
-            if rec.outcome.goal {
-                success_steps += u64::from(rec.step);
-            }
-            let Ok(dq) = q.decisions(&rec.observation) else {
-                return;
-            };
-            n += 1;
-            let (vf, vq) = (rec.decision.values.as_slice(), dq.as_slice());
-            let same = svrl_core::policy::argmax(vq) == rec.decision.action;
-            greedy += u64::from(same);
-            seen.insert(rec.observation.map(f32::to_bits), same);
-            positive += u64::from(vf.iter().zip(vq).all(|(a, b)| (*a > 0.0) == (*b > 0.0)));
-        },
-    )?;
-    let ratio = |a: u64| if n == 0 { 0.0 } else { a as f64 / n as f64 };
-    Ok(Fidelity {
-        observations: n,
-        greedy_agreeing: greedy,
-        greedy_agreement: ratio(greedy),
-        distinct_observations: seen.len() as u64,
-        distinct_greedy_agreeing: seen.values().filter(|&&same| same).count() as u64,
-        positive_set_agreeing: positive,
-        positive_set_agreement: ratio(positive),
-        // The navigation task's reward is −1 per step.
-        f32_deployed: EvalReport::new(
-            &report,
-            success_steps,
-            -(report.total_steps as f64) / f64::from(report.episodes.max(1)),
-        ),
-        quantized_deployed: greedy_eval(
-            quantized_bytes,
-            &crate::world::WorldSpec::Navigation(nav).into(),
-            episodes,
-            seed,
-        )?,
-    })
-}
-
-impl Fidelity {
-    /// Two lines: action agreement, and both deployments.
-    pub fn render(&self) -> String {
-        let d = |r: &EvalReport| {
-            format!(
-                "{:.1} % success, {:.1} mean steps",
-                100.0 * r.success_rate,
-                r.mean_steps
-            )
-        };
-        let distinct = if self.distinct_observations == 0 {
-            0.0
-        } else {
-            self.distinct_greedy_agreeing as f64 / self.distinct_observations as f64
-        };
-        format!(
-            "action agreement with the f32 model: {:.3} % greedy, {:.3} % positive sets ({} observations of {} f32 episodes); {:.3} % greedy over the {} distinct observations\n\
-             deployed (greedy, {} fresh starts): f32 {}; i16 {}",
-            100.0 * self.greedy_agreement,
-            100.0 * self.positive_set_agreement,
-            self.observations,
-            self.f32_deployed.episodes,
-            100.0 * distinct,
-            self.distinct_observations,
-            self.f32_deployed.episodes,
-            d(&self.f32_deployed),
-            d(&self.quantized_deployed)
-        )
-    }
-}
-
-/// The decision cost of one firmware path: `fixed + per_sv·n` instructions
-/// for `n` support vectors in all, and the code it needs in flash.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct PathCost {
-    /// The path.
-    pub name: &'static str,
-    /// Instructions per decision besides the support vectors (worst seen).
-    pub fixed: u64,
-    /// Instructions per support vector (worst case: no term skipped).
-    pub per_sv: f64,
-    /// Code bytes (`.text` + `.rodata`) of the deployable image
-    /// (`--no-default-features --features policy-only`, with `int16` for
-    /// an i16 path).
-    pub code_bytes: u64,
-}
-
-// Measured by `firmware/measure.sh` (QEMU 7.2, `-icount shift=0,sleep=off`,
-// 20 episodes per policy), 2026-12-15, commit 4115534 (firmware/README.md):
-// the worst decision, as `fixed + per_sv·n` fitted to the synthetic f32
-// models of 1000 and 4000 SVs (Cortex-M4F f32) and to the trained 444- and
-// 2325-SV models (int16; each bound is at or above both measurements); the
-// f32 Cortex-M0 cost is the 444-SV model's worst decision per SV (1 episode).
-// Code: `.text` + `.rodata` of the deployable image for that target and
-// encoding (`policy-only`, `--no-default-features`, plus `int16` for i16),
-// measured by `.ci/firmware.sh` at commit 570b59d, with the image's check
-// of the model's world by name (the f32 Cortex-M0 image by hand, the same
-// build for thumbv6m-none-eabi).
-// The int16 costs per decision: the same script, 2026-12-15 on branch
-// `quant` (per-dimension scales, Q16 argument), the default and the trained
-// 200-trial models as quantized by `trainer quantize` (worst decisions
-// 21 960 and 106 120 on the Cortex-M4F, 34 687 and 154 687 on the Cortex-M0).
-/// Cortex-M4F, f32 model.
-pub const M4F_F32: PathCost = PathCost {
-    name: "Cortex-M4F f32",
-    fixed: 947,
-    per_sv: 37.2,
-    code_bytes: 8_144,
-};
-/// Cortex-M0, f32 model (soft float).
-pub const M0_F32: PathCost = PathCost {
-    name: "Cortex-M0 f32 (soft float)",
-    fixed: 0,
-    per_sv: 4145.0,
-    code_bytes: 10_088,
-};
-/// Cortex-M4F, i16 model.
-pub const M4F_I16: PathCost = PathCost {
-    name: "Cortex-M4F i16",
-    fixed: 2100,
-    per_sv: 44.8,
-    code_bytes: 10_824,
-};
-/// Cortex-M0, i16 model.
-pub const M0_I16: PathCost = PathCost {
-    name: "Cortex-M0 i16",
-    fixed: 6370,
-    per_sv: 63.8,
-    code_bytes: 13_056,
-};
-
-// Shared-basis models (4 actions; costs per distinct support vector):
-// measured by `firmware/` under QEMU 7.2 (`-icount shift=0,sleep=off`)
-// 2026-12-22 on the seed-6 default model (249 distinct SVs, 20 episodes per
-// rule; the f32 Cortex-M0 run 1 episode per rule) and on a model of no
-// support vectors (the fixed cost), `fixed + per_sv·n` through both; code:
-// the `policy-only` image with `--no-default-features --features
-// shared-basis` (plus `int16` for i16).
-/// Cortex-M4F, f32 shared-basis model of 4 actions (per distinct support
-/// vector).
-pub const M4F_F32_SHARED: PathCost = PathCost {
-    name: "Cortex-M4F f32, shared basis",
-    fixed: 1_400,
-    per_sv: 42.1,
-    code_bytes: 10_652,
-};
-/// Cortex-M0, f32 shared-basis model of 4 actions (soft float).
-pub const M0_F32_SHARED: PathCost = PathCost {
-    name: "Cortex-M0 f32 (soft float), shared basis",
-    fixed: 4_750,
-    per_sv: 4_833.0,
-    code_bytes: 12_592,
-};
-/// Cortex-M4F, i16 shared-basis model of 4 actions.
-pub const M4F_I16_SHARED: PathCost = PathCost {
-    name: "Cortex-M4F i16, shared basis",
-    fixed: 2_280,
-    per_sv: 60.6,
-    code_bytes: 15_580,
-};
-/// Cortex-M0, i16 shared-basis model of 4 actions.
-pub const M0_I16_SHARED: PathCost = PathCost {
-    name: "Cortex-M0 i16, shared basis",
-    fixed: 5_875,
-    per_sv: 78.1,
-    code_bytes: 17_584,
-};
-
-/// What a model costs on the chip.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Footprint {
-    /// The model file's size.
-    pub model_bytes: usize,
-    /// Per firmware path that runs this encoding: the path, instructions per
-    /// decision (worst case), code + model bytes in flash.
-    pub paths: Vec<(PathCost, u64, u64)>,
-    /// The flash budget asked for, and whether each path fits it.
-    pub flash_budget: Option<u64>,
-}
-
-/// The footprint of a model of `svs` stored support vectors (per action
-/// in all; a shared basis's distinct ones, for 4 actions) in `encoding` and
-/// `layout`, `model_bytes` long, against an optional flash budget in bytes.
-pub fn footprint(
-    encoding: Encoding,
-    layout: Layout,
-    svs: usize,
-    model_bytes: usize,
-    flash_budget: Option<u64>,
-) -> Footprint {
-    let costs: &[PathCost] = match (encoding, layout) {
-        (Encoding::F32, Layout::PerAction) => &[M4F_F32, M0_F32],
-        (Encoding::I16, Layout::PerAction) => &[M4F_I16, M0_I16],
-        (Encoding::F32, Layout::SharedBasis) => &[M4F_F32_SHARED, M0_F32_SHARED],
-        (Encoding::I16, Layout::SharedBasis) => &[M4F_I16_SHARED, M0_I16_SHARED],
-    };
-    let total_svs = svs;
-    Footprint {
-        model_bytes,
-        paths: costs
-            .iter()
-            .map(|c| {
-                let instr = c.fixed + (c.per_sv * total_svs as f64).ceil() as u64;
-                (*c, instr, c.code_bytes + model_bytes as u64)
-            })
-            .collect(),
-        flash_budget,
-    }
-}
-
-impl Footprint {
-    /// One line per path.
-    pub fn render(&self) -> String {
-        let mut s = format!("footprint: model {} bytes", self.model_bytes);
-        for (c, instr, flash) in &self.paths {
-            s += &format!(
-                "\n  {}: {} instructions per decision (worst case), {} bytes of flash with the code",
-                c.name, instr, flash
-            );
-            if let Some(b) = self.flash_budget {
-                s += if *flash <= b {
-                    ", fits"
-                } else {
-                    ", does not fit"
-                };
-                s += &format!(" {b} bytes");
-            }
-        }
-        s
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -934,71 +604,5 @@ mod tests {
         let q = quantize(&m, &[], Refit::None).unwrap().to_bytes().unwrap();
         let e = quantize(&Model::from_bytes(&q).unwrap(), &[], Refit::None).unwrap_err();
         assert!(matches!(e, QuantizeError::NotF32(Encoding::I16)), "{e}");
-    }
-
-    #[test]
-    fn footprints_bound_the_measured_worst_decisions() {
-        // (encoding, SVs, worst instructions measured, path index)
-        for (enc, n, worst, path) in [
-            (Encoding::F32, 444, 17_400, 0),
-            (Encoding::F32, 2325, 87_000, 0),
-            (Encoding::F32, 4000, 149_000, 0),
-            (Encoding::F32, 444, 1_840_125, 1),
-            (Encoding::I16, 444, 21_960, 0),
-            (Encoding::I16, 2325, 106_120, 0),
-            (Encoding::I16, 444, 34_687, 1),
-            (Encoding::I16, 2325, 154_687, 1),
-        ] {
-            let f = footprint(enc, Layout::PerAction, n, 1000, Some(64 << 10));
-            let (_, instr, flash) = f.paths[path];
-            assert!(instr >= worst, "{enc} {n}: {instr} < {worst}");
-            assert!(
-                instr <= worst + worst / 50,
-                "{enc} {n}: {instr} far above {worst}"
-            );
-            assert!(flash > 1000);
-        }
-        let f = footprint(
-            Encoding::I16,
-            Layout::PerAction,
-            2325,
-            23_436,
-            Some(64 << 10),
-        );
-        assert!(f.render().contains("fits 65536"));
-        let f = footprint(
-            Encoding::F32,
-            Layout::PerAction,
-            4476,
-            89_600,
-            Some(64 << 10),
-        );
-        assert!(f.render().contains("does not fit"));
-    }
-
-    #[test]
-    fn shared_basis_footprints_bound_the_measured_worst_decisions() {
-        // (encoding, distinct SVs, worst instructions measured, path index)
-        for (enc, n, worst, path) in [
-            (Encoding::F32, 0, 1_400, 0),
-            (Encoding::F32, 249, 11_880, 0),
-            (Encoding::F32, 249, 1_207_937, 1),
-            (Encoding::I16, 0, 2_280, 0),
-            (Encoding::I16, 249, 17_360, 0),
-            (Encoding::I16, 0, 5_875, 1),
-            (Encoding::I16, 249, 25_312, 1),
-        ] {
-            let f = footprint(enc, Layout::SharedBasis, n, 8_416, None);
-            let (_, instr, _) = f.paths[path];
-            assert!(instr >= worst, "{enc} {n}: {instr} < {worst}");
-            assert!(
-                instr <= worst + worst / 50,
-                "{enc} {n}: {instr} far above {worst}"
-            );
-        }
-        // The shared file of the same model costs less than its per-action one.
-        let shared = footprint(Encoding::F32, Layout::SharedBasis, 249, 8_416, None);
-        let per = footprint(Encoding::F32, Layout::PerAction, 996, 20_384, None);
-        assert!(shared.paths[0].1 * 3 < per.paths[0].1);
     }
 }
