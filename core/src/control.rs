@@ -15,7 +15,7 @@ use rand::Rng;
 
 use crate::kernel::ObservationError;
 use crate::model::Model;
-use crate::policy::{self, Decision, Policy};
+use crate::policy::{self, Decision, Memory, Policy};
 use crate::world::{World, WorldError};
 
 /// A monotonic tick counter the loop uses to time decisions.
@@ -175,6 +175,8 @@ pub struct ControlLoop<'w, W: World> {
     cap: u32,
     summary: EpisodeSummary,
     done: bool,
+    /// The episode's observations and actions, for [`Policy::Guarded`].
+    memory: Memory,
 }
 
 impl<'w, W: World> ControlLoop<'w, W> {
@@ -201,6 +203,7 @@ impl<'w, W: World> ControlLoop<'w, W> {
                 collisions: 0,
             },
             done: cap == 0,
+            memory: Memory::new(),
         })
     }
 
@@ -240,7 +243,14 @@ impl<'w, W: World> ControlLoop<'w, W> {
         }
         let s = self.obs;
         let t0 = clock.now();
-        let decision = policy::select(policy, model, self.world.n_actions(), s.as_ref(), rng)?;
+        let decision = policy::decide(
+            policy,
+            model,
+            self.world.n_actions(),
+            s.as_ref(),
+            rng,
+            &mut self.memory,
+        )?;
         let decision_ticks = clock.now().wrapping_sub(t0);
         let outcome = self.world.step(decision.action, rng)?;
         self.obs = outcome.observation;

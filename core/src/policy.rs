@@ -8,6 +8,11 @@
 //!   lowest index; no randomness at all (deployment).
 //! * [`Policy::EpsilonGreedy`]: with probability ε a uniformly random
 //!   action, otherwise the greedy one.
+//! * [`Policy::Guarded`]: greedy with a [`Memory`] of the last [`MEMORY`]
+//!   observations and the actions taken there, so that it never repeats an
+//!   action at an observation it has just seen: deterministic, and it
+//!   cannot loop within the memory. [`ControlLoop`](crate::control::ControlLoop)
+//!   keeps the memory of its episode; [`decide`] takes one.
 //!
 //! [`Policy::RECOMMENDED`] (ε-greedy, ε = 0.1) is the rule to deploy a
 //! trained model with: the default of `firmware-sim replay`, the first rule
@@ -21,10 +26,10 @@ use core::fmt;
 
 use rand::Rng;
 
-use crate::MAX_ACTIONS;
 use crate::kernel::{self, ObservationError};
 use crate::model::{DecisionValues, Model};
 use crate::rng::{below, unit_f32};
+use crate::{MAX_ACTIONS, MAX_DIM};
 
 /// How actions are chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,6 +47,16 @@ pub enum Policy {
         /// Probability of a uniformly random action.
         epsilon: f32,
     },
+    /// The largest decision value among the actions not yet taken at a
+    /// remembered observation within `radius` of this one (Euclidean, in
+    /// observation units; 0 = the same observation, bit for bit), or the greedy action
+    /// if every action was taken there. No randomness. With an empty
+    /// memory (a single decision, [`select`]) it is the greedy rule.
+    Guarded {
+        /// How close a remembered observation must be to count as this
+        /// one (finite, ≥ 0).
+        radius: f32,
+    },
 }
 
 /// A rejected policy parameter.
@@ -53,6 +68,11 @@ pub enum PolicyError {
         /// The value given.
         epsilon: f32,
     },
+    /// The guard's radius is negative, NaN or infinite.
+    BadRadius {
+        /// The value given.
+        radius: f32,
+    },
 }
 
 impl fmt::Display for PolicyError {
@@ -60,6 +80,9 @@ impl fmt::Display for PolicyError {
         match self {
             Self::BadEpsilon { epsilon } => {
                 write!(f, "epsilon must be within [0, 1], got {epsilon}")
+            }
+            Self::BadRadius { radius } => {
+                write!(f, "the guard radius must be finite and >= 0, got {radius}")
             }
         }
     }
@@ -92,12 +115,22 @@ impl Policy {
     };
 
     /// The policy's name in reports and on the command line: `greedy`,
-    /// `paper` or `epsilon-greedy`.
+    /// `paper`, `epsilon-greedy` or `guarded`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Greedy => "greedy",
             Self::Paper { .. } => "paper",
             Self::EpsilonGreedy { .. } => "epsilon-greedy",
+            Self::Guarded { .. } => "guarded",
+        }
+    }
+
+    /// The guarded greedy rule with a checked radius.
+    pub fn guarded(radius: f32) -> Result<Self, PolicyError> {
+        if radius.is_finite() && radius >= 0.0 {
+            Ok(Self::Guarded { radius })
+        } else {
+            Err(PolicyError::BadRadius { radius })
         }
     }
 
@@ -183,7 +216,7 @@ pub fn select<R: Rng + ?Sized>(
     let values = model.decisions(x)?;
     let n = model.n_actions();
     match policy {
-        Policy::Greedy => Ok(Decision {
+        Policy::Greedy | Policy::Guarded { .. } => Ok(Decision {
             action: argmax(values.as_slice()),
             values,
             random: false,
@@ -233,6 +266,153 @@ pub fn select<R: Rng + ?Sized>(
             })
         }
     }
+}
+
+/// Observations remembered by [`Policy::Guarded`].
+pub const MEMORY: usize = 16;
+
+/// The last [`MEMORY`] observations of an episode and the action taken at
+/// each: what [`Policy::Guarded`] does not repeat. A fixed array (no heap),
+/// `MEMORY × (MAX_DIM + 1) × 4` bytes; clear it when an episode starts.
+#[derive(Debug, Clone)]
+pub struct Memory {
+    obs: [[f32; MAX_DIM]; MEMORY],
+    /// FNV-1a of each observation's bits: radius 0 compares these first.
+    keys: [u32; MEMORY],
+    actions: [u8; MEMORY],
+    len: usize,
+    next: usize,
+}
+
+impl Default for Memory {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Memory {
+    /// An empty memory.
+    pub const fn new() -> Self {
+        Self {
+            obs: [[0.0; MAX_DIM]; MEMORY],
+            keys: [0; MEMORY],
+            actions: [0; MEMORY],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Forgets everything (a new episode).
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.next = 0;
+    }
+
+    /// Observations remembered (at most [`MEMORY`]).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether nothing is remembered.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The actions taken at remembered observations within `radius` of
+    /// `x`, as a bit mask (bit `k` = action `k`). Radius 0 means the same
+    /// observation bit for bit (integer compares only, cheap on a
+    /// soft-float core); a larger radius, Euclidean distance ≤ `radius`.
+    pub fn taken_near(&self, x: &[f32], radius: f32) -> u32 {
+        let len = self.len.min(MEMORY);
+        let mut mask = 0u32;
+        if radius == 0.0 {
+            // The keys first (one compare per entry), the bits only where
+            // a key matches.
+            let key = key(x);
+            for (i, &k) in self.keys.iter().enumerate().take(len) {
+                if k != key {
+                    continue;
+                }
+                if let (Some(o), Some(&a)) = (self.obs.get(i), self.actions.get(i))
+                    && o.iter().zip(x).all(|(p, q)| p.to_bits() == q.to_bits())
+                {
+                    mask |= 1u32 << (u32::from(a) & 31);
+                }
+            }
+            return mask;
+        }
+        let r2 = radius * radius;
+        for (o, &a) in self.obs.iter().zip(&self.actions).take(len) {
+            let mut d2 = 0.0f32;
+            for (p, q) in o.iter().zip(x) {
+                let d = p - q;
+                d2 += d * d;
+            }
+            if d2 <= r2 {
+                mask |= 1u32 << (u32::from(a) & 31);
+            }
+        }
+        mask
+    }
+
+    /// Remembers action `action` at `x` (the oldest entry goes when full;
+    /// components beyond [`MAX_DIM`] are not kept).
+    pub fn remember(&mut self, x: &[f32], action: usize) {
+        let i = self.next;
+        if let (Some(o), Some(k), Some(a)) = (
+            self.obs.get_mut(i),
+            self.keys.get_mut(i),
+            self.actions.get_mut(i),
+        ) {
+            for (slot, &v) in o.iter_mut().zip(x) {
+                *slot = v;
+            }
+            *k = key(x);
+            *a = u8::try_from(action).unwrap_or(u8::MAX);
+        }
+        self.next = if i + 1 >= MEMORY { 0 } else { i + 1 };
+        self.len = (self.len + 1).min(MEMORY);
+    }
+}
+
+/// FNV-1a over the bits of `x`'s components.
+fn key(x: &[f32]) -> u32 {
+    x.iter().fold(0x811c_9dc5u32, |h, v| {
+        (h ^ v.to_bits()).wrapping_mul(0x0100_0193)
+    })
+}
+
+/// Chooses an action for observation `x` as [`select`] does, with the
+/// episode's `memory`: [`Policy::Guarded`] skips the actions taken at
+/// remembered observations near `x` and remembers its choice; every other
+/// policy is [`select`] exactly (the same draws, `memory` untouched).
+pub fn decide<R: Rng + ?Sized>(
+    policy: Policy,
+    model: Option<&Model<'_>>,
+    n_actions: usize,
+    x: &[f32],
+    rng: &mut R,
+    memory: &mut Memory,
+) -> Result<Decision, ObservationError> {
+    let (Policy::Guarded { radius }, Some(model)) = (policy, model) else {
+        return select(policy, model, n_actions, x, rng);
+    };
+    let values = model.decisions(x)?;
+    let taken = memory.taken_near(x, radius);
+    let mut best: Option<(usize, f32)> = None;
+    for (k, &v) in values.as_slice().iter().enumerate() {
+        let free = taken & (1u32 << (k & 31)) == 0;
+        if free && best.is_none_or(|(_, b)| v > b) {
+            best = Some((k, v));
+        }
+    }
+    let action = best.map_or_else(|| argmax(values.as_slice()), |(k, _)| k);
+    memory.remember(x, action);
+    Ok(Decision {
+        action,
+        values,
+        random: false,
+    })
 }
 
 fn random_action<R: Rng + ?Sized>(rng: &mut R, n: usize) -> usize {

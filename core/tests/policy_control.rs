@@ -7,6 +7,11 @@
 //! * the paper's rule with ε = 0 picks uniformly among the positive actions,
 //!   uniformly among all when none is positive; ε = 1 is always random; in
 //!   between the random share is ε;
+//! * the guarded rule is greedy on an empty memory, skips the actions taken
+//!   at a remembered observation (within its radius), falls back to greedy
+//!   when every action was taken there, forgets the oldest of its
+//!   `MEMORY` observations, draws nothing; every other rule through
+//!   `decide` is `select` exactly;
 //! * invalid observations (NaN, ±∞, wrong length, |x| > 1e6) give an
 //!   `ObservationError`, no action and no random draw;
 //! * `ControlLoop` stops at the goal or the cap and its counters match its
@@ -23,7 +28,7 @@ use rand::Rng;
 use svrl_core::control::{
     self, ActionHash, Clock, ControlError, ControlLoop, NoClock, check_model, run_episode,
 };
-use svrl_core::policy::{self, Decision, Policy, argmax};
+use svrl_core::policy::{self, Decision, MEMORY, Memory, Policy, argmax};
 use svrl_core::world::{StartHeading, StepOutcome, WorldError};
 use svrl_core::{Model, NavConfig, NavWorld, ObservationError, SvrlRng, World};
 
@@ -717,4 +722,78 @@ fn a_broken_sensor_stops_the_loop_with_an_observation_error() {
     .into();
     assert!(matches!(e, ControlError::World(_)));
     assert!(!e.to_string().is_empty());
+}
+
+#[test]
+fn the_guarded_rule_skips_what_it_did_at_a_remembered_observation() {
+    let biases = [-2.0f32, -1.0, -3.0, -0.5];
+    let bytes = constant_spec(4, &biases).to_bytes().unwrap();
+    let m = load(&bytes);
+    let g = Policy::guarded(0.0).unwrap();
+    let mut r = rng(50);
+    let before = r.clone();
+    let mut mem = Memory::new();
+    let mut at = |x: &[f32], mem: &mut Memory| {
+        policy::decide(g, Some(&m), 4, x, &mut r, mem)
+            .unwrap()
+            .action
+    };
+    // Empty memory: greedy. Then, at the same observation, the next best
+    // action each time, and greedy again once all four were taken there.
+    let order: Vec<usize> = (0..5).map(|_| at(&X, &mut mem)).collect();
+    assert_eq!(order, [3, 1, 0, 2, 3]);
+    assert_eq!(mem.len(), 5);
+    // A different observation is not affected (radius 0).
+    let y = [X[0] + 1e-3, X[1], X[2], X[3]];
+    assert_eq!(at(&y, &mut mem), 3);
+    // Within a radius it counts as the same one.
+    let mut near = Memory::new();
+    near.remember(&X, 3);
+    let wide = Policy::guarded(0.01).unwrap();
+    let d = policy::decide(wide, Some(&m), 4, &y, &mut r, &mut near).unwrap();
+    assert_eq!(d.action, 1);
+    assert!(!d.random);
+    let d = policy::decide(g, Some(&m), 4, &y, &mut r, &mut Memory::new()).unwrap();
+    assert_eq!(d.action, 3);
+    assert!(same_rng(&r, &before), "the guarded rule draws nothing");
+    // The oldest of MEMORY observations is forgotten.
+    let mut full = Memory::new();
+    full.remember(&X, 3);
+    for i in 0..MEMORY - 1 {
+        full.remember(&[i as f32, 0.0, 0.0, 0.0], 0);
+    }
+    assert_eq!(full.taken_near(&X, 0.0), 1 << 3);
+    full.remember(&[-1.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(full.len(), MEMORY);
+    assert_eq!(full.taken_near(&X, 0.0), 0);
+    // Bad radii are refused; `select` (one decision, no memory) is greedy.
+    for bad in [-1.0, f32::NAN, f32::INFINITY] {
+        assert!(Policy::guarded(bad).is_err(), "{bad}");
+    }
+    let d = policy::select(g, Some(&m), 4, &X, &mut r).unwrap();
+    assert_eq!(d.action, argmax(&biases));
+    assert_eq!(g.name(), "guarded");
+}
+
+#[test]
+fn decide_is_select_for_the_other_rules_and_leaves_the_memory_alone() {
+    let bytes = nav_spec(3, 40).to_bytes().unwrap();
+    let m = load(&bytes);
+    for p in [
+        Policy::Greedy,
+        Policy::RECOMMENDED,
+        Policy::paper(0.3).unwrap(),
+    ] {
+        let (mut a, mut b) = (rng(60), rng(60));
+        let mut mem = Memory::new();
+        let mut obs = rng(61);
+        for _ in 0..200 {
+            let x = random_obs(&mut obs, 4);
+            let want = policy::select(p, Some(&m), 4, &x, &mut a).unwrap();
+            let got = policy::decide(p, Some(&m), 4, &x, &mut b, &mut mem).unwrap();
+            assert_eq!(got, want, "{p:?}");
+        }
+        assert!(mem.is_empty(), "{p:?}");
+        assert!(same_rng(&a, &b));
+    }
 }

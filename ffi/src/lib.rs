@@ -536,7 +536,9 @@ pub unsafe extern "C" fn svrl_decide(
     // buffer of that length, so the two do not overlap.
     unsafe { ptr::copy_nonoverlapping(observation, x.as_mut_ptr(), observation_len) };
     let decision = match policy {
-        Policy::Greedy => {
+        // The C kinds above never give `Guarded` (it needs an episode's
+        // memory, which the C API does not hold).
+        Policy::Greedy | Policy::Guarded { .. } => {
             // Greedy draws nothing; a local generator stands in.
             let mut unused = svrl_core::SvrlRng::seed_from_u64(0);
             policy::select(policy, Some(m), n, x, &mut unused)

@@ -4,11 +4,11 @@
 //! ```text
 //! firmware-sim replay --model model.bin [--world navigation|mountain-car]
 //!     [--episodes 100] [--seed 1]
-//!     [--policy epsilon-greedy|greedy|paper] [--epsilon E] [--hz 50]
+//!     [--policy epsilon-greedy|greedy|guarded|paper] [--epsilon E] [--radius R] [--hz 50]
 //!     [--trace trace.csv] [--trial-cap 3000] [--step 0.1]
 //!     [--heading random|north] [--json]
 //! firmware-sim replay --model model.bin --observations obs.csv
-//!     [--policy epsilon-greedy|greedy|paper] [--epsilon E] [--seed 1] [--json]
+//!     [--policy epsilon-greedy|greedy|guarded|paper] [--epsilon E] [--radius R] [--seed 1] [--json]
 //! ```
 //!
 //! The default policy is svrl-core's recommended deploy rule,
@@ -146,8 +146,10 @@ struct ReplayArgs {
 
     /// Action selection: `epsilon-greedy` (the recommended deploy rule:
     /// ε-random, else the largest decision value), `greedy` (the largest
-    /// decision value, no randomness) or `paper` (ε-random, else random
-    /// among the actions with a positive decision value).
+    /// decision value, no randomness), `guarded` (greedy, but never the
+    /// action already taken at an observation among the last 16 within
+    /// `--radius` of this one; no randomness) or `paper` (ε-random, else
+    /// random among the actions with a positive decision value).
     #[arg(long, value_enum, default_value_t = PolicyKind::EpsilonGreedy)]
     policy: PolicyKind,
 
@@ -157,6 +159,12 @@ struct ReplayArgs {
          which has no randomness"
     ))]
     epsilon: Option<f32>,
+
+    /// `--policy guarded`: how close (Euclidean, in observation units) a
+    /// remembered observation must be to count as this one [default: 0, the
+    /// same observation]. Finite and ≥ 0; rejected with other policies.
+    #[arg(long)]
+    radius: Option<f32>,
 
     /// Control rate in Hz: a decision longer than 1/hz seconds counts as a
     /// deadline miss. Finite and > 0. Times are measured on this host (with
@@ -195,6 +203,11 @@ enum PolicyKind {
     EpsilonGreedy,
     /// The largest decision value, ties to the lowest index; deterministic.
     Greedy,
+    /// Greedy with a memory of the episode's last 16 observations: never
+    /// the action already taken at a remembered observation within
+    /// `--radius` (default 0); deterministic, and it cannot loop within
+    /// the memory.
+    Guarded,
     /// The paper's rule (SPEC §2, §4.4) with ε = `--epsilon` (default 0.3).
     Paper,
 }
@@ -239,7 +252,18 @@ struct UsageError(String);
 impl ReplayArgs {
     /// The checked policy (`Policy::paper` validates ε).
     fn policy(&self) -> Result<Policy, UsageError> {
+        if self.radius.is_some() && self.policy != PolicyKind::Guarded {
+            return Err(UsageError(
+                "--radius only applies to --policy guarded".into(),
+            ));
+        }
         match (self.policy, self.epsilon) {
+            (PolicyKind::Guarded, None) => Policy::guarded(self.radius.unwrap_or(0.0))
+                .map_err(|e| UsageError(format!("--radius: {e}"))),
+            (PolicyKind::Guarded, Some(_)) => Err(UsageError(
+                "--epsilon only applies to --policy paper or epsilon-greedy (guarded has no randomness)"
+                    .into(),
+            )),
             (PolicyKind::Greedy, None) => Ok(Policy::Greedy),
             (PolicyKind::Greedy, Some(_)) => Err(UsageError(
                 "--epsilon only applies to --policy paper or epsilon-greedy (greedy has no randomness)"

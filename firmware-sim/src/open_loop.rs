@@ -1,7 +1,7 @@
 //! Open loop: the decision values and the action the chip would compute for
 //! each recorded observation (`replay --observations obs.csv`).
 //!
-//! Each row goes through [`svrl_core::policy::select`], the same call the
+//! Each row goes through [`svrl_core::policy::decide`], the same call the
 //! control loop makes: with `greedy` the action is the argmax of the
 //! decision values; with `epsilon-greedy` (the default) and `paper` the
 //! random choices are drawn from one `SvrlRng::seed_from_u64(seed)`, row
@@ -104,14 +104,18 @@ pub fn decide_rows(
     let mut rng = SvrlRng::seed_from_u64(opts.seed);
     let columns = columns(model, opts.world);
     let mut out = Vec::with_capacity(rows.len());
+    // The rows are one stream of observations: `--policy guarded`
+    // remembers them as one episode.
+    let mut memory = policy::Memory::new();
     for (i, r) in rows.iter().enumerate() {
         let row = i + 1;
-        let d = policy::select(
+        let d = policy::decide(
             opts.policy,
             Some(model),
             model.n_actions(),
             &r.values,
             &mut rng,
+            &mut memory,
         )
         .map_err(|e| {
             let field = match e {
@@ -192,7 +196,7 @@ pub fn write_json<W: Write>(
         policy: opts.policy.name(),
         epsilon: match opts.policy {
             Policy::Paper { epsilon } | Policy::EpsilonGreedy { epsilon } => Some(epsilon),
-            Policy::Greedy => None,
+            Policy::Greedy | Policy::Guarded { .. } => None,
         },
         seed: opts.seed,
         action_hash: action_hash(rows),

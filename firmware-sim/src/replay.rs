@@ -278,7 +278,7 @@ pub fn build_report(
         policy: opts.policy.name(),
         epsilon: match opts.policy {
             Policy::Paper { epsilon } | Policy::EpsilonGreedy { epsilon } => Some(epsilon),
-            Policy::Greedy => None,
+            Policy::Greedy | Policy::Guarded { .. } => None,
         },
         seed: opts.seed,
         episodes: r.episodes,

@@ -118,8 +118,9 @@ static MODEL: Aligned<MODEL_LEN> = Aligned(*include_bytes!(env!("SVRL_MODEL_PATH
 
 /// The policies replayed, in order, with the names printed for them:
 /// first svrl-core's recommended deploy rule ([`Policy::RECOMMENDED`],
-/// ε-greedy with ε = 0.1), then greedy and the paper's rule (ε = 0.3).
-const POLICIES: [(&str, Policy); 3] = [
+/// ε-greedy with ε = 0.1), then greedy, the paper's rule (ε = 0.3) and
+/// guarded greedy (radius 0).
+const POLICIES: [(&str, Policy); 4] = [
     ("epsilon-greedy", Policy::RECOMMENDED),
     ("greedy", Policy::Greedy),
     (
@@ -128,6 +129,7 @@ const POLICIES: [(&str, Policy); 3] = [
             epsilon: Policy::PAPER_EPSILON,
         },
     ),
+    ("guarded", Policy::Guarded { radius: 0.0 }),
 ];
 
 /// Instructions per counter tick under `qemu -icount shift=0,sleep=off`

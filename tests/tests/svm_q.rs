@@ -3,7 +3,8 @@
 //! with its default rule reaching the goal; `trainer fit` on the mode's
 //! transition log giving the same model bytes; `--method paper` still
 //! giving the paper's model (the pinned paper-exact bytes); the mode's bad parameters rejected with one
-//! clear line naming the key.
+//! clear line naming the key; the guarded deploy rule reaching the goal
+//! where greedy loops.
 
 use svrl_core::Model;
 use svrl_tests::{assert_clean_failure, run, stdout_ok};
@@ -120,4 +121,69 @@ fn the_paper_mode_stays_selectable_and_bad_mode_parameters_name_their_key() {
         ),
         "`svm_q.net_radius`",
     );
+}
+
+/// `--policy guarded`: greedy with a memory of the episode's last 16
+/// observations, so it never repeats an action at an observation it has
+/// just seen. On a default model whose greedy policy loops to the cap from
+/// some of 1000 fresh starts (seed 6), it reaches the goal from every one,
+/// in fewer steps on average than the recommended ε-greedy rule, with no
+/// random draw: a second run gives the same actions. Its flags are checked.
+#[test]
+fn the_guarded_rule_reaches_the_goal_where_greedy_loops() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("model.bin");
+    stdout_ok(&run(
+        "trainer",
+        &["learn", "--seed", "6", "--out", model.to_str().unwrap()],
+    ));
+    let replay = |extra: &[&str]| {
+        let mut args = vec![
+            "replay",
+            "--model",
+            model.to_str().unwrap(),
+            "--episodes",
+            "1000",
+            "--seed",
+            "1000006",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        json(&stdout_ok(&run("firmware-sim", &args)))
+    };
+    let greedy = replay(&["--policy", "greedy"]);
+    let guarded = replay(&["--policy", "guarded"]);
+    let recommended = replay(&[]);
+    let rate = |r: &serde_json::Value| r["success_rate"].as_f64().unwrap();
+    let mean = |r: &serde_json::Value| r["mean_steps"].as_f64().unwrap();
+    assert!(rate(&greedy) < 0.99, "greedy does not loop here: {greedy}");
+    assert_eq!(rate(&guarded), 1.0, "{guarded}");
+    assert_eq!(rate(&recommended), 1.0, "{recommended}");
+    assert!(
+        mean(&guarded) < mean(&recommended),
+        "guarded {} steps, ε-greedy {}",
+        mean(&guarded),
+        mean(&recommended)
+    );
+    assert_eq!(guarded["policy"], "guarded");
+    assert_eq!(
+        replay(&["--policy", "guarded", "--radius", "0"])["action_hash"],
+        guarded["action_hash"]
+    );
+    for (args, needle) in [
+        (
+            &["--policy", "greedy", "--radius", "0.1"][..],
+            "--radius only applies",
+        ),
+        (&["--policy", "guarded", "--radius", "-1"][..], "radius"),
+        (&["--policy", "guarded", "--radius", "NaN"][..], "radius"),
+        (
+            &["--policy", "guarded", "--epsilon", "0.1"][..],
+            "--epsilon only applies",
+        ),
+    ] {
+        let mut all = vec!["replay", "--model", model.to_str().unwrap()];
+        all.extend_from_slice(args);
+        assert_clean_failure(&run("firmware-sim", &all), needle);
+    }
 }

@@ -24,6 +24,7 @@ use crate::evaluate::protocol::EvalReport;
 pub fn rule_label(policy: Policy) -> String {
     match policy {
         Policy::Greedy => policy.name().to_string(),
+        Policy::Guarded { radius } => format!("{} {radius}", policy.name()),
         Policy::EpsilonGreedy { epsilon } | Policy::Paper { epsilon } => {
             format!("{} {epsilon}", policy.name())
         }

@@ -212,7 +212,9 @@ impl DeployEval {
                 }
                 greedy(rng)
             }
-            Policy::Greedy => greedy(rng),
+            // The experiment's configuration gives only greedy and
+            // ε-greedy rules (`ExperimentConfig`); a baseline has no memory.
+            Policy::Greedy | Policy::Guarded { .. } => greedy(rng),
         }
     }
 }

@@ -26,6 +26,10 @@ pub enum PolicyKind {
     EpsilonGreedy,
     /// The largest decision value, ties to the lowest index; deterministic.
     Greedy,
+    /// Greedy with a memory of the episode's last 16 observations: never
+    /// the action already taken at a remembered observation within
+    /// `--radius` (default 0); deterministic.
+    Guarded,
     /// The paper's rule with ε = `--epsilon` (default 0.3).
     Paper,
 }
@@ -59,6 +63,10 @@ pub struct EvaluateArgs {
     /// ε of `--policy epsilon-greedy` [default: 0.1] or `paper` [default: 0.3].
     #[arg(long)]
     pub epsilon: Option<f32>,
+    /// `--policy guarded`: how close (Euclidean, observation units) a
+    /// remembered observation must be to count as this one [default: 0].
+    #[arg(long)]
+    pub radius: Option<f32>,
     /// Steps after which an episode ends [default: the simulator's
     /// declared time limit, or the built-in world's trial cap].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -83,8 +91,17 @@ struct Report<'a> {
 
 impl EvaluateArgs {
     fn policy(&self) -> anyhow::Result<Policy> {
+        if self.radius.is_some() && self.policy != PolicyKind::Guarded {
+            bail!("--radius only applies to --policy guarded");
+        }
         Ok(match (self.policy, self.epsilon) {
             (PolicyKind::Greedy, None) => Policy::Greedy,
+            (PolicyKind::Guarded, None) => {
+                Policy::guarded(self.radius.unwrap_or(0.0)).context("--radius")?
+            }
+            (PolicyKind::Guarded, Some(_)) => {
+                bail!("--epsilon only applies to --policy paper or epsilon-greedy")
+            }
             (PolicyKind::Greedy, Some(_)) => {
                 bail!("--epsilon only applies to --policy paper or epsilon-greedy")
             }
