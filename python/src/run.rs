@@ -18,7 +18,7 @@ use svrl_trainer::evaluate::{Score, Stats, score};
 use svrl_trainer::external::Declaration;
 use svrl_trainer::external::params::{declared_table, resolve_over};
 use svrl_trainer::learn::learn_in;
-use svrl_trainer::method::{LearnMethod, LearnParams};
+use svrl_trainer::learn::{LearnMethod, LearnParams};
 use svrl_trainer::trial_record::TrialRecord;
 
 use crate::errors::{Kind, error, line};

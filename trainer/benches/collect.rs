@@ -18,8 +18,9 @@ use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
 use svrl_core::SvrlRng;
-use svrl_trainer::method::{Dataset, Transition};
+use svrl_trainer::learn::Dataset;
 use svrl_trainer::task::Obs;
+use svrl_trainer::task::Transition;
 
 fn walk(rows: usize) -> Vec<Transition> {
     let mut rng = SvrlRng::seed_from_u64(1);

@@ -44,12 +44,14 @@ use std::time::Instant;
 use clap::Parser;
 use svrl_core::Model;
 use svrl_core::world::{NavConfig, NavWorld, Pose};
-use svrl_trainer::method::fit_log::FitProblem;
-use svrl_trainer::method::transition_csv::read_csv;
-use svrl_trainer::method::{Chain, LearnParams, Learner, Retrain, Transition, ValidParams};
+use svrl_trainer::learn::transition_csv::read_csv;
+use svrl_trainer::learn::{LearnParams, ValidParams};
+use svrl_trainer::paper::fit_log::FitProblem;
+use svrl_trainer::paper::{Chain, Learner, Retrain};
 use svrl_trainer::svm::Points;
 use svrl_trainer::svm::libsvm_format::{format_data, read_model};
 use svrl_trainer::task::TaskInfo;
+use svrl_trainer::task::Transition;
 const N_ACTIONS: usize = 4;
 const DIM: usize = 4;
 

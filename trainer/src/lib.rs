@@ -1,12 +1,14 @@
 //! svrl-trainer: everything that runs on the host to turn trials into a
 //! deployable model, and the experiments that compare it with baselines.
 //!
-//! * [`learn`]: the learning modes behind one interface ([`learn::Mode`],
-//!   [`learn::learn_in`]): what the binary, the experiment and the Python
-//!   package call to learn in any world.
-//! * [`method`]: the paper's method (SPEC §2): parameters, collected data,
-//!   kernel caches, value estimation, generalization, the learner and the
-//!   learning loop (`trainer learn`, `trainer fit`).
+//! * [`learn`]: the learning core: the learning modes behind one interface
+//!   ([`learn::Mode`], [`learn::learn_in`]), what the binary, the
+//!   experiment and the Python package call to learn in any world, and what
+//!   both modes share (the run's parameters [`learn::LearnParams`], the data
+//!   set, the transition log, the model file's contents, the errors).
+//! * [`paper`]: the paper's method (SPEC §2): kernel caches, value
+//!   estimation, generalization, the learner and the learning loop
+//!   (`trainer learn --method paper`, `trainer fit`).
 //! * [`svm_q`]: the `svm-q` learning mode, an extension of the paper's
 //!   method (value iteration on the collected transitions, per-action
 //!   least-squares SVM regressions, the greedy deploy rule); the default
@@ -33,7 +35,7 @@
 //!
 //! The `trainer` binary (`src/bin/trainer/`) is the command line over these
 //! modules: it parses and resolves flags into the validated configurations
-//! ([`method::ValidParams`], [`experiment::ExperimentConfig`], …) that the
+//! ([`learn::ValidParams`], [`experiment::ExperimentConfig`], …) that the
 //! library's entry points take.
 #![warn(missing_docs)]
 
@@ -44,8 +46,8 @@ pub mod experiment;
 pub mod external;
 pub mod io;
 pub mod learn;
-pub mod method;
 pub mod names;
+pub mod paper;
 mod simd;
 pub mod svm;
 pub mod svm_q;

@@ -8,7 +8,7 @@ use svrl_tests::assert_keys;
 use svrl_tests::keys::{DEPLOYED_RUN, DEPLOYED_SUMMARY, EXPERIMENT_SUMMARY};
 use svrl_trainer::experiment::output::{CURVE_CSV_HEADER, read_curve_csv};
 use svrl_trainer::experiment::{self, ExperimentConfig, ExperimentOutput, Method};
-use svrl_trainer::method::LearnParams;
+use svrl_trainer::learn::LearnParams;
 
 const ALL: [Method; 5] = Method::ALL;
 

@@ -7,10 +7,10 @@
 
 use proptest::prelude::*;
 use svrl_core::world::NavWorld;
-use svrl_trainer::method::Transition;
-use svrl_trainer::method::transition_csv::{CSV_HEADER, parse_header, parse_log};
+use svrl_trainer::learn::transition_csv::{CSV_HEADER, parse_header, parse_log};
 use svrl_trainer::svm_q::log::{EXTRA_COLUMNS, LogRow, parse_csv, write_csv};
 use svrl_trainer::svm_q::values::Outcome;
+use svrl_trainer::task::Transition;
 use svrl_trainer::task::obs;
 
 /// A log of `dim`-component transitions with its columns shuffled by

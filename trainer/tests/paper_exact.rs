@@ -3,7 +3,8 @@
 //! same steps per trial and the same decision functions, so no change can
 //! alter the method's results unnoticed.
 
-use svrl_trainer::method::{self, LearnParams};
+use svrl_trainer::learn::LearnParams;
+use svrl_trainer::paper;
 use svrl_trainer::svm::SvmModel;
 
 use crate::util::fixture;
@@ -44,7 +45,7 @@ fn thirty_seeded_trials_give_the_pinned_model() {
     }
     .validate()
     .expect("valid");
-    let out = method::run(&params, |_| ()).expect("learning runs");
+    let out = paper::run(&params, |_| ()).expect("learning runs");
     let steps: Vec<u32> = out.records.iter().map(|r| r.steps).collect();
     assert_eq!(steps, STEPS, "steps per trial");
     assert_eq!(

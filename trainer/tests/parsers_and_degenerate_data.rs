@@ -4,9 +4,11 @@
 
 use proptest::prelude::*;
 use svrl_core::Model;
-use svrl_trainer::method::transition_csv::{CSV_HEADER, parse_csv, write_csv};
-use svrl_trainer::method::{LearnParams, Transition, fit};
+use svrl_trainer::learn::LearnParams;
+use svrl_trainer::learn::transition_csv::{CSV_HEADER, parse_csv, write_csv};
+use svrl_trainer::paper::fit;
 use svrl_trainer::task::TaskInfo;
+use svrl_trainer::task::Transition;
 
 use crate::util::params;
 

@@ -5,11 +5,13 @@
 //! scratch; and `trainer fit` replays the warm-start chain of a learning
 //! run from its log, dropped goal transitions included.
 
-use svrl_trainer::method::transition_csv::read_csv;
-use svrl_trainer::method::value::estimate;
-use svrl_trainer::method::warm_start::WarmStart;
-use svrl_trainer::method::{Chain, Dataset, KernelCache, Learner, Transition, ValidParams, fit};
+use svrl_trainer::learn::transition_csv::read_csv;
+use svrl_trainer::learn::{Dataset, ValidParams};
+use svrl_trainer::paper::value::estimate;
+use svrl_trainer::paper::warm_start::WarmStart;
+use svrl_trainer::paper::{Chain, KernelCache, Learner, fit};
 use svrl_trainer::task::TaskInfo;
+use svrl_trainer::task::Transition;
 const N_ACTIONS: usize = 4;
 
 use crate::util::{params, splitmix64};

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use svrl_core::Model;
 use svrl_core::world::NavWorld;
-use svrl_trainer::method::{LearnParams, ValidParams};
+use svrl_trainer::learn::{LearnParams, ValidParams};
 use svrl_trainer::svm_q::lssvm::LsSvm;
 use svrl_trainer::svm_q::{self, QParams, log};
 

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use svrl_trainer::method::{LearnParams, ValidParams};
+use svrl_trainer::learn::{LearnParams, ValidParams};
 
 /// A file or directory under `trainer/fixtures/`.
 pub fn fixture(rel: &str) -> PathBuf {

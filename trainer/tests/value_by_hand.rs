@@ -38,11 +38,13 @@
 //! of action 1 raises it (2→3, 1→2, 0→1), so all three are negative; the
 //! island is left out. `g_0` is positive on the chain, `g_1` negative.
 
-use svrl_trainer::method::fit_log::FitProblem;
-use svrl_trainer::method::generalize::generalize;
-use svrl_trainer::method::value::estimate;
-use svrl_trainer::method::warm_start::WarmStart;
-use svrl_trainer::method::{Dataset, KernelCache, Transition, ValidParams};
+use svrl_trainer::learn::{Dataset, ValidParams};
+use svrl_trainer::paper::KernelCache;
+use svrl_trainer::paper::fit_log::FitProblem;
+use svrl_trainer::paper::generalize::generalize;
+use svrl_trainer::paper::value::estimate;
+use svrl_trainer::paper::warm_start::WarmStart;
+use svrl_trainer::task::Transition;
 use svrl_trainer::task::obs;
 
 use crate::util::params;

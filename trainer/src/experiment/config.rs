@@ -3,7 +3,7 @@
 
 use super::error::ExperimentError;
 use super::method::Method;
-use crate::method::ValidParams;
+use crate::learn::ValidParams;
 use crate::world::WorldSource;
 use svrl_core::Policy;
 

@@ -8,7 +8,7 @@ use super::method::Method;
 use super::plot::PlotError;
 use crate::evaluate::protocol::EvalError;
 use crate::io::WriteError;
-use crate::method::LearnError;
+use crate::learn::LearnError;
 
 /// Why an experiment failed.
 #[derive(Debug, thiserror::Error)]

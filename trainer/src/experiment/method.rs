@@ -7,7 +7,7 @@
 //! evaluates its final policy greedily ([`GreedyEval`]) and as deployed
 //! ([`DeployEval`], SPEC §6).
 //!
-//! [`Learner`]: crate::method::Learner
+//! [`Learner`]: crate::paper::Learner
 //! [`QLearner`]: crate::svm_q::QLearner
 
 use svrl_core::rng::{below, unit_f32};
@@ -21,14 +21,13 @@ use super::baselines::{
 };
 use super::optimal::{self, Episode, Optimality};
 use crate::evaluate::protocol::{self as evaluate, EvalError, EvalReport};
-use crate::learn;
-use crate::method::{LearnError, LearnMethod, ValidParams};
+use crate::learn::{self, LearnError, LearnMethod, ValidParams};
 use crate::task::TaskInfo;
 use crate::trial_record::TrialRecord;
 use crate::world::{OpenError, WorldSource, WorldSpec};
 
 /// A learning method the experiment can run: the paper's
-/// ([`crate::method`]) or a baseline ([`baselines::qlearn_grid`],
+/// ([`crate::paper`]) or a baseline ([`baselines::qlearn_grid`],
 /// [`baselines::tile_sarsa`], [`baselines::random`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -417,7 +416,7 @@ mod tests {
 
     #[test]
     fn a_spec_names_its_method_and_the_random_policy_has_no_parameters() {
-        let params = crate::method::LearnParams::default().validate().unwrap();
+        let params = crate::learn::LearnParams::default().validate().unwrap();
         let source = params.world_spec().into();
         for m in Method::ALL {
             assert_eq!(MethodSpec::new(m, &params, &source).method(), m);

@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use super::Declaration;
-use crate::method::{LearnParams, ValidParams};
+use crate::learn::params::{LearnParams, ValidParams};
 
 /// The parameter table a declaration brings: its `defaults`, and its
 /// trial cap as `trial_cap` unless the defaults set one.

@@ -1,5 +1,6 @@
-//! The learning modes behind one interface: what `trainer learn`, the
-//! experiment and the Python package call to learn in any world.
+//! The learning core: the learning modes behind one interface, what
+//! `trainer learn`, the experiment and the Python package call to learn in
+//! any world, and what both modes share.
 //!
 //! A mode is a [`Mode`]: its name, whether it can serve a task
 //! ([`Mode::supports`], one line saying why not, before any work) and its
@@ -12,16 +13,39 @@
 //!
 //! | mode | folder | what |
 //! |---|---|---|
-//! | [`Paper`] | `method/` | the paper's method exactly (SPEC §2) |
+//! | [`Paper`] | `paper/` | the paper's method exactly (SPEC §2) |
 //! | [`SvmQ`] | `svm_q/` | value iteration on the data, one shared-basis LS-SVM regression (the default) |
+//!
+//! The modes are siblings: each depends on the files below, neither on the
+//! other.
+//!
+//! | file | what |
+//! |---|---|
+//! | `params.rs` | [`LearnParams`]: the run's and both modes' parameters, their defaults (the SPEC), TOML loading and validation into [`ValidParams`]; [`LearnMethod`] |
+//! | `error.rs` | [`LearnError`] (a run or replay of either mode) and [`ParamError`] (a parameter or config file refused) |
+//! | `dataset.rs` | [`Dataset`]: the collected data `D_k` and the collection rule |
+//! | `transition_csv.rs` | the transition log of SPEC §5 (`learn --transitions`, `fit`) |
+//! | `deployable.rs` | [`deployable_spec`]: the model file's contents for either mode's decision functions |
+//! | `mod.rs` | [`Mode`], its two modes, [`learn_in`] and [`fit`] |
+
+pub mod dataset;
+pub mod deployable;
+pub mod error;
+pub mod params;
+pub mod transition_csv;
+
+pub use dataset::Dataset;
+pub use deployable::deployable_spec;
+pub use error::{LearnError, ParamError, flag_of};
+pub use params::{HeadingChoice, LearnMethod, LearnParams, ValidParams};
 
 use std::io::Write;
 
 use svrl_core::world::World;
 
-use crate::method::{self, LearnError, LearnMethod, Transition, ValidParams, transition_csv};
+use crate::paper;
 use crate::svm_q::{self, log::LogRow};
-use crate::task::TaskInfo;
+use crate::task::{TaskInfo, Transition};
 use crate::trial_record::TrialRecord;
 
 /// The collected transitions of a run, in the form its mode logs them
@@ -104,7 +128,7 @@ pub trait Mode {
     -> Result<Fitted, LearnError>;
 }
 
-/// The paper's method (SPEC §2, [`crate::method`]).
+/// The paper's method (SPEC §2, [`crate::paper`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Paper;
 
@@ -123,7 +147,7 @@ impl Mode for Paper {
         params: &ValidParams,
         on_trial: impl FnMut(&TrialRecord),
     ) -> Result<Learned, LearnError> {
-        let out = method::learning_loop::run_in(world, params, on_trial)?;
+        let out = paper::learning_loop::run_in(world, params, on_trial)?;
         let transitions = out.learner.data().transitions().to_vec();
         Ok(Learned {
             method: Self::METHOD,
@@ -146,7 +170,7 @@ impl Mode for Paper {
                 method: Self::METHOD.name(),
             });
         };
-        let (learner, retrainings) = method::fit(params, task, rows)?;
+        let (learner, retrainings) = paper::fit(params, task, rows)?;
         Ok(Fitted {
             model: learner.model_bytes().map(<[u8]>::to_vec),
             transitions: learner.data().transitions().to_vec(),
@@ -276,7 +300,6 @@ pub fn learn(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::method::LearnParams;
 
     /// A record without its timing.
     fn untimed(records: &[TrialRecord]) -> Vec<TrialRecord> {
@@ -306,7 +329,7 @@ mod tests {
         assert_eq!(untimed(&q.records), untimed(&direct.records));
         assert!(matches!(q.log, TransitionLog::SvmQ(_)));
         let paper = learn(LearnMethod::Paper, &p, |_| ()).unwrap();
-        let direct = method::run(&p, |_| ()).unwrap();
+        let direct = paper::run(&p, |_| ()).unwrap();
         assert_eq!(paper.model.as_deref(), direct.model_bytes());
         assert_eq!(untimed(&paper.records), untimed(&direct.records));
         assert_eq!(paper.method, LearnMethod::Paper);

@@ -1,5 +1,5 @@
 //! [`SvmModel`]: a trained C-SVC's decision function on the host, in f64.
-//! The SVMs of the method ([`crate::method`]), `trainer svm-train` /
+//! The SVMs of the method ([`crate::paper`]), `trainer svm-train` /
 //! `svm-predict` and LIBSVM's model files ([`super::libsvm_format`]) all
 //! hold their models as one.
 

@@ -32,10 +32,12 @@ use super::log::LogRow;
 use super::lssvm::LsSvm;
 use super::params::Targets;
 use super::values::{Costs, Geometry, ModelSettings, Outcome, Point, SampleModel};
-use crate::method::generalize::deployable_spec;
-use crate::method::{Dataset, LearnError, Transition, ValidParams};
+use crate::learn::dataset::Dataset;
+use crate::learn::deployable::deployable_spec;
+use crate::learn::error::LearnError;
+use crate::learn::params::ValidParams;
 use crate::svm::SvmModel;
-use crate::task::TaskInfo;
+use crate::task::{TaskInfo, Transition};
 
 /// The method name an `svm-q` model file records in its provenance.
 pub const METHOD_NAME: &str = "svm-q";

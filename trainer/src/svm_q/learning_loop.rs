@@ -17,8 +17,9 @@ use super::learner::QLearner;
 use super::log::LogRow;
 use super::values::Outcome;
 use crate::budget::Reservation;
-use crate::method::{LearnError, Transition, ValidParams};
-use crate::task::TaskInfo;
+use crate::learn::error::LearnError;
+use crate::learn::params::ValidParams;
+use crate::task::{TaskInfo, Transition};
 use crate::trial_record::TrialRecord;
 
 /// The result of an `svm-q` learning run.

@@ -20,8 +20,8 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 use super::values::Outcome;
-use crate::method::Transition;
-use crate::method::transition_csv::{CsvError, parse_log_with, read_with};
+use crate::learn::transition_csv::{self, CsvError, parse_log_with, read_with};
+use crate::task::Transition;
 
 /// The extra columns, after the SPEC §5 ones.
 pub const EXTRA_COLUMNS: &str = "trial,part";
@@ -47,7 +47,7 @@ pub fn write_csv(w: &mut dyn Write, names: &[String], rows: &[LogRow]) -> std::i
     let rewards = rows
         .iter()
         .any(|r| r.outcome != Outcome::goal_task(r.transition.goal));
-    let header = crate::method::transition_csv::header(names);
+    let header = transition_csv::header(names);
     write!(w, "{header},{EXTRA_COLUMNS}")?;
     writeln!(w, "{}", if rewards { ",reward,terminated" } else { "" })?;
     for r in rows {
@@ -75,7 +75,7 @@ pub fn write_csv(w: &mut dyn Write, names: &[String], rows: &[LogRow]) -> std::i
 
 /// Reads a log with or without the extra columns (see the [module](self)
 /// doc), its columns found by name as in
-/// [`crate::method::transition_csv`]. `(trial, part)` must not decrease
+/// [`crate::learn::transition_csv`]. `(trial, part)` must not decrease
 /// from row to row. `file` names the source in errors. Returns the
 /// observation names and the rows.
 pub fn parse_csv(
@@ -172,7 +172,7 @@ pub fn read_csv(path: &Path, n_actions: usize) -> Result<(Vec<String>, Vec<LogRo
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::method::transition_csv::CSV_HEADER;
+    use crate::learn::transition_csv::CSV_HEADER;
 
     fn nav_names() -> Vec<String> {
         svrl_core::world::NavWorld::OBSERVATION_NAMES
@@ -225,7 +225,7 @@ mod tests {
         ];
         let mut buf = Vec::new();
         let names = svrl_core::world::NavWorld::OBSERVATION_NAMES;
-        crate::method::transition_csv::write_csv(&mut buf, &names, &ts).unwrap();
+        transition_csv::write_csv(&mut buf, &names, &ts).unwrap();
         let (_, back) = parse_csv(&buf[..], "x.csv", 4).unwrap();
         let numbers: Vec<(u32, u32)> = back.iter().map(|r| (r.trial, r.part)).collect();
         assert_eq!(numbers, [(1, 0), (1, 0), (2, 0), (2, 0), (3, 0)]);

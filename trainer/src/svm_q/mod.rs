@@ -8,10 +8,11 @@
 //! bounds ([`values::Geometry`]: units from the ranges, periodic
 //! components on the circle), its costs from the world's rewards, and a
 //! terminal state (the goal, or a failure) has no value beyond it. It
-//! shares the paper mode's data set and collection rule
-//! ([`crate::method::Dataset`]), its model-file contents
-//! ([`crate::method::generalize::deployable_spec`]) and decision-function
-//! type ([`crate::svm::SvmModel`]).
+//! shares with the paper's method the learning core [`crate::learn`]: the
+//! run's parameters, the data set and collection rule
+//! ([`crate::learn::Dataset`]), the model file's contents
+//! ([`crate::learn::deployable_spec`]) and the errors; and the
+//! decision-function type ([`crate::svm::SvmModel`]).
 //!
 //! | file | what |
 //! |---|---|

@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 
-use crate::method::ParamError;
+use crate::learn::error::ParamError;
 
 /// What the per-action regressions are trained on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]

@@ -120,7 +120,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             let cap = args
                 .trial_cap
                 .or(w.declaration().trial_cap)
-                .unwrap_or(svrl_trainer::method::LearnParams::default().trial_cap);
+                .unwrap_or(svrl_trainer::learn::LearnParams::default().trial_cap);
             let s = score(&mut w, &model, policy, args.episodes, args.seed, cap)
                 .map_err(|e| w.take_error().map_or_else(|| e.into(), anyhow::Error::new))?;
             w.close()?;

@@ -124,7 +124,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let apply = |p: &mut svrl_trainer::method::LearnParams| {
+    let apply = |p: &mut svrl_trainer::learn::LearnParams| {
         if let Some(t) = args.trials {
             p.trials = t;
         }

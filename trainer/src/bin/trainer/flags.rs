@@ -12,7 +12,7 @@ use std::path::Path;
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use svrl_trainer::experiment::Method;
-use svrl_trainer::method::{HeadingChoice, LearnParams, ParamError, ValidParams};
+use svrl_trainer::learn::{HeadingChoice, LearnParams, ParamError, ValidParams};
 use svrl_trainer::task::WorldKind;
 
 /// The parameters' defaults (the SPEC), the one source of every default
@@ -58,7 +58,7 @@ pub fn simulator_params(
     apply: impl FnOnce(&mut LearnParams),
 ) -> anyhow::Result<ValidParams> {
     for &(key, given) in [("world", false)].iter().chain(flags) {
-        let flag = svrl_trainer::method::params::flag_of(key);
+        let flag = svrl_trainer::learn::flag_of(key);
         if given {
             anyhow::bail!("--env-cmd: {flag} does not apply to a simulator's world; remove it");
         }

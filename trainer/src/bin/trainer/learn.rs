@@ -11,7 +11,7 @@ use svrl_trainer::deploy::fidelity::Fidelity;
 use svrl_trainer::external::{self, ExternalWorld};
 use svrl_trainer::io::{write_atomic, write_atomic_with};
 use svrl_trainer::learn;
-use svrl_trainer::method::{LearnMethod, LearnParams};
+use svrl_trainer::learn::{LearnMethod, LearnParams};
 use svrl_trainer::trial_record::{TrialRecord, write_curve};
 
 use svrl_trainer::task::WorldKind;

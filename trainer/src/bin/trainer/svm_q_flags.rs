@@ -2,7 +2,7 @@
 //! `[svm_q]` config table) and the mode selection (`--method`) of `learn`
 //! and `fit`.
 
-use svrl_trainer::method::{LearnMethod, LearnParams};
+use svrl_trainer::learn::{LearnMethod, LearnParams};
 use svrl_trainer::svm_q::Targets;
 
 use crate::flags::{Choice, choice, defaults, help};

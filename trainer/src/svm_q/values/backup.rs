@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::geometry::{Point, wrap};
 use super::neighbors::{Nbr, insert};
 use super::{Costs, SampleModel, SlotBackup};
-use crate::method::Dataset;
+use crate::learn::dataset::Dataset;
 
 impl SampleModel {
     /// The successor sample `j` predicts for the point `p`: `p` moved as

@@ -11,7 +11,7 @@ use svrl_core::MAX_DIM;
 use super::geometry::Geometry;
 use super::neighbors::insert;
 use super::{Outcome, SampleModel};
-use crate::method::Dataset;
+use crate::learn::dataset::Dataset;
 
 impl SampleModel {
     fn intern(&mut self, x: &[f32], g: &Geometry) -> u32 {

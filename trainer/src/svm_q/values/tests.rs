@@ -3,7 +3,8 @@
 //! on the circle, and a model grown in steps against one built at once.
 
 use super::*;
-use crate::method::{Dataset, Transition};
+use crate::learn::dataset::Dataset;
+use crate::task::Transition;
 
 fn t(s: [f32; 4], action: usize, s2: [f32; 4], goal: bool) -> Transition {
     Transition {

@@ -1,9 +1,11 @@
-//! The learning parameters of SPEC §1–§3: defaults, TOML loading and
-//! validation into a checked type before any work starts.
+//! The parameters of a learning run (SPEC §1–§3), for both modes: defaults,
+//! TOML loading and validation into a checked type before any work starts.
 //!
 //! Raw values (from defaults, a `--config learn.toml` file and flags) live in
-//! [`LearnParams`]; [`LearnParams::validate`] turns them into
-//! [`ValidParams`], the only form the learning loop accepts.
+//! [`LearnParams`]: the run's and the task's, the paper mode's (the config
+//! file's top-level keys) and mode `svm-q`'s ([`QParams`], defined by that
+//! mode, the table `[svm_q]`). [`LearnParams::validate`] turns them into
+//! [`ValidParams`], the only form either learning loop accepts.
 
 use std::path::Path;
 
@@ -12,7 +14,9 @@ use svrl_core::Policy;
 use svrl_core::model::TrainParams;
 use svrl_core::world::{NavConfig, StartHeading};
 
+use super::error::ParamError;
 use crate::svm::SvmParams;
+use crate::svm_q::params::QParams;
 use crate::task::WorldKind;
 use crate::world::WorldSpec;
 
@@ -72,7 +76,7 @@ pub enum LearnMethod {
     /// there.
     #[default]
     SvmQ,
-    /// The paper's method exactly (SPEC §2, this module).
+    /// The paper's method exactly (SPEC §2, [`crate::paper`]).
     Paper,
 }
 
@@ -119,7 +123,8 @@ impl std::fmt::Display for LearnMethod {
     }
 }
 
-/// Every parameter of the method and the task. [`Default`] is the SPEC.
+/// Every parameter of a learning run, of both modes, and the task.
+/// [`Default`] is the SPEC.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnParams {
@@ -166,7 +171,7 @@ pub struct LearnParams {
     /// above are the paper mode's, and the run's (`trials`, `seed`, `step`,
     /// `trial_cap`, `start_heading`) both modes'.
     #[serde(skip_serializing)]
-    pub svm_q: crate::svm_q::QParams,
+    pub svm_q: QParams,
 }
 
 impl Default for LearnParams {
@@ -188,42 +193,9 @@ impl Default for LearnParams {
             trial_cap: 3000,
             start_heading: HeadingChoice::Random,
             method: None,
-            svm_q: crate::svm_q::QParams::default(),
+            svm_q: QParams::default(),
         }
     }
-}
-
-/// A parameter that is out of range, or a config file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ParamError {
-    /// A parameter is out of range.
-    #[error("parameter `{name}` ({}) = {value} is invalid: {rule}", flag_of(name))]
-    OutOfRange {
-        /// The parameter.
-        name: &'static str,
-        /// Its value, as text.
-        value: String,
-        /// The rule it breaks.
-        rule: &'static str,
-    },
-    /// The config file could not be read.
-    #[error("cannot read config {path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The config file is not valid TOML for these parameters.
-    #[error("config {path}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// TOML's message (names line, column and key).
-        message: String,
-    },
 }
 
 /// Parameters that passed [`LearnParams::validate`].
@@ -234,15 +206,6 @@ impl std::ops::Deref for ValidParams {
     type Target = LearnParams;
     fn deref(&self) -> &LearnParams {
         &self.0
-    }
-}
-
-/// The command-line flag of a parameter's config key: `sigma_gen` is
-/// `--sigma-gen`, `svm_q.sigma_gen` is `--q-sigma-gen`.
-pub fn flag_of(key: &str) -> String {
-    match key.strip_prefix("svm_q.") {
-        Some(rest) => format!("--q-{}", rest.replace('_', "-")),
-        None => format!("--{}", key.replace('_', "-")),
     }
 }
 
@@ -269,7 +232,7 @@ impl LearnParams {
                 sigma_value: MC_SIGMA_VALUE,
                 sigma_gen: MC_SIGMA_GEN,
                 trial_cap: svrl_core::MountainCar::DEFAULT_TRIAL_CAP,
-                svm_q: crate::svm_q::QParams::mountain_car(),
+                svm_q: QParams::mountain_car(),
                 ..Self::default()
             },
         }
@@ -277,11 +240,11 @@ impl LearnParams {
 
     /// The defaults for a world simulated by another program: the run's
     /// as for navigation, the `svm-q` mode's for every world but navigation
-    /// ([`crate::svm_q::QParams::generic`]); the simulator's declaration
+    /// ([`QParams::generic`]); the simulator's declaration
     /// may bring its own over them.
     pub fn for_simulator() -> Self {
         Self {
-            svm_q: crate::svm_q::QParams::generic(),
+            svm_q: QParams::generic(),
             ..Self::default()
         }
     }

@@ -17,8 +17,7 @@
 
 use std::collections::HashMap;
 
-use crate::task::Obs;
-pub use crate::task::Transition;
+use crate::task::{Obs, Transition};
 
 /// Components of `s` the duplicate grid is laid over.
 pub const GRID_AXES: usize = 3;

@@ -34,8 +34,8 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::dataset::Dataset;
 use crate::budget::{self, BudgetError, Reservation};
+use crate::learn::dataset::Dataset;
 use crate::simd::{Isa, best_isa};
 use crate::svm::{KernelMatrix, Points, SvmError, rbf_row_with, with_headroom};
 use crate::task::{Obs, Transition};

@@ -21,61 +21,16 @@
 
 use std::time::Instant;
 
-use svrl_core::model::ModelError;
-
-use super::dataset::{Dataset, Transition};
 use super::fit_log::FitProblem;
 use super::generalize::{self, Generalized};
 use super::kernel_cache::KernelCache;
-use super::params::ValidParams;
 use super::value;
 use super::warm_start::WarmStart;
-use crate::svm::{SvmError, SvmModel};
-use crate::task::TaskInfo;
-
-/// Why learning stopped with an error.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum LearnError {
-    /// An SVM training failed.
-    #[error("SVM training failed: {0}")]
-    Svm(#[from] SvmError),
-    /// A least-squares SVM regression (mode `svm-q`) failed.
-    #[error("LS-SVM regression failed: {0}")]
-    LsSvm(#[from] crate::svm_q::lssvm::LsSvmError),
-    /// The trained model could not be encoded.
-    #[error("model encoding failed: {0}")]
-    Model(#[from] ModelError),
-    /// The world's parameters are invalid.
-    #[error("invalid world parameters: {0}")]
-    World(#[from] svrl_core::world::ConfigError),
-    /// The exploration probability is invalid.
-    #[error("invalid policy: {0}")]
-    Policy(#[from] svrl_core::PolicyError),
-    /// The control loop failed.
-    #[error("control loop failed: {0}")]
-    Control(#[from] svrl_core::ControlError),
-    /// The learning mode does not learn the parameters' world.
-    #[error(transparent)]
-    Method(#[from] super::ParamError),
-    /// The collected data would outgrow the memory budget (`--memory`).
-    #[error(transparent)]
-    Budget(#[from] crate::budget::BudgetError),
-    /// A transition log of another mode was given to a mode's replay.
-    #[error("mode `{method}` replays its own kind of transition log, not this one")]
-    WrongLog {
-        /// The mode.
-        method: &'static str,
-    },
-    /// The learning mode cannot serve the world's task.
-    #[error("mode `{method}` cannot learn this task: {why}")]
-    Unsupported {
-        /// The mode.
-        method: &'static str,
-        /// Why not, in one line.
-        why: String,
-    },
-}
+use crate::learn::dataset::Dataset;
+use crate::learn::error::LearnError;
+use crate::learn::params::ValidParams;
+use crate::svm::SvmModel;
+use crate::task::{TaskInfo, Transition};
 
 /// What one retraining produced.
 #[derive(Debug, Clone, PartialEq)]

@@ -11,13 +11,14 @@
 //! gets the constant decision ±1 (SPEC §3).
 
 use rayon::prelude::*;
-use svrl_core::model::{ActionSpec, ModelSpec, ProvenanceSpec, TrainParams};
+use svrl_core::model::{ModelSpec, ProvenanceSpec, TrainParams};
 
-use super::dataset::Dataset;
 use super::fit_log::FitProblem;
 use super::kernel_cache::KernelCache;
 use super::value::Values;
 use super::warm_start::WarmStart;
+use crate::learn::dataset::Dataset;
+use crate::learn::deployable::deployable_spec;
 use crate::svm::{SvmError, SvmModel, SvmParams, solve, solve_subset};
 use crate::task::TaskInfo;
 
@@ -134,31 +135,6 @@ pub fn model_spec(gens: &[SvmModel], params: TrainParams, task: &TaskInfo) -> Mo
         provenance.trials = None;
     }
     deployable_spec(gens, provenance, task)
-}
-
-/// The model file's contents for per-action decision functions `gens`
-/// (each in f32) made as `provenance` says: `task`'s world, its
-/// observation and action names. Every learning mode's model goes through
-/// here.
-pub fn deployable_spec(
-    gens: &[SvmModel],
-    provenance: ProvenanceSpec,
-    task: &TaskInfo,
-) -> ModelSpec {
-    let actions = gens
-        .iter()
-        .map(|g| ActionSpec {
-            gamma: g.gamma as f32,
-            bias: g.bias as f32,
-            support_vectors: g.support_vectors.iter().map(|&x| x as f32).collect(),
-            coefs: g.coef.iter().map(|&x| x as f32).collect(),
-        })
-        .collect();
-    let mut spec = ModelSpec::new(task.dim(), actions).with_provenance(provenance);
-    spec.world = task.world.clone();
-    spec.observation_names = task.observation_names.clone();
-    spec.action_names = task.action_names.clone();
-    spec
 }
 
 #[cfg(test)]

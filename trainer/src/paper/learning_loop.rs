@@ -13,10 +13,10 @@ use svrl_core::model::Model;
 use svrl_core::world::World;
 use svrl_core::{Policy, SvrlRng};
 
-use super::dataset::Transition;
-use super::learner::{LearnError, Learner};
-use super::params::ValidParams;
-use crate::task::{TaskInfo, obs};
+use super::learner::Learner;
+use crate::learn::error::LearnError;
+use crate::learn::params::ValidParams;
+use crate::task::{TaskInfo, Transition, obs};
 use crate::trial_record::TrialRecord;
 
 /// The result of a learning run.

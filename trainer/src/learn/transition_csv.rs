@@ -17,8 +17,7 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
-use super::dataset::Transition;
-use crate::task::Obs;
+use crate::task::{Obs, Transition};
 
 /// The header line of the navigation task's transition log (SPEC §5).
 pub const CSV_HEADER: &str = "s_d1,s_th1,s_d2,s_th2,action,t_d1,t_th1,t_d2,t_th2,goal";

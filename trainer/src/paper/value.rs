@@ -27,10 +27,10 @@
 
 use rayon::prelude::*;
 
-use super::dataset::Dataset;
 use super::fit_log::FitProblem;
 use super::kernel_cache::KernelCache;
 use super::warm_start::{Trained, WarmStart};
+use crate::learn::dataset::Dataset;
 use crate::simd::{Isa, best_isa, multiversion};
 use crate::svm::{Solution, SvmError, SvmParams, solve, solve_continued};
 
