@@ -272,13 +272,12 @@ pub fn select<R: Rng + ?Sized>(
 pub const MEMORY: usize = 16;
 
 /// The last [`MEMORY`] observations of an episode and the action taken at
-/// each: what [`Policy::Guarded`] does not repeat. A fixed array (no heap),
-/// `MEMORY × (MAX_DIM + 1) × 4` bytes; clear it when an episode starts.
+/// each: what [`Policy::Guarded`] does not repeat. Fixed arrays (no heap),
+/// about `MEMORY × (4·MAX_DIM + 1)` bytes; start each episode with a new
+/// one.
 #[derive(Debug, Clone)]
 pub struct Memory {
     obs: [[f32; MAX_DIM]; MEMORY],
-    /// FNV-1a of each observation's bits: radius 0 compares these first.
-    keys: [u32; MEMORY],
     actions: [u8; MEMORY],
     len: usize,
     next: usize,
@@ -295,17 +294,10 @@ impl Memory {
     pub const fn new() -> Self {
         Self {
             obs: [[0.0; MAX_DIM]; MEMORY],
-            keys: [0; MEMORY],
             actions: [0; MEMORY],
             len: 0,
             next: 0,
         }
-    }
-
-    /// Forgets everything (a new episode).
-    pub fn clear(&mut self) {
-        self.len = 0;
-        self.next = 0;
     }
 
     /// Observations remembered (at most [`MEMORY`]).
@@ -323,32 +315,20 @@ impl Memory {
     /// observation bit for bit (integer compares only, cheap on a
     /// soft-float core); a larger radius, Euclidean distance ≤ `radius`.
     pub fn taken_near(&self, x: &[f32], radius: f32) -> u32 {
-        let len = self.len.min(MEMORY);
-        let mut mask = 0u32;
-        if radius == 0.0 {
-            // The keys first (one compare per entry), the bits only where
-            // a key matches.
-            let key = key(x);
-            for (i, &k) in self.keys.iter().enumerate().take(len) {
-                if k != key {
-                    continue;
-                }
-                if let (Some(o), Some(&a)) = (self.obs.get(i), self.actions.get(i))
-                    && o.iter().zip(x).all(|(p, q)| p.to_bits() == q.to_bits())
-                {
-                    mask |= 1u32 << (u32::from(a) & 31);
-                }
-            }
-            return mask;
-        }
         let r2 = radius * radius;
-        for (o, &a) in self.obs.iter().zip(&self.actions).take(len) {
-            let mut d2 = 0.0f32;
-            for (p, q) in o.iter().zip(x) {
-                let d = p - q;
-                d2 += d * d;
-            }
-            if d2 <= r2 {
+        let mut mask = 0u32;
+        for (o, &a) in self.obs.iter().zip(&self.actions).take(self.len) {
+            let near = if radius == 0.0 {
+                o.iter().zip(x).all(|(p, q)| p.to_bits() == q.to_bits())
+            } else {
+                let mut d2 = 0.0f32;
+                for (p, q) in o.iter().zip(x) {
+                    let d = p - q;
+                    d2 += d * d;
+                }
+                d2 <= r2
+            };
+            if near {
                 mask |= 1u32 << (u32::from(a) & 31);
             }
         }
@@ -359,27 +339,15 @@ impl Memory {
     /// components beyond [`MAX_DIM`] are not kept).
     pub fn remember(&mut self, x: &[f32], action: usize) {
         let i = self.next;
-        if let (Some(o), Some(k), Some(a)) = (
-            self.obs.get_mut(i),
-            self.keys.get_mut(i),
-            self.actions.get_mut(i),
-        ) {
+        if let (Some(o), Some(a)) = (self.obs.get_mut(i), self.actions.get_mut(i)) {
             for (slot, &v) in o.iter_mut().zip(x) {
                 *slot = v;
             }
-            *k = key(x);
             *a = u8::try_from(action).unwrap_or(u8::MAX);
         }
         self.next = if i + 1 >= MEMORY { 0 } else { i + 1 };
         self.len = (self.len + 1).min(MEMORY);
     }
-}
-
-/// FNV-1a over the bits of `x`'s components.
-fn key(x: &[f32]) -> u32 {
-    x.iter().fold(0x811c_9dc5u32, |h, v| {
-        (h ^ v.to_bits()).wrapping_mul(0x0100_0193)
-    })
 }
 
 /// Chooses an action for observation `x` as [`select`] does, with the
@@ -399,14 +367,22 @@ pub fn decide<R: Rng + ?Sized>(
     };
     let values = model.decisions(x)?;
     let taken = memory.taken_near(x, radius);
-    let mut best: Option<(usize, f32)> = None;
-    for (k, &v) in values.as_slice().iter().enumerate() {
-        let free = taken & (1u32 << (k & 31)) == 0;
-        if free && best.is_none_or(|(_, b)| v > b) {
-            best = Some((k, v));
+    let all = values.as_slice();
+    // The greedy rule over the actions not taken here (taken ones masked
+    // to −∞), or over all of them if every one was taken.
+    let mut free = [f32::NEG_INFINITY; MAX_ACTIONS];
+    let mut any = false;
+    for (k, (f, &v)) in free.iter_mut().zip(all).enumerate() {
+        if taken & (1u32 << (k & 31)) == 0 {
+            *f = v;
+            any = true;
         }
     }
-    let action = best.map_or_else(|| argmax(values.as_slice()), |(k, _)| k);
+    let action = if any {
+        argmax(free.get(..all.len()).unwrap_or(all))
+    } else {
+        argmax(all)
+    };
     memory.remember(x, action);
     Ok(Decision {
         action,

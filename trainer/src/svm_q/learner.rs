@@ -318,7 +318,7 @@ impl QLearner {
         // New states: training points, and support vectors where the net
         // does not cover them yet.
         let r2 = q.net_radius * q.net_radius;
-        let budget = q.basis_budget();
+        let budget = q.max_support_vectors;
         let old_net = self.net.len();
         let mut new_states = Vec::new();
         self.is_state.resize(self.sm.n_nodes(), false);

@@ -361,12 +361,6 @@ impl QParams {
         Ok(())
     }
 
-    /// Rows of the shared basis at most, whatever the number of actions
-    /// (each row holds one coefficient per action).
-    pub fn basis_budget(&self) -> usize {
-        self.max_support_vectors
-    }
-
     /// The parameters as the model file's provenance records them:
     /// `(key, value)` in f32, flags as 0 or 1, [`Targets`] as its index in
     /// [`Targets::ALL`].

@@ -2,13 +2,16 @@
 //! action) backup, kept between value iterations and recomputed where its
 //! neighbours or their interpolation nodes changed; shifted successors and
 //! their interpolation; the optimism's weighting; the flat table the
-//! sweeps read; and the backup at any point ([`SampleModel::q_at`]).
+//! sweeps read; and, for the tests, the backup at any point.
 
 use rayon::prelude::*;
 
 use super::geometry::{Point, wrap};
-use super::neighbors::{Nbr, insert};
+use super::neighbors::Nbr;
+#[cfg(test)]
+use super::neighbors::insert;
 use super::{Costs, SampleModel, SlotBackup};
+#[cfg(test)]
 use crate::learn::dataset::Dataset;
 
 impl SampleModel {
@@ -184,8 +187,10 @@ impl SampleModel {
     /// `Q_k` at an arbitrary point `p` (not necessarily a node), every
     /// action, from its `k` nearest samples of `data` (the data set the
     /// model was updated with) and the current values: the backup of the
-    /// table, without the proximity cost (a node's alone).
-    pub fn q_at(&self, p: &Point, data: &Dataset, c: &Costs) -> Vec<f64> {
+    /// table, without the proximity cost (a node's alone). The tests'
+    /// view of the interpolation between nodes.
+    #[cfg(test)]
+    pub(super) fn q_at(&self, p: &Point, data: &Dataset, c: &Costs) -> Vec<f64> {
         (0..self.n_actions)
             .map(|a| {
                 let mut list: Vec<Nbr> = Vec::with_capacity(self.k);

@@ -57,7 +57,7 @@
 //! | `geometry.rs` | [`Geometry`]: the points and the neighbour metric |
 //! | `neighbors.rs` | a sorted list of the nearest samples |
 //! | `graph.rs` | the nodes, neighbour lists, node graph and proximities, grown with the data |
-//! | `backup.rs` | the (node, action) backups, shifted successors, the table, `q_at` |
+//! | `backup.rs` | the (node, action) backups, shifted successors, the table |
 //! | `iteration.rs` | the value iteration ([`SampleModel::iterate`]) |
 
 mod backup;
